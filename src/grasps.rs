@@ -9,6 +9,7 @@
 //! midpoints, while the counts always cover all of them. When there are more triplets than
 //! `max_triplets`, only the longest regions (ties by id) take part, with a warning.
 
+use crate::cancel::Cancel;
 use crate::closure::{Contact, min_friction_below};
 use crate::cones::{FrictionCone, friction_cone};
 use crate::database::Warning;
@@ -21,7 +22,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 /// One finger of a grasp.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct GraspContact {
     /// Region id.
     pub region: usize,
@@ -35,7 +36,7 @@ pub struct GraspContact {
     pub cone: FrictionCone,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Quality {
     /// Ferrari-Canny epsilon (L1) at the reported contacts, torque scale rho: scale free.
     pub epsilon_l1: f64,
@@ -48,7 +49,7 @@ pub struct Quality {
     pub score: f64,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Grasp {
     /// Position of the triplet in enumeration order (i < j < k over region ids): the same grasp
     /// has the same id in `valid` and `best`.
@@ -62,7 +63,7 @@ pub struct Grasp {
     pub reason: Option<Rejection>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Default)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema, Default)]
 pub struct GraspLists {
     pub valid: Vec<Grasp>,
     pub best: Vec<Grasp>,
@@ -116,6 +117,20 @@ pub fn plan_grasps_with(
     solver: Solver,
     prunes: Prunes,
 ) -> GraspPlan {
+    let never = Cancel::default();
+    plan_grasps_until(regions, frame, params, solver, prunes, &never)
+        .expect("a flag nobody raises never cancels")
+}
+
+/// [`plan_grasps_with`] that stops between triplets once `cancel` is raised (`None` then).
+pub fn plan_grasps_until(
+    regions: &[Region],
+    frame: ObjectFrame,
+    params: &PlanParams,
+    solver: Solver,
+    prunes: Prunes,
+    cancel: &Cancel,
+) -> Option<GraspPlan> {
     let mut plan = GraspPlan::default();
     let mut ids: Vec<usize> = (0..regions.len()).collect();
     if triplet_count(ids.len()) > params.max_triplets {
@@ -158,12 +173,13 @@ pub fn plan_grasps_with(
         .map(|t| t.map(|k| ids[k]))
         .collect();
     plan.triplets = triplets.len();
+    // Collecting into Option stops every thread at its next triplet once one sees the flag.
     let outcomes: Vec<Outcome> = triplets
         .par_iter()
         .map_init(Searcher::new, |searcher, t| {
-            searcher.search(&t.map(|k| lines[k]), &settings)
+            (!cancel.is_cancelled()).then(|| searcher.search(&t.map(|k| lines[k]), &settings))
         })
-        .collect();
+        .collect::<Option<Vec<Outcome>>>()?;
 
     let mut valid = Vec::new();
     for (id, (t, outcome)) in triplets.iter().zip(&outcomes).enumerate() {
@@ -186,7 +202,7 @@ pub fn plan_grasps_with(
     });
     plan.grasps.best = valid.iter().take(params.best).cloned().collect();
     plan.grasps.valid = valid;
-    plan
+    Some(plan)
 }
 
 fn contact_entry(

@@ -14,13 +14,16 @@
 //!    [`analyze`]: the same analysis for contacts given directly;
 //! 7. [`database`]: the result as data, and [`overlay`] as a picture.
 //!
-//! [`pipeline`] runs the stages in order and times them; [`params`] parses every parameter once;
-//! [`error`] holds the input errors that make an image unplannable. [`geometry`] is shared by all.
+//! [`pipeline`] runs the stages in order and times them (a [`cancel::Cancel`] flag stops it early);
+//! [`params`] parses every parameter once; [`error`] holds the input errors that make an image
+//! unplannable. [`geometry`] is shared by all. [`service`] puts the pipeline on HTTP: it is the only
+//! module that knows HTTP or axum.
 
 pub mod geometry;
 
 pub mod error;
 pub mod params;
+pub mod cancel;
 
 pub mod decode;
 pub mod mask;
@@ -36,6 +39,8 @@ pub mod analyze;
 pub mod database;
 pub mod overlay;
 pub mod pipeline;
+
+pub mod service;
 
 #[cfg(test)]
 pub(crate) mod test_shapes;

@@ -4,17 +4,19 @@
 //! errors are input errors ([`InputError`]); an image in which nothing can be planned gives a
 //! database with empty lists and a warning that says why.
 
+use crate::cancel::Cancel;
 use crate::contour::{Contour, ObjectFeatures, object_features, trace_outer_boundary};
 use crate::database::{
     ContourInfo, Counts, GraspDatabase, ImageInfo, ObjectInfo, Timings, Warning, numbered,
 };
 use crate::decode::{DecodeLimits, decode_gray};
 use crate::error::InputError;
-use crate::grasps::{ObjectFrame, plan_grasps};
+use crate::grasps::{ObjectFrame, plan_grasps_until};
 use crate::mask::object_mask;
 use crate::params::PlanParams;
 use crate::polygon::{Polygon, approximate};
 use crate::regions::{RegionSet, grasping_regions};
+use crate::search::{Prunes, Solver};
 use image::GrayImage;
 use std::time::Instant;
 
@@ -32,14 +34,29 @@ pub fn plan_bytes(
     params: &PlanParams,
     limits: &DecodeLimits,
 ) -> Result<Plan, InputError> {
+    let never = Cancel::default();
+    plan_bytes_cancellable(image_bytes, mask_bytes, params, limits, &never)
+        .map(|plan| plan.expect("a flag nobody raises never cancels"))
+}
+
+/// [`plan_bytes`] that gives up (`Ok(None)`) soon after `cancel` is raised.
+pub fn plan_bytes_cancellable(
+    image_bytes: &[u8],
+    mask_bytes: Option<&[u8]>,
+    params: &PlanParams,
+    limits: &DecodeLimits,
+    cancel: &Cancel,
+) -> Result<Option<Plan>, InputError> {
     let started = Instant::now();
     let gray = decode_gray(image_bytes, limits)?;
     let client_mask = mask_bytes.map(|b| decode_gray(b, limits)).transpose()?;
     let decode_ms = elapsed_ms(started);
-    let mut database = plan_gray(&gray, client_mask.as_ref(), params)?;
+    let Some(mut database) = plan_gray_cancellable(&gray, client_mask.as_ref(), params, cancel)? else {
+        return Ok(None);
+    };
     database.timings_ms.decode = decode_ms;
     database.timings_ms.total += decode_ms;
-    Ok(Plan { gray, database })
+    Ok(Some(Plan { gray, database }))
 }
 
 /// What the vision stages found: the object and its grasping regions, with their timings.
@@ -154,6 +171,18 @@ pub fn plan_gray(
     client_mask: Option<&GrayImage>,
     params: &PlanParams,
 ) -> Result<GraspDatabase, InputError> {
+    let never = Cancel::default();
+    plan_gray_cancellable(gray, client_mask, params, &never)
+        .map(|db| db.expect("a flag nobody raises never cancels"))
+}
+
+/// [`plan_gray`] that gives up (`Ok(None)`) soon after `cancel` is raised.
+pub fn plan_gray_cancellable(
+    gray: &GrayImage,
+    client_mask: Option<&GrayImage>,
+    params: &PlanParams,
+    cancel: &Cancel,
+) -> Result<Option<GraspDatabase>, InputError> {
     let started = Instant::now();
     let Vision {
         image,
@@ -172,7 +201,7 @@ pub fn plan_gray(
         let mut db = GraspDatabase::empty(image, params.clone(), warnings);
         timings.total = elapsed_ms(started);
         db.timings_ms = timings;
-        return Ok(db);
+        return Ok(Some(db));
     };
 
     let stage = Instant::now();
@@ -181,7 +210,16 @@ pub fn plan_gray(
         rho: torque_scale_px,
         cone_length_px: params.cone_length_px.unwrap_or(features.major_axis_px / 5.0),
     };
-    let grasp_plan = plan_grasps(&region_set.regions, frame, params);
+    let Some(grasp_plan) = plan_grasps_until(
+        &region_set.regions,
+        frame,
+        params,
+        Solver::Dense,
+        Prunes::On,
+        cancel,
+    ) else {
+        return Ok(None);
+    };
     timings.planning = elapsed_ms(stage);
     warnings.extend(grasp_plan.warnings);
     let counts = Counts {
@@ -196,7 +234,7 @@ pub fn plan_gray(
         rejected_by_reason: grasp_plan.rejected_by_reason,
     };
     timings.total = elapsed_ms(started);
-    Ok(GraspDatabase {
+    Ok(Some(GraspDatabase {
         api_version: crate::database::API_VERSION,
         request_id: None,
         image,
@@ -216,7 +254,7 @@ pub fn plan_gray(
         counts,
         timings_ms: timings,
         warnings,
-    })
+    }))
 }
 
 fn elapsed_ms(since: Instant) -> f64 {
