@@ -11,7 +11,7 @@ use crate::search::{Rejection, cones_can_balance};
 use serde::Serialize;
 
 /// The verdict on a set of contacts.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Analysis {
     pub force_closure: bool,
     /// Ferrari-Canny epsilon (L1) with torque scale rho; 0 when not force-closure.

@@ -23,7 +23,7 @@ use serde::Serialize;
 /// A friction cone drawn as the paper's triangle {u1, u2, u3}: the apex at the contact and one point
 /// on each edge, `cone_length_px` from the apex. Left and right are as seen from the apex looking
 /// into the object on screen (module doc).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct FrictionCone {
     /// The contact point, px.
     pub apex: Point2,

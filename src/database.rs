@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 pub const API_VERSION: &str = "1";
 
 /// Something the caller should know that did not stop the plan (an empty image, a clipped ROI...).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Warning {
     /// Stable machine-readable code, e.g. `no_object_found`.
     pub code: &'static str,
@@ -34,14 +34,14 @@ impl Warning {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 pub struct ImageInfo {
     pub width: u32,
     pub height: u32,
 }
 
 /// The object's visual features plus the torque scale used by force closure.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct ObjectInfo {
     #[serde(flatten)]
     pub features: ObjectFeatures,
@@ -50,14 +50,14 @@ pub struct ObjectInfo {
 }
 
 /// The polygon's vertices, counter-clockwise as displayed, and which of them are reflex.
-#[derive(Clone, Debug, PartialEq, Serialize, Default)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema, Default)]
 pub struct ContourInfo {
     pub vertices: Vec<Point2>,
     pub reflex: Vec<bool>,
 }
 
 /// An item with its position in its list as `id`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Numbered<T> {
     pub id: usize,
     #[serde(flatten)]
@@ -72,7 +72,7 @@ pub fn numbered<T>(items: Vec<T>) -> Vec<Numbered<T>> {
         .collect()
 }
 
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Default)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema, Default)]
 pub struct Counts {
     pub segments: usize,
     pub regions: usize,
@@ -90,7 +90,7 @@ pub struct Counts {
 }
 
 /// Wall-clock time per stage, milliseconds.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema, Default)]
 pub struct Timings {
     pub decode: f64,
     pub mask: f64,
@@ -102,7 +102,7 @@ pub struct Timings {
     pub total: f64,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct GraspDatabase {
     pub api_version: &'static str,
     /// Set by the service; absent from CLI output so that it stays byte-for-byte reproducible.

@@ -1,4 +1,5 @@
-//! The `graspd` command: `graspd plan IMAGE [--param value ...]` prints a grasp database.
+//! The `graspd` command: `graspd serve` runs the HTTP service, `graspd plan IMAGE [--param value ...]`
+//! prints a grasp database, `graspd openapi` prints the service's OpenAPI document.
 //!
 //! Thin by design: parse the command line into the library's types, run, print. Every failure is
 //! one line on stderr and a non-zero exit code (1 for input the planner refuses, 2 for usage).
@@ -63,12 +64,46 @@ fn cli() -> Command {
                 .help(format!("{doc}; {expected}")),
         );
     }
+    let serve = Command::new("serve")
+        .about("Run the HTTP planning service (default 127.0.0.1:8080)")
+        .after_help(
+            "Settings: defaults, then --config FILE (TOML), then GRASPD_* environment variables, \
+             then these flags. See README.md for every key.",
+        )
+        .arg(
+            Arg::new("config")
+                .long("config")
+                .value_name("FILE")
+                .value_parser(clap::value_parser!(PathBuf))
+                .help("settings file (TOML); unknown keys are an error"),
+        )
+        .arg(
+            Arg::new("bind")
+                .long("bind")
+                .value_name("ADDR")
+                .help("address to listen on [default: 127.0.0.1:8080]"),
+        )
+        .arg(
+            Arg::new("log_format")
+                .long("log-format")
+                .value_name("FORMAT")
+                .value_parser(["text", "json"])
+                .help("log lines as text or JSON [default: text]"),
+        )
+        .arg(
+            Arg::new("log_filter")
+                .long("log-filter")
+                .value_name("FILTER")
+                .help("tracing filter, e.g. info or graspd=debug [default: info]"),
+        );
     Command::new("graspd")
         .version(env!("CARGO_PKG_VERSION"))
         .about("Grasp planning for three-finger hands from images of planar objects")
         .subcommand_required(true)
         .arg_required_else_help(true)
+        .subcommand(serve)
         .subcommand(plan)
+        .subcommand(Command::new("openapi").about("Print the service's OpenAPI 3.1 document (JSON)"))
 }
 
 fn main() -> ExitCode {
@@ -95,6 +130,8 @@ fn main() -> ExitCode {
     };
     let result = match matches.subcommand() {
         Some(("plan", m)) => run_plan(m),
+        Some(("serve", m)) => run_serve(m),
+        Some(("openapi", _)) => print_stdout(&openapi_json()),
         _ => Err("unknown command (try `graspd --help`)".to_string()),
     };
     match result {
@@ -136,8 +173,58 @@ fn run_plan(m: &ArgMatches) -> Result<(), String> {
         serde_json::to_string_pretty(&plan.database)
     }
     .map_err(|e| format!("cannot serialise the database: {e}"))?;
+    print_stdout(&json)
+}
+
+/// The OpenAPI document as committed in `openapi/openapi.json`.
+fn openapi_json() -> String {
+    graspd::service::openapi()
+        .to_pretty_json()
+        .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+}
+
+fn run_serve(m: &ArgMatches) -> Result<(), String> {
+    use graspd::service::settings::{LogFormat, Settings};
+    let flags: Vec<(&str, String)> = ["bind", "log_format", "log_filter"]
+        .into_iter()
+        .filter_map(|k| m.get_one::<String>(k).map(|v| (k, v.clone())))
+        .collect();
+    let config = m.get_one::<PathBuf>("config").map(PathBuf::as_path);
+    let settings = Settings::load(config, std::env::vars(), &flags).map_err(|e| e.to_string())?;
+    let filter = tracing_subscriber::EnvFilter::try_new(&settings.log_filter)
+        .map_err(|e| format!("log_filter {:?}: {e}", settings.log_filter))?;
+    let logs = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    match settings.log_format {
+        LogFormat::Json => logs.json().flatten_event(true).init(),
+        LogFormat::Text => logs.with_ansi(false).init(),
+    }
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| format!("cannot start the runtime: {e}"))?;
+    runtime.block_on(async move {
+        let listener = tokio::net::TcpListener::bind(settings.bind)
+            .await
+            .map_err(|e| format!("cannot listen on {}: {e}", settings.bind))?;
+        let addr = listener.local_addr().map_err(|e| e.to_string())?;
+        tracing::info!(
+            %addr,
+            plan_slots = settings.concurrent_plans(),
+            max_queued_plans = settings.max_queued_plans,
+            api_keys = settings.api_keys.len(),
+            "listening on http://{addr} (docs at http://{addr}/docs)"
+        );
+        graspd::service::serve_until(listener, settings, graspd::service::shutdown_signal())
+            .await
+            .map_err(|e| format!("server failed: {e}"))
+    })
+}
+
+fn print_stdout(text: &str) -> Result<(), String> {
     let mut stdout = std::io::stdout().lock();
-    match writeln!(stdout, "{json}") {
+    match writeln!(stdout, "{text}") {
         // A closed pipe (`graspd plan x.png | head`) is the reader's choice, not a failure.
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("cannot write to stdout: {e}")),
         _ => Ok(()),

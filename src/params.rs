@@ -9,7 +9,7 @@ use crate::error::InputError;
 use serde::Serialize;
 
 /// How the object is separated from the background.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Segmentation {
     /// Gaussian low-pass, then Otsu's global threshold (default; robust on back-lit or high-contrast scenes).
@@ -19,7 +19,7 @@ pub enum Segmentation {
 }
 
 /// Which side of the threshold the object is on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Polarity {
     /// The background is the class holding the majority of the border pixels.
@@ -29,7 +29,7 @@ pub enum Polarity {
 }
 
 /// What `valid` grasps are sorted by.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum RankBy {
     /// Ferrari-Canny epsilon (L1) at the reported contacts: resistance to the worst disturbance.
@@ -55,7 +55,7 @@ impl From<Roi> for [u32; 4] {
 }
 
 /// Validated planning parameters. Construct with [`PlanParams::default`] and [`PlanParams::set`].
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct PlanParams {
     /// Fingertip radius fr, px. Default 6.
     pub finger_radius_px: f64,

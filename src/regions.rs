@@ -81,7 +81,7 @@ use crate::polygon::{Polygon, Segment};
 use serde::Serialize;
 
 /// A grasping region u(beta) = start + beta t, 0 <= beta <= length_px, on one segment.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Region {
     /// Index of the segment this region lies on.
     pub segment: usize,
@@ -95,7 +95,7 @@ pub struct Region {
 }
 
 /// Why a segment carries no grasping region.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ExclusionReason {
     /// Shorter than 2 fr: no room for the corner margins.
@@ -104,7 +104,7 @@ pub enum ExclusionReason {
     Unreachable,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 pub struct ExcludedSegment {
     pub segment: usize,
     pub reason: ExclusionReason,

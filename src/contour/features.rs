@@ -21,7 +21,7 @@ use super::trace::Contour;
 use crate::geometry::Point2;
 use serde::Serialize;
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct ObjectFeatures {
     pub area_px: f64,
     /// Centre of mass, px.

@@ -83,7 +83,7 @@ mod split;
 mod vertices;
 
 /// One polygon side: the paper's S_i between vertices V_i and V_{i+1}.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Segment {
     pub start: Point2,
     pub end: Point2,

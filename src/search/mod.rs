@@ -113,7 +113,7 @@ pub struct SearchSettings {
 }
 
 /// Why a triplet has no grasp. Outcomes, not errors.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Rejection {
     /// The three regions lie on one line: their wrenches cannot span torque.

@@ -8,8 +8,10 @@
 //! photo (Middlebury Adirondack, ../shared/data) resized to the same sizes when that folder exists.
 
 mod common;
+mod images;
 
 use common::{manifest, median_ms};
+use images::{png, silhouette_on_canvas};
 use criterion::{BenchmarkId, Criterion};
 use graspd::contour::{object_features, trace_outer_boundary};
 use graspd::decode::{DecodeLimits, decode_gray};
@@ -26,33 +28,6 @@ use std::path::Path;
 use std::time::Duration;
 
 const SIZES: &[(u32, u32)] = &[(640, 480), (1280, 960)];
-
-fn png(image: &GrayImage) -> Vec<u8> {
-    let mut out = Cursor::new(Vec::new());
-    DynamicImage::ImageLuma8(image.clone())
-        .write_to(&mut out, ImageFormat::Png)
-        .expect("png encodes");
-    out.into_inner()
-}
-
-/// The silhouette scaled (nearest) to fit 80% of the canvas, centred on a black canvas.
-fn silhouette_on_canvas(path: &Path, width: u32, height: u32) -> GrayImage {
-    let src = image::open(path).expect("silhouette decodes").to_luma8();
-    let scale = (0.8 * width as f64 / src.width() as f64).min(0.8 * height as f64 / src.height() as f64);
-    let (w, h) = (
-        (src.width() as f64 * scale) as u32,
-        (src.height() as f64 * scale) as u32,
-    );
-    let scaled = image::imageops::resize(&src, w, h, FilterType::Nearest);
-    let mut canvas = GrayImage::new(width, height);
-    image::imageops::overlay(
-        &mut canvas,
-        &scaled,
-        ((width - w) / 2) as i64,
-        ((height - h) / 2) as i64,
-    );
-    canvas
-}
 
 struct Input {
     name: String,

@@ -1,0 +1,495 @@
+//! `POST /v1/plan`: an image (raw body or multipart) in, the grasp database (JSON) or its overlay
+//! (PNG) out.
+//!
+//! The request is read and checked on the async side (content type, body size, parts, parameters);
+//! the plan itself, its JSON and its picture are made on a blocking thread inside an admission slot,
+//! bounded by `request_timeout_ms` and cancelled when the request gives up on it.
+
+use super::problem::{ApiError, Problem};
+use super::{AppState, PlanReport, RequestId};
+use crate::cancel::Cancel;
+use crate::database::{GraspDatabase, Timings};
+use crate::params::{PARAMETERS, ParamValue, PlanParams};
+use crate::pipeline::plan_bytes_cancellable;
+use axum::body::{Body, Bytes};
+use axum::extract::{FromRequest, Multipart, Request, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use image::ImageFormat;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// The raw-body content types `/v1/plan` takes; `application/octet-stream` means "sniff it".
+pub const IMAGE_MEDIA_TYPES: &[(&str, Option<ImageFormat>)] = &[
+    ("image/png", Some(ImageFormat::Png)),
+    ("image/jpeg", Some(ImageFormat::Jpeg)),
+    ("image/bmp", Some(ImageFormat::Bmp)),
+    ("image/tiff", Some(ImageFormat::Tiff)),
+    ("image/x-portable-anymap", Some(ImageFormat::Pnm)),
+    ("image/x-portable-bitmap", Some(ImageFormat::Pnm)),
+    ("image/x-portable-graymap", Some(ImageFormat::Pnm)),
+    ("image/x-portable-pixmap", Some(ImageFormat::Pnm)),
+    ("application/octet-stream", None),
+];
+
+/// What the response is: the database or the overlay.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Json,
+    Png,
+}
+
+/// An image to plan, read from either kind of body.
+struct PlanInput {
+    image: Bytes,
+    mask: Option<Bytes>,
+    params: PlanParams,
+    format: Format,
+}
+
+/// The multipart form of `/v1/plan` (documentation only: the handler reads the parts itself so that
+/// every malformed body gets its own code).
+#[derive(utoipa::ToSchema)]
+#[allow(dead_code)]
+pub struct PlanForm {
+    /// The image (PNG, JPEG, BMP, TIFF or PNM).
+    #[schema(content_media_type = "application/octet-stream")]
+    image: Vec<u8>,
+    /// Optional client segmentation of the same size: non-zero = object.
+    #[schema(content_media_type = "application/octet-stream")]
+    mask: Option<Vec<u8>>,
+    /// Optional JSON object of planning parameters (same names as the query parameters).
+    params: Option<serde_json::Value>,
+}
+
+/// Plan grasps for the object in an image.
+///
+/// Send the image as the raw body (`Content-Type: image/png`, ...) with parameters in the query
+/// string, or as `multipart/form-data` with a part `image`, an optional `mask` and an optional
+/// `params` JSON object. The answer is the grasp database, or with `Accept: image/png` or
+/// `?format=png` the overlay picture. An image with no graspable object is not an error: the
+/// database has empty lists and a warning.
+#[utoipa::path(
+    post,
+    path = "/v1/plan",
+    tag = "planning",
+    request_body(
+        description = "The image: a raw body in one of the image media types, or a multipart form.",
+        content(
+            (Vec<u8> = "image/png"),
+            (Vec<u8> = "image/jpeg"),
+            (Vec<u8> = "image/bmp"),
+            (Vec<u8> = "image/tiff"),
+            (Vec<u8> = "image/x-portable-anymap"),
+            (Vec<u8> = "application/octet-stream"),
+            (PlanForm = "multipart/form-data"),
+        )
+    ),
+    responses(
+        (status = 200, description = "The grasp database, or the overlay picture",
+            content((GraspDatabase = "application/json"), (Vec<u8> = "image/png"))),
+        (status = 400, description = "Malformed request: empty body, bad multipart, missing or unknown part, params not a JSON object", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "API keys are configured and the request has no valid bearer key", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over `max_body_bytes`, or image over `max_pixels` / `max_side_px`", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content type not taken, or body not in the format it names", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Undecodable image, invalid or unknown parameter, mask of another size", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Shedding load (`overloaded`, with Retry-After), over the time limit (`plan_timeout`), or shutting down", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn plan(State(state): State<Arc<AppState>>, request: Request) -> Response {
+    match plan_inner(state, request).await {
+        Ok(response) => response,
+        Err(e) => e.into_response(),
+    }
+}
+
+async fn plan_inner(state: Arc<AppState>, request: Request) -> Result<Response, ApiError> {
+    let request_id = request
+        .extensions()
+        .get::<RequestId>()
+        .map_or_else(String::new, |id| id.0.clone());
+    let query = request.uri().query().unwrap_or("").to_string();
+    let accept_png = prefers_png(request.headers());
+    let content_type = media_type(request.headers());
+    let (query_pairs, format) = split_query(&query)?;
+    let format = format.unwrap_or(if accept_png { Format::Png } else { Format::Json });
+
+    let input = match content_type.as_deref() {
+        Some("multipart/form-data") => {
+            let multipart = Multipart::from_request(request, &state)
+                .await
+                .map_err(|e| ApiError::new("malformed_multipart", e.body_text()))?;
+            read_multipart(multipart, &query_pairs, &state, format).await?
+        }
+        Some(t) if IMAGE_MEDIA_TYPES.iter().any(|(m, _)| *m == t) => {
+            let declared = IMAGE_MEDIA_TYPES
+                .iter()
+                .find(|(m, _)| *m == t)
+                .and_then(|(_, f)| *f);
+            let image = read_body(request.into_body(), state.settings.max_body_bytes).await?;
+            check_format(&image, declared, t, "body")?;
+            let pairs: Vec<(&str, &str)> = query_pairs
+                .iter()
+                .map(|(k, v)| (k.as_str(), v.as_str()))
+                .collect();
+            let params = state.ceiling(
+                PlanParams::from_pairs(pairs)?,
+                query_has(&query_pairs, "max_triplets"),
+            )?;
+            PlanInput {
+                image,
+                mask: None,
+                params,
+                format,
+            }
+        }
+        other => {
+            return Err(ApiError::new(
+                "unsupported_media_type",
+                format!(
+                    "content type {} is not taken by /v1/plan (expected multipart/form-data or one of {})",
+                    other.map_or("(none)".to_string(), |t| format!("`{t}`")),
+                    IMAGE_MEDIA_TYPES
+                        .iter()
+                        .map(|(m, _)| *m)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
+        }
+    };
+    run_plan(state, input, request_id).await
+}
+
+/// Plan on a blocking thread, within a slot and the time limit.
+async fn run_plan(state: Arc<AppState>, input: PlanInput, request_id: String) -> Result<Response, ApiError> {
+    let slot = state.admission.admit().await?;
+    let bytes_in = input.image.len() + input.mask.as_ref().map_or(0, |m| m.len());
+    let cancel = Cancel::default();
+    let worker_cancel = cancel.clone();
+    let limits = state.decode_limits();
+    let task = tokio::task::spawn_blocking(move || {
+        let _slot = slot;
+        let planned = plan_bytes_cancellable(
+            &input.image,
+            input.mask.as_deref(),
+            &input.params,
+            &limits,
+            &worker_cancel,
+        );
+        // The JSON and the picture are made here too: a large plan's JSON takes milliseconds.
+        let Some(mut plan) = planned? else {
+            return Ok(None);
+        };
+        plan.database.request_id = Some(request_id);
+        let report = PlanReport {
+            timings: plan.database.timings_ms,
+            triplets: plan.database.counts.triplets,
+            valid: plan.database.counts.valid,
+            bytes_in,
+        };
+        let encoded = match input.format {
+            Format::Json => {
+                let json = serde_json::to_vec(&plan.database)
+                    .map_err(|e| ApiError::internal(format!("serialising the database: {e}")))?;
+                (json, "application/json", report)
+            }
+            Format::Png => {
+                let picture = crate::overlay::render(&plan.gray, &plan.database);
+                (crate::overlay::encode_png(&picture), "image/png", report)
+            }
+        };
+        Ok::<_, ApiError>(Some(encoded))
+    });
+    let timeout = Duration::from_millis(state.settings.request_timeout_ms);
+    let joined = match tokio::time::timeout(timeout, task).await {
+        Ok(joined) => joined,
+        Err(_elapsed) => {
+            cancel.cancel();
+            return Err(ApiError::new(
+                "plan_timeout",
+                format!(
+                    "the plan took longer than request_timeout_ms = {}; fewer triplets (max_triplets) \
+                     or a smaller image plan faster",
+                    state.settings.request_timeout_ms
+                ),
+            ));
+        }
+    };
+    let Some((body, content_type, report)) = joined.map_err(ApiError::internal)?? else {
+        // Only a timed-out request raises the flag, and it has answered already.
+        return Err(ApiError::internal(
+            "a plan was cancelled while its request still waited",
+        ));
+    };
+    let mut response = (
+        [(header::CONTENT_TYPE, HeaderValue::from_static(content_type))],
+        body,
+    )
+        .into_response();
+    response.extensions_mut().insert(report);
+    Ok(response)
+}
+
+async fn read_multipart(
+    mut multipart: Multipart,
+    query_pairs: &[(String, String)],
+    state: &AppState,
+    format: Format,
+) -> Result<PlanInput, ApiError> {
+    let mut image: Option<Bytes> = None;
+    let mut mask: Option<Bytes> = None;
+    let mut params_json: Option<serde_json::Value> = None;
+    loop {
+        let field = match multipart.next_field().await {
+            Ok(Some(field)) => field,
+            Ok(None) => break,
+            Err(e) => return Err(multipart_error(e)),
+        };
+        let name = field.name().unwrap_or("").to_string();
+        let declared = field.content_type().map(|t| t.to_ascii_lowercase());
+        let data = field.bytes().await.map_err(multipart_error)?;
+        let slot = match name.as_str() {
+            "image" | "mask" => {
+                if let Some(t) = declared.as_deref() {
+                    let t = t.split(';').next().unwrap_or("").trim();
+                    let Some(&(_, expected)) = IMAGE_MEDIA_TYPES.iter().find(|(m, _)| *m == t) else {
+                        return Err(ApiError::new(
+                            "unsupported_media_type",
+                            format!("part `{name}` has content type `{t}`, not an image type"),
+                        ));
+                    };
+                    check_format(&data, expected, t, &format!("part `{name}`"))?;
+                }
+                if name == "image" { &mut image } else { &mut mask }
+            }
+            "params" => {
+                if params_json.is_some() {
+                    return Err(ApiError::new("duplicate_part", "part `params` was sent twice"));
+                }
+                let value: serde_json::Value = serde_json::from_slice(&data).map_err(|e| {
+                    ApiError::new("malformed_params", format!("part `params` is not JSON: {e}"))
+                })?;
+                if !value.is_object() {
+                    return Err(ApiError::new(
+                        "malformed_params",
+                        format!("part `params` must be a JSON object, not {value}"),
+                    ));
+                }
+                params_json = Some(value);
+                continue;
+            }
+            other => {
+                return Err(ApiError::new(
+                    "unknown_part",
+                    format!("part `{other}` is not taken (expected image, mask, params)"),
+                ));
+            }
+        };
+        if slot.is_some() {
+            return Err(ApiError::new(
+                "duplicate_part",
+                format!("part `{name}` was sent twice"),
+            ));
+        }
+        *slot = Some(data);
+    }
+    let image =
+        image.ok_or_else(|| ApiError::new("missing_image", "the multipart body has no `image` part"))?;
+    let pairs: Vec<(&str, &str)> = query_pairs
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.as_str()))
+        .collect();
+    let mut params = PlanParams::from_pairs(pairs)?;
+    let mut explicit_triplets = query_has(query_pairs, "max_triplets");
+    if let Some(json) = &params_json {
+        let object = json.as_object().into_iter().flatten();
+        for (name, value) in object {
+            if query_has(query_pairs, name) {
+                return Err(ApiError::from(crate::error::InputError::invalid(
+                    name,
+                    value,
+                    "the parameter only once (it is in both the query string and the params part)",
+                )));
+            }
+            params.set(name, ParamValue::Json(value))?;
+            explicit_triplets |= name == "max_triplets";
+        }
+    }
+    Ok(PlanInput {
+        image,
+        mask,
+        params: state.ceiling(params, explicit_triplets)?,
+        format,
+    })
+}
+
+fn multipart_error(e: axum::extract::multipart::MultipartError) -> ApiError {
+    if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
+        ApiError::new(
+            "body_too_large",
+            format!("the multipart body is over the limit: {}", e.body_text()),
+        )
+    } else {
+        ApiError::new("malformed_multipart", e.body_text())
+    }
+}
+
+/// Read a raw body up to `limit` bytes (the front door has already refused a larger
+/// Content-Length; this catches chunked bodies that grow past it).
+pub async fn read_body(mut body: Body, limit: usize) -> Result<Bytes, ApiError> {
+    use http_body_util::BodyExt;
+    let mut buffer = Vec::new();
+    while let Some(frame) = body.frame().await {
+        let frame =
+            frame.map_err(|e| ApiError::new("malformed_body", format!("the body could not be read: {e}")))?;
+        if let Ok(data) = frame.into_data() {
+            if buffer.len() + data.len() > limit {
+                return Err(ApiError::new(
+                    "body_too_large",
+                    format!("the body is over max_body_bytes = {limit}"),
+                ));
+            }
+            buffer.extend_from_slice(&data);
+        }
+    }
+    Ok(Bytes::from(buffer))
+}
+
+/// Empty bodies are `empty_image`; a body whose magic bytes name another known format than its
+/// content type is `content_type_mismatch`. Unknown magic goes on to the decoder, which says why.
+fn check_format(
+    bytes: &[u8],
+    declared: Option<ImageFormat>,
+    media_type: &str,
+    what: &str,
+) -> Result<(), ApiError> {
+    if bytes.is_empty() {
+        return Err(ApiError::from(crate::error::InputError::EmptyImage));
+    }
+    if let (Some(declared), Ok(sniffed)) = (declared, image::guess_format(bytes))
+        && sniffed != declared
+    {
+        return Err(ApiError::new(
+            "content_type_mismatch",
+            format!(
+                "the {what} is declared `{media_type}` but its bytes are {}",
+                sniffed.extensions_str().first().unwrap_or(&"another format")
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// `name=value` pairs of a query string.
+type Pairs = Vec<(String, String)>;
+
+/// The query string as pairs, with `format` taken out.
+fn split_query(query: &str) -> Result<(Pairs, Option<Format>), ApiError> {
+    let pairs: Vec<(String, String)> = serde_urlencoded::from_str(query)
+        .map_err(|e| ApiError::new("invalid_parameter", format!("the query string is malformed: {e}")))?;
+    let mut format = None;
+    let mut rest = Vec::with_capacity(pairs.len());
+    for (k, v) in pairs {
+        if k == "format" {
+            if format.is_some() {
+                return Err(ApiError::from(crate::error::InputError::invalid(
+                    "format",
+                    v,
+                    "the parameter only once",
+                )));
+            }
+            format = Some(match v.as_str() {
+                "json" => Format::Json,
+                "png" => Format::Png,
+                _ => {
+                    return Err(ApiError::from(crate::error::InputError::invalid(
+                        "format",
+                        v,
+                        "one of json, png",
+                    )));
+                }
+            });
+        } else {
+            rest.push((k, v));
+        }
+    }
+    Ok((rest, format))
+}
+
+fn query_has(pairs: &[(String, String)], name: &str) -> bool {
+    pairs.iter().any(|(k, _)| k == name)
+}
+
+/// The media type of the body without parameters, lower case.
+pub fn media_type(headers: &HeaderMap) -> Option<String> {
+    let value = headers.get(header::CONTENT_TYPE)?.to_str().ok()?;
+    Some(value.split(';').next().unwrap_or("").trim().to_ascii_lowercase())
+}
+
+/// `Accept` asks for a PNG and does not prefer JSON (`?format=` wins over it).
+fn prefers_png(headers: &HeaderMap) -> bool {
+    let Some(accept) = headers.get(header::ACCEPT).and_then(|v| v.to_str().ok()) else {
+        return false;
+    };
+    let types: Vec<&str> = accept
+        .split(',')
+        .map(|t| t.split(';').next().unwrap_or("").trim())
+        .collect();
+    let png = types.iter().position(|t| *t == "image/png");
+    let json = types.iter().position(|t| *t == "application/json");
+    match (png, json) {
+        (Some(p), Some(j)) => p < j,
+        (Some(_), None) => true,
+        _ => false,
+    }
+}
+
+/// The parameter table as the OpenAPI query parameters of `/v1/plan` (one declaration for the CLI,
+/// the query string and the spec).
+pub fn query_parameters() -> Vec<utoipa::openapi::path::Parameter> {
+    use utoipa::openapi::Required;
+    use utoipa::openapi::path::{ParameterBuilder, ParameterIn};
+    use utoipa::openapi::schema::{ObjectBuilder, Type};
+    let mut out: Vec<_> = PARAMETERS
+        .iter()
+        .map(|&(name, expected, doc)| {
+            ParameterBuilder::new()
+                .name(name)
+                .parameter_in(ParameterIn::Query)
+                .required(Required::False)
+                .description(Some(format!("{doc}; {expected}")))
+                .schema(Some(ObjectBuilder::new().schema_type(Type::String)))
+                .build()
+        })
+        .collect();
+    out.push(
+        ParameterBuilder::new()
+            .name("format")
+            .parameter_in(ParameterIn::Query)
+            .required(Required::False)
+            .description(Some(
+                "`json` (default) or `png` (the overlay picture); wins over `Accept`",
+            ))
+            .schema(Some(
+                ObjectBuilder::new()
+                    .schema_type(Type::String)
+                    .enum_values(Some(["json", "png"])),
+            ))
+            .build(),
+    );
+    out
+}
+
+/// The stage timings by name, in the order the log line and the metrics give them.
+pub fn stage_timings(t: &Timings) -> [(&'static str, f64); 7] {
+    [
+        ("decode", t.decode),
+        ("mask", t.mask),
+        ("contour", t.contour),
+        ("polygon", t.polygon),
+        ("regions", t.regions),
+        ("planning", t.planning),
+        ("total", t.total),
+    ]
+}

@@ -1,0 +1,51 @@
+//! OpenAPI schemas for the wire types whose serde form is not their Rust shape: points and vectors
+//! are `[x, y]`, a region of interest is `[x0, y0, x1, y1]`.
+
+use crate::geometry::Vec2;
+use crate::params::Roi;
+use utoipa::openapi::schema::{ArrayBuilder, ObjectBuilder, Schema, Type};
+use utoipa::openapi::{KnownFormat, RefOr, SchemaFormat};
+use utoipa::{PartialSchema, ToSchema};
+
+fn fixed_array(len: usize, item: Type, format: KnownFormat, description: &str) -> RefOr<Schema> {
+    ArrayBuilder::new()
+        .items(
+            ObjectBuilder::new()
+                .schema_type(item)
+                .format(Some(SchemaFormat::KnownFormat(format))),
+        )
+        .min_items(Some(len))
+        .max_items(Some(len))
+        .description(Some(description))
+        .into()
+}
+
+impl PartialSchema for Vec2 {
+    fn schema() -> RefOr<Schema> {
+        fixed_array(
+            2,
+            Type::Number,
+            KnownFormat::Double,
+            "[x, y] in the image frame (x right, y down), px for points; unit length for normals",
+        )
+    }
+}
+
+impl ToSchema for Vec2 {
+    fn name() -> std::borrow::Cow<'static, str> {
+        "Vec2".into()
+    }
+}
+
+impl PartialSchema for Roi {
+    fn schema() -> RefOr<Schema> {
+        fixed_array(
+            4,
+            Type::Integer,
+            KnownFormat::Int32,
+            "[x0, y0, x1, y1]: the pixels x0 <= x < x1, y0 <= y < y1",
+        )
+    }
+}
+
+impl ToSchema for Roi {}

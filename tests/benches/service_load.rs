@@ -1,0 +1,239 @@
+//! Loopback load test of the release server: 1, 4 and 16 concurrent clients POSTing a 640x480 PNG,
+//! against the library called directly in the same run.
+//!
+//! `cargo bench --bench service_load` starts the real `graspd serve` binary (release) on
+//! 127.0.0.1:0, and for each client count sends requests over keep-alive connections until
+//! `REQUESTS_PER_CLIENT` each are answered or `SECONDS_PER_LEVEL` pass. It prints throughput,
+//! p50/p95/p99 latency, errors and the server's peak RSS (VmHWM). The baseline is
+//! `pipeline::plan_bytes` on the same PNG from as many threads as the server has plan slots, so
+//! "overhead" = library throughput / service throughput - 1 is what HTTP, JSON, admission and the
+//! logs cost. The load generator shares the machine's cores with the server, so the overhead
+//! includes the clients' own work; on 2 cores that is not small.
+
+mod images;
+
+use graspd::decode::DecodeLimits;
+use graspd::params::PlanParams;
+use graspd::pipeline::plan_bytes;
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+const CLIENTS: &[usize] = &[1, 4, 16];
+const REQUESTS_PER_CLIENT: usize = 25;
+const SECONDS_PER_LEVEL: f64 = 20.0;
+
+struct Level {
+    clients: usize,
+    answered: usize,
+    errors: usize,
+    seconds: f64,
+    latencies_ms: Vec<f64>,
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let rank = ((p / 100.0) * (sorted.len() - 1) as f64).round() as usize;
+    sorted[rank.min(sorted.len() - 1)]
+}
+
+/// Plans per second from `threads` threads calling the library, each for `per_thread` plans.
+fn library_throughput(png: &[u8], threads: usize, per_thread: usize) -> (f64, Vec<f64>) {
+    let params = PlanParams::default();
+    let limits = DecodeLimits::default();
+    let started = Instant::now();
+    let latencies: Vec<f64> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                s.spawn(|| {
+                    (0..per_thread)
+                        .map(|_| {
+                            let t = Instant::now();
+                            let plan = plan_bytes(png, None, &params, &limits).expect("the input plans");
+                            std::hint::black_box(plan.database.counts.valid);
+                            t.elapsed().as_secs_f64() * 1e3
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles.into_iter().flat_map(|h| h.join().expect("library thread")).collect()
+    });
+    let seconds = started.elapsed().as_secs_f64();
+    ((threads * per_thread) as f64 / seconds, latencies)
+}
+
+fn start_server() -> (std::process::Child, String) {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_graspd"));
+    command.args(["serve", "--bind", "127.0.0.1:0", "--log-format", "json"]);
+    for (name, _) in std::env::vars().filter(|(n, _)| n.starts_with("GRASPD_")) {
+        command.env_remove(name);
+    }
+    // Room for every client in the queue: the test measures throughput, not shedding.
+    command.env("GRASPD_MAX_QUEUED_PLANS", "64");
+    command.env("GRASPD_QUEUE_TIMEOUT_MS", "60000");
+    let mut child = command.stderr(Stdio::piped()).spawn().expect("graspd serve starts");
+    let stderr = child.stderr.take().expect("stderr");
+    let mut lines = BufReader::new(stderr).lines();
+    let addr = loop {
+        let line = lines.next().expect("the server logs").expect("utf-8");
+        let entry: serde_json::Value = serde_json::from_str(&line).expect("JSON log");
+        if let Some(a) = entry["addr"].as_str() {
+            break a.to_string();
+        }
+    };
+    // One log line per request keeps coming; drain it so the server never blocks on the pipe.
+    std::thread::spawn(move || for _ in lines.map_while(Result::ok) {});
+    (child, addr)
+}
+
+fn peak_rss_mib(pid: u32) -> Option<f64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let kb: f64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))?
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kb / 1024.0)
+}
+
+async fn run_level(url: Arc<String>, png: Arc<Vec<u8>>, clients: usize) -> Level {
+    let client = reqwest::Client::builder()
+        .pool_max_idle_per_host(clients)
+        .timeout(Duration::from_secs(60))
+        .build()
+        .expect("client");
+    let deadline = Instant::now() + Duration::from_secs_f64(SECONDS_PER_LEVEL);
+    let started = Instant::now();
+    let tasks: Vec<_> = (0..clients)
+        .map(|_| {
+            let (client, url, png) = (client.clone(), url.clone(), png.clone());
+            tokio::spawn(async move {
+                let mut latencies = Vec::new();
+                let mut errors = 0;
+                for _ in 0..REQUESTS_PER_CLIENT {
+                    if Instant::now() > deadline {
+                        break;
+                    }
+                    let t = Instant::now();
+                    let answer = client
+                        .post(url.as_str())
+                        .header("content-type", "image/png")
+                        .body(png.as_ref().clone())
+                        .send()
+                        .await;
+                    match answer {
+                        Ok(r) if r.status().is_success() => match r.bytes().await {
+                            Ok(body) if !body.is_empty() => latencies.push(t.elapsed().as_secs_f64() * 1e3),
+                            _ => errors += 1,
+                        },
+                        _ => errors += 1,
+                    }
+                }
+                (latencies, errors)
+            })
+        })
+        .collect();
+    let mut level = Level {
+        clients,
+        answered: 0,
+        errors: 0,
+        seconds: 0.0,
+        latencies_ms: Vec::new(),
+    };
+    for task in tasks {
+        let (latencies, errors) = task.await.expect("client task");
+        level.answered += latencies.len();
+        level.errors += errors;
+        level.latencies_ms.extend(latencies);
+    }
+    level.seconds = started.elapsed().as_secs_f64();
+    level.latencies_ms.sort_by(f64::total_cmp);
+    level
+}
+
+fn main() {
+    // `cargo bench` passes --bench; this harness takes no options.
+    let hammer = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/images/mpeg7_hammer-1.png");
+    let png = images::png(&images::silhouette_on_canvas(&hammer, 640, 480));
+    let slots = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let probe = plan_bytes(&png, None, &PlanParams::default(), &DecodeLimits::default()).expect("plans");
+    let json_bytes = serde_json::to_vec(&probe.database).map_or(0, |v| v.len());
+    println!(
+        "input: MPEG-7 hammer on a 640x480 canvas, PNG {} bytes; {} regions, {} triplets, {} valid; JSON {} bytes",
+        png.len(),
+        probe.database.counts.regions,
+        probe.database.counts.triplets,
+        probe.database.counts.valid,
+        json_bytes
+    );
+
+    // Warm up, then the library baselines: one thread (latency) and `slots` threads (throughput).
+    library_throughput(&png, 1, 3);
+    let (lib_one, mut lib_latencies) = library_throughput(&png, 1, 30);
+    lib_latencies.sort_by(f64::total_cmp);
+    let (lib_all, _) = library_throughput(&png, slots, 30);
+    println!(
+        "library: 1 thread {lib_one:.1} plans/s (p50 {:.2} ms); {slots} threads {lib_all:.1} plans/s",
+        percentile(&lib_latencies, 50.0)
+    );
+
+    let (mut server, addr) = start_server();
+    let url = Arc::new(format!("http://{addr}/v1/plan"));
+    let png = Arc::new(png);
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .expect("runtime");
+    // Warm-up requests (connections, allocator).
+    runtime.block_on(async {
+        let client = reqwest::Client::new();
+        for _ in 0..3 {
+            let _ = client
+                .post(url.as_str())
+                .header("content-type", "image/png")
+                .body(png.as_ref().clone())
+                .send()
+                .await
+                .and_then(|r| r.error_for_status());
+        }
+    });
+    let levels: Vec<Level> = CLIENTS
+        .iter()
+        .map(|&clients| runtime.block_on(run_level(url.clone(), png.clone(), clients)))
+        .collect();
+    let rss = peak_rss_mib(server.id());
+    let _ = Command::new("kill").args(["-TERM", &server.id().to_string()]).status();
+    let _ = server.wait();
+
+    println!("\n| clients | requests | errors | plans/s | p50 ms | p95 ms | p99 ms | overhead vs library |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for l in &levels {
+        let throughput = l.answered as f64 / l.seconds;
+        // One client is compared with one library thread; more with all plan slots busy.
+        let baseline = if l.clients == 1 { lib_one } else { lib_all };
+        println!(
+            "| {} | {} | {} | {:.1} | {:.2} | {:.2} | {:.2} | {:+.1} % |",
+            l.clients,
+            l.answered,
+            l.errors,
+            throughput,
+            percentile(&l.latencies_ms, 50.0),
+            percentile(&l.latencies_ms, 95.0),
+            percentile(&l.latencies_ms, 99.0),
+            (baseline / throughput - 1.0) * 100.0
+        );
+    }
+    match rss {
+        Some(mib) => println!("\nserver peak RSS (VmHWM): {mib:.1} MiB"),
+        None => println!("\nserver peak RSS: not available (no /proc)"),
+    }
+}

@@ -1,0 +1,8 @@
+//! The HTTP service over a real socket: each test starts a server on 127.0.0.1:0 (or the real
+//! binary) and talks to it with a real HTTP client.
+
+mod bad_input;
+mod endpoints;
+mod helpers;
+mod openapi;
+mod operations;

@@ -1,0 +1,289 @@
+//! The OpenAPI document: committed copy in sync with the code, served as is, and true to the JSON the
+//! server actually sends (every field of a real database and problem is declared, with its type).
+
+use crate::helpers::*;
+use serde_json::Value;
+
+fn committed() -> Value {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("openapi/openapi.json");
+    let text = std::fs::read_to_string(&path).expect("openapi/openapi.json is committed");
+    serde_json::from_str(&text).expect("the committed document is JSON")
+}
+
+fn generated() -> Value {
+    serde_json::to_value(graspd::service::openapi()).expect("the document serialises")
+}
+
+#[test]
+fn committed_openapi_matches_the_code() {
+    if std::env::var_os("UPDATE_OPENAPI").is_some() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("openapi/openapi.json");
+        let text = graspd::service::openapi().to_pretty_json().expect("serialises");
+        std::fs::write(path, text + "\n").expect("write openapi/openapi.json");
+    }
+    assert!(
+        committed() == generated(),
+        "openapi/openapi.json differs from the code: run `cargo run -- openapi > openapi/openapi.json` \
+         (or UPDATE_OPENAPI=1 cargo test committed_openapi) and commit it"
+    );
+}
+
+#[test]
+fn the_document_is_openapi_3_1_and_documents_every_route_and_error() {
+    let doc = generated();
+    assert_eq!(doc["openapi"], "3.1.0");
+    for (path, method) in [
+        ("/v1/plan", "post"),
+        ("/v1/analyze", "post"),
+        ("/healthz", "get"),
+        ("/readyz", "get"),
+        ("/metrics", "get"),
+    ] {
+        assert!(
+            doc["paths"][path][method].is_object(),
+            "{method} {path} is not documented"
+        );
+    }
+    let plan = &doc["paths"]["/v1/plan"]["post"];
+    for status in ["200", "400", "401", "413", "415", "422", "503"] {
+        assert!(plan["responses"][status].is_object(), "/v1/plan lacks {status}");
+    }
+    let names: Vec<&str> = plan["parameters"]
+        .as_array()
+        .expect("query parameters")
+        .iter()
+        .filter_map(|p| p["name"].as_str())
+        .collect();
+    for &(name, _, _) in graspd::params::PARAMETERS {
+        assert!(names.contains(&name), "query parameter {name} is not documented");
+    }
+    assert!(names.contains(&"format"));
+    let content = &plan["requestBody"]["content"];
+    for media in ["image/png", "image/jpeg", "multipart/form-data"] {
+        assert!(
+            content[media].is_object(),
+            "request body {media} is not documented"
+        );
+    }
+}
+
+#[tokio::test]
+async fn served_document_is_the_committed_one() {
+    let t = start(settings()).await;
+    let served: Value = t
+        .client
+        .get(t.url("/openapi.json"))
+        .send()
+        .await
+        .expect("spec")
+        .json()
+        .await
+        .expect("JSON");
+    assert!(
+        served == committed(),
+        "/openapi.json differs from openapi/openapi.json"
+    );
+    t.shutdown().await;
+}
+
+#[tokio::test]
+async fn real_responses_conform_to_their_schemas() {
+    let t = start(settings()).await;
+    let doc = generated();
+    let db: Value = t
+        .client
+        .post(t.url("/v1/plan?max_rejected=5"))
+        .header("content-type", "image/png")
+        .body(spoon_png())
+        .send()
+        .await
+        .expect("plan")
+        .json()
+        .await
+        .expect("JSON");
+    let mut errors = Vec::new();
+    check(&doc, &schema_ref("GraspDatabase"), &db, "$", &mut errors);
+
+    // A database with no object (empty lists, null object) is a valid database too.
+    let black = encode(
+        image::DynamicImage::ImageLuma8(image::GrayImage::new(64, 64)),
+        image::ImageFormat::Png,
+    );
+    let empty: Value = t
+        .client
+        .post(t.url("/v1/plan"))
+        .header("content-type", "image/png")
+        .body(black)
+        .send()
+        .await
+        .expect("plan")
+        .json()
+        .await
+        .expect("JSON");
+    assert!(
+        empty["object"].is_null() && empty["warnings"][0]["code"].is_string(),
+        "{empty}"
+    );
+    check(&doc, &schema_ref("GraspDatabase"), &empty, "$empty", &mut errors);
+
+    let problem: Value = t
+        .client
+        .post(t.url("/v1/plan"))
+        .header("content-type", "image/png")
+        .body(Vec::new())
+        .send()
+        .await
+        .expect("problem")
+        .json()
+        .await
+        .expect("JSON");
+    check(&doc, &schema_ref("Problem"), &problem, "$problem", &mut errors);
+
+    let analysis: Value = t
+        .client
+        .post(t.url("/v1/analyze"))
+        .json(&serde_json::json!({
+            "contacts": [
+                {"point": [-1.0, 0.0], "inward_normal": [1.0, 0.0]},
+                {"point": [1.0, 0.0], "inward_normal": [-1.0, 0.0]},
+                {"point": [0.0, 1.0], "inward_normal": [0.0, -1.0]}
+            ],
+            "mu": 0.5, "com": [0.0, 0.0]
+        }))
+        .send()
+        .await
+        .expect("analyze")
+        .json()
+        .await
+        .expect("JSON");
+    check(&doc, &schema_ref("Analysis"), &analysis, "$analysis", &mut errors);
+    assert!(
+        errors.is_empty(),
+        "responses differ from the schema:\n{}",
+        errors.join("\n")
+    );
+    t.shutdown().await;
+}
+
+fn schema_ref(name: &str) -> Value {
+    serde_json::json!({ "$ref": format!("#/components/schemas/{name}") })
+}
+
+/// A small JSON Schema check, strict where it matters for a contract: every key the server sends
+/// must be declared, every required key must be there, and every value must have a declared type.
+fn check(doc: &Value, schema: &Value, value: &Value, path: &str, errors: &mut Vec<String>) {
+    if let Some(r) = schema["$ref"].as_str() {
+        let name = r.trim_start_matches("#/components/schemas/");
+        let target = &doc["components"]["schemas"][name];
+        if target.is_null() {
+            errors.push(format!("{path}: dangling $ref {r}"));
+        } else {
+            check(doc, target, value, path, errors);
+        }
+        return;
+    }
+    if let Some(all) = schema["allOf"].as_array() {
+        // Flattened structs: the keys of all parts together.
+        let mut merged = serde_json::Map::new();
+        let mut required = Vec::new();
+        for part in all {
+            let part = resolve(doc, part);
+            if let Some(props) = part["properties"].as_object() {
+                merged.extend(props.clone());
+            }
+            if let Some(r) = part["required"].as_array() {
+                required.extend(r.clone());
+            }
+        }
+        let combined = serde_json::json!({"type": "object", "properties": merged, "required": required});
+        check(doc, &combined, value, path, errors);
+        return;
+    }
+    for key in ["oneOf", "anyOf"] {
+        if let Some(options) = schema[key].as_array() {
+            let fits = options.iter().any(|o| {
+                let mut e = Vec::new();
+                check(doc, o, value, path, &mut e);
+                e.is_empty()
+            });
+            if !fits {
+                errors.push(format!("{path}: {value} fits none of {key} {schema}"));
+            }
+            return;
+        }
+    }
+    if let Some(options) = schema["enum"].as_array()
+        && !options.contains(value)
+    {
+        errors.push(format!("{path}: {value} is not one of {options:?}"));
+    }
+    let types: Vec<&str> = match &schema["type"] {
+        Value::String(t) => vec![t.as_str()],
+        Value::Array(ts) => ts.iter().filter_map(Value::as_str).collect(),
+        _ => Vec::new(),
+    };
+    if types.is_empty() {
+        return;
+    }
+    let actual = match value {
+        Value::Null => "null",
+        Value::Bool(_) => "boolean",
+        Value::Number(n) if n.is_u64() || n.is_i64() => "integer",
+        Value::Number(_) => "number",
+        Value::String(_) => "string",
+        Value::Array(_) => "array",
+        Value::Object(_) => "object",
+    };
+    let fits = types.contains(&actual) || (actual == "integer" && types.contains(&"number"));
+    if !fits {
+        errors.push(format!("{path}: {actual} where the schema says {types:?}"));
+        return;
+    }
+    match value {
+        Value::Object(map) => {
+            let props = schema["properties"].as_object();
+            let additional = &schema["additionalProperties"];
+            for (k, v) in map {
+                match props.and_then(|p| p.get(k)) {
+                    Some(s) => check(doc, s, v, &format!("{path}.{k}"), errors),
+                    None if additional.is_object() => {
+                        check(doc, additional, v, &format!("{path}.{k}"), errors)
+                    }
+                    None => errors.push(format!("{path}.{k}: sent but not declared")),
+                }
+            }
+            for r in schema["required"].as_array().into_iter().flatten() {
+                if let Some(r) = r.as_str()
+                    && !map.contains_key(r)
+                {
+                    errors.push(format!("{path}.{r}: required but not sent"));
+                }
+            }
+        }
+        Value::Array(items) => {
+            if let Some(n) = schema["minItems"].as_u64()
+                && (items.len() as u64) < n
+            {
+                errors.push(format!("{path}: {} items, fewer than {n}", items.len()));
+            }
+            if let Some(n) = schema["maxItems"].as_u64()
+                && (items.len() as u64) > n
+            {
+                errors.push(format!("{path}: {} items, more than {n}", items.len()));
+            }
+            if !schema["items"].is_null() {
+                for (i, item) in items.iter().enumerate() {
+                    check(doc, &schema["items"], item, &format!("{path}[{i}]"), errors);
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+fn resolve<'a>(doc: &'a Value, schema: &'a Value) -> &'a Value {
+    match schema["$ref"].as_str() {
+        Some(r) => &doc["components"]["schemas"][r.trim_start_matches("#/components/schemas/")],
+        None => schema,
+    }
+}
