@@ -247,11 +247,13 @@ fn three_contact_threshold(contacts: &[Contact], com: Point2, rho: f64, max_mu: 
         let side: [f64; 6] = std::array::from_fn(|k| nu.dot(w[k]) / scale);
         side.iter().all(|&d| d >= -SUPPORT_TOL) || side.iter().all(|&d| d <= SUPPORT_TOL)
     };
-    let mut best: Option<f64> = None;
+    // Every root in (0, max_mu) with its triple; the largest supported one is the answer.
+    let mut roots = [(0.0, [0usize; 3]); 30];
+    let mut n_roots = 0;
     let mut consider = |root: f64, triple: [usize; 3]| {
-        let better = best.is_none_or(|b| root > b);
-        if root > 0.0 && root < max_mu && better && supported(root, triple) {
-            best = Some(root);
+        if root > 0.0 && root < max_mu && n_roots < roots.len() {
+            roots[n_roots] = (root, triple);
+            n_roots += 1;
         }
     };
     // One edge of each contact: det(A_0 + s_0 mu B_0, ...) expanded in powers of mu.
@@ -280,7 +282,12 @@ fn three_contact_threshold(contacts: &[Contact], com: Point2, rho: f64, max_mu: 
             }
         }
     }
-    best
+    let roots = &mut roots[..n_roots];
+    roots.sort_unstable_by(|x, y| y.0.total_cmp(&x.0));
+    roots
+        .iter()
+        .find(|(root, triple)| supported(*root, *triple))
+        .map(|r| r.0)
 }
 
 fn add(u: Wrench, v: Wrench) -> Wrench {

@@ -151,6 +151,8 @@ pub struct DenseSolver {
     /// Ratio-test scratch: each row's step limit (+inf when it does not limit) and the bound hit.
     limits: Vec<(f64, f64)>,
     x: Vec<f64>,
+    /// `refresh_basic_values` scratch: (column, value) of the non-basic columns away from zero.
+    nonzero_nonbasic: Vec<(usize, f64)>,
     iterations: usize,
     rules: PivotRules,
 }
@@ -563,14 +565,21 @@ impl DenseSolver {
     }
 
     /// x_B = B^-1 b - sum over non-basic j of T_j x_j, removing the drift of incremental updates.
+    ///
+    /// The non-basic columns at nonzero values are listed once (they are the same for every row), and
+    /// each row subtracts their terms in increasing column order.
     fn refresh_basic_values(&mut self) {
+        self.nonzero_nonbasic.clear();
+        for j in 0..self.n_columns {
+            if self.row_of[j] == NOT_BASIC && self.value[j] != 0.0 {
+                self.nonzero_nonbasic.push((j, self.value[j]));
+            }
+        }
         for i in 0..self.n_rows {
             let row = &self.tableau[i * self.stride..(i + 1) * self.stride];
             let mut value = row[self.n_columns];
-            for (j, entry) in row[..self.n_columns].iter().enumerate() {
-                if self.row_of[j] == NOT_BASIC && self.value[j] != 0.0 {
-                    value -= entry * self.value[j];
-                }
+            for &(j, x) in &self.nonzero_nonbasic {
+                value -= row[j] * x;
             }
             self.value[self.basis[i]] = value;
         }
