@@ -33,9 +33,11 @@
 //!    action meet at a focus p, which with the signs s and the orientation o is a certificate
 //!    (the 16-case search of `closure::find_certificate` only when rounding spoils it). With the
 //!    certificate's s fixed, the cone conditions "s_i (p - c_i) strictly inside cone i" are linear in
-//!    (p, beta_i), so the LP over (p, lo_i, hi_i, w) that asks them at both interval ends and
+//!    (p, beta_i), so the LP over (p, lo_i, hi_i, w) that asks them on the whole intervals and
 //!    maximises the smallest width w (plus a little of the total width) is the paper's LP over the
-//!    common point and the finger positions. The box must contain the step-2 placement (the
+//!    common point and the finger positions. Each cone edge bounds beta_i from one side only, so
+//!    it is asked at the one interval end where it binds (6 rows instead of 12; lo_i <= hi_i
+//!    holds through the width rows), and the focus is a free variable. The box must contain the step-2 placement (the
 //!    anchor), and the orientation conditions at the anchor's contacts, linear in p, are rows of
 //!    the LP whose slack is rewarded, so the focus keeps room to spare. Off the anchor the
 //!    orientation conditions are bilinear in (beta_i, beta_j) for fixed p, so they are checked
@@ -164,9 +166,6 @@ pub const EXISTENCE_TOL: f64 = 1e-9;
 /// Cone conditions in the box LP hold with this margin (units of rho), keeping them strict.
 pub const CONE_MARGIN: f64 = 1e-9;
 
-/// The focus is searched within this many rho of the centre of mass.
-pub const FOCUS_BOX_RHO: f64 = 1e4;
-
 /// Bisection steps on the factor that shrinks a box towards its anchor until one certificate
 /// covers it (the certified factors form an interval [0, f*], since smaller boxes are subsets).
 pub const SHRINK_BISECTIONS: usize = 24;
@@ -175,6 +174,10 @@ pub const SHRINK_BISECTIONS: usize = 24;
 /// smallest width: the LP ignores the bilinear orientation conditions, so a focus with room to
 /// spare is what lets the shrinking step keep a wide box.
 pub const ORIENTATION_WEIGHT: f64 = 10.0;
+
+/// A cone row of the box LP whose beta coefficient is at most this in magnitude is asked at both
+/// interval ends (otherwise only at the end where it binds).
+const END_SLOPE_TOL: f64 = 1e-9;
 
 /// Sides of the polygon inscribed in the hand-span circle (the span limit is applied to it).
 const SPAN_POLYGON_SIDES: usize = 8;
@@ -365,6 +368,9 @@ impl Searcher {
         limits: &PairLimits,
     ) -> Option<BoxCert> {
         // Variables: P = (p - com) / rho (0, 1), lo_i = 2 + 2i, hi_i = 3 + 2i (units of rho), w = 8.
+        // P is free: the objective is bounded by the widths and the capped slack whatever the
+        // focus, and a free variable starts at 0 (the centre of mass, usually inside or near every
+        // cone) instead of at a far bound, which saves phase 1 most of its pivots.
         let rho = settings.rho;
         let lp = &mut self.lp;
         // Variable 9: the orientation slack at the anchor (distance of the focus from the lines
@@ -379,8 +385,8 @@ impl Searcher {
             objective[2 + 2 * i] = -0.05;
         }
         lp.maximise(&objective);
-        lp.set_bounds(0, -FOCUS_BOX_RHO, FOCUS_BOX_RHO);
-        lp.set_bounds(1, -FOCUS_BOX_RHO, FOCUS_BOX_RHO);
+        lp.set_bounds(0, f64::NEG_INFINITY, f64::INFINITY);
+        lp.set_bounds(1, f64::NEG_INFINITY, f64::INFINITY);
         lp.set_bounds(8, 0.0, f64::INFINITY);
         lp.set_bounds(9, 0.0, if anchor.is_some() { 1.0 } else { 0.0 });
         let mu = settings.mu;
@@ -395,10 +401,21 @@ impl Searcher {
             // d = s (P - U - beta T) is inside the cone iff mu d.n -+ d.tau > 0 (tau = n rotated).
             for side in [1.0, -1.0] {
                 let e = (r.normal * mu - tau * side) / (1.0 + mu * mu).sqrt();
-                for end in [2 + 2 * i, 3 + 2 * i] {
-                    // s (e.P - e.U - beta e.T) >= margin
+                // s (e.P - e.U - beta e.T) >= margin bounds beta from below when its coefficient
+                // -s e.T is positive, from above when negative (|e.T| = 1 / sqrt(1 + mu^2) on a
+                // straight region): asked at lo, resp. hi, it holds on all of [lo, hi], since the
+                // width row keeps lo <= hi. Both ends only if the coefficient is near zero.
+                let slope = -s * e.dot(r.tangent);
+                let ends: &[usize] = if slope > END_SLOPE_TOL {
+                    &[2 + 2 * i]
+                } else if slope < -END_SLOPE_TOL {
+                    &[3 + 2 * i]
+                } else {
+                    &[2 + 2 * i, 3 + 2 * i]
+                };
+                for &end in ends {
                     lp.add_ge_terms(
-                        &[(0, s * e.x), (1, s * e.y), (end, -s * e.dot(r.tangent))],
+                        &[(0, s * e.x), (1, s * e.y), (end, slope)],
                         CONE_MARGIN + s * e.dot(u),
                     );
                 }
