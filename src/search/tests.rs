@@ -308,3 +308,66 @@ proptest! {
         prop_assert!(certified * 10 >= found * 9, "{certified} of {found} placements certified by their forces");
     }
 }
+
+/// Agreement of two box-LP optima (relative to 1 + |objective|): clarabel's interior point stops
+/// within about 1e-8 of the optimum, the dense simplex within rounding.
+const BOX_LP_TOL: f64 = 1e-6;
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, .. ProptestConfig::default() })]
+
+    /// Asking each cone row only at the interval end where it binds leaves the box LP's optimum
+    /// where asking it at both ends puts it (clarabel on both forms), and the hot-path dense simplex
+    /// on the reduced form reaches that optimum too: with the anchor of step 2 and its signs, and
+    /// without an anchor for all eight sign cases. Cases where clarabel itself fails are skipped,
+    /// at most one per ten compared.
+    #[test]
+    fn the_box_lp_asked_at_binding_ends_only_keeps_the_optimum_of_both_ends(
+        radii in prop::collection::vec(0.5f64..1.0, 4..8),
+        mu in 0.1f64..1.0,
+    ) {
+        let poly = star(&radii, 100.0);
+        let (all, com, rho) = triplets(&poly, 2.0);
+        let s = settings(mu, com, rho);
+        let mut searcher = Searcher::new();
+        let (mut lp, mut dense) = (Lp::default(), DenseSolver::default());
+        let limits = PairLimits::none();
+        let (mut compared, mut skipped) = (0, 0);
+        for triplet in &all {
+            let Some(found) = searcher.existence(triplet, &s) else { continue };
+            let contacts = regions_at(triplet, found.beta_px);
+            let cert = certificate_of_forces(&contacts, &found.forces, mu)
+                .or_else(|| find_certificate(&contacts, mu));
+            let Some(cert) = cert else { continue };
+            let anchor = Anchor { beta_px: found.beta_px, contacts, orientation: cert.orientation };
+            let cases = std::iter::once((cert.signs, Some(&anchor))).chain(all_signs().map(|g| (g, None)));
+            for (signs, anchor) in cases {
+                box_lp(&mut lp, triplet, &s, signs, anchor, &limits, ConeRows::BothEnds);
+                let full = solve_clarabel(&lp).map(|o| o.status());
+                box_lp(&mut lp, triplet, &s, signs, anchor, &limits, ConeRows::BindingEnd);
+                let reduced = solve_clarabel(&lp).map(|o| o.status());
+                let hot = dense.solve(&lp);
+                match (full, reduced) {
+                    (Ok(LpStatus::Optimal { objective: a }), Ok(LpStatus::Optimal { objective: b })) => {
+                        prop_assert!((a - b).abs() <= BOX_LP_TOL * (1.0 + a.abs()), "both ends {a}, binding end {b}");
+                        // A dense breakdown (Err) goes to clarabel in the search, so only a verdict can disagree.
+                        if let Ok(status) = hot {
+                            let LpStatus::Optimal { objective: c } = status else {
+                                return Err(TestCaseError::fail(format!("dense {status:?}, clarabel optimum {a}")));
+                            };
+                            prop_assert!((a - c).abs() <= BOX_LP_TOL * (1.0 + a.abs()), "clarabel {a}, dense {c}");
+                        }
+                        compared += 1;
+                    }
+                    (Ok(a), Ok(b)) => {
+                        prop_assert_eq!(a, b);
+                        prop_assert!(!matches!(hot, Ok(LpStatus::Optimal { .. })), "dense {:?}, clarabel {:?}", hot, a);
+                    }
+                    // Clarabel can stall on an infeasible form (InsufficientProgress): no reference then.
+                    _ => skipped += 1,
+                }
+            }
+        }
+        prop_assert!(compared > 0 && skipped * 10 <= compared, "{compared} optima compared, {skipped} skipped");
+    }
+}
