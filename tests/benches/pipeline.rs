@@ -11,7 +11,6 @@ mod common;
 mod images;
 
 use common::{manifest, median_ms};
-use images::{png, silhouette_on_canvas};
 use criterion::{BenchmarkId, Criterion};
 use graspd::contour::{object_features, trace_outer_boundary};
 use graspd::decode::{DecodeLimits, decode_gray};
@@ -22,6 +21,7 @@ use graspd::polygon::approximate;
 use graspd::regions::grasping_regions;
 use image::imageops::FilterType;
 use image::{DynamicImage, GrayImage, ImageFormat};
+use images::{png, silhouette_on_canvas};
 use std::hint::black_box;
 use std::io::Cursor;
 use std::path::Path;

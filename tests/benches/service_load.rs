@@ -7,8 +7,9 @@
 //! p50/p95/p99 latency, errors and the server's peak RSS (VmHWM). The baseline is
 //! `pipeline::plan_bytes` on the same PNG from as many threads as the server has plan slots, so
 //! "overhead" = library throughput / service throughput - 1 is what HTTP, JSON, admission and the
-//! logs cost. The load generator shares the machine's cores with the server, so the overhead
-//! includes the clients' own work; on 2 cores that is not small.
+//! logs cost. The load generator shares the machine's cores with the server, so that figure
+//! includes the clients' own work (on 2 cores, not small); the CPU figure does not: the server's
+//! CPU seconds per answered request (from /proc) against the library's CPU seconds per plan.
 
 mod images;
 
@@ -61,7 +62,10 @@ fn library_throughput(png: &[u8], threads: usize, per_thread: usize) -> (f64, Ve
                 })
             })
             .collect();
-        handles.into_iter().flat_map(|h| h.join().expect("library thread")).collect()
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("library thread"))
+            .collect()
     });
     let seconds = started.elapsed().as_secs_f64();
     ((threads * per_thread) as f64 / seconds, latencies)
@@ -76,7 +80,10 @@ fn start_server() -> (std::process::Child, String) {
     // Room for every client in the queue: the test measures throughput, not shedding.
     command.env("GRASPD_MAX_QUEUED_PLANS", "64");
     command.env("GRASPD_QUEUE_TIMEOUT_MS", "60000");
-    let mut child = command.stderr(Stdio::piped()).spawn().expect("graspd serve starts");
+    let mut child = command
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("graspd serve starts");
     let stderr = child.stderr.take().expect("stderr");
     let mut lines = BufReader::new(stderr).lines();
     let addr = loop {
@@ -89,6 +96,17 @@ fn start_server() -> (std::process::Child, String) {
     // One log line per request keeps coming; drain it so the server never blocks on the pipe.
     std::thread::spawn(move || for _ in lines.map_while(Result::ok) {});
     (child, addr)
+}
+
+/// User + system CPU seconds of a process so far (`/proc/<pid>/stat`, fields 14 and 15).
+fn cpu_seconds(pid: &str) -> Option<f64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name (field 2) may hold spaces; count fields after its closing parenthesis.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    // USER_HZ is 100 on Linux for every architecture this runs on.
+    Some(ticks / 100.0)
 }
 
 fn peak_rss_mib(pid: u32) -> Option<f64> {
@@ -166,8 +184,13 @@ fn main() {
     let slots = std::thread::available_parallelism().map_or(1, |n| n.get());
     let probe = plan_bytes(&png, None, &PlanParams::default(), &DecodeLimits::default()).expect("plans");
     let json_bytes = serde_json::to_vec(&probe.database).map_or(0, |v| v.len());
+    let t = Instant::now();
+    for _ in 0..20 {
+        std::hint::black_box(serde_json::to_vec(&probe.database).map(|v| v.len()).unwrap_or(0));
+    }
+    let json_ms = t.elapsed().as_secs_f64() * 1e3 / 20.0;
     println!(
-        "input: MPEG-7 hammer on a 640x480 canvas, PNG {} bytes; {} regions, {} triplets, {} valid; JSON {} bytes",
+        "input: MPEG-7 hammer on a 640x480 canvas, PNG {} bytes; {} regions, {} triplets, {} valid; JSON {} bytes, serialised in {json_ms:.2} ms",
         png.len(),
         probe.database.counts.regions,
         probe.database.counts.triplets,
@@ -179,7 +202,9 @@ fn main() {
     library_throughput(&png, 1, 3);
     let (lib_one, mut lib_latencies) = library_throughput(&png, 1, 30);
     lib_latencies.sort_by(f64::total_cmp);
+    let cpu_before = cpu_seconds("self");
     let (lib_all, _) = library_throughput(&png, slots, 30);
+    let lib_cpu_per_plan = cpu_seconds("self").zip(cpu_before).map(|(a, b)| (a - b) / (slots * 30) as f64);
     println!(
         "library: 1 thread {lib_one:.1} plans/s (p50 {:.2} ms); {slots} threads {lib_all:.1} plans/s",
         percentile(&lib_latencies, 50.0)
@@ -206,22 +231,41 @@ fn main() {
                 .and_then(|r| r.error_for_status());
         }
     });
-    let levels: Vec<Level> = CLIENTS
+    let pid = server.id().to_string();
+    let levels: Vec<(Level, Option<f64>)> = CLIENTS
         .iter()
-        .map(|&clients| runtime.block_on(run_level(url.clone(), png.clone(), clients)))
+        .map(|&clients| {
+            let before = cpu_seconds(&pid);
+            let level = runtime.block_on(run_level(url.clone(), png.clone(), clients));
+            let per_request = cpu_seconds(&pid)
+                .zip(before)
+                .map(|(a, b)| (a - b) / level.answered.max(1) as f64);
+            (level, per_request)
+        })
         .collect();
     let rss = peak_rss_mib(server.id());
-    let _ = Command::new("kill").args(["-TERM", &server.id().to_string()]).status();
+    let _ = Command::new("kill")
+        .args(["-TERM", &server.id().to_string()])
+        .status();
     let _ = server.wait();
 
-    println!("\n| clients | requests | errors | plans/s | p50 ms | p95 ms | p99 ms | overhead vs library |");
-    println!("|---|---|---|---|---|---|---|---|");
-    for l in &levels {
+    if let Some(cpu) = lib_cpu_per_plan {
+        println!("library CPU per plan: {:.2} ms", cpu * 1e3);
+    }
+    println!(
+        "\n| clients | requests | errors | plans/s | p50 ms | p95 ms | p99 ms | throughput overhead | server CPU/request ms | CPU overhead |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for (l, server_cpu) in &levels {
         let throughput = l.answered as f64 / l.seconds;
         // One client is compared with one library thread; more with all plan slots busy.
         let baseline = if l.clients == 1 { lib_one } else { lib_all };
+        let (cpu_ms, cpu_overhead) = match (server_cpu, lib_cpu_per_plan) {
+            (Some(s), Some(l)) => (format!("{:.2}", s * 1e3), format!("{:+.1} %", (s / l - 1.0) * 100.0)),
+            _ => ("-".into(), "-".into()),
+        };
         println!(
-            "| {} | {} | {} | {:.1} | {:.2} | {:.2} | {:.2} | {:+.1} % |",
+            "| {} | {} | {} | {:.1} | {:.2} | {:.2} | {:.2} | {:+.1} % | {cpu_ms} | {cpu_overhead} |",
             l.clients,
             l.answered,
             l.errors,
