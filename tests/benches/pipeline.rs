@@ -20,11 +20,9 @@ use graspd::pipeline::vision;
 use graspd::polygon::approximate;
 use graspd::regions::grasping_regions;
 use image::imageops::FilterType;
-use image::{DynamicImage, GrayImage, ImageFormat};
+use image::GrayImage;
 use images::{png, silhouette_on_canvas};
 use std::hint::black_box;
-use std::io::Cursor;
-use std::path::Path;
 use std::time::Duration;
 
 const SIZES: &[(u32, u32)] = &[(640, 480), (1280, 960)];

@@ -204,7 +204,9 @@ fn main() {
     lib_latencies.sort_by(f64::total_cmp);
     let cpu_before = cpu_seconds("self");
     let (lib_all, _) = library_throughput(&png, slots, 30);
-    let lib_cpu_per_plan = cpu_seconds("self").zip(cpu_before).map(|(a, b)| (a - b) / (slots * 30) as f64);
+    let lib_cpu_per_plan = cpu_seconds("self")
+        .zip(cpu_before)
+        .map(|(a, b)| (a - b) / (slots * 30) as f64);
     println!(
         "library: 1 thread {lib_one:.1} plans/s (p50 {:.2} ms); {slots} threads {lib_all:.1} plans/s",
         percentile(&lib_latencies, 50.0)
@@ -261,7 +263,10 @@ fn main() {
         // One client is compared with one library thread; more with all plan slots busy.
         let baseline = if l.clients == 1 { lib_one } else { lib_all };
         let (cpu_ms, cpu_overhead) = match (server_cpu, lib_cpu_per_plan) {
-            (Some(s), Some(l)) => (format!("{:.2}", s * 1e3), format!("{:+.1} %", (s / l - 1.0) * 100.0)),
+            (Some(s), Some(l)) => (
+                format!("{:.2}", s * 1e3),
+                format!("{:+.1} %", (s / l - 1.0) * 100.0),
+            ),
             _ => ("-".into(), "-".into()),
         };
         println!(
