@@ -67,7 +67,18 @@ pub async fn analyze_contacts(
             "/v1/analyze takes `Content-Type: application/json`",
         ));
     }
-    let body = read_body(request.into_body(), state.settings.max_body_bytes).await?;
+    let deadline = std::time::Duration::from_millis(state.settings.request_timeout_ms);
+    let body = tokio::time::timeout(
+        deadline,
+        read_body(request.into_body(), state.settings.max_body_bytes),
+    )
+    .await
+    .map_err(|_| {
+        ApiError::new(
+            "body_timeout",
+            "the request body did not arrive within request_timeout_ms",
+        )
+    })??;
     let req: AnalyzeRequest = serde_json::from_slice(&body).map_err(|e| {
         ApiError::new(
             "malformed_json",

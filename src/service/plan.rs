@@ -114,12 +114,35 @@ async fn plan_inner(state: Arc<AppState>, request: Request) -> Result<Response, 
     let (query_pairs, format) = split_query(&query)?;
     let format = format.unwrap_or(if accept_png { Format::Png } else { Format::Json });
 
-    let input = match content_type.as_deref() {
+    // A body that trickles in holds a connection, not a plan slot; still, it gets a deadline.
+    let body_deadline = Duration::from_millis(state.settings.request_timeout_ms);
+    let read = async { read_input(&state, request, content_type.as_deref(), &query_pairs, format).await };
+    let input = tokio::time::timeout(body_deadline, read).await.map_err(|_| {
+        ApiError::new(
+            "body_timeout",
+            format!(
+                "the request body did not arrive within request_timeout_ms = {}",
+                state.settings.request_timeout_ms
+            ),
+        )
+    })??;
+    run_plan(state, input, request_id).await
+}
+
+async fn read_input(
+    state: &Arc<AppState>,
+    request: Request,
+    content_type: Option<&str>,
+    query_pairs: &[(String, String)],
+    format: Format,
+) -> Result<PlanInput, ApiError> {
+    let state = state.clone();
+    let input = match content_type {
         Some("multipart/form-data") => {
             let multipart = Multipart::from_request(request, &state)
                 .await
                 .map_err(|e| ApiError::new("malformed_multipart", e.body_text()))?;
-            read_multipart(multipart, &query_pairs, &state, format).await?
+            read_multipart(multipart, query_pairs, &state, format).await?
         }
         Some(t) if IMAGE_MEDIA_TYPES.iter().any(|(m, _)| *m == t) => {
             let declared = IMAGE_MEDIA_TYPES
@@ -134,7 +157,7 @@ async fn plan_inner(state: Arc<AppState>, request: Request) -> Result<Response, 
                 .collect();
             let params = state.ceiling(
                 PlanParams::from_pairs(pairs)?,
-                query_has(&query_pairs, "max_triplets"),
+                query_has(query_pairs, "max_triplets"),
             )?;
             PlanInput {
                 image,
@@ -158,7 +181,7 @@ async fn plan_inner(state: Arc<AppState>, request: Request) -> Result<Response, 
             ));
         }
     };
-    run_plan(state, input, request_id).await
+    Ok(input)
 }
 
 /// Plan on a blocking thread, within a slot and the time limit.

@@ -64,6 +64,7 @@ pub const CODES: &[(&str, u16, &str)] = &[
     ),
     ("unauthorized", 401, "A valid API key is required"),
     ("not_found", 404, "No such endpoint"),
+    ("body_timeout", 408, "The request body did not arrive in time"),
     (
         "method_not_allowed",
         405,

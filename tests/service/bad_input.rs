@@ -499,3 +499,37 @@ fn chunked_body_over_the_limit_gets_413() {
     assert!(answer.contains("body_too_large"), "{answer}");
     runtime.block_on(t.shutdown());
 }
+
+/// A body that stops arriving gets 408 once `request_timeout_ms` has passed, instead of holding
+/// the connection for ever.
+#[test]
+fn a_body_that_stops_arriving_gets_408() {
+    let runtime = tokio::runtime::Runtime::new().expect("runtime");
+    let t = runtime.block_on(start(graspd::service::settings::Settings {
+        request_timeout_ms: 300,
+        ..settings()
+    }));
+    let addr = t.server.addr;
+    let answer = std::thread::spawn(move || {
+        let mut stream = std::net::TcpStream::connect(addr).expect("connect");
+        stream
+            .set_read_timeout(Some(std::time::Duration::from_secs(30)))
+            .expect("timeout");
+        let head = "POST /v1/plan HTTP/1.1\r\nHost: test\r\nContent-Type: image/png\r\n\
+                    Content-Length: 100000\r\nConnection: close\r\n\r\n";
+        stream.write_all(head.as_bytes()).expect("head");
+        stream.write_all(&[0x89, b'P', b'N', b'G']).expect("a few bytes");
+        let mut response = Vec::new();
+        let _ = stream.read_to_end(&mut response);
+        String::from_utf8_lossy(&response).to_string()
+    })
+    .join()
+    .expect("client thread");
+    assert!(
+        answer.starts_with("HTTP/1.1 408"),
+        "{}",
+        &answer[..answer.len().min(300)]
+    );
+    assert!(answer.contains("body_timeout"), "{answer}");
+    runtime.block_on(t.shutdown());
+}
