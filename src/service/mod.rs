@@ -7,6 +7,7 @@
 
 pub mod admission;
 pub mod analyze;
+pub mod form;
 pub mod plan;
 pub mod problem;
 mod schema;

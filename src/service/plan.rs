@@ -5,32 +5,19 @@
 //! the plan itself, its JSON and its picture are made on a blocking thread inside an admission slot,
 //! bounded by `request_timeout_ms` and cancelled when the request gives up on it.
 
+use super::form::{Form, IMAGE_MEDIA_TYPES, check_format, merge_params, names_parameter};
 use super::problem::{ApiError, Problem};
 use super::{AppState, PlanReport, RequestId};
 use crate::cancel::Cancel;
 use crate::database::{GraspDatabase, Timings};
-use crate::params::{PARAMETERS, ParamValue, PlanParams};
+use crate::params::{PARAMETERS, PlanParams};
 use crate::pipeline::plan_bytes_cancellable;
 use axum::body::{Body, Bytes};
 use axum::extract::{FromRequest, Multipart, Request, State};
-use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::http::{HeaderMap, HeaderValue, header};
 use axum::response::{IntoResponse, Response};
-use image::ImageFormat;
 use std::sync::Arc;
 use std::time::Duration;
-
-/// The raw-body content types `/v1/plan` takes; `application/octet-stream` means "sniff it".
-pub const IMAGE_MEDIA_TYPES: &[(&str, Option<ImageFormat>)] = &[
-    ("image/png", Some(ImageFormat::Png)),
-    ("image/jpeg", Some(ImageFormat::Jpeg)),
-    ("image/bmp", Some(ImageFormat::Bmp)),
-    ("image/tiff", Some(ImageFormat::Tiff)),
-    ("image/x-portable-anymap", Some(ImageFormat::Pnm)),
-    ("image/x-portable-bitmap", Some(ImageFormat::Pnm)),
-    ("image/x-portable-graymap", Some(ImageFormat::Pnm)),
-    ("image/x-portable-pixmap", Some(ImageFormat::Pnm)),
-    ("application/octet-stream", None),
-];
 
 /// What the response is: the database or the overlay.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -151,14 +138,9 @@ async fn read_input(
                 .and_then(|(_, f)| *f);
             let image = read_body(request.into_body(), state.settings.max_body_bytes).await?;
             check_format(&image, declared, t, "body")?;
-            let pairs: Vec<(&str, &str)> = query_pairs
-                .iter()
-                .map(|(k, v)| (k.as_str(), v.as_str()))
-                .collect();
-            let params = state.ceiling(
-                PlanParams::from_pairs(pairs)?,
-                query_has(query_pairs, "max_triplets"),
-            )?;
+            let mut params = PlanParams::default();
+            merge_params(query_pairs, None, |name, value| params.set(name, value))?;
+            let params = state.ceiling(params, names_parameter(query_pairs, None, "max_triplets"))?;
             PlanInput {
                 image,
                 mask: None,
@@ -255,107 +237,24 @@ async fn run_plan(state: Arc<AppState>, input: PlanInput, request_id: String) ->
 }
 
 async fn read_multipart(
-    mut multipart: Multipart,
+    multipart: Multipart,
     query_pairs: &[(String, String)],
     state: &AppState,
     format: Format,
 ) -> Result<PlanInput, ApiError> {
-    let mut image: Option<Bytes> = None;
-    let mut mask: Option<Bytes> = None;
-    let mut params_json: Option<serde_json::Value> = None;
-    loop {
-        let field = match multipart.next_field().await {
-            Ok(Some(field)) => field,
-            Ok(None) => break,
-            Err(e) => return Err(multipart_error(e)),
-        };
-        let name = field.name().unwrap_or("").to_string();
-        let declared = field.content_type().map(|t| t.to_ascii_lowercase());
-        let data = field.bytes().await.map_err(multipart_error)?;
-        let slot = match name.as_str() {
-            "image" | "mask" => {
-                if let Some(t) = declared.as_deref() {
-                    let t = t.split(';').next().unwrap_or("").trim();
-                    let Some(&(_, expected)) = IMAGE_MEDIA_TYPES.iter().find(|(m, _)| *m == t) else {
-                        return Err(ApiError::new(
-                            "unsupported_media_type",
-                            format!("part `{name}` has content type `{t}`, not an image type"),
-                        ));
-                    };
-                    check_format(&data, expected, t, &format!("part `{name}`"))?;
-                }
-                if name == "image" { &mut image } else { &mut mask }
-            }
-            "params" => {
-                if params_json.is_some() {
-                    return Err(ApiError::new("duplicate_part", "part `params` was sent twice"));
-                }
-                let value: serde_json::Value = serde_json::from_slice(&data).map_err(|e| {
-                    ApiError::new("malformed_params", format!("part `params` is not JSON: {e}"))
-                })?;
-                if !value.is_object() {
-                    return Err(ApiError::new(
-                        "malformed_params",
-                        format!("part `params` must be a JSON object, not {value}"),
-                    ));
-                }
-                params_json = Some(value);
-                continue;
-            }
-            other => {
-                return Err(ApiError::new(
-                    "unknown_part",
-                    format!("part `{other}` is not taken (expected image, mask, params)"),
-                ));
-            }
-        };
-        if slot.is_some() {
-            return Err(ApiError::new(
-                "duplicate_part",
-                format!("part `{name}` was sent twice"),
-            ));
-        }
-        *slot = Some(data);
-    }
-    let image =
-        image.ok_or_else(|| ApiError::new("missing_image", "the multipart body has no `image` part"))?;
-    let pairs: Vec<(&str, &str)> = query_pairs
-        .iter()
-        .map(|(k, v)| (k.as_str(), v.as_str()))
-        .collect();
-    let mut params = PlanParams::from_pairs(pairs)?;
-    let mut explicit_triplets = query_has(query_pairs, "max_triplets");
-    if let Some(json) = &params_json {
-        let object = json.as_object().into_iter().flatten();
-        for (name, value) in object {
-            if query_has(query_pairs, name) {
-                return Err(ApiError::from(crate::error::InputError::invalid(
-                    name,
-                    value,
-                    "the parameter only once (it is in both the query string and the params part)",
-                )));
-            }
-            params.set(name, ParamValue::Json(value))?;
-            explicit_triplets |= name == "max_triplets";
-        }
-    }
+    let mut form = Form::read(multipart, &["image", "mask", "params"]).await?;
+    let image = form.required_image("image", "missing_image")?;
+    let mask = form.image("mask")?;
+    let json = form.params()?;
+    let mut params = PlanParams::default();
+    merge_params(query_pairs, json.as_ref(), |name, value| params.set(name, value))?;
+    let explicit_triplets = names_parameter(query_pairs, json.as_ref(), "max_triplets");
     Ok(PlanInput {
         image,
         mask,
         params: state.ceiling(params, explicit_triplets)?,
         format,
     })
-}
-
-fn multipart_error(e: axum::extract::multipart::MultipartError) -> ApiError {
-    if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
-        ApiError::new(
-            "body_too_large",
-            format!("the multipart body is over the limit: {}", e.body_text()),
-        )
-    } else {
-        ApiError::new("malformed_multipart", e.body_text())
-    }
 }
 
 /// Read a raw body up to `limit` bytes (the front door has already refused a larger
@@ -377,31 +276,6 @@ pub async fn read_body(mut body: Body, limit: usize) -> Result<Bytes, ApiError> 
         }
     }
     Ok(Bytes::from(buffer))
-}
-
-/// Empty bodies are `empty_image`; a body whose magic bytes name another known format than its
-/// content type is `content_type_mismatch`. Unknown magic goes on to the decoder, which says why.
-fn check_format(
-    bytes: &[u8],
-    declared: Option<ImageFormat>,
-    media_type: &str,
-    what: &str,
-) -> Result<(), ApiError> {
-    if bytes.is_empty() {
-        return Err(ApiError::from(crate::error::InputError::EmptyImage));
-    }
-    if let (Some(declared), Ok(sniffed)) = (declared, image::guess_format(bytes))
-        && sniffed != declared
-    {
-        return Err(ApiError::new(
-            "content_type_mismatch",
-            format!(
-                "the {what} is declared `{media_type}` but its bytes are {}",
-                sniffed.extensions_str().first().unwrap_or(&"another format")
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// `name=value` pairs of a query string.
@@ -438,10 +312,6 @@ fn split_query(query: &str) -> Result<(Pairs, Option<Format>), ApiError> {
         }
     }
     Ok((rest, format))
-}
-
-fn query_has(pairs: &[(String, String)], name: &str) -> bool {
-    pairs.iter().any(|(k, _)| k == name)
 }
 
 /// The media type of the body without parameters, lower case.
