@@ -174,24 +174,30 @@ pub fn plan_grasps_until(
         .collect();
     plan.triplets = triplets.len();
     // Collecting into Option stops every thread at its next triplet once one sees the flag.
-    let outcomes: Vec<Outcome> = triplets
+    // A valid triplet's entry (its quality, min_friction included) is made in the parallel map too:
+    // it costs about as much as the search itself.
+    let outcomes: Vec<Result<Grasp, Rejection>> = triplets
         .par_iter()
-        .map_init(Searcher::new, |searcher, t| {
-            (!cancel.is_cancelled()).then(|| searcher.search(&t.map(|k| lines[k]), &settings))
+        .enumerate()
+        .map_init(Searcher::new, |searcher, (id, t)| {
+            (!cancel.is_cancelled()).then(|| match searcher.search(&t.map(|k| lines[k]), &settings) {
+                Outcome::Valid(p) => Ok(valid_grasp(id, *t, &p, regions, frame, params)),
+                Outcome::Rejected(reason) => Err(reason),
+            })
         })
-        .collect::<Option<Vec<Outcome>>>()?;
+        .collect::<Option<Vec<_>>>()?;
 
     let mut valid = Vec::new();
-    for (id, (t, outcome)) in triplets.iter().zip(&outcomes).enumerate() {
+    for (id, (t, outcome)) in triplets.iter().zip(outcomes).enumerate() {
         match outcome {
-            Outcome::Valid(p) => valid.push(valid_grasp(id, *t, p, regions, frame, params)),
-            Outcome::Rejected(reason) => {
+            Ok(grasp) => valid.push(grasp),
+            Err(reason) => {
                 plan.rejected_total += 1;
-                *plan.rejected_by_reason.entry(*reason).or_default() += 1;
+                *plan.rejected_by_reason.entry(reason).or_default() += 1;
                 if plan.grasps.rejected.len() < params.max_rejected {
                     plan.grasps
                         .rejected
-                        .push(rejected_grasp(id, *t, *reason, regions, frame, params));
+                        .push(rejected_grasp(id, *t, reason, regions, frame, params));
                 }
             }
         }
