@@ -12,6 +12,7 @@ pub mod plan;
 pub mod problem;
 mod schema;
 pub mod settings;
+pub mod work;
 
 use crate::database::Timings;
 use crate::decode::DecodeLimits;

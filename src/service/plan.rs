@@ -7,14 +7,14 @@
 
 use super::form::{Form, IMAGE_MEDIA_TYPES, check_format, merge_params, names_parameter};
 use super::problem::{ApiError, Problem};
+use super::work::{Encoded, run_admitted, to_json};
 use super::{AppState, PlanReport, RequestId};
-use crate::cancel::Cancel;
 use crate::database::{GraspDatabase, Timings};
 use crate::params::{PARAMETERS, PlanParams};
 use crate::pipeline::plan_bytes_cancellable;
 use axum::body::{Body, Bytes};
 use axum::extract::{FromRequest, Multipart, Request, State};
-use axum::http::{HeaderMap, HeaderValue, header};
+use axum::http::{HeaderMap, header};
 use axum::response::{IntoResponse, Response};
 use std::sync::Arc;
 use std::time::Duration;
@@ -168,72 +168,41 @@ async fn read_input(
 
 /// Plan on a blocking thread, within a slot and the time limit.
 async fn run_plan(state: Arc<AppState>, input: PlanInput, request_id: String) -> Result<Response, ApiError> {
-    let slot = state.admission.admit().await?;
     let bytes_in = input.image.len() + input.mask.as_ref().map_or(0, |m| m.len());
-    let cancel = Cancel::default();
-    let worker_cancel = cancel.clone();
     let limits = state.decode_limits();
-    let task = tokio::task::spawn_blocking(move || {
-        let _slot = slot;
+    run_admitted(&state, move |cancel| {
         let planned = plan_bytes_cancellable(
             &input.image,
             input.mask.as_deref(),
             &input.params,
             &limits,
-            &worker_cancel,
-        );
-        // The JSON and the picture are made here too: a large plan's JSON takes milliseconds.
-        let Some(mut plan) = planned? else {
+            cancel,
+        )?;
+        let Some(mut plan) = planned else {
             return Ok(None);
         };
+        // The JSON and the picture are made here too: a large plan's JSON takes milliseconds.
         plan.database.request_id = Some(request_id);
-        let report = PlanReport {
+        let report = Some(PlanReport {
             timings: plan.database.timings_ms,
             triplets: plan.database.counts.triplets,
             valid: plan.database.counts.valid,
             bytes_in,
-        };
-        let encoded = match input.format {
-            Format::Json => {
-                let json = serde_json::to_vec(&plan.database)
-                    .map_err(|e| ApiError::internal(format!("serialising the database: {e}")))?;
-                (json, "application/json", report)
-            }
-            Format::Png => {
-                let picture = crate::overlay::render(&plan.gray, &plan.database);
-                (crate::overlay::encode_png(&picture), "image/png", report)
-            }
-        };
-        Ok::<_, ApiError>(Some(encoded))
-    });
-    let timeout = Duration::from_millis(state.settings.request_timeout_ms);
-    let joined = match tokio::time::timeout(timeout, task).await {
-        Ok(joined) => joined,
-        Err(_elapsed) => {
-            cancel.cancel();
-            return Err(ApiError::new(
-                "plan_timeout",
-                format!(
-                    "the plan took longer than request_timeout_ms = {}; fewer triplets (max_triplets) \
-                     or a smaller image plan faster",
-                    state.settings.request_timeout_ms
-                ),
-            ));
-        }
-    };
-    let Some((body, content_type, report)) = joined.map_err(ApiError::internal)?? else {
-        // Only a timed-out request raises the flag, and it has answered already.
-        return Err(ApiError::internal(
-            "a plan was cancelled while its request still waited",
-        ));
-    };
-    let mut response = (
-        [(header::CONTENT_TYPE, HeaderValue::from_static(content_type))],
-        body,
-    )
-        .into_response();
-    response.extensions_mut().insert(report);
-    Ok(response)
+        });
+        Ok(Some(match input.format {
+            Format::Json => Encoded {
+                body: to_json(&plan.database)?,
+                content_type: "application/json",
+                report,
+            },
+            Format::Png => Encoded {
+                body: crate::overlay::encode_png(&crate::overlay::render(&plan.gray, &plan.database)),
+                content_type: "image/png",
+                report,
+            },
+        }))
+    })
+    .await
 }
 
 async fn read_multipart(

@@ -1,0 +1,74 @@
+//! Heavy work of one request: admitted to a plan slot, run on a blocking thread, bounded by
+//! `request_timeout_ms`, and cancelled (through [`Cancel`]) when the request stops waiting for it.
+
+use super::AppState;
+use super::PlanReport;
+use super::problem::ApiError;
+use crate::cancel::Cancel;
+use axum::http::{HeaderValue, header};
+use axum::response::{IntoResponse, Response};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// What a job hands back: the body, its content type, and for plans what the front door logs.
+pub struct Encoded {
+    pub body: Vec<u8>,
+    pub content_type: &'static str,
+    pub report: Option<PlanReport>,
+}
+
+impl Encoded {
+    pub fn into_response(self) -> Response {
+        let mut response = (
+            [(header::CONTENT_TYPE, HeaderValue::from_static(self.content_type))],
+            self.body,
+        )
+            .into_response();
+        if let Some(report) = self.report {
+            response.extensions_mut().insert(report);
+        }
+        response
+    }
+}
+
+/// Run `job` in a plan slot on a blocking thread. The job returns `Ok(None)` only when it saw
+/// the cancel flag, which only this function raises (after answering 503 `plan_timeout`).
+pub async fn run_admitted<F>(state: &Arc<AppState>, job: F) -> Result<Response, ApiError>
+where
+    F: FnOnce(&Cancel) -> Result<Option<Encoded>, ApiError> + Send + 'static,
+{
+    let slot = state.admission.admit().await?;
+    let cancel = Cancel::default();
+    let worker_cancel = cancel.clone();
+    let task = tokio::task::spawn_blocking(move || {
+        // The slot moves in: a plan that outlives its request still holds it until it stops.
+        let _slot = slot;
+        job(&worker_cancel)
+    });
+    let timeout = Duration::from_millis(state.settings.request_timeout_ms);
+    let joined = match tokio::time::timeout(timeout, task).await {
+        Ok(joined) => joined,
+        Err(_elapsed) => {
+            cancel.cancel();
+            return Err(ApiError::new(
+                "plan_timeout",
+                format!(
+                    "the work took longer than request_timeout_ms = {}; fewer triplets (max_triplets), \
+                     a smaller image or a region of interest finish sooner",
+                    state.settings.request_timeout_ms
+                ),
+            ));
+        }
+    };
+    match joined.map_err(ApiError::internal)?? {
+        Some(encoded) => Ok(encoded.into_response()),
+        None => Err(ApiError::internal(
+            "a job was cancelled while its request still waited",
+        )),
+    }
+}
+
+/// Serialise a response body (plain data into memory: a failure is a bug, reported as one).
+pub fn to_json(value: &impl serde::Serialize) -> Result<Vec<u8>, ApiError> {
+    serde_json::to_vec(value).map_err(|e| ApiError::internal(format!("serialising the response: {e}")))
+}
