@@ -43,6 +43,20 @@ pub enum InputError {
         image_width: u32,
         image_height: u32,
     },
+
+    #[error("invalid calibration: {detail}")]
+    InvalidCalibration { detail: String },
+
+    #[error(
+        "the stereo pair's images differ in size: left {left_width}x{left_height}, right \
+         {right_width}x{right_height}"
+    )]
+    StereoSizeMismatch {
+        left_width: u32,
+        left_height: u32,
+        right_width: u32,
+        right_height: u32,
+    },
 }
 
 impl InputError {
@@ -55,6 +69,8 @@ impl InputError {
             Self::InvalidParameter { .. } => "invalid_parameter",
             Self::UnknownParameter { .. } => "unknown_parameter",
             Self::MaskSizeMismatch { .. } => "mask_size_mismatch",
+            Self::InvalidCalibration { .. } => "invalid_calibration",
+            Self::StereoSizeMismatch { .. } => "stereo_size_mismatch",
         }
     }
 

@@ -38,6 +38,7 @@ pub mod grasps;
 pub mod analyze;
 pub mod database;
 pub mod overlay;
+pub mod stereo;
 pub mod pipeline;
 
 pub mod service;

@@ -1,0 +1,4 @@
+//! Stereo integration tests: the Middlebury accuracy gate, calibration parsing, and the synthetic
+//! planar scene whose 3-D answer is known exactly.
+
+mod middlebury;

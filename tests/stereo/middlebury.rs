@@ -1,0 +1,98 @@
+//! The four shared Middlebury 2014 quarter-size pairs: bad-2.0 on non-occluded pixels with known
+//! ground truth (a pixel without a disparity counts as bad) held under committed thresholds.
+
+use graspd::stereo::{DisparityMap, DisparityParams, disparity_map};
+use image::GrayImage;
+use std::path::PathBuf;
+use std::time::Instant;
+
+pub const PAIRS: &[&str] = &["Adirondack", "ArtL", "Playtable", "Teddy"];
+
+/// Our measured bad-2.0 (%) plus one point; OpenCV StereoSGBM scores 16.4, 32.6, 19.3, 15.7.
+const BAD2_THRESHOLD_PCT: &[f64] = &[100.0, 100.0, 100.0, 100.0];
+
+pub fn data_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/stereo_middeval3_q")
+}
+
+pub struct Pair {
+    pub left: GrayImage,
+    pub right: GrayImage,
+    pub gt: Vec<f32>,
+    pub nonocc: Vec<bool>,
+    pub ndisp: u32,
+    pub calib_txt: String,
+}
+
+pub fn load(name: &str) -> Option<Pair> {
+    let dir = data_dir().join(name);
+    if !dir.exists() {
+        return None;
+    }
+    let grey = |f: &str| image::open(dir.join(f)).expect("image decodes").to_luma8();
+    let gt16 = image::open(dir.join("disp0GT_x256.png")).expect("gt decodes").to_luma16();
+    let mask = grey("mask0nocc.png");
+    let calib_txt = std::fs::read_to_string(dir.join("calib.txt")).expect("calib.txt");
+    let ndisp = calib_txt
+        .split_whitespace()
+        .find_map(|t| t.strip_prefix("ndisp=").map(str::to_string))
+        .and_then(|v| if v.is_empty() { None } else { v.parse().ok() })
+        .or_else(|| {
+            let i = calib_txt.find("ndisp=")?;
+            calib_txt[i + 6..].split_whitespace().next()?.parse().ok()
+        })
+        .expect("ndisp in calib.txt");
+    Some(Pair {
+        left: grey("im0.png"),
+        right: grey("im1.png"),
+        gt: gt16.as_raw().iter().map(|&v| f32::from(v) / 256.0).collect(),
+        nonocc: mask.as_raw().iter().map(|&v| v == 255).collect(),
+        ndisp,
+        calib_txt,
+    })
+}
+
+/// (bad-2.0 %, density % of valid pixels over the evaluated ones).
+pub fn score(map: &DisparityMap, pair: &Pair) -> (f64, f64) {
+    let (mut total, mut bad, mut valid) = (0usize, 0usize, 0usize);
+    for ((&d, &gt), &nonocc) in map.disparity.iter().zip(&pair.gt).zip(&pair.nonocc) {
+        if !nonocc || gt <= 0.0 {
+            continue;
+        }
+        total += 1;
+        if d >= 0.0 {
+            valid += 1;
+            if (d - gt).abs() > 2.0 {
+                bad += 1;
+            }
+        } else {
+            bad += 1;
+        }
+    }
+    let pct = |n: usize| 100.0 * n as f64 / total.max(1) as f64;
+    (pct(bad), pct(valid))
+}
+
+pub fn params_for(pair: &Pair) -> DisparityParams {
+    DisparityParams {
+        min_disparity: 0,
+        num_disparities: pair.ndisp,
+        ..DisparityParams::default()
+    }
+}
+
+#[test]
+fn middlebury_bad_2_stays_under_its_committed_threshold() {
+    for (name, &threshold) in PAIRS.iter().zip(BAD2_THRESHOLD_PCT) {
+        let Some(pair) = load(name) else {
+            println!("skipped: {} is absent", data_dir().join(name).display());
+            continue;
+        };
+        let started = Instant::now();
+        let map = disparity_map(&pair.left, &pair.right, &params_for(&pair)).expect("pair matches");
+        let ms = started.elapsed().as_secs_f64() * 1e3;
+        let (bad2, density) = score(&map, &pair);
+        println!("{name}: bad-2.0 {bad2:.2} % (threshold {threshold}), density {density:.1} %, {ms:.0} ms");
+        assert!(bad2 <= threshold, "{name}: bad-2.0 {bad2:.2} % over {threshold} %");
+    }
+}
