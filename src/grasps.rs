@@ -34,6 +34,12 @@ pub struct GraspContact {
     /// others within theirs) and the grasp stays force-closure. `null` for rejected grasps.
     pub independent_range_px: Option<[f64; 2]>,
     pub cone: FrictionCone,
+    /// The contact in the rectified left camera frame, m (stereo plans only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point_m: Option<crate::stereo::Vec3>,
+    /// The inward normal lifted into the object's top plane, unit, camera frame (stereo plans only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal: Option<crate::stereo::Vec3>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema)]
@@ -61,6 +67,10 @@ pub struct Grasp {
     pub focus: Option<Point2>,
     pub quality: Option<Quality>,
     pub reason: Option<Rejection>,
+    /// Unit approach direction of the hand, camera frame: minus the top plane's normal, i.e. from
+    /// the camera into the surface (stereo plans only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub approach: Option<crate::stereo::Vec3>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema, Default)]
@@ -222,6 +232,8 @@ fn contact_entry(
         beta_px,
         independent_range_px: range,
         cone: friction_cone(point, region.inward_normal, mu, frame.cone_length_px),
+        point_m: None,
+        normal: None,
     }
 }
 
@@ -273,6 +285,7 @@ fn valid_grasp(
             score,
         }),
         reason: None,
+        approach: None,
     }
 }
 
@@ -303,5 +316,6 @@ fn rejected_grasp(
         focus: None,
         quality: None,
         reason: Some(reason),
+        approach: None,
     }
 }

@@ -260,3 +260,200 @@ pub fn plan_gray_cancellable(
 fn elapsed_ms(since: Instant) -> f64 {
     since.elapsed().as_secs_f64() * 1e3
 }
+
+/// A stereo plan: the left grey image, the database with its 3-D fields, and the disparity map.
+#[derive(Clone, Debug)]
+pub struct StereoPlan {
+    pub gray: GrayImage,
+    pub database: crate::stereo::lift::StereoDatabase,
+    pub disparity: crate::stereo::DisparityMap,
+}
+
+fn decode_pair(
+    left: &[u8],
+    right: &[u8],
+    limits: &DecodeLimits,
+) -> Result<(GrayImage, GrayImage), InputError> {
+    let left = decode_gray(left, limits)?;
+    let right = decode_gray(right, limits)?;
+    crate::stereo::disparity::check_same_size(&left, &right)?;
+    Ok((left, right))
+}
+
+/// The full-frame disparity of a rectified pair's bytes.
+pub fn disparity_bytes(
+    left: &[u8],
+    right: &[u8],
+    stereo: &crate::stereo::StereoParams,
+    limits: &DecodeLimits,
+) -> Result<crate::stereo::DisparityMap, InputError> {
+    let (left, right) = decode_pair(left, right, limits)?;
+    stereo.validate()?;
+    crate::stereo::disparity_map(&left, &right, &stereo.disparity)
+}
+
+/// Decode a rectified pair and plan in 3-D: segment the left image, compute disparity on the
+/// object's box plus a margin, fit its top plane, plan (with `finger_radius_m` converted to pixels
+/// at the object's depth when given), and lift the contacts. `Ok(None)` when cancelled.
+pub fn plan_stereo_bytes(
+    left: &[u8],
+    right: &[u8],
+    calibration: &crate::stereo::Calibration,
+    params: &PlanParams,
+    stereo: &crate::stereo::StereoParams,
+    limits: &DecodeLimits,
+    cancel: &Cancel,
+) -> Result<Option<StereoPlan>, InputError> {
+    let started = Instant::now();
+    let (left, right) = decode_pair(left, right, limits)?;
+    let decode_ms = elapsed_ms(started);
+    let Some((mut database, disparity)) =
+        plan_stereo_gray(&left, &right, calibration, params, stereo, cancel)?
+    else {
+        return Ok(None);
+    };
+    database.stereo.timings_ms.decode = decode_ms;
+    database.stereo.timings_ms.total += decode_ms;
+    database.database.timings_ms.decode = decode_ms;
+    database.database.timings_ms.total += decode_ms;
+    Ok(Some(StereoPlan {
+        gray: left,
+        database,
+        disparity,
+    }))
+}
+
+/// [`plan_stereo_bytes`] on decoded images of the same size.
+pub fn plan_stereo_gray(
+    left: &GrayImage,
+    right: &GrayImage,
+    calibration: &crate::stereo::Calibration,
+    params: &PlanParams,
+    stereo: &crate::stereo::StereoParams,
+    cancel: &Cancel,
+) -> Result<Option<(crate::stereo::lift::StereoDatabase, crate::stereo::DisparityMap)>, InputError> {
+    use crate::stereo::lift::{
+        StereoDatabase, StereoInfo, StereoTimings, fit_plane, lift_grasps, object_points,
+    };
+    crate::stereo::disparity::check_same_size(left, right)?;
+    stereo.validate()?;
+    let calibration = calibration.validated()?;
+    let started = Instant::now();
+    let mut timings = StereoTimings::default();
+    let mut warnings = Vec::new();
+
+    let stage = Instant::now();
+    let seen = vision(left, None, params)?;
+    timings.segmentation = elapsed_ms(stage);
+
+    let stage = Instant::now();
+    let (w, h) = left.dimensions();
+    let mut disparity = crate::stereo::DisparityMap::invalid(w, h);
+    let mut info = StereoInfo {
+        calibration,
+        params: stereo.clone(),
+        disparity_roi: None,
+        coverage: 0.0,
+        object_pixels: 0,
+        plane: None,
+        depth_m: None,
+        metres_per_px: None,
+        major_axis_m: None,
+        minor_axis_m: None,
+        finger_radius_px: params.finger_radius_px,
+        timings_ms: timings,
+    };
+    let mut plan_params = params.clone();
+    if let Some(object) = &seen.object {
+        let [x0, y0, x1, y1] = object.features.bbox;
+        let m = stereo.roi_margin_px;
+        let roi = crate::params::Roi {
+            x0: x0.saturating_sub(m),
+            y0: y0.saturating_sub(m),
+            x1: x1.saturating_add(m).min(w),
+            y1: y1.saturating_add(m).min(h),
+        };
+        info.disparity_roi = Some(roi.into());
+        disparity = crate::stereo::disparity_map_roi(left, right, &stereo.disparity, roi)?;
+        timings.disparity = elapsed_ms(stage);
+
+        let stage = Instant::now();
+        let (points, inside) = object_points(
+            &disparity,
+            &calibration,
+            &object.contour.points,
+            object.features.bbox,
+        );
+        info.object_pixels = inside;
+        info.coverage = points.len() as f64 / inside.max(1) as f64;
+        let mut depths: Vec<f64> = points.iter().map(|p| p.0[2]).collect();
+        depths.sort_by(f64::total_cmp);
+        let plane = depths.get(depths.len() / 2).and_then(|&z| {
+            // One pixel of disparity at the median depth: dZ = Z^2 / (f B).
+            let tolerance_m = z * z / (calibration.fx * calibration.baseline_m);
+            fit_plane(&points, tolerance_m, 200)
+        });
+        match plane {
+            Some(plane) => {
+                info.plane = Some(plane);
+                if let Some(centre) = plane.intersect(&calibration, object.features.centroid) {
+                    let mpp = centre.0[2] / calibration.fx;
+                    info.depth_m = Some(centre.0[2]);
+                    info.metres_per_px = Some(mpp);
+                    info.major_axis_m = Some(object.features.major_axis_px * mpp);
+                    info.minor_axis_m = Some(object.features.minor_axis_px * mpp);
+                    if let Some(fr_m) = stereo.finger_radius_m {
+                        plan_params.finger_radius_px = (fr_m / mpp).clamp(1e-3, 1e4);
+                    }
+                }
+            }
+            None => warnings.push(Warning::new(
+                "no_top_plane",
+                format!(
+                    "no plane could be fitted to the object's {} stereo points (coverage {:.1} % of {} px): \
+                     the 3-D fields are null",
+                    points.len(),
+                    100.0 * info.coverage,
+                    inside
+                ),
+            )),
+        }
+        timings.lift = elapsed_ms(stage);
+    } else {
+        warnings.push(Warning::new(
+            "no_top_plane",
+            "no object was found in the left image",
+        ));
+    }
+    if stereo.finger_radius_m.is_some() && info.metres_per_px.is_none() {
+        warnings.push(Warning::new(
+            "finger_radius_m_unused",
+            format!(
+                "finger_radius_m needs the object's depth, which is unknown: planned with finger_radius_px = {}",
+                params.finger_radius_px
+            ),
+        ));
+    }
+    info.finger_radius_px = plan_params.finger_radius_px;
+
+    let stage = Instant::now();
+    let Some(mut database) = plan_gray_cancellable(left, None, &plan_params, cancel)? else {
+        return Ok(None);
+    };
+    timings.planning = elapsed_ms(stage);
+    let stage = Instant::now();
+    if let Some(plane) = &info.plane {
+        lift_grasps(&mut database.grasps, plane, &calibration);
+    }
+    timings.lift += elapsed_ms(stage);
+    database.warnings.extend(warnings);
+    timings.total = elapsed_ms(started);
+    info.timings_ms = timings;
+    Ok(Some((
+        StereoDatabase {
+            database,
+            stereo: info,
+        },
+        disparity,
+    )))
+}

@@ -22,17 +22,17 @@ pub struct DisparityParams {
     pub min_disparity: u32,
     /// How many disparities are searched (min_disparity .. min_disparity + num_disparities). Default 64.
     pub num_disparities: u32,
-    /// Census window side, px: 3, 5 or 7. Default 5.
+    /// Census window side, px: 3, 5 or 7. Default 7.
     pub block_size: u32,
-    /// SGM penalty for a disparity change of one pixel between neighbours. Default 6.
+    /// SGM penalty for a disparity change of one pixel between neighbours. Default 10.
     pub p1: u16,
-    /// SGM penalty for a larger jump. Default 64.
+    /// SGM penalty for a larger jump. Default 60.
     pub p2: u16,
     pub paths: Paths,
     /// The best cost must be this many percent below every other cost (its neighbours excepted).
-    /// Default 5.
+    /// Default 0 (off: on the Middlebury pairs the left-right check removes the same mismatches).
     pub uniqueness_pct: u32,
-    /// Largest left-right disagreement kept, px; `None` skips the check. Default 1.
+    /// Largest left-right disagreement kept, px; `None` skips the check. Default 2.
     pub lr_max_diff: Option<u32>,
     /// Regions of similar disparity smaller than this are invalidated, px; 0 disables. Default 60.
     pub speckle_window_px: u32,
@@ -45,12 +45,12 @@ impl Default for DisparityParams {
         Self {
             min_disparity: 0,
             num_disparities: 64,
-            block_size: 5,
-            p1: 6,
-            p2: 64,
+            block_size: 7,
+            p1: 10,
+            p2: 60,
             paths: Paths::Eight,
-            uniqueness_pct: 5,
-            lr_max_diff: Some(1),
+            uniqueness_pct: 0,
+            lr_max_diff: Some(2),
             speckle_window_px: 60,
             speckle_range_px: 1.5,
         }
@@ -67,13 +67,31 @@ impl DisparityParams {
             if (lo..=hi).contains(&value) {
                 Ok(())
             } else {
-                Err(InputError::invalid(name, value, format!("an integer in [{lo}, {hi}]")))
+                Err(InputError::invalid(
+                    name,
+                    value,
+                    format!("an integer in [{lo}, {hi}]"),
+                ))
             }
         };
-        range("min_disparity", self.min_disparity.into(), 0, MAX_DISPARITIES.into())?;
-        range("num_disparities", self.num_disparities.into(), 1, MAX_DISPARITIES.into())?;
+        range(
+            "min_disparity",
+            self.min_disparity.into(),
+            0,
+            MAX_DISPARITIES.into(),
+        )?;
+        range(
+            "num_disparities",
+            self.num_disparities.into(),
+            1,
+            MAX_DISPARITIES.into(),
+        )?;
         if self.block_size % 2 == 0 || !(3..=MAX_CENSUS_BLOCK).contains(&self.block_size) {
-            return Err(InputError::invalid("block_size", self.block_size, "one of 3, 5, 7"));
+            return Err(InputError::invalid(
+                "block_size",
+                self.block_size,
+                "one of 3, 5, 7",
+            ));
         }
         range("p1", self.p1.into(), 1, MAX_P2.into())?;
         range("p2", self.p2.into(), self.p1.into(), MAX_P2.into())?;
@@ -147,7 +165,13 @@ impl DisparityMap {
         let raw: Vec<u16> = self
             .disparity
             .iter()
-            .map(|&d| if d >= 0.0 { (d * 256.0).round().clamp(1.0, 65535.0) as u16 } else { 0 })
+            .map(|&d| {
+                if d >= 0.0 {
+                    (d * 256.0).round().clamp(1.0, 65535.0) as u16
+                } else {
+                    0
+                }
+            })
             .collect();
         let img: ImageBuffer<Luma<u16>, Vec<u16>> =
             ImageBuffer::from_raw(self.width, self.height, raw).unwrap_or_else(|| ImageBuffer::new(0, 0));
@@ -163,13 +187,23 @@ impl DisparityMap {
     /// The picture [`DisparityMap::to_color_png`] encodes.
     pub fn to_color_image(&self) -> RgbImage {
         use crate::overlay::canvas::{Canvas, text_size_px};
-        let max = self.disparity.iter().copied().fold(0.0f32, f32::max).ceil().max(1.0);
+        let max = self
+            .disparity
+            .iter()
+            .copied()
+            .fold(0.0f32, f32::max)
+            .ceil()
+            .max(1.0);
         let bar_px = 28u32;
         let (w, h) = (self.width.max(64), self.height);
         let mut picture = RgbImage::new(w, h + bar_px);
         for (i, &d) in self.disparity.iter().enumerate() {
             let (x, y) = ((i % self.width as usize) as u32, (i / self.width as usize) as u32);
-            let colour = if d >= 0.0 { false_colour(d / max) } else { Rgb([0, 0, 0]) };
+            let colour = if d >= 0.0 {
+                false_colour(d / max)
+            } else {
+                Rgb([0, 0, 0])
+            };
             picture.put_pixel(x, y, colour);
         }
         for x in 0..w {
@@ -190,7 +224,13 @@ impl DisparityMap {
         }
         let unit = "px";
         let (uw, _) = text_size_px(unit, 1);
-        canvas.text(i64::from(w) / 2 - uw / 2 - 24, i64::from(h) + 12, unit, 1, Rgb([200, 200, 200]));
+        canvas.text(
+            i64::from(w) / 2 - uw / 2 - 24,
+            i64::from(h) + 12,
+            unit,
+            1,
+            Rgb([200, 200, 200]),
+        );
         canvas.into_picture()
     }
 }
@@ -230,7 +270,11 @@ pub fn check_same_size(left: &GrayImage, right: &GrayImage) -> Result<(), InputE
 }
 
 /// The disparity of every left pixel.
-pub fn disparity_map(left: &GrayImage, right: &GrayImage, params: &DisparityParams) -> Result<DisparityMap, InputError> {
+pub fn disparity_map(
+    left: &GrayImage,
+    right: &GrayImage,
+    params: &DisparityParams,
+) -> Result<DisparityMap, InputError> {
     check_same_size(left, right)?;
     params.validate()?;
     let cl = census_transform(left, params.block_size);
@@ -374,7 +418,12 @@ mod tests {
             num_disparities: 16,
             ..DisparityParams::default()
         };
-        let roi = Roi { x0: 40, y0: 10, x1: 100, y1: 50 };
+        let roi = Roi {
+            x0: 40,
+            y0: 10,
+            x1: 100,
+            y1: 50,
+        };
         let map = disparity_map_roi(&left, &right, &params, roi).unwrap();
         assert_eq!(map.get(10, 10), None);
         for y in 14..46 {
@@ -387,21 +436,47 @@ mod tests {
 
     #[test]
     fn pairs_of_different_sizes_are_refused() {
-        let err = disparity_map(&GrayImage::new(10, 10), &GrayImage::new(11, 10), &DisparityParams::default())
-            .unwrap_err();
+        let err = disparity_map(
+            &GrayImage::new(10, 10),
+            &GrayImage::new(11, 10),
+            &DisparityParams::default(),
+        )
+        .unwrap_err();
         assert_eq!(err.code(), "stereo_size_mismatch");
     }
 
     #[test]
     fn out_of_range_parameters_are_refused_by_name() {
         for p in [
-            DisparityParams { block_size: 4, ..Default::default() },
-            DisparityParams { block_size: 9, ..Default::default() },
-            DisparityParams { num_disparities: 0, ..Default::default() },
-            DisparityParams { p1: 10, p2: 5, ..Default::default() },
-            DisparityParams { p2: 5000, ..Default::default() },
-            DisparityParams { uniqueness_pct: 100, ..Default::default() },
-            DisparityParams { speckle_range_px: f32::NAN, ..Default::default() },
+            DisparityParams {
+                block_size: 4,
+                ..Default::default()
+            },
+            DisparityParams {
+                block_size: 9,
+                ..Default::default()
+            },
+            DisparityParams {
+                num_disparities: 0,
+                ..Default::default()
+            },
+            DisparityParams {
+                p1: 10,
+                p2: 5,
+                ..Default::default()
+            },
+            DisparityParams {
+                p2: 5000,
+                ..Default::default()
+            },
+            DisparityParams {
+                uniqueness_pct: 100,
+                ..Default::default()
+            },
+            DisparityParams {
+                speckle_range_px: f32::NAN,
+                ..Default::default()
+            },
         ] {
             let err = p.validate().unwrap_err();
             assert_eq!(err.code(), "invalid_parameter", "{p:?}");
@@ -426,7 +501,11 @@ mod tests {
     fn speckles_smaller_than_the_window_are_invalidated_and_larger_regions_kept() {
         let mut d = vec![10.0f32; 10 * 10];
         d[55] = 30.0;
-        let params = DisparityParams { speckle_window_px: 5, speckle_range_px: 1.0, ..Default::default() };
+        let params = DisparityParams {
+            speckle_window_px: 5,
+            speckle_range_px: 1.0,
+            ..Default::default()
+        };
         remove_speckles(&mut d, 10, &params);
         assert_eq!(d[55], INVALID);
         assert_eq!(d.iter().filter(|&&v| v == 10.0).count(), 99);

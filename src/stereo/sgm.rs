@@ -55,6 +55,7 @@ pub fn sgm_disparity(left: &CensusImage, right: &CensusImage, s: &SgmSettings) -
     if w == 0 || h == 0 || nd == 0 {
         return disparity;
     }
+    let isa = Isa::detect();
     let e = nd + 2;
     let lanes = match s.paths {
         Paths::Four => 1,
@@ -70,6 +71,7 @@ pub fn sgm_disparity(left: &CensusImage, right: &CensusImage, s: &SgmSettings) -
     let mut line = vec![0u16; 2 * e];
     let zeros = vec![0u16; e];
     let mut right_best = vec![-1i32; w];
+    let mut right_packed = vec![u32::MAX; w];
 
     for pass in [Sweep::Down, Sweep::Up] {
         prev.fill(0);
@@ -82,7 +84,7 @@ pub fn sgm_disparity(left: &CensusImage, right: &CensusImage, s: &SgmSettings) -
             for (r, &c) in reversed.iter_mut().zip(right.row(y).iter().rev()) {
                 *r = c;
             }
-            cost_row(left.row(y), &reversed, s, &mut cost);
+            dispatch!(isa, cost_row(left.row(y), &reversed, s, &mut cost));
             let acc = &mut volume[y * w * nd..(y + 1) * w * nd];
             let ctx = RowContext {
                 cost: &cost,
@@ -100,17 +102,112 @@ pub fn sgm_disparity(left: &CensusImage, right: &CensusImage, s: &SgmSettings) -
                 .zip(acc.par_chunks_mut(CHUNK_PX * nd))
                 .enumerate()
                 .for_each(|(chunk, ((out, out_min), acc))| {
-                    ctx.paths_from_previous_row(chunk * CHUNK_PX, out, out_min, acc)
+                    dispatch!(isa, paths_row(&ctx, chunk * CHUNK_PX, out, out_min, acc))
                 });
-            horizontal(&cost, nd, s.p1, s.p2, pass, &mut line, acc);
+            dispatch!(isa, horizontal(&cost, nd, s.p1, s.p2, pass, &mut line, acc));
             std::mem::swap(&mut prev, &mut cur);
             std::mem::swap(&mut prev_min, &mut cur_min);
             if pass == Sweep::Up {
-                winner_take_all(acc, s, &mut right_best, &mut disparity[y * w..(y + 1) * w]);
+                let out = &mut disparity[y * w..(y + 1) * w];
+                dispatch!(
+                    isa,
+                    winner_take_all(acc, s, &mut right_packed, &mut right_best, out)
+                );
             }
         }
     }
     disparity
+}
+
+/// The instruction set the row kernels run with, detected once per call. The kernels are written
+/// once (`#[inline(always)]`) and compiled twice: portable (SSE2 on x86-64) and, behind a token
+/// that only exists when the CPU has them, with AVX2 and POPCNT, which doubles the vector width of
+/// the path recursion and makes the census popcount one instruction. Both give the same integers.
+#[derive(Clone, Copy)]
+enum Isa {
+    Portable,
+    #[cfg(target_arch = "x86_64")]
+    Avx2(avx2::Token),
+}
+
+impl Isa {
+    fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(token) = avx2::Token::detect() {
+            return Self::Avx2(token);
+        }
+        Self::Portable
+    }
+}
+
+macro_rules! dispatch {
+    ($isa:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
+        match $isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2(_) => {
+                // SAFETY: an `avx2::Token` exists only once the CPU has reported AVX2 and POPCNT.
+                unsafe { avx2::$f($($arg),*) }
+            }
+            Isa::Portable => $f($($arg),*),
+        }
+    };
+}
+use dispatch;
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{RowContext, SgmSettings, Sweep};
+
+    /// Proof that the CPU has AVX2 and POPCNT.
+    #[derive(Clone, Copy)]
+    pub(super) struct Token(());
+
+    impl Token {
+        pub(super) fn detect() -> Option<Self> {
+            (std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt"))
+                .then_some(Self(()))
+        }
+    }
+
+    #[target_feature(enable = "avx2,popcnt")]
+    pub(super) fn cost_row(left: &[u64], reversed: &[u64], s: &SgmSettings, out: &mut [u8]) {
+        super::cost_row(left, reversed, s, out)
+    }
+
+    #[target_feature(enable = "avx2,popcnt")]
+    pub(super) fn paths_row(
+        ctx: &RowContext<'_>,
+        x0: usize,
+        out: &mut [u16],
+        out_min: &mut [[u16; 3]],
+        acc: &mut [u16],
+    ) {
+        super::paths_row(ctx, x0, out, out_min, acc)
+    }
+
+    #[target_feature(enable = "avx2,popcnt")]
+    pub(super) fn horizontal(
+        cost: &[u8],
+        nd: usize,
+        p1: u16,
+        p2: u16,
+        sweep: Sweep,
+        line: &mut [u16],
+        acc: &mut [u16],
+    ) {
+        super::horizontal(cost, nd, p1, p2, sweep, line, acc)
+    }
+
+    #[target_feature(enable = "avx2,popcnt")]
+    pub(super) fn winner_take_all(
+        acc: &[u16],
+        s: &SgmSettings,
+        right_packed: &mut [u32],
+        right_best: &mut [i32],
+        out: &mut [f32],
+    ) {
+        super::winner_take_all(acc, s, right_packed, right_best, out)
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -121,6 +218,7 @@ enum Sweep {
 
 /// C(x, k) for d = min_disparity + k: Hamming distance of left(x) and right(x - d). `reversed` is
 /// the right row reversed, so the right codes for increasing d are contiguous.
+#[inline(always)]
 fn cost_row(left: &[u64], reversed: &[u64], s: &SgmSettings, out: &mut [u8]) {
     let (w, nd, dmin) = (left.len(), s.num_disparities, s.min_disparity);
     for (x, (o, &code)) in out.chunks_exact_mut(nd).zip(left).enumerate() {
@@ -158,6 +256,53 @@ fn step(prev: &[u16], prev_min: u16, cost: &[u8], p1: u16, p2: u16, out: &mut [u
     new_min
 }
 
+/// [`step`] for the three non-horizontal paths of one pixel at once, adding their sum to `acc` in
+/// one pass (the volume row is the largest thing the sweep touches).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn step3(
+    prev: [&[u16]; 3],
+    prev_min: [u16; 3],
+    cost: &[u8],
+    p1: u16,
+    p2: u16,
+    out: &mut [u16],
+    acc: &mut [u16],
+) -> [u16; 3] {
+    let nd = cost.len();
+    let e = nd + 2;
+    let (o0, rest) = out[..3 * e].split_at_mut(e);
+    let (o1, o2) = rest.split_at_mut(e);
+    let (a, b, c) = (&prev[0][..e], &prev[1][..e], &prev[2][..e]);
+    let acc = &mut acc[..nd];
+    let jump = prev_min.map(|m| m.saturating_add(p2));
+    let mut new_min = [SENTINEL; 3];
+    let lane = |p: &[u16], d: usize, jump: u16, m: u16| -> u16 {
+        let best = p[d + 1]
+            .min(p[d].saturating_add(p1))
+            .min(p[d + 2].saturating_add(p1))
+            .min(jump);
+        u16::from(cost[d]) + (best - m)
+    };
+    for d in 0..nd {
+        let v0 = lane(a, d, jump[0], prev_min[0]);
+        let v1 = lane(b, d, jump[1], prev_min[1]);
+        let v2 = lane(c, d, jump[2], prev_min[2]);
+        o0[d + 1] = v0;
+        o1[d + 1] = v1;
+        o2[d + 1] = v2;
+        acc[d] = acc[d].saturating_add(v0.saturating_add(v1).saturating_add(v2));
+        new_min[0] = new_min[0].min(v0);
+        new_min[1] = new_min[1].min(v1);
+        new_min[2] = new_min[2].min(v2);
+    }
+    for o in [o0, o1, o2] {
+        o[0] = SENTINEL;
+        o[nd + 1] = SENTINEL;
+    }
+    new_min
+}
+
 struct RowContext<'a> {
     cost: &'a [u8],
     prev: &'a [u16],
@@ -174,9 +319,14 @@ impl RowContext<'_> {
     /// The vertical path (lane 0) and with eight paths the two diagonals (lanes 1: from x - 1,
     /// 2: from x + 1) of the columns starting at `x0`. A missing predecessor (first row, image side)
     /// reads as zeros, which makes L = C there.
+    #[inline(always)]
     fn paths_from_previous_row(&self, x0: usize, out: &mut [u16], out_min: &mut [[u16; 3]], acc: &mut [u16]) {
         let (nd, e, lanes) = (self.nd, self.nd + 2, self.lanes);
-        for (lx, (out, out_min)) in out.chunks_exact_mut(lanes * e).zip(out_min.iter_mut()).enumerate() {
+        for (lx, (out, out_min)) in out
+            .chunks_exact_mut(lanes * e)
+            .zip(out_min.iter_mut())
+            .enumerate()
+        {
             let x = x0 + lx;
             let cost = &self.cost[x * nd..(x + 1) * nd];
             let acc = &mut acc[lx * nd..(lx + 1) * nd];
@@ -190,18 +340,24 @@ impl RowContext<'_> {
                 }
             };
             let (pv, mv) = lane(Some(x), 0);
-            out_min[0] = step(pv, mv, cost, self.p1, self.p2, &mut out[..e], acc);
             if lanes == 3 {
                 let (pa, ma) = lane(x.checked_sub(1), 1);
-                out_min[1] = step(pa, ma, cost, self.p1, self.p2, &mut out[e..2 * e], acc);
                 let (pb, mb) = lane(Some(x + 1), 2);
-                out_min[2] = step(pb, mb, cost, self.p1, self.p2, &mut out[2 * e..3 * e], acc);
+                *out_min = step3([pv, pa, pb], [mv, ma, mb], cost, self.p1, self.p2, out, acc);
+            } else {
+                out_min[0] = step(pv, mv, cost, self.p1, self.p2, &mut out[..e], acc);
             }
         }
     }
 }
 
+#[inline(always)]
+fn paths_row(ctx: &RowContext<'_>, x0: usize, out: &mut [u16], out_min: &mut [[u16; 3]], acc: &mut [u16]) {
+    ctx.paths_from_previous_row(x0, out, out_min, acc)
+}
+
 /// The horizontal path of one row: left to right on the way down, right to left on the way up.
+#[inline(always)]
 fn horizontal(cost: &[u8], nd: usize, p1: u16, p2: u16, sweep: Sweep, line: &mut [u16], acc: &mut [u16]) {
     let e = nd + 2;
     let w = cost.len() / nd;
@@ -229,24 +385,35 @@ fn horizontal(cost: &[u8], nd: usize, p1: u16, p2: u16, sweep: Sweep, line: &mut
 
 /// Winner-take-all on one row's final S for the left image (with uniqueness, sub-pixel parabola
 /// and the left-right check against the right image's own winners, read from the same S).
-fn winner_take_all(acc: &[u16], s: &SgmSettings, right_best: &mut [i32], out: &mut [f32]) {
+#[inline(always)]
+fn winner_take_all(
+    acc: &[u16],
+    s: &SgmSettings,
+    right_packed: &mut [u32],
+    right_best: &mut [i32],
+    out: &mut [f32],
+) {
     let (nd, dmin, w) = (s.num_disparities, s.min_disparity, out.len());
     if s.lr_max_diff.is_some() {
-        // Right pixel xr matches left pixel xr + d: S(xr + d, d).
-        for (xr, best) in right_best.iter_mut().enumerate() {
-            let mut min = u16::MAX;
-            *best = -1;
-            for k in 0..nd {
-                let x = xr + dmin + k;
-                if x >= w {
-                    break;
-                }
-                let v = acc[x * nd + k];
-                if v < min {
-                    min = v;
-                    *best = k as i32;
-                }
+        // Right pixel xr matches left pixel xr + d: min over d of S(xr + d, d). Visiting the left
+        // pixels in order, the right pixels x - d for increasing d are contiguous in a reversed
+        // array; packing (S << 16 | k) makes the running min carry its argmin (ties to small k).
+        right_packed.fill(u32::MAX);
+        for x in dmin..w {
+            let valid = (x - dmin + 1).min(nd);
+            let base = w - 1 - x + dmin;
+            let sp = &acc[x * nd..x * nd + valid];
+            for (k, (r, &v)) in right_packed[base..base + valid].iter_mut().zip(sp).enumerate() {
+                *r = (*r).min(u32::from(v) << 16 | k as u32);
             }
+        }
+        for (xr, best) in right_best.iter_mut().enumerate() {
+            let packed = right_packed[w - 1 - xr];
+            *best = if packed == u32::MAX {
+                -1
+            } else {
+                (packed & 0xFFFF) as i32
+            };
         }
     }
     let keep = 100 - s.uniqueness_pct.min(100);
@@ -257,18 +424,17 @@ fn winner_take_all(acc: &[u16], s: &SgmSettings, right_best: &mut [i32], out: &m
             continue;
         }
         let sp = &acc[x * nd..x * nd + valid];
-        let (mut best, mut min) = (0usize, u16::MAX);
-        for (k, &v) in sp.iter().enumerate() {
-            if v < min {
-                min = v;
-                best = k;
-            }
-        }
-        let unique = sp
+        let min = sp.iter().copied().min().unwrap_or(u16::MAX);
+        let best = sp.iter().position(|&v| v == min).unwrap_or(0);
+        // The runner-up away from the winner's immediate neighbours.
+        let (lo, hi) = (best.saturating_sub(1), (best + 2).min(valid));
+        let second = sp[..lo]
             .iter()
-            .enumerate()
-            .all(|(k, &v)| k.abs_diff(best) <= 1 || u32::from(v) * keep >= u32::from(min) * 100);
-        if !unique {
+            .copied()
+            .min()
+            .unwrap_or(u16::MAX)
+            .min(sp[hi..].iter().copied().min().unwrap_or(u16::MAX));
+        if u32::from(second) * keep < u32::from(min) * 100 {
             continue;
         }
         if let Some(max_diff) = s.lr_max_diff {
@@ -280,7 +446,11 @@ fn winner_take_all(acc: &[u16], s: &SgmSettings, right_best: &mut [i32], out: &m
         }
         let mut delta = 0.0f32;
         if best > 0 && best + 1 < valid {
-            let (l, c, r) = (f32::from(sp[best - 1]), f32::from(sp[best]), f32::from(sp[best + 1]));
+            let (l, c, r) = (
+                f32::from(sp[best - 1]),
+                f32::from(sp[best]),
+                f32::from(sp[best + 1]),
+            );
             let denom = l + r - 2.0 * c;
             if denom > 0.0 {
                 delta = ((l - r) / (2.0 * denom)).clamp(-0.5, 0.5);

@@ -9,7 +9,7 @@ use std::time::Instant;
 pub const PAIRS: &[&str] = &["Adirondack", "ArtL", "Playtable", "Teddy"];
 
 /// Our measured bad-2.0 (%) plus one point; OpenCV StereoSGBM scores 16.4, 32.6, 19.3, 15.7.
-const BAD2_THRESHOLD_PCT: &[f64] = &[100.0, 100.0, 100.0, 100.0];
+const BAD2_THRESHOLD_PCT: &[f64] = &[7.5, 15.0, 24.6, 8.7];
 
 pub fn data_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/stereo_middeval3_q")
@@ -30,7 +30,9 @@ pub fn load(name: &str) -> Option<Pair> {
         return None;
     }
     let grey = |f: &str| image::open(dir.join(f)).expect("image decodes").to_luma8();
-    let gt16 = image::open(dir.join("disp0GT_x256.png")).expect("gt decodes").to_luma16();
+    let gt16 = image::open(dir.join("disp0GT_x256.png"))
+        .expect("gt decodes")
+        .to_luma16();
     let mask = grey("mask0nocc.png");
     let calib_txt = std::fs::read_to_string(dir.join("calib.txt")).expect("calib.txt");
     let ndisp = calib_txt
@@ -93,6 +95,9 @@ fn middlebury_bad_2_stays_under_its_committed_threshold() {
         let ms = started.elapsed().as_secs_f64() * 1e3;
         let (bad2, density) = score(&map, &pair);
         println!("{name}: bad-2.0 {bad2:.2} % (threshold {threshold}), density {density:.1} %, {ms:.0} ms");
-        assert!(bad2 <= threshold, "{name}: bad-2.0 {bad2:.2} % over {threshold} %");
+        assert!(
+            bad2 <= threshold,
+            "{name}: bad-2.0 {bad2:.2} % over {threshold} %"
+        );
     }
 }
