@@ -21,7 +21,6 @@ pub struct Pair {
     pub gt: Vec<f32>,
     pub nonocc: Vec<bool>,
     pub ndisp: u32,
-    pub calib_txt: String,
 }
 
 pub fn load(name: &str) -> Option<Pair> {
@@ -50,7 +49,6 @@ pub fn load(name: &str) -> Option<Pair> {
         gt: gt16.as_raw().iter().map(|&v| f32::from(v) / 256.0).collect(),
         nonocc: mask.as_raw().iter().map(|&v| v == 255).collect(),
         ndisp,
-        calib_txt,
     })
 }
 
