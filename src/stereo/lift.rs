@@ -87,7 +87,7 @@ pub fn fit_plane(points: &[Vec3], tolerance_m: f64, iterations: usize) -> Option
             points[next(points.len())],
             points[next(points.len())],
         );
-        let Some(n) = b.sub(a).cross(c.sub(a)).normalized() else {
+        let Some(n) = b.minus(a).cross(c.minus(a)).normalized() else {
             continue;
         };
         let offset = n.dot(a);
@@ -118,7 +118,7 @@ pub fn fit_plane(points: &[Vec3], tolerance_m: f64, iterations: usize) -> Option
         .scale(1.0 / count);
     let mut scatter = [[0.0f64; 3]; 3];
     for p in &inliers {
-        let q = p.sub(mean).0;
+        let q = p.minus(mean).0;
         for i in 0..3 {
             for j in 0..3 {
                 scatter[i][j] += q[i] * q[j];
@@ -145,6 +145,7 @@ pub fn fit_plane(points: &[Vec3], tolerance_m: f64, iterations: usize) -> Option
 }
 
 /// Jacobi eigenvalue iteration on a symmetric 3x3 matrix; the eigenvector of the smallest value.
+#[allow(clippy::needless_range_loop)] // the rotation indices p, q, k are the textbook ones
 fn smallest_eigenvector(mut a: [[f64; 3]; 3]) -> Option<Vec3> {
     let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     for _ in 0..50 {
@@ -194,8 +195,8 @@ pub fn lift_direction(
         calibration,
         Point2::new(point.x + direction.x, point.y + direction.y),
     )?;
-    let d = b.sub(a);
-    d.sub(plane.normal.scale(d.dot(plane.normal))).normalized()
+    let d = b.minus(a);
+    d.minus(plane.normal.scale(d.dot(plane.normal))).normalized()
 }
 
 fn lift_grasp(grasp: &mut Grasp, plane: &Plane, calibration: &Calibration) {

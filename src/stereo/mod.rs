@@ -33,7 +33,7 @@ impl Vec3 {
     pub fn scale(self, k: f64) -> Self {
         Self(self.0.map(|a| a * k))
     }
-    pub fn sub(self, o: Self) -> Self {
+    pub fn minus(self, o: Self) -> Self {
         Self([self.0[0] - o.0[0], self.0[1] - o.0[1], self.0[2] - o.0[2]])
     }
     pub fn cross(self, o: Self) -> Self {

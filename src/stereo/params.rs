@@ -126,7 +126,7 @@ impl StereoParams {
             "num_disparities" => d.num_disparities = int(1.0, 2048.0)?,
             "block_size" => {
                 d.block_size = int(3.0, 7.0)?;
-                if d.block_size % 2 == 0 {
+                if d.block_size.is_multiple_of(2) {
                     return Err(bad());
                 }
             }

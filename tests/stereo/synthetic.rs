@@ -43,7 +43,7 @@ impl Scene {
         let spin = 20f64.to_radians();
         let a = Vec3([1.0, 0.0, 0.0]);
         let b = normal.cross(a).normalized().unwrap();
-        let e1 = a.scale(spin.cos()).sub(b.scale(-spin.sin()));
+        let e1 = a.scale(spin.cos()).minus(b.scale(-spin.sin()));
         let e2 = normal.cross(e1).normalized().unwrap();
         Self {
             normal,
@@ -67,7 +67,7 @@ impl Scene {
             origin.0[1] + t * dir.0[1],
             origin.0[2] + t * dir.0[2],
         ]);
-        let q = p.sub(self.centre);
+        let q = p.minus(self.centre);
         let (s, r) = (q.dot(self.e1), q.dot(self.e2));
         let cell = 0.003;
         if s.abs() <= self.half[0] && r.abs() <= self.half[1] {
@@ -133,7 +133,7 @@ fn a_tilted_textured_rectangle_is_lifted_to_its_true_plane_depth_and_contacts() 
         );
         for c in &g.contacts {
             let truth = scene.true_point(c.point.x, c.point.y);
-            let err_m = c.point_m.unwrap().sub(truth).norm();
+            let err_m = c.point_m.unwrap().minus(truth).norm();
             assert!(
                 err_m < 0.002,
                 "contact {:?}: {err_m} m off (tolerance 2 mm)",
