@@ -6,3 +6,6 @@ mod endpoints;
 mod helpers;
 mod openapi;
 mod operations;
+#[path = "../stereo/scene.rs"]
+mod scene;
+mod stereo;

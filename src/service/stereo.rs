@@ -1,0 +1,272 @@
+//! `POST /v1/plan/stereo` and `POST /v1/disparity`: a rectified pair (multipart `left`, `right`) in;
+//! the grasp database with 3-D contacts, or the disparity map, out.
+//!
+//! Same error model, limits and admission as `/v1/plan`; the parameters of the query string and
+//! the `params` part go to the planar or the stereo table by name.
+
+use super::form::{Form, merge_params, names_parameter};
+use super::plan::media_type;
+use super::problem::{ApiError, Problem};
+use super::work::{Encoded, run_admitted, to_json};
+use super::{AppState, PlanReport, RequestId};
+use crate::params::{ParamValue, PlanParams};
+use crate::pipeline::{disparity_bytes, plan_stereo_bytes};
+use crate::stereo::lift::StereoDatabase;
+use crate::stereo::{Calibration, StereoParams, is_stereo_parameter};
+use axum::body::Bytes;
+use axum::extract::{FromRequest, Multipart, Request, State};
+use axum::response::Response;
+use std::sync::Arc;
+
+/// The multipart form of `/v1/plan/stereo` (documentation only).
+#[derive(utoipa::ToSchema)]
+#[allow(dead_code)]
+pub struct StereoForm {
+    /// The rectified left image (PNG, JPEG, BMP, TIFF or PNM); grasps are planned in it.
+    #[schema(content_media_type = "application/octet-stream")]
+    left: Vec<u8>,
+    /// The rectified right image, the same size.
+    #[schema(content_media_type = "application/octet-stream")]
+    right: Vec<u8>,
+    /// The calibration: JSON `{fx, fy, cx, cy, baseline_m, doffs_px?}`, or `{left, right}` ROS
+    /// CameraInfo objects (K and P), or the text of a Middlebury `calib.txt`.
+    calibration: String,
+    /// Optional JSON object of parameters: the planar ones and `finger_radius_m`,
+    /// `num_disparities`, `min_disparity`, `block_size`.
+    params: Option<serde_json::Value>,
+}
+
+/// The multipart form of `/v1/disparity` (documentation only).
+#[derive(utoipa::ToSchema)]
+#[allow(dead_code)]
+pub struct DisparityForm {
+    /// The rectified left image; the disparity is the left image's.
+    #[schema(content_media_type = "application/octet-stream")]
+    left: Vec<u8>,
+    /// The rectified right image, the same size.
+    #[schema(content_media_type = "application/octet-stream")]
+    right: Vec<u8>,
+    /// Optional JSON object of stereo parameters (`num_disparities`, `min_disparity`, `block_size`).
+    params: Option<serde_json::Value>,
+}
+
+/// Plan grasps in 3-D from a rectified stereo pair.
+///
+/// The object is segmented and planned in the left image as by `/v1/plan`; its disparity on the
+/// object's box gives the top-surface plane (RANSAC, then least squares), and every contact of the
+/// valid and best grasps gains `point_m` and `normal` in the rectified left camera's optical frame
+/// (metres; x right, y down, z forward), every grasp an `approach`, and the database a `stereo`
+/// part. `finger_radius_m` is converted to pixels at the object's depth.
+#[utoipa::path(
+    post,
+    path = "/v1/plan/stereo",
+    tag = "planning",
+    request_body(content = StereoForm, content_type = "multipart/form-data"),
+    params(("format" = Option<String>, Query, description = "`json` (default) or `png` (the overlay of the left image)")),
+    responses(
+        (status = 200, description = "The grasp database with 3-D fields, or the overlay picture",
+            content((StereoDatabase = "application/json"), (Vec<u8> = "image/png"))),
+        (status = 400, description = "Malformed multipart, missing or unknown part, params not a JSON object", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "API keys are configured and the request has no valid bearer key", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over `max_body_bytes`, or an image over the pixel limits", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not multipart, or a part in the wrong format", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Undecodable image, invalid parameter, invalid calibration, or left and right of different sizes", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Shedding load (`overloaded`, with Retry-After) or over the time limit (`plan_timeout`)", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn plan_stereo(State(state): State<Arc<AppState>>, request: Request) -> Result<Response, ApiError> {
+    let request_id = request
+        .extensions()
+        .get::<RequestId>()
+        .map_or_else(String::new, |id| id.0.clone());
+    let mut query = query_pairs(&request)?;
+    let overlay = match take_format(&mut query)?.as_deref() {
+        None | Some("json") => false,
+        Some("png") => true,
+        Some(other) => {
+            return Err(crate::error::InputError::invalid("format", other, "one of json, png").into());
+        }
+    };
+    let mut form = read_form(&state, request, &["left", "right", "calibration", "params"]).await?;
+    let left = form.required_image("left", "missing_part")?;
+    let right = form.required_image("right", "missing_part")?;
+    let calibration = form
+        .take("calibration")
+        .ok_or_else(|| ApiError::new("missing_part", "the multipart body has no `calibration` part"))?;
+    let calibration = parse_calibration(&calibration.data)?;
+    let json = form.params()?;
+    let mut params = PlanParams::default();
+    let mut stereo = StereoParams::default();
+    merge_params(&query, json.as_ref(), |name, value| {
+        route(&mut params, &mut stereo, name, value)
+    })?;
+    let params = state.ceiling(params, names_parameter(&query, json.as_ref(), "max_triplets"))?;
+    let bytes_in = left.len() + right.len();
+    let limits = state.decode_limits();
+    run_admitted(&state, move |cancel| {
+        let Some(mut plan) =
+            plan_stereo_bytes(&left, &right, &calibration, &params, &stereo, &limits, cancel)?
+        else {
+            return Ok(None);
+        };
+        plan.database.database.request_id = Some(request_id);
+        let db = &plan.database.database;
+        let report = Some(PlanReport {
+            timings: db.timings_ms,
+            triplets: db.counts.triplets,
+            valid: db.counts.valid,
+            bytes_in,
+        });
+        Ok(Some(if overlay {
+            Encoded {
+                body: crate::overlay::encode_png(&crate::overlay::render(&plan.gray, db)),
+                content_type: "image/png",
+                report,
+            }
+        } else {
+            Encoded {
+                body: to_json(&plan.database)?,
+                content_type: "application/json",
+                report,
+            }
+        }))
+    })
+    .await
+}
+
+/// The disparity map of a rectified pair.
+///
+/// A 16-bit grey PNG of the left image's size, value = round(disparity x 256), 0 = no disparity;
+/// with `?format=color` a false-colour picture with a scale bar.
+#[utoipa::path(
+    post,
+    path = "/v1/disparity",
+    tag = "planning",
+    request_body(content = DisparityForm, content_type = "multipart/form-data"),
+    params(("format" = Option<String>, Query, description = "`png16` (default) or `color`")),
+    responses(
+        (status = 200, description = "The disparity map", content_type = "image/png", body = Vec<u8>),
+        (status = 400, description = "Malformed multipart, missing or unknown part, params not a JSON object", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "API keys are configured and the request has no valid bearer key", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over `max_body_bytes`, or an image over the pixel limits", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not multipart, or a part in the wrong format", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Undecodable image, invalid parameter, or left and right of different sizes", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Shedding load (`overloaded`, with Retry-After) or over the time limit (`plan_timeout`)", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn disparity(State(state): State<Arc<AppState>>, request: Request) -> Result<Response, ApiError> {
+    let mut query = query_pairs(&request)?;
+    let color = match take_format(&mut query)?.as_deref() {
+        None | Some("png16") => false,
+        Some("color") => true,
+        Some(other) => {
+            return Err(crate::error::InputError::invalid("format", other, "one of png16, color").into());
+        }
+    };
+    let mut form = read_form(&state, request, &["left", "right", "params"]).await?;
+    let left = form.required_image("left", "missing_part")?;
+    let right = form.required_image("right", "missing_part")?;
+    let json = form.params()?;
+    let mut stereo = StereoParams::default();
+    merge_params(&query, json.as_ref(), |name, value| {
+        if is_stereo_parameter(name) {
+            stereo.set(name, value)
+        } else {
+            Err(crate::error::InputError::UnknownParameter {
+                name: name.to_string(),
+                known: crate::stereo::STEREO_PARAMETERS
+                    .iter()
+                    .map(|p| p.0)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+        }
+    })?;
+    let limits = state.decode_limits();
+    run_admitted(&state, move |_cancel| {
+        let map = disparity_bytes(&left, &right, &stereo, &limits)?;
+        Ok(Some(Encoded {
+            body: if color { map.to_color_png() } else { map.to_png16() },
+            content_type: "image/png",
+            report: None,
+        }))
+    })
+    .await
+}
+
+fn route(
+    params: &mut PlanParams,
+    stereo: &mut StereoParams,
+    name: &str,
+    value: ParamValue<'_>,
+) -> Result<(), crate::error::InputError> {
+    if is_stereo_parameter(name) {
+        stereo.set(name, value)
+    } else {
+        params.set(name, value)
+    }
+}
+
+/// JSON in one of its shapes, else the text of a Middlebury `calib.txt`.
+fn parse_calibration(bytes: &Bytes) -> Result<Calibration, ApiError> {
+    let text = std::str::from_utf8(bytes)
+        .map_err(|_| ApiError::new("invalid_calibration", "the calibration part is not UTF-8 text"))?;
+    let trimmed = text.trim_start();
+    if trimmed.starts_with('{') {
+        let json: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+            ApiError::new(
+                "invalid_calibration",
+                format!("the calibration is not valid JSON: {e}"),
+            )
+        })?;
+        Ok(Calibration::from_json(&json)?)
+    } else {
+        Ok(Calibration::from_middlebury(text)?)
+    }
+}
+
+fn query_pairs(request: &Request) -> Result<Vec<(String, String)>, ApiError> {
+    serde_urlencoded::from_str(request.uri().query().unwrap_or(""))
+        .map_err(|e| ApiError::new("invalid_parameter", format!("the query string is malformed: {e}")))
+}
+
+fn take_format(query: &mut Vec<(String, String)>) -> Result<Option<String>, ApiError> {
+    let mut format = None;
+    let mut rest = Vec::with_capacity(query.len());
+    for (k, v) in query.drain(..) {
+        if k == "format" {
+            if format.replace(v.clone()).is_some() {
+                return Err(crate::error::InputError::invalid("format", v, "the parameter only once").into());
+            }
+        } else {
+            rest.push((k, v));
+        }
+    }
+    *query = rest;
+    Ok(format)
+}
+
+async fn read_form(state: &Arc<AppState>, request: Request, allowed: &[&str]) -> Result<Form, ApiError> {
+    if media_type(request.headers()).as_deref() != Some("multipart/form-data") {
+        return Err(ApiError::new(
+            "unsupported_media_type",
+            format!("{} takes multipart/form-data", request.uri().path()),
+        ));
+    }
+    let deadline = std::time::Duration::from_millis(state.settings.request_timeout_ms);
+    let read = async {
+        let multipart = Multipart::from_request(request, state)
+            .await
+            .map_err(|e| ApiError::new("malformed_multipart", e.body_text()))?;
+        Form::read(multipart, allowed).await
+    };
+    tokio::time::timeout(deadline, read).await.map_err(|_| {
+        ApiError::new(
+            "body_timeout",
+            format!(
+                "the request body did not arrive within request_timeout_ms = {}",
+                state.settings.request_timeout_ms
+            ),
+        )
+    })?
+}
