@@ -108,7 +108,11 @@ pub async fn analyze_contacts(
             .map(|c| c.point.distance(req.com))
             .fold(0.0, f64::max)
     });
-    // Up to 64 contacts: a few hull tests, well under a millisecond; no need to leave the executor.
-    let analysis = analyze(&contacts, req.mu, req.com, rho)?;
+    // Three contacts take microseconds, but 64 take hull tests over 128 wrenches (milliseconds):
+    // off the executor either way, so no request can stall the others' I/O.
+    let (mu, com) = (req.mu, req.com);
+    let analysis = tokio::task::spawn_blocking(move || analyze(&contacts, mu, com, rho))
+        .await
+        .map_err(ApiError::internal)??;
     Ok(Json(analysis))
 }
