@@ -1,0 +1,123 @@
+//! Frame sources: anything that yields rectified stereo pairs, each stamped with a sequence number and
+//! its capture time. One small trait, one file per source.
+
+pub mod pngs;
+pub mod replay;
+pub mod http;
+#[cfg(feature = "v4l2")]
+pub mod v4l2;
+
+use crate::BoxFuture;
+use crate::config::CameraConfig;
+use std::sync::Arc;
+use std::time::{Instant, SystemTime};
+use thiserror::Error;
+
+/// One rectified stereo pair, PNG encoded, as it will be sent to the service.
+#[derive(Clone, Debug)]
+pub struct StereoFrame {
+    /// Counts captures of this source from 0, never repeats within a run (a replay loop keeps counting).
+    pub seq: u64,
+    /// Wall-clock capture time (journal, logs).
+    pub captured_at: SystemTime,
+    /// Monotonic capture time: plan ages are measured from it.
+    pub captured_mono: Instant,
+    pub left_png: Arc<Vec<u8>>,
+    pub right_png: Arc<Vec<u8>>,
+    pub width_px: u32,
+    pub height_px: u32,
+    /// Where it came from (file name, URL), for the journal.
+    pub origin: String,
+}
+
+#[derive(Debug, Error)]
+pub enum FrameError {
+    #[error("frame source {source_name}: {detail}")]
+    Unavailable { source_name: String, detail: String },
+    #[error("frame {origin}: {detail}")]
+    Malformed { origin: String, detail: String },
+    #[error("frame source {0} is not compiled in (build with --features {1})")]
+    NotCompiled(&'static str, &'static str),
+}
+
+/// A source of stereo frames. `next_frame` waits for the next capture (pacing is the source's job).
+pub trait FrameSource: Send {
+    fn next_frame(&mut self) -> BoxFuture<'_, Result<StereoFrame, FrameError>>;
+    /// A one-line description for logs and `check`.
+    fn describe(&self) -> String;
+}
+
+/// Build the configured source.
+pub fn from_config(config: &CameraConfig) -> Result<Box<dyn FrameSource>, FrameError> {
+    match config {
+        CameraConfig::Replay {
+            folder,
+            rate_hz,
+            layout,
+        } => Ok(Box::new(replay::ReplaySource::open(folder, *rate_hz, *layout)?)),
+        CameraConfig::Http {
+            left_url,
+            right_url,
+            url,
+            rate_hz,
+            timeout_ms,
+        } => {
+            let urls = match (left_url, right_url, url) {
+                (Some(l), Some(r), None) => http::SnapshotUrls::Pair {
+                    left: l.clone(),
+                    right: r.clone(),
+                },
+                (None, None, Some(u)) => http::SnapshotUrls::SideBySide(u.clone()),
+                _ => {
+                    return Err(FrameError::Unavailable {
+                        source_name: "http".into(),
+                        detail: "give left_url and right_url, or url".into(),
+                    });
+                }
+            };
+            Ok(Box::new(http::HttpSource::new(urls, *rate_hz, *timeout_ms)?))
+        }
+        #[cfg(feature = "v4l2")]
+        CameraConfig::V4l2 {
+            left_device,
+            right_device,
+            width,
+            height,
+            rate_hz,
+        } => Ok(Box::new(v4l2::V4l2Source::open(
+            left_device,
+            right_device,
+            *width,
+            *height,
+            *rate_hz,
+        )?)),
+        #[cfg(not(feature = "v4l2"))]
+        CameraConfig::V4l2 { .. } => Err(FrameError::NotCompiled("v4l2", "v4l2")),
+    }
+}
+
+/// Paces captures at a fixed rate without drift: the n-th capture is due at start + n / rate.
+#[derive(Debug)]
+pub struct Pacer {
+    period: std::time::Duration,
+    next_due: Option<tokio::time::Instant>,
+}
+
+impl Pacer {
+    pub fn new(rate_hz: f64) -> Self {
+        Self {
+            period: std::time::Duration::from_secs_f64(1.0 / rate_hz),
+            next_due: None,
+        }
+    }
+
+    /// Wait until the next capture is due. A late caller is not made to catch up with a burst.
+    pub async fn tick(&mut self) {
+        let now = tokio::time::Instant::now();
+        let due = self.next_due.unwrap_or(now);
+        if due > now {
+            tokio::time::sleep_until(due).await;
+        }
+        self.next_due = Some(due.max(now) + self.period);
+    }
+}

@@ -1,0 +1,138 @@
+//! PNG handling a frame source needs: the size from the header, and splitting a side-by-side frame
+//! (left half | right half) into two PNGs. Decoding is limited so a hostile camera cannot exhaust memory.
+
+use std::io::Cursor;
+
+/// Largest decoded frame accepted, bytes (two 4K RGBA images side by side fit).
+const MAX_DECODED_BYTES: usize = 128 * 1024 * 1024;
+
+const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
+
+/// Width and height from the IHDR chunk, without decoding pixels.
+pub fn png_size(bytes: &[u8]) -> Result<(u32, u32), String> {
+    if bytes.len() < 24 || bytes[..8] != PNG_SIGNATURE || &bytes[12..16] != b"IHDR" {
+        return Err(format!("not a PNG ({} bytes, no PNG signature and IHDR)", bytes.len()));
+    }
+    let be = |at: usize| u32::from_be_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
+    let (w, h) = (be(16), be(20));
+    if w == 0 || h == 0 {
+        return Err(format!("PNG of {w} x {h} px is empty"));
+    }
+    Ok((w, h))
+}
+
+/// A decoded 8-bit image: `channels` interleaved samples per pixel, rows top to bottom.
+struct Decoded {
+    width: u32,
+    height: u32,
+    color: png::ColorType,
+    channels: usize,
+    data: Vec<u8>,
+}
+
+fn decode8(bytes: &[u8]) -> Result<Decoded, String> {
+    let mut decoder = png::Decoder::new_with_limits(
+        Cursor::new(bytes),
+        png::Limits {
+            bytes: MAX_DECODED_BYTES,
+        },
+    );
+    decoder.set_transformations(png::Transformations::normalize_to_color8());
+    let mut reader = decoder.read_info().map_err(|e| format!("PNG header: {e}"))?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| "PNG too large to decode".to_string())?;
+    if size > MAX_DECODED_BYTES {
+        return Err(format!("decoded PNG would be {size} bytes (limit {MAX_DECODED_BYTES})"));
+    }
+    let mut data = vec![0; size];
+    let info = reader.next_frame(&mut data).map_err(|e| format!("PNG data: {e}"))?;
+    data.truncate(info.buffer_size());
+    let channels = info.color_type.samples();
+    Ok(Decoded {
+        width: info.width,
+        height: info.height,
+        color: info.color_type,
+        channels,
+        data,
+    })
+}
+
+fn encode8(width: u32, height: u32, color: png::ColorType, data: &[u8]) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    let mut encoder = png::Encoder::new(&mut out, width, height);
+    encoder.set_color(color);
+    encoder.set_depth(png::BitDepth::Eight);
+    // Frames go over a LAN once: fast compression beats small files.
+    encoder.set_compression(png::Compression::Fast);
+    let mut writer = encoder.write_header().map_err(|e| format!("PNG encode: {e}"))?;
+    writer
+        .write_image_data(data)
+        .map_err(|e| format!("PNG encode: {e}"))?;
+    writer.finish().map_err(|e| format!("PNG encode: {e}"))?;
+    Ok(out)
+}
+
+/// Split a side-by-side frame into (left, right) PNGs of half its width. The width must be even.
+pub fn split_side_by_side(bytes: &[u8]) -> Result<(Vec<u8>, Vec<u8>, u32, u32), String> {
+    let image = decode8(bytes)?;
+    if image.width % 2 != 0 {
+        return Err(format!(
+            "side-by-side frame is {} px wide; it must be even",
+            image.width
+        ));
+    }
+    let half = (image.width / 2) as usize;
+    let row_bytes = image.width as usize * image.channels;
+    let half_bytes = half * image.channels;
+    let mut left = Vec::with_capacity(half_bytes * image.height as usize);
+    let mut right = Vec::with_capacity(half_bytes * image.height as usize);
+    for row in image.data.chunks_exact(row_bytes) {
+        left.extend_from_slice(&row[..half_bytes]);
+        right.extend_from_slice(&row[half_bytes..]);
+    }
+    let w = image.width / 2;
+    Ok((
+        encode8(w, image.height, image.color, &left)?,
+        encode8(w, image.height, image.color, &right)?,
+        w,
+        image.height,
+    ))
+}
+
+/// Encode an 8-bit grey image (tests and the V4L2 source).
+pub fn encode_gray8(width: u32, height: u32, data: &[u8]) -> Result<Vec<u8>, String> {
+    encode8(width, height, png::ColorType::Grayscale, data)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn side_by_side_frame_splits_into_its_two_halves() {
+        // 4 x 2 grey: left half 10/20, right half 30/40 per row.
+        let data = [10, 11, 30, 31, 20, 21, 40, 41];
+        let sbs = encode_gray8(4, 2, &data).expect("encode");
+        let (left, right, w, h) = split_side_by_side(&sbs).expect("split");
+        assert_eq!((w, h), (2, 2));
+        assert_eq!(png_size(&left), Ok((2, 2)));
+        let l = decode8(&left).expect("left");
+        let r = decode8(&right).expect("right");
+        assert_eq!(l.data, vec![10, 11, 20, 21]);
+        assert_eq!(r.data, vec![30, 31, 40, 41]);
+    }
+
+    #[test]
+    fn odd_width_side_by_side_frame_is_refused() {
+        let sbs = encode_gray8(3, 1, &[1, 2, 3]).expect("encode");
+        let err = split_side_by_side(&sbs).expect_err("odd width");
+        assert!(err.contains("3 px wide"), "{err}");
+    }
+
+    #[test]
+    fn bytes_that_are_not_png_have_no_size() {
+        assert!(png_size(b"GIF89a...................").is_err());
+        assert!(png_size(&[]).is_err());
+    }
+}

@@ -1,0 +1,592 @@
+//! The agent's typed configuration (one TOML file): parsed once at the boundary, unknown keys rejected,
+//! every number validated before any driver is built.
+
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use serde::Deserialize;
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AgentConfig {
+    pub service: ServiceConfig,
+    pub calibration: Calibration,
+    pub camera: CameraConfig,
+    pub hand_eye: HandEye,
+    pub hand: HandConfig,
+    pub safety: SafetyConfig,
+    pub journal: JournalConfig,
+    #[serde(default)]
+    pub status: StatusConfig,
+    #[serde(default)]
+    pub log: LogConfig,
+}
+
+/// Where the planning service is and how to talk to it.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ServiceConfig {
+    /// Base URL, e.g. `http://10.0.0.5:8080`.
+    pub url: String,
+    /// API key sent as `Authorization: Bearer ...`. Prefer `api_key_env` so keys stay out of files.
+    #[serde(default)]
+    pub api_key: Option<String>,
+    /// Name of an environment variable holding the API key.
+    #[serde(default)]
+    pub api_key_env: Option<String>,
+    /// Whole-request timeout of one attempt, ms. Default 10000.
+    #[serde(default = "default_request_timeout_ms")]
+    pub request_timeout_ms: u64,
+    /// TCP connect timeout, ms. Default 1000.
+    #[serde(default = "default_connect_timeout_ms")]
+    pub connect_timeout_ms: u64,
+    /// First retry delay, ms; doubles per failure up to `max_backoff_ms`. Default 100.
+    #[serde(default = "default_initial_backoff_ms")]
+    pub initial_backoff_ms: u64,
+    /// Longest retry delay, ms. Default 5000.
+    #[serde(default = "default_max_backoff_ms")]
+    pub max_backoff_ms: u64,
+    /// Planning parameters sent as the `params` part (e.g. `friction`, `finger_radius_m`).
+    #[serde(default)]
+    pub params: toml::Table,
+}
+
+fn default_request_timeout_ms() -> u64 {
+    10_000
+}
+fn default_connect_timeout_ms() -> u64 {
+    1_000
+}
+fn default_initial_backoff_ms() -> u64 {
+    100
+}
+fn default_max_backoff_ms() -> u64 {
+    5_000
+}
+
+/// The rectified stereo head: the `calibration` part of `/v1/plan/stereo`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Calibration {
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    pub baseline_m: f64,
+    #[serde(default)]
+    pub doffs_px: f64,
+}
+
+/// One frame source.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CameraConfig {
+    /// A folder of `*left*.png` / `*right*.png` pairs, or of side-by-side frames, looped.
+    Replay {
+        folder: PathBuf,
+        /// Frames per second. Default 5.
+        #[serde(default = "default_rate_hz")]
+        rate_hz: f64,
+        /// `pairs` (default) or `side_by_side`.
+        #[serde(default)]
+        layout: Layout,
+    },
+    /// Snapshot URLs: two cameras (`left_url`, `right_url`) or one side-by-side camera (`url`).
+    Http {
+        #[serde(default)]
+        left_url: Option<String>,
+        #[serde(default)]
+        right_url: Option<String>,
+        #[serde(default)]
+        url: Option<String>,
+        #[serde(default = "default_rate_hz")]
+        rate_hz: f64,
+        #[serde(default = "default_snapshot_timeout_ms")]
+        timeout_ms: u64,
+    },
+    /// Two V4L2 devices (feature `v4l2`), grey frames.
+    V4l2 {
+        left_device: PathBuf,
+        right_device: PathBuf,
+        width: u32,
+        height: u32,
+        #[serde(default = "default_rate_hz")]
+        rate_hz: f64,
+    },
+}
+
+fn default_rate_hz() -> f64 {
+    5.0
+}
+fn default_snapshot_timeout_ms() -> u64 {
+    2_000
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Layout {
+    #[default]
+    Pairs,
+    SideBySide,
+}
+
+/// The hand-eye calibration: the pose of the rectified left camera's optical frame in the robot base.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HandEye {
+    pub base_from_camera: PoseConfig,
+}
+
+/// A rigid pose: translation in metres and exactly one of a unit quaternion or roll-pitch-yaw.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PoseConfig {
+    pub translation_m: [f64; 3],
+    /// `[x, y, z, w]`, normalised to within 1e-6.
+    #[serde(default)]
+    pub quaternion_xyzw: Option<[f64; 4]>,
+    /// Roll, pitch, yaw about fixed x, y, z (R = Rz(yaw) Ry(pitch) Rx(roll)), radians.
+    #[serde(default)]
+    pub rpy_rad: Option<[f64; 3]>,
+}
+
+impl PoseConfig {
+    /// The isometry `base_from_camera` (maps camera coordinates into base coordinates).
+    pub fn isometry(&self) -> Result<Isometry3<f64>, ConfigError> {
+        let bad = |detail: String| ConfigError::Invalid {
+            key: "hand_eye.base_from_camera".into(),
+            detail,
+        };
+        if self.translation_m.iter().any(|v| !v.is_finite()) {
+            return Err(bad("translation_m must be finite".into()));
+        }
+        let rotation = match (self.quaternion_xyzw, self.rpy_rad) {
+            (Some([x, y, z, w]), None) => {
+                let q = Quaternion::new(w, x, y, z);
+                let norm = q.norm();
+                if !norm.is_finite() || (norm - 1.0).abs() > 1e-6 {
+                    return Err(bad(format!(
+                        "quaternion_xyzw has norm {norm:.9}; it must be a unit quaternion (within 1e-6)"
+                    )));
+                }
+                UnitQuaternion::from_quaternion(q)
+            }
+            (None, Some([roll, pitch, yaw])) => {
+                if ![roll, pitch, yaw].iter().all(|v| v.is_finite()) {
+                    return Err(bad("rpy_rad must be finite".into()));
+                }
+                UnitQuaternion::from_euler_angles(roll, pitch, yaw)
+            }
+            _ => return Err(bad("give exactly one of quaternion_xyzw or rpy_rad".into())),
+        };
+        let [x, y, z] = self.translation_m;
+        Ok(Isometry3::from_parts(Translation3::new(x, y, z), rotation))
+    }
+}
+
+/// The hand driver and the hand's geometry.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HandConfig {
+    pub driver: HandDriverConfig,
+    /// Widest span between two fingertips, m.
+    pub max_aperture_m: f64,
+    /// Distance of the pre-grasp pose from the grasp centre, back along the approach, m. Default 0.05.
+    #[serde(default = "default_standoff_m")]
+    pub standoff_m: f64,
+    /// Longest wait for an acknowledgement (a grasp's ack comes when the motion is done), ms. Default 5000.
+    #[serde(default = "default_ack_timeout_ms")]
+    pub ack_timeout_ms: u64,
+    /// Heartbeat period, ms. Default 200.
+    #[serde(default = "default_heartbeat_interval_ms")]
+    pub heartbeat_interval_ms: u64,
+    /// Longest wait for a heartbeat's ack, ms. Default 500.
+    #[serde(default = "default_heartbeat_timeout_ms")]
+    pub heartbeat_timeout_ms: u64,
+    /// Consecutive answered heartbeats that end a watchdog pause. Default 3.
+    #[serde(default = "default_recover_after")]
+    pub recover_after_heartbeats: u32,
+}
+
+fn default_standoff_m() -> f64 {
+    0.05
+}
+fn default_ack_timeout_ms() -> u64 {
+    5_000
+}
+fn default_heartbeat_interval_ms() -> u64 {
+    200
+}
+fn default_heartbeat_timeout_ms() -> u64 {
+    500
+}
+fn default_recover_after() -> u32 {
+    3
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum HandDriverConfig {
+    /// In process: acknowledges everything and records the commands (dry runs). A struct variant,
+    /// not a unit one: serde ignores unknown keys next to the tag of a unit variant.
+    Sim {},
+    /// Newline-delimited JSON over TCP to a hand controller.
+    Tcp { address: String },
+    /// The same protocol over a serial port (feature `serial`).
+    Serial {
+        path: String,
+        #[serde(default = "default_baud")]
+        baud: u32,
+    },
+}
+
+fn default_baud() -> u32 {
+    115_200
+}
+
+/// The limits every grasp must meet before it reaches the hand.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SafetyConfig {
+    /// Minimum `quality.epsilon_l1` (the L1 grasp quality of the service). Default 0.
+    #[serde(default)]
+    pub min_epsilon: f64,
+    /// Minimum `quality.min_independent_range_px` (the positioning tolerance of the worst finger), px.
+    #[serde(default)]
+    pub min_independent_range_px: f64,
+    /// Oldest plan acted on, measured from the frame's capture, ms.
+    pub max_plan_age_ms: u64,
+    /// The workspace box in the base frame, m: every contact and the pre-grasp position must lie inside.
+    pub workspace_min_m: [f64; 3],
+    pub workspace_max_m: [f64; 3],
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct JournalConfig {
+    /// Append-only JSON-lines file; created if missing.
+    pub path: PathBuf,
+}
+
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StatusConfig {
+    /// Address of the status endpoint (`/healthz`). None: no endpoint.
+    #[serde(default)]
+    pub listen: Option<SocketAddr>,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LogConfig {
+    /// `text` or `json`.
+    #[serde(default)]
+    pub format: LogFormat,
+    /// A tracing filter. Default `info`.
+    #[serde(default = "default_log_filter")]
+    pub filter: String,
+}
+
+impl Default for LogConfig {
+    fn default() -> Self {
+        Self {
+            format: LogFormat::Text,
+            filter: default_log_filter(),
+        }
+    }
+}
+
+fn default_log_filter() -> String {
+    "info".into()
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum LogFormat {
+    #[default]
+    Text,
+    Json,
+}
+
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    #[error("cannot read config {path}: {detail}")]
+    Read { path: String, detail: String },
+    #[error("config {path}: {detail}")]
+    Parse { path: String, detail: String },
+    #[error("config key {key}: {detail}")]
+    Invalid { key: String, detail: String },
+}
+
+impl AgentConfig {
+    /// Read, parse and validate a config file. Relative paths inside it are taken from its folder.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+            path: path.display().to_string(),
+            detail: e.to_string(),
+        })?;
+        let mut config = Self::parse(&text).map_err(|e| match e {
+            ConfigError::Parse { detail, .. } => ConfigError::Parse {
+                path: path.display().to_string(),
+                detail,
+            },
+            other => other,
+        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        config.resolve_relative_paths(base);
+        Ok(config)
+    }
+
+    /// Parse and validate TOML text.
+    pub fn parse(text: &str) -> Result<Self, ConfigError> {
+        let config: Self = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: "<text>".into(),
+            detail: e.to_string(),
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    fn resolve_relative_paths(&mut self, base: &Path) {
+        if let CameraConfig::Replay { folder, .. } = &mut self.camera
+            && folder.is_relative()
+        {
+            *folder = base.join(&*folder);
+        }
+        if self.journal.path.is_relative() {
+            self.journal.path = base.join(&self.journal.path);
+        }
+    }
+
+    /// The API key: `api_key`, else the variable named by `api_key_env` (which must then be set).
+    pub fn api_key(&self) -> Result<Option<String>, ConfigError> {
+        match (&self.service.api_key, &self.service.api_key_env) {
+            (Some(key), _) => Ok(Some(key.clone())),
+            (None, Some(var)) => std::env::var(var).map(Some).map_err(|_| ConfigError::Invalid {
+                key: "service.api_key_env".into(),
+                detail: format!("environment variable {var} is not set"),
+            }),
+            (None, None) => Ok(None),
+        }
+    }
+
+    /// Every check a value can fail without touching the network or the hardware.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let invalid = |key: &str, detail: String| {
+            Err(ConfigError::Invalid {
+                key: key.into(),
+                detail,
+            })
+        };
+        let s = &self.service;
+        if !(s.url.starts_with("http://") || s.url.starts_with("https://")) {
+            return invalid("service.url", format!("{:?} must start with http:// or https://", s.url));
+        }
+        if s.api_key.is_some() && s.api_key_env.is_some() {
+            return invalid("service.api_key", "give api_key or api_key_env, not both".into());
+        }
+        if s.request_timeout_ms == 0 || s.connect_timeout_ms == 0 {
+            return invalid("service.request_timeout_ms", "timeouts must be positive".into());
+        }
+        if s.initial_backoff_ms == 0 || s.max_backoff_ms < s.initial_backoff_ms {
+            return invalid(
+                "service.max_backoff_ms",
+                format!(
+                    "need 0 < initial_backoff_ms ({}) <= max_backoff_ms ({})",
+                    s.initial_backoff_ms, s.max_backoff_ms
+                ),
+            );
+        }
+        let c = &self.calibration;
+        for (key, v) in [("fx", c.fx), ("fy", c.fy), ("baseline_m", c.baseline_m)] {
+            if !(v.is_finite() && v > 0.0) {
+                return invalid(&format!("calibration.{key}"), format!("{v} must be positive and finite"));
+            }
+        }
+        for (key, v) in [("cx", c.cx), ("cy", c.cy), ("doffs_px", c.doffs_px)] {
+            if !v.is_finite() {
+                return invalid(&format!("calibration.{key}"), format!("{v} must be finite"));
+            }
+        }
+        let rate_hz = match &self.camera {
+            CameraConfig::Replay { rate_hz, .. } | CameraConfig::V4l2 { rate_hz, .. } => *rate_hz,
+            CameraConfig::Http {
+                left_url,
+                right_url,
+                url,
+                rate_hz,
+                ..
+            } => {
+                let pair = left_url.is_some() && right_url.is_some();
+                let single = url.is_some() && left_url.is_none() && right_url.is_none();
+                if !(pair ^ single) {
+                    return invalid(
+                        "camera",
+                        "http camera: give left_url and right_url, or url (side by side)".into(),
+                    );
+                }
+                *rate_hz
+            }
+        };
+        if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 1000.0) {
+            return invalid("camera.rate_hz", format!("{rate_hz} must be in (0, 1000]"));
+        }
+        self.hand_eye.base_from_camera.isometry()?;
+        let h = &self.hand;
+        if !(h.max_aperture_m.is_finite() && h.max_aperture_m > 0.0) {
+            return invalid("hand.max_aperture_m", format!("{} must be positive", h.max_aperture_m));
+        }
+        if !(h.standoff_m.is_finite() && h.standoff_m >= 0.0) {
+            return invalid("hand.standoff_m", format!("{} must be >= 0", h.standoff_m));
+        }
+        if h.ack_timeout_ms == 0 || h.heartbeat_interval_ms == 0 || h.heartbeat_timeout_ms == 0 {
+            return invalid("hand.ack_timeout_ms", "hand timeouts and the heartbeat must be positive".into());
+        }
+        if h.recover_after_heartbeats == 0 {
+            return invalid("hand.recover_after_heartbeats", "must be at least 1".into());
+        }
+        let f = &self.safety;
+        if !(f.min_epsilon.is_finite() && f.min_independent_range_px.is_finite()) {
+            return invalid("safety.min_epsilon", "limits must be finite".into());
+        }
+        for axis in 0..3 {
+            let (lo, hi) = (f.workspace_min_m[axis], f.workspace_max_m[axis]);
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return invalid(
+                    "safety.workspace_min_m",
+                    format!("axis {axis}: need finite min {lo} < max {hi}"),
+                );
+            }
+        }
+        if f.max_plan_age_ms == 0 {
+            return invalid("safety.max_plan_age_ms", "must be positive".into());
+        }
+        if let Some(var) = &s.api_key_env
+            && var.is_empty()
+        {
+            return invalid("service.api_key_env", "must name a variable".into());
+        }
+        tracing_subscriber::EnvFilter::try_new(&self.log.filter).map_err(|e| ConfigError::Invalid {
+            key: "log.filter".into(),
+            detail: e.to_string(),
+        })?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    const MINIMAL: &str = r#"
+        [service]
+        url = "http://127.0.0.1:8080"
+        [calibration]
+        fx = 500.0
+        fy = 500.0
+        cx = 320.0
+        cy = 240.0
+        baseline_m = 0.06
+        [camera]
+        kind = "replay"
+        folder = "frames"
+        [hand_eye.base_from_camera]
+        translation_m = [0.0, 0.0, 1.0]
+        rpy_rad = [3.141592653589793, 0.0, 0.0]
+        [hand]
+        driver = { kind = "sim" }
+        max_aperture_m = 0.12
+        [safety]
+        max_plan_age_ms = 2000
+        workspace_min_m = [-0.5, -0.5, -0.1]
+        workspace_max_m = [0.5, 0.5, 0.5]
+        [journal]
+        path = "journal.jsonl"
+    "#;
+
+    #[test]
+    fn minimal_config_parses_with_defaults_filled_in() {
+        let config = AgentConfig::parse(MINIMAL).expect("minimal config");
+        assert_eq!(config.service.max_backoff_ms, 5_000);
+        assert_eq!(config.hand.recover_after_heartbeats, 3);
+        assert_eq!(config.status.listen, None);
+    }
+
+    #[test]
+    fn unknown_key_at_top_level_is_rejected() {
+        let text = format!("{MINIMAL}\n[extra]\nx = 1\n");
+        let err = AgentConfig::parse(&text).expect_err("unknown table");
+        assert!(err.to_string().contains("extra"), "{err}");
+    }
+
+    #[test]
+    fn unknown_key_inside_a_tagged_driver_is_rejected() {
+        let text = MINIMAL.replace(r#"{ kind = "sim" }"#, r#"{ kind = "sim", speed = 3 }"#);
+        let err = AgentConfig::parse(&text).expect_err("unknown key in sim driver");
+        assert!(err.to_string().contains("speed"), "{err}");
+    }
+
+    #[test]
+    fn unknown_key_in_the_camera_is_rejected() {
+        let text = MINIMAL.replace(r#"folder = "frames""#, "folder = \"frames\"\nfps = 3");
+        assert!(AgentConfig::parse(&text).is_err());
+    }
+
+    #[test]
+    fn rotation_given_twice_is_rejected() {
+        let text = MINIMAL.replace(
+            "rpy_rad = [3.141592653589793, 0.0, 0.0]",
+            "rpy_rad = [0.0, 0.0, 0.0]\nquaternion_xyzw = [0.0, 0.0, 0.0, 1.0]",
+        );
+        let err = AgentConfig::parse(&text).expect_err("two rotations");
+        assert!(err.to_string().contains("exactly one"), "{err}");
+    }
+
+    #[test]
+    fn quaternion_that_is_not_unit_is_rejected() {
+        let text = MINIMAL.replace(
+            "rpy_rad = [3.141592653589793, 0.0, 0.0]",
+            "quaternion_xyzw = [0.0, 0.0, 0.0, 2.0]",
+        );
+        let err = AgentConfig::parse(&text).expect_err("quaternion norm 2");
+        assert!(err.to_string().contains("norm 2.0"), "{err}");
+    }
+
+    #[test]
+    fn empty_workspace_axis_is_rejected() {
+        let text = MINIMAL.replace("[0.5, 0.5, 0.5]", "[0.5, -0.5, 0.5]");
+        let err = AgentConfig::parse(&text).expect_err("min > max");
+        assert!(err.to_string().contains("axis 1"), "{err}");
+    }
+
+    #[test]
+    fn roll_of_pi_maps_camera_forward_to_base_down() {
+        let config = AgentConfig::parse(MINIMAL).expect("config");
+        let iso = config.hand_eye.base_from_camera.isometry().expect("pose");
+        let forward_in_base = iso.rotation * Vector3::new(0.0, 0.0, 1.0);
+        assert!((forward_in_base - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn relative_paths_are_taken_from_the_config_folder() {
+        let dir = std::env::temp_dir().join(format!("agent-config-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join("agent.toml");
+        std::fs::write(&path, MINIMAL).expect("write config");
+        let config = AgentConfig::load(&path).expect("load");
+        assert_eq!(config.journal.path, dir.join("journal.jsonl"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn http_camera_needs_two_urls_or_one() {
+        let text = MINIMAL.replace(
+            "kind = \"replay\"\n        folder = \"frames\"",
+            "kind = \"http\"\n        left_url = \"http://cam/left.png\"",
+        );
+        let err = AgentConfig::parse(&text).expect_err("one of two urls");
+        assert!(err.to_string().contains("left_url and right_url"), "{err}");
+    }
+}

@@ -1,0 +1,425 @@
+//! Safety as types: a grasp from the service becomes a [`CheckedGrasp`] only here, after every check
+//! passed, and a [`CheckedGrasp`] is the only thing a [`crate::hand::Hand`] executes.
+//!
+//! Checks, for each grasp of `best` in order (the first that passes all of them is chosen):
+//! - `epsilon`: quality.epsilon_l1 >= min_epsilon;
+//! - `independent_range`: quality.min_independent_range_px >= min_independent_range_px;
+//! - `plan_age`: now - frame capture <= max_plan_age;
+//! - `three_d`: three contacts with `point_m` and unit `normal`, a unit `approach`, a hand orientation;
+//! - `workspace`: every contact and the pre-grasp position inside the base-frame box;
+//! - `hand_span`: the largest contact distance <= the hand's aperture.
+//!
+//! The wrappers beside this file ([`watchdog::Watchdog`], [`once::OncePerFrame`]) implement the hand
+//! trait themselves, so the driver stack is built like `OncePerFrame::new(Watchdog::start(tcp, ..))`.
+
+pub mod once;
+pub mod watchdog;
+
+use crate::config::{AgentConfig, ConfigError};
+use crate::geometry::{GraspGeometry, place_grasp};
+use crate::planner::Plan;
+use crate::wire;
+use nalgebra::{Isometry3, Point3, Vector3};
+use serde::Serialize;
+use std::time::{Duration, Instant};
+
+/// The limits of [`select`], built once from the config.
+#[derive(Clone, Debug)]
+pub struct SafetyLimits {
+    pub min_epsilon: f64,
+    pub min_independent_range_px: f64,
+    pub max_plan_age: Duration,
+    pub workspace_min_m: Point3<f64>,
+    pub workspace_max_m: Point3<f64>,
+    pub max_aperture_m: f64,
+    pub standoff_m: f64,
+    pub base_from_camera: Isometry3<f64>,
+}
+
+impl SafetyLimits {
+    pub fn from_config(config: &AgentConfig) -> Result<Self, ConfigError> {
+        let s = &config.safety;
+        Ok(Self {
+            min_epsilon: s.min_epsilon,
+            min_independent_range_px: s.min_independent_range_px,
+            max_plan_age: Duration::from_millis(s.max_plan_age_ms),
+            workspace_min_m: Point3::from(s.workspace_min_m),
+            workspace_max_m: Point3::from(s.workspace_max_m),
+            max_aperture_m: config.hand.max_aperture_m,
+            standoff_m: config.hand.standoff_m,
+            base_from_camera: config.hand_eye.base_from_camera.isometry()?,
+        })
+    }
+
+    fn inside_workspace(&self, p: &Point3<f64>) -> bool {
+        (0..3).all(|i| p[i] >= self.workspace_min_m[i] && p[i] <= self.workspace_max_m[i])
+    }
+}
+
+/// One check of one grasp, as journaled.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CheckOutcome {
+    pub check: &'static str,
+    pub passed: bool,
+    /// The measured value (None when it could not be measured).
+    pub value: Option<f64>,
+    pub limit: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
+}
+
+/// Every check of one candidate grasp.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GraspReport {
+    pub grasp_id: u64,
+    pub passed: bool,
+    pub checks: Vec<CheckOutcome>,
+}
+
+impl GraspReport {
+    /// Names of the checks that failed.
+    pub fn refused_because(&self) -> Vec<&'static str> {
+        self.checks.iter().filter(|c| !c.passed).map(|c| c.check).collect()
+    }
+}
+
+/// A grasp that passed every check. Its constructor is private to this module.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckedGrasp {
+    frame_seq: u64,
+    plan_id: String,
+    grasp_id: u64,
+    geometry: GraspGeometry,
+    epsilon_l1: f64,
+    /// The capture time of the frame it was planned from (ages are measured from it).
+    captured_mono: Instant,
+}
+
+impl CheckedGrasp {
+    pub fn frame_seq(&self) -> u64 {
+        self.frame_seq
+    }
+    pub fn plan_id(&self) -> &str {
+        &self.plan_id
+    }
+    pub fn grasp_id(&self) -> u64 {
+        self.grasp_id
+    }
+    /// Contacts, fingers and poses in the robot base frame.
+    pub fn geometry(&self) -> &GraspGeometry {
+        &self.geometry
+    }
+    pub fn epsilon_l1(&self) -> f64 {
+        self.epsilon_l1
+    }
+    pub fn captured_mono(&self) -> Instant {
+        self.captured_mono
+    }
+}
+
+/// The outcome of [`select`]: the chosen grasp (if any) and the report of every candidate examined.
+#[derive(Debug)]
+pub struct Selection {
+    pub chosen: Option<CheckedGrasp>,
+    pub reports: Vec<GraspReport>,
+}
+
+fn outcome(check: &'static str, passed: bool, value: Option<f64>, limit: Option<f64>) -> CheckOutcome {
+    CheckOutcome {
+        check,
+        passed,
+        value,
+        limit,
+        detail: None,
+    }
+}
+
+/// Check one candidate; `Ok` only if every check passed.
+fn check_grasp(
+    grasp: &wire::Grasp,
+    plan: &Plan,
+    captured_mono: Instant,
+    limits: &SafetyLimits,
+    now: Instant,
+) -> (GraspReport, Option<CheckedGrasp>) {
+    let mut checks = Vec::with_capacity(6);
+    let quality = grasp.quality;
+    let epsilon = quality.map(|q| q.epsilon_l1);
+    checks.push(outcome(
+        "epsilon",
+        epsilon.is_some_and(|e| e.is_finite() && e >= limits.min_epsilon),
+        epsilon,
+        Some(limits.min_epsilon),
+    ));
+    let range = quality.map(|q| q.min_independent_range_px);
+    checks.push(outcome(
+        "independent_range",
+        range.is_some_and(|r| r.is_finite() && r >= limits.min_independent_range_px),
+        range,
+        Some(limits.min_independent_range_px),
+    ));
+    let age = now.saturating_duration_since(captured_mono);
+    checks.push(outcome(
+        "plan_age",
+        age <= limits.max_plan_age,
+        Some(age.as_secs_f64() * 1e3),
+        Some(limits.max_plan_age.as_secs_f64() * 1e3),
+    ));
+
+    let geometry = three_d(grasp).and_then(|(contacts, approach)| {
+        place_grasp(&limits.base_from_camera, &contacts, approach, limits.standoff_m).map_err(|e| e.to_string())
+    });
+    let geometry = match geometry {
+        Ok(g) => {
+            checks.push(outcome("three_d", true, None, None));
+            let pregrasp = Point3::from(g.base_from_pregrasp.translation.vector);
+            let outside: Vec<String> = g
+                .fingers
+                .iter()
+                .filter(|f| !limits.inside_workspace(&f.point_base_m))
+                .map(|f| {
+                    let p = f.point_base_m;
+                    format!("contact {} at [{:.4}, {:.4}, {:.4}] m", f.contact_index, p.x, p.y, p.z)
+                })
+                .chain((!limits.inside_workspace(&pregrasp)).then(|| {
+                    format!("pre-grasp at [{:.4}, {:.4}, {:.4}] m", pregrasp.x, pregrasp.y, pregrasp.z)
+                }))
+                .collect();
+            checks.push(CheckOutcome {
+                check: "workspace",
+                passed: outside.is_empty(),
+                value: None,
+                limit: None,
+                detail: (!outside.is_empty()).then(|| format!("outside the workspace box: {}", outside.join("; "))),
+            });
+            checks.push(outcome(
+                "hand_span",
+                g.span_m <= limits.max_aperture_m,
+                Some(g.span_m),
+                Some(limits.max_aperture_m),
+            ));
+            Some(g)
+        }
+        Err(detail) => {
+            checks.push(CheckOutcome {
+                check: "three_d",
+                passed: false,
+                value: None,
+                limit: None,
+                detail: Some(detail),
+            });
+            None
+        }
+    };
+    let passed = checks.iter().all(|c| c.passed);
+    let report = GraspReport {
+        grasp_id: grasp.id,
+        passed,
+        checks,
+    };
+    let checked = match (passed, geometry, epsilon) {
+        (true, Some(geometry), Some(epsilon_l1)) => Some(CheckedGrasp {
+            frame_seq: plan.frame_seq,
+            plan_id: plan.plan_id.clone(),
+            grasp_id: grasp.id,
+            geometry,
+            epsilon_l1,
+            captured_mono,
+        }),
+        _ => None,
+    };
+    (report, checked)
+}
+
+type CameraContacts = ([(Point3<f64>, Vector3<f64>); 3], Vector3<f64>);
+
+/// The camera-frame 3-D data a grasp needs, or why it is missing.
+fn three_d(grasp: &wire::Grasp) -> Result<CameraContacts, String> {
+    if grasp.contacts.len() != 3 {
+        return Err(format!("{} contacts; a three-finger grasp needs 3", grasp.contacts.len()));
+    }
+    let mut out = [(Point3::origin(), Vector3::zeros()); 3];
+    for (i, c) in grasp.contacts.iter().enumerate() {
+        match (c.point_m, c.normal) {
+            (Some(p), Some(n)) => out[i] = (Point3::from(p), Vector3::from(n)),
+            _ => return Err(format!("contact {i} has no point_m/normal (not a stereo plan?)")),
+        }
+    }
+    let approach = grasp
+        .approach
+        .ok_or_else(|| "no approach direction (not a stereo plan?)".to_string())?;
+    Ok((out, Vector3::from(approach)))
+}
+
+/// The first grasp of `plan.database.grasps.best` that passes every check. Examines candidates in
+/// order and stops at the first that passes; every examined candidate gets a report.
+pub fn select(plan: &Plan, captured_mono: Instant, limits: &SafetyLimits, now: Instant) -> Selection {
+    let mut reports = Vec::new();
+    for grasp in &plan.database.grasps.best {
+        let (report, checked) = check_grasp(grasp, plan, captured_mono, limits, now);
+        reports.push(report);
+        if checked.is_some() {
+            return Selection { chosen: checked, reports };
+        }
+    }
+    Selection { chosen: None, reports }
+}
+
+/// Test support for other modules' tests: a checked grasp of a plausible plan, through [`select`].
+#[cfg(test)]
+pub(crate) mod testing {
+    use super::*;
+
+    pub fn limits() -> SafetyLimits {
+        SafetyLimits {
+            min_epsilon: 0.01,
+            min_independent_range_px: 1.0,
+            max_plan_age: Duration::from_secs(2),
+            workspace_min_m: Point3::new(-1.0, -1.0, -1.0),
+            workspace_max_m: Point3::new(1.0, 1.0, 1.0),
+            max_aperture_m: 0.15,
+            standoff_m: 0.05,
+            base_from_camera: Isometry3::identity(),
+        }
+    }
+
+    pub fn grasp(id: u64, epsilon: f64, offset_m: [f64; 3]) -> wire::Grasp {
+        let c = |x: f64, y: f64, n: [f64; 3]| wire::Contact {
+            region: None,
+            point: [0.0, 0.0],
+            point_m: Some([x + offset_m[0], y + offset_m[1], 0.5 + offset_m[2]]),
+            normal: Some(n),
+        };
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        wire::Grasp {
+            id,
+            contacts: vec![
+                c(-0.03, 0.0, [1.0, 0.0, 0.0]),
+                c(0.03, -0.02, [-s, s, 0.0]),
+                c(0.03, 0.02, [-s, -s, 0.0]),
+            ],
+            quality: Some(wire::Quality {
+                epsilon_l1: epsilon,
+                min_independent_range_px: 4.0,
+                min_friction: None,
+                score: None,
+            }),
+            approach: Some([0.0, 0.0, 1.0]),
+        }
+    }
+
+    pub fn plan(frame_seq: u64, best: Vec<wire::Grasp>) -> Plan {
+        Plan {
+            plan_id: format!("plan-{frame_seq}"),
+            frame_seq,
+            database: wire::GraspDatabase {
+                grasps: wire::Grasps { best },
+                ..Default::default()
+            },
+            latency: Duration::from_millis(10),
+        }
+    }
+
+    pub fn checked(frame_seq: u64) -> CheckedGrasp {
+        let now = Instant::now();
+        let selection = select(&plan(frame_seq, vec![grasp(0, 0.2, [0.0; 3])]), now, &limits(), now);
+        match selection.chosen {
+            Some(g) => g,
+            None => panic!("test grasp refused: {:?}", selection.reports),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::testing::{grasp, limits, plan};
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn first_grasp_passing_every_check_is_chosen() {
+        let now = Instant::now();
+        let p = plan(7, vec![grasp(0, 0.001, [0.0; 3]), grasp(1, 0.2, [0.0; 3]), grasp(2, 0.3, [0.0; 3])]);
+        let s = select(&p, now, &limits(), now);
+        let chosen = s.chosen.expect("grasp 1 passes");
+        assert_eq!((chosen.grasp_id(), chosen.frame_seq(), chosen.plan_id()), (1, 7, "plan-7"));
+        assert_eq!(s.reports.len(), 2, "stops at the first passing grasp");
+        assert_eq!(s.reports[0].refused_because(), ["epsilon"]);
+    }
+
+    #[test]
+    fn stale_plan_is_refused_with_its_age() {
+        let captured = Instant::now();
+        let now = captured + Duration::from_millis(2500);
+        let s = select(&plan(1, vec![grasp(0, 0.2, [0.0; 3])]), captured, &limits(), now);
+        assert!(s.chosen.is_none());
+        let age = &s.reports[0].checks[2];
+        assert_eq!((age.check, age.passed), ("plan_age", false));
+        assert!((age.value.unwrap_or(0.0) - 2500.0).abs() < 1e-6, "{age:?}");
+    }
+
+    #[test]
+    fn grasp_outside_the_workspace_is_refused_naming_the_contact() {
+        let now = Instant::now();
+        let s = select(&plan(1, vec![grasp(0, 0.2, [0.0, 0.0, 0.6])]), now, &limits(), now);
+        assert!(s.chosen.is_none());
+        assert_eq!(s.reports[0].refused_because(), ["workspace"]);
+        let detail = s.reports[0].checks[4].detail.clone().unwrap_or_default();
+        assert!(detail.contains("contact 0 at [-0.0300, 0.0000, 1.1000] m"), "{detail}");
+    }
+
+    #[test]
+    fn grasp_wider_than_the_hand_is_refused() {
+        let now = Instant::now();
+        let mut l = limits();
+        l.max_aperture_m = 0.05;
+        let s = select(&plan(1, vec![grasp(0, 0.2, [0.0; 3])]), now, &l, now);
+        assert_eq!(s.reports[0].refused_because(), ["hand_span"]);
+    }
+
+    #[test]
+    fn planar_grasp_without_3d_fields_is_refused_not_guessed() {
+        let now = Instant::now();
+        let mut g = grasp(0, 0.2, [0.0; 3]);
+        g.contacts[1].point_m = None;
+        let s = select(&plan(1, vec![g]), now, &limits(), now);
+        assert_eq!(s.reports[0].refused_because(), ["three_d"]);
+    }
+
+    #[test]
+    fn grasp_without_quality_fails_both_quality_checks() {
+        let now = Instant::now();
+        let mut g = grasp(0, 0.2, [0.0; 3]);
+        g.quality = None;
+        let s = select(&plan(1, vec![g]), now, &limits(), now);
+        assert_eq!(s.reports[0].refused_because(), ["epsilon", "independent_range"]);
+    }
+
+    proptest! {
+        #[test]
+        fn a_chosen_grasp_satisfies_every_limit(
+            offset in prop::array::uniform3(-1.2..1.2f64),
+            epsilon in -0.1..0.5f64,
+            age_ms in 0u64..4000,
+            aperture in 0.01..0.2f64,
+        ) {
+            let captured = Instant::now();
+            let now = captured + Duration::from_millis(age_ms);
+            let mut l = limits();
+            l.max_aperture_m = aperture;
+            let s = select(&plan(1, vec![grasp(0, epsilon, offset)]), captured, &l, now);
+            let report = &s.reports[0];
+            prop_assert_eq!(report.passed, s.chosen.is_some());
+            if let Some(g) = s.chosen {
+                prop_assert!(g.epsilon_l1() >= l.min_epsilon);
+                prop_assert!(now - g.captured_mono() <= l.max_plan_age);
+                prop_assert!(g.geometry().span_m <= l.max_aperture_m);
+                for f in &g.geometry().fingers {
+                    prop_assert!(l.inside_workspace(&f.point_base_m));
+                }
+            } else {
+                prop_assert!(!report.refused_because().is_empty());
+            }
+        }
+    }
+}
