@@ -41,20 +41,24 @@ pub async fn check(config: &AgentConfig) -> Vec<Probe> {
         Ok(mut source) => {
             let described = source.describe();
             match tokio::time::timeout(Duration::from_secs(5), source.next_frame()).await {
-                Ok(Ok(f)) => Ok(format!("{described}: frame {} x {} px from {}", f.width_px, f.height_px, f.origin)),
+                Ok(Ok(f)) => Ok(format!(
+                    "{described}: frame {} x {} px from {}",
+                    f.width_px, f.height_px, f.origin
+                )),
                 Ok(Err(e)) => Err(e.to_string()),
                 Err(_) => Err(format!("{described}: no frame within 5000 ms")),
             }
         }
         Err(e) => Err(e.to_string()),
     };
-    report.push(Probe { name: "camera", outcome: camera });
+    report.push(Probe {
+        name: "camera",
+        outcome: camera,
+    });
 
-    let service = match config
-        .api_key()
-        .map_err(|e| e.to_string())
-        .and_then(|key| GraspdClient::new(&config.service, &config.calibration, key).map_err(|e| e.to_string()))
-    {
+    let service = match config.api_key().map_err(|e| e.to_string()).and_then(|key| {
+        GraspdClient::new(&config.service, &config.calibration, key).map_err(|e| e.to_string())
+    }) {
         Ok(client) => client
             .health()
             .await
@@ -62,11 +66,15 @@ pub async fn check(config: &AgentConfig) -> Vec<Probe> {
             .map_err(|e| e.to_string()),
         Err(e) => Err(e),
     };
-    report.push(Probe { name: "service", outcome: service });
+    report.push(Probe {
+        name: "service",
+        outcome: service,
+    });
 
     let hand = match hand::driver_from_config(&config.hand) {
         Ok(driver) => {
-            let timeout = Duration::from_millis(config.hand.heartbeat_timeout_ms.max(config.hand.ack_timeout_ms));
+            let timeout =
+                Duration::from_millis(config.hand.heartbeat_timeout_ms.max(config.hand.ack_timeout_ms));
             match tokio::time::timeout(timeout, driver.heartbeat()).await {
                 Ok(Ok(ack)) => Ok(format!(
                     "{}: heartbeat acknowledged in {:.1} ms",
@@ -74,11 +82,18 @@ pub async fn check(config: &AgentConfig) -> Vec<Probe> {
                     ack.latency.as_secs_f64() * 1e3
                 )),
                 Ok(Err(e)) => Err(e.to_string()),
-                Err(_) => Err(format!("{}: heartbeat not acknowledged within {} ms", driver.describe(), timeout.as_millis())),
+                Err(_) => Err(format!(
+                    "{}: heartbeat not acknowledged within {} ms",
+                    driver.describe(),
+                    timeout.as_millis()
+                )),
             }
         }
         Err(e) => Err(e.to_string()),
     };
-    report.push(Probe { name: "hand", outcome: hand });
+    report.push(Probe {
+        name: "hand",
+        outcome: hand,
+    });
     report
 }

@@ -105,7 +105,7 @@ pub enum CameraConfig {
         #[serde(default = "default_snapshot_timeout_ms")]
         timeout_ms: u64,
     },
-    /// Two V4L2 devices (feature `v4l2`), grey frames.
+    /// Two V4L2 devices, grey frames. Accepted and validated, but the source is not implemented yet.
     V4l2 {
         left_device: PathBuf,
         right_device: PathBuf,
@@ -381,7 +381,10 @@ impl AgentConfig {
         };
         let s = &self.service;
         if !(s.url.starts_with("http://") || s.url.starts_with("https://")) {
-            return invalid("service.url", format!("{:?} must start with http:// or https://", s.url));
+            return invalid(
+                "service.url",
+                format!("{:?} must start with http:// or https://", s.url),
+            );
         }
         if s.api_key.is_some() && s.api_key_env.is_some() {
             return invalid("service.api_key", "give api_key or api_key_env, not both".into());
@@ -401,7 +404,10 @@ impl AgentConfig {
         let c = &self.calibration;
         for (key, v) in [("fx", c.fx), ("fy", c.fy), ("baseline_m", c.baseline_m)] {
             if !(v.is_finite() && v > 0.0) {
-                return invalid(&format!("calibration.{key}"), format!("{v} must be positive and finite"));
+                return invalid(
+                    &format!("calibration.{key}"),
+                    format!("{v} must be positive and finite"),
+                );
             }
         }
         for (key, v) in [("cx", c.cx), ("cy", c.cy), ("doffs_px", c.doffs_px)] {
@@ -435,13 +441,19 @@ impl AgentConfig {
         self.hand_eye.base_from_camera.isometry()?;
         let h = &self.hand;
         if !(h.max_aperture_m.is_finite() && h.max_aperture_m > 0.0) {
-            return invalid("hand.max_aperture_m", format!("{} must be positive", h.max_aperture_m));
+            return invalid(
+                "hand.max_aperture_m",
+                format!("{} must be positive", h.max_aperture_m),
+            );
         }
         if !(h.standoff_m.is_finite() && h.standoff_m >= 0.0) {
             return invalid("hand.standoff_m", format!("{} must be >= 0", h.standoff_m));
         }
         if h.ack_timeout_ms == 0 || h.heartbeat_interval_ms == 0 || h.heartbeat_timeout_ms == 0 {
-            return invalid("hand.ack_timeout_ms", "hand timeouts and the heartbeat must be positive".into());
+            return invalid(
+                "hand.ack_timeout_ms",
+                "hand timeouts and the heartbeat must be positive".into(),
+            );
         }
         if h.recover_after_heartbeats == 0 {
             return invalid("hand.recover_after_heartbeats", "must be at least 1".into());

@@ -54,7 +54,9 @@ pub enum GeometryError {
     NotFinite { what: &'static str },
     #[error("{what} has length {length:.6}; a unit vector is needed")]
     NotUnit { what: &'static str, length: f64 },
-    #[error("the contacts and the approach do not define a hand orientation (contacts collinear with the approach)")]
+    #[error(
+        "the contacts and the approach do not define a hand orientation (contacts collinear with the approach)"
+    )]
     Degenerate,
 }
 
@@ -83,7 +85,9 @@ pub fn place_grasp(
     let mut normals = [Vector3::zeros(); 3];
     for (i, (p, n)) in contacts_camera.iter().enumerate() {
         if !p.iter().all(|c| c.is_finite()) {
-            return Err(GeometryError::NotFinite { what: "contact point" });
+            return Err(GeometryError::NotFinite {
+                what: "contact point",
+            });
         }
         points[i] = base_from_camera * p;
         normals[i] = base_from_camera.rotation * unit(*n, "contact normal")?;
@@ -95,7 +99,9 @@ pub fn place_grasp(
             let (j, k) = ((i + 1) % 3, (i + 2) % 3);
             (i, -normals[i].dot(&(normals[j] + normals[k])))
         })
-        .fold((0usize, f64::NEG_INFINITY), |best, (i, s)| if s > best.1 { (i, s) } else { best })
+        .fold((0usize, f64::NEG_INFINITY), |best, (i, s)| {
+            if s > best.1 { (i, s) } else { best }
+        })
         .0;
     let (a, b) = {
         let mut others = [(thumb + 1) % 3, (thumb + 2) % 3];
@@ -116,9 +122,10 @@ pub fn place_grasp(
         along_normal.normalize()
     };
     let y = approach.cross(&x);
-    let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-        Matrix3::from_columns(&[x, y, approach]),
-    ));
+    let rotation =
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[
+            x, y, approach,
+        ])));
     let side = |i: usize| (points[i] - centre).dot(&y);
     let (index, middle) = if side(b) > side(a) { (b, a) } else { (a, b) };
 
@@ -154,10 +161,11 @@ mod tests {
 
     /// A triangle grasp of a flat object seen from above: the camera looks down z, the approach is +z.
     fn triangle() -> [(Point3<f64>, Vector3<f64>); 3] {
+        let s = std::f64::consts::FRAC_1_SQRT_2;
         [
             (Point3::new(-0.03, 0.0, 0.5), Vector3::new(1.0, 0.0, 0.0)),
-            (Point3::new(0.03, -0.02, 0.5), Vector3::new(-0.7071067811865476, 0.7071067811865476, 0.0)),
-            (Point3::new(0.03, 0.02, 0.5), Vector3::new(-0.7071067811865476, -0.7071067811865476, 0.0)),
+            (Point3::new(0.03, -0.02, 0.5), Vector3::new(-s, s, 0.0)),
+            (Point3::new(0.03, 0.02, 0.5), Vector3::new(-s, -s, 0.0)),
         ]
     }
 
@@ -168,7 +176,11 @@ mod tests {
         assert_eq!(g.fingers[0].contact_index, 0);
         // x points from the thumb (at -x) to the fingers, z = +z, so y = z x x = +y: index at y = +0.02.
         assert_eq!(g.fingers[1].contact_index, 2);
-        assert!((g.span_m - 0.06324555320336758).abs() < 1e-12, "span {}", g.span_m);
+        assert!(
+            (g.span_m - 0.06324555320336758).abs() < 1e-12,
+            "span {}",
+            g.span_m
+        );
     }
 
     #[test]
@@ -180,9 +192,20 @@ mod tests {
 
     #[test]
     fn approach_that_is_not_unit_is_refused() {
-        let err = place_grasp(&Isometry3::identity(), &triangle(), Vector3::new(0.0, 0.0, 2.0), 0.05)
-            .expect_err("length 2");
-        assert_eq!(err, GeometryError::NotUnit { what: "approach", length: 2.0 });
+        let err = place_grasp(
+            &Isometry3::identity(),
+            &triangle(),
+            Vector3::new(0.0, 0.0, 2.0),
+            0.05,
+        )
+        .expect_err("length 2");
+        assert_eq!(
+            err,
+            GeometryError::NotUnit {
+                what: "approach",
+                length: 2.0
+            }
+        );
     }
 
     #[test]
@@ -193,20 +216,20 @@ mod tests {
     }
 
     fn arb_isometry() -> impl Strategy<Value = Isometry3<f64>> {
-        (prop::array::uniform3(-2.0..2.0f64), prop::array::uniform3(-3.1..3.1f64)).prop_map(|(t, r)| {
-            Isometry3::from_parts(
-                Translation3::new(t[0], t[1], t[2]),
-                UnitQuaternion::from_euler_angles(r[0], r[1], r[2]),
-            )
-        })
+        (
+            prop::array::uniform3(-2.0..2.0f64),
+            prop::array::uniform3(-3.1..3.1f64),
+        )
+            .prop_map(|(t, r)| {
+                Isometry3::from_parts(
+                    Translation3::new(t[0], t[1], t[2]),
+                    UnitQuaternion::from_euler_angles(r[0], r[1], r[2]),
+                )
+            })
     }
 
     fn arb_grasp() -> impl Strategy<Value = [(Point3<f64>, Vector3<f64>); 3]> {
-        prop::array::uniform3((
-            prop::array::uniform3(-0.1..0.1f64),
-            -3.1..3.1f64,
-        ))
-        .prop_map(|cs| {
+        prop::array::uniform3((prop::array::uniform3(-0.1..0.1f64), -3.1..3.1f64)).prop_map(|cs| {
             cs.map(|(p, angle)| {
                 (
                     Point3::new(p[0], p[1], 0.5 + p[2]),

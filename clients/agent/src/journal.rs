@@ -21,7 +21,9 @@ pub struct Journal {
 }
 
 pub fn unix_ms(t: SystemTime) -> u64 {
-    t.duration_since(UNIX_EPOCH).map(|d| d.as_millis() as u64).unwrap_or(0)
+    t.duration_since(UNIX_EPOCH)
+        .map(|d| d.as_millis() as u64)
+        .unwrap_or(0)
 }
 
 impl Journal {
@@ -57,7 +59,10 @@ impl Journal {
         }
         let mut text = serde_json::to_string(&Value::Object(line)).map_err(std::io::Error::other)?;
         text.push('\n');
-        let file = self.file.lock().map_err(|_| std::io::Error::other("journal lock poisoned"))?;
+        let file = self
+            .file
+            .lock()
+            .map_err(|_| std::io::Error::other("journal lock poisoned"))?;
         // One write call per line: O_APPEND keeps concurrent lines whole; then flush and fsync.
         (&*file).write_all(text.as_bytes())?;
         (&*file).flush()?;
@@ -104,11 +109,20 @@ mod tests {
     #[test]
     fn lines_are_appended_across_reopenings() {
         let path = temp("append");
-        Journal::open(&path).expect("open").record("start", json!({"n": 1})).expect("write");
-        Journal::open(&path).expect("reopen").record("stop", json!({"n": 2})).expect("write");
+        Journal::open(&path)
+            .expect("open")
+            .record("start", json!({"n": 1}))
+            .expect("write");
+        Journal::open(&path)
+            .expect("reopen")
+            .record("stop", json!({"n": 2}))
+            .expect("write");
         let lines = read_journal(&path).expect("read");
         assert_eq!(lines.len(), 2);
-        assert_eq!((lines[0]["event"].as_str(), lines[1]["n"].as_u64()), (Some("start"), Some(2)));
+        assert_eq!(
+            (lines[0]["event"].as_str(), lines[1]["n"].as_u64()),
+            (Some("start"), Some(2))
+        );
         let _ = std::fs::remove_file(&path);
     }
 
@@ -137,7 +151,8 @@ mod tests {
                 let j = j.clone();
                 std::thread::spawn(move || {
                     for i in 0..25 {
-                        j.record("x", json!({"thread": t, "i": i, "pad": "y".repeat(300)})).expect("write");
+                        j.record("x", json!({"thread": t, "i": i, "pad": "y".repeat(300)}))
+                            .expect("write");
                     }
                 })
             })

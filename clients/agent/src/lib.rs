@@ -26,6 +26,9 @@ pub mod status;
 pub mod run;
 pub mod check;
 
+/// The linear-algebra crate of the public API (poses are `nalgebra::Isometry3<f64>`).
+pub use nalgebra;
+
 use std::future::Future;
 use std::pin::Pin;
 

@@ -22,7 +22,11 @@ fn cli() -> Command {
         .version(env!("CARGO_PKG_VERSION"))
         .about("On-robot agent: stereo frames -> graspd -> safety checks -> three-finger hand")
         .subcommand_required(true)
-        .subcommand(Command::new("run").about("run the control loop until SIGINT/SIGTERM").arg(config()))
+        .subcommand(
+            Command::new("run")
+                .about("run the control loop until SIGINT/SIGTERM")
+                .arg(config()),
+        )
         .subcommand(
             Command::new("check")
                 .about("validate the config and reach the camera, the service and the hand once")
@@ -71,7 +75,9 @@ fn init_logs(log: &LogConfig) {
     let filter = tracing_subscriber::EnvFilter::try_from_env("GRASPD_AGENT_LOG")
         .or_else(|_| tracing_subscriber::EnvFilter::try_new(&log.filter))
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let builder = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr);
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
     let _ = match log.format {
         LogFormat::Json => builder.json().try_init(),
         LogFormat::Text => builder.try_init(),
@@ -111,7 +117,9 @@ async fn main_async(matches: clap::ArgMatches) -> Result<ExitCode, String> {
         Some(("run", m)) => {
             let config = load(m)?;
             init_logs(&config.log);
-            let agent = graspd_agent::run::start(&config).await.map_err(|e| e.to_string())?;
+            let agent = graspd_agent::run::start(&config)
+                .await
+                .map_err(|e| e.to_string())?;
             shutdown_signal().await;
             let summary = agent.stop().await.map_err(|e| e.to_string())?;
             tracing::info!(?summary.counts, hand_opened = summary.hand_opened, "exiting");

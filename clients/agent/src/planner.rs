@@ -142,12 +142,16 @@ impl GraspdClient {
             Part::bytes(bytes.to_vec())
                 .file_name(name)
                 .mime_str("image/png")
-                .map_err(|e| PlanError::Build { detail: e.to_string() })
+                .map_err(|e| PlanError::Build {
+                    detail: e.to_string(),
+                })
         };
         let json = |text: &str| {
             Part::text(text.to_string())
                 .mime_str("application/json")
-                .map_err(|e| PlanError::Build { detail: e.to_string() })
+                .map_err(|e| PlanError::Build {
+                    detail: e.to_string(),
+                })
         };
         let mut form = Form::new()
             .part("left", png(&frame.left_png, "left.png")?)
@@ -182,7 +186,9 @@ impl GraspdClient {
             let text = String::from_utf8_lossy(&body);
             return Err(PlanError::Refused {
                 status: status.as_u16(),
-                code: problem.code.unwrap_or_else(|| format!("http_{}", status.as_u16())),
+                code: problem
+                    .code
+                    .unwrap_or_else(|| format!("http_{}", status.as_u16())),
                 detail: problem
                     .detail
                     .or(problem.title)
@@ -190,8 +196,9 @@ impl GraspdClient {
                 retry_after,
             });
         }
-        let database: GraspDatabase =
-            serde_json::from_slice(&body).map_err(|e| PlanError::Undecodable { detail: e.to_string() })?;
+        let database: GraspDatabase = serde_json::from_slice(&body).map_err(|e| PlanError::Undecodable {
+            detail: e.to_string(),
+        })?;
         Ok(Plan {
             plan_id: database.request_id.clone().unwrap_or(request_id),
             frame_seq: frame.seq,
@@ -203,7 +210,12 @@ impl GraspdClient {
     /// `GET /healthz` (for `check`): the body on 200.
     pub async fn health(&self) -> Result<String, PlanError> {
         let url = self.url("/healthz");
-        let response = self.http.get(&url).send().await.map_err(|e| self.classify(&url, e))?;
+        let response = self
+            .http
+            .get(&url)
+            .send()
+            .await
+            .map_err(|e| self.classify(&url, e))?;
         let status = response.status();
         let text = response.text().await.map_err(|e| self.classify(&url, e))?;
         if status.is_success() {

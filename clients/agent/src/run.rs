@@ -66,10 +66,12 @@ pub struct StopSummary {
 
 /// Build every part from a config (journal, source, client, the hand with its watchdog).
 pub fn parts_from_config(config: &AgentConfig) -> Result<Parts, RunError> {
-    let journal = Arc::new(Journal::open(&config.journal.path).map_err(|e| RunError::Journal {
-        path: config.journal.path.display().to_string(),
-        detail: e.to_string(),
-    })?);
+    let journal = Arc::new(
+        Journal::open(&config.journal.path).map_err(|e| RunError::Journal {
+            path: config.journal.path.display().to_string(),
+            detail: e.to_string(),
+        })?,
+    );
     let source = camera::from_config(&config.camera)?;
     let client = GraspdClient::new(&config.service, &config.calibration, config.api_key()?)?;
     let driver = hand::driver_from_config(&config.hand)?;
@@ -115,7 +117,9 @@ impl RunningAgent {
         if let Some(stop) = self.stop.take() {
             let _ = stop.send(());
         }
-        let summary = (&mut self.task).await.map_err(|e| RunError::Aborted(e.to_string()));
+        let summary = (&mut self.task)
+            .await
+            .map_err(|e| RunError::Aborted(e.to_string()));
         if let Some(t) = self.status_task.take() {
             t.abort();
         }
@@ -134,12 +138,13 @@ pub async fn spawn(parts: Parts, status_listen: Option<SocketAddr>) -> Result<Ru
     let status = parts.status.clone();
     let (status_addr, status_task) = match status_listen {
         Some(addr) => {
-            let (bound, task) = crate::status::serve(addr, status.clone())
-                .await
-                .map_err(|e| RunError::Status {
-                    addr,
-                    detail: e.to_string(),
-                })?;
+            let (bound, task) =
+                crate::status::serve(addr, status.clone())
+                    .await
+                    .map_err(|e| RunError::Status {
+                        addr,
+                        detail: e.to_string(),
+                    })?;
             tracing::info!(addr = %bound, "status endpoint listening");
             (Some(bound), Some(task))
         }
@@ -235,9 +240,10 @@ pub async fn run_until(parts: Parts, shutdown: impl Future<Output = ()> + Send) 
             status.set_paused(None);
         }
         if let Some(prev) = last_planned_seq {
-            status
-                .frames_skipped
-                .fetch_add(frame.seq.saturating_sub(prev + 1), std::sync::atomic::Ordering::Relaxed);
+            status.frames_skipped.fetch_add(
+                frame.seq.saturating_sub(prev + 1),
+                std::sync::atomic::Ordering::Relaxed,
+            );
         }
         last_planned_seq = Some(frame.seq);
         let age_at_send_ms = frame.captured_mono.elapsed().as_secs_f64() * 1e3;
@@ -329,13 +335,19 @@ pub async fn run_until(parts: Parts, shutdown: impl Future<Output = ()> + Send) 
     let (hand_opened, open_detail) = match opened {
         Ok(Ok(_)) => (true, "acknowledged".to_string()),
         Ok(Err(e)) => (false, e.to_string()),
-        Err(_) => (false, format!("not acknowledged within {} ms", open_timeout.as_millis())),
+        Err(_) => (
+            false,
+            format!("not acknowledged within {} ms", open_timeout.as_millis()),
+        ),
     };
     if !hand_opened {
         tracing::error!(detail = %open_detail, "the hand did not confirm it opened");
     }
     let counts = status.snapshot();
-    journal.note("stop", json!({"hand_opened": hand_opened, "open": open_detail, "counts": counts}));
+    journal.note(
+        "stop",
+        json!({"hand_opened": hand_opened, "open": open_detail, "counts": counts}),
+    );
     tracing::info!(hand_opened, "agent stopped");
     StopSummary { counts, hand_opened }
 }

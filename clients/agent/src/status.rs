@@ -116,7 +116,9 @@ mod tests {
         Status::bump(&status.plans_ok);
         status.planned_now();
         status.set_paused(Some("watchdog".into()));
-        let (addr, task) = serve("127.0.0.1:0".parse().expect("addr"), status).await.expect("serve");
+        let (addr, task) = serve("127.0.0.1:0".parse().expect("addr"), status)
+            .await
+            .expect("serve");
         let body: serde_json::Value = reqwest::get(format!("http://{addr}/healthz"))
             .await
             .expect("get")
@@ -125,7 +127,10 @@ mod tests {
             .expect("json");
         assert_eq!(body["status"], "paused");
         assert_eq!(body["plans_ok"], 1);
-        assert!(body["last_plan_age_ms"].as_u64().is_some_and(|ms| ms < 5_000), "{body}");
+        assert!(
+            body["last_plan_age_ms"].as_u64().is_some_and(|ms| ms < 5_000),
+            "{body}"
+        );
         task.abort();
     }
 }

@@ -11,10 +11,23 @@ fn every_example_config_loads() {
         if path.extension().is_some_and(|e| e == "toml") {
             // The robot example names its key by environment variable; loading does not need it set.
             let config = AgentConfig::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            config.validate().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            loaded.push(path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default());
+            config
+                .validate()
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            loaded.push(
+                path.file_name()
+                    .map(|n| n.to_string_lossy().to_string())
+                    .unwrap_or_default(),
+            );
         }
     }
     loaded.sort();
-    assert_eq!(loaded, ["replay-sim-hand.toml", "robot-http-cameras.toml", "serial-side-by-side.toml"]);
+    assert_eq!(
+        loaded,
+        [
+            "replay-sim-hand.toml",
+            "robot-http-cameras.toml",
+            "serial-side-by-side.toml"
+        ]
+    );
 }

@@ -21,11 +21,18 @@ async fn checked_grasp_reaches_the_hand_in_the_base_frame() {
     let hand = controller(Behaviour::default()).await;
     let cfg = TestConfig::new(&dir, service.addr, hand.addr());
     let agent = run::start(&cfg.config()).await.expect("start");
-    assert!(wait_until(Duration::from_secs(10), || !hand.grasps().is_empty()).await, "no grasp sent");
+    assert!(
+        wait_until(Duration::from_secs(10), || !hand.grasps().is_empty()).await,
+        "no grasp sent"
+    );
     let summary = agent.stop().await.expect("stop");
     assert!(summary.hand_opened);
     let g = &hand.grasps()[0];
-    assert_eq!((g.grasp_id, g.frame_id.as_str()), (4, "base"), "the best grasp, in the base frame");
+    assert_eq!(
+        (g.grasp_id, g.frame_id.as_str()),
+        (4, "base"),
+        "the best grasp, in the base frame"
+    );
     // Camera (x, y, z) -> base (0.40 + x, -y, 0.60 - z): the thumb at camera (-0.03, 0, 0.55).
     let thumb = g.fingers[0].point_m;
     for (got, want) in thumb.iter().zip([0.37, 0.0, 0.05]) {
@@ -33,7 +40,11 @@ async fn checked_grasp_reaches_the_hand_in_the_base_frame() {
     }
     // Approach +z in the camera is -z in the base; the pre-grasp is 5 cm above the grasp centre.
     assert!((g.approach[2] + 1.0).abs() < 1e-9, "approach {:?}", g.approach);
-    assert!((g.pregrasp.position_m[2] - 0.10).abs() < 1e-9, "pregrasp {:?}", g.pregrasp);
+    assert!(
+        (g.pregrasp.position_m[2] - 0.10).abs() < 1e-9,
+        "pregrasp {:?}",
+        g.pregrasp
+    );
     let acks = events(&cfg.journal, "ack");
     assert!(!acks.is_empty(), "acks journaled");
     let last = graspd_agent::journal::read_journal(&cfg.journal).expect("journal");
@@ -49,15 +60,34 @@ async fn service_down_at_start_is_retried_until_it_comes_up() {
     let agent = run::start(&cfg.config()).await.expect("start without a service");
     tokio::time::sleep(Duration::from_millis(1200)).await;
     let failures = events(&cfg.journal, "plan_failed");
-    assert!(failures.len() >= 3, "retried while down: {} failures", failures.len());
-    assert!(failures.iter().all(|f| f["code"] == "unreachable" && f["retryable"] == true));
+    assert!(
+        failures.len() >= 3,
+        "retried while down: {} failures",
+        failures.len()
+    );
+    assert!(
+        failures
+            .iter()
+            .all(|f| f["code"] == "unreachable" && f["retryable"] == true)
+    );
     // Backoff: never faster than half the initial 50 ms, never slower than the 400 ms cap.
-    assert!(failures.len() <= 1200 / 25 + 1, "{} failures in 1.2 s", failures.len());
-    assert!(failures.iter().all(|f| f["retry_in_ms"].as_u64().is_some_and(|ms| (25..=400).contains(&ms))));
+    assert!(
+        failures.len() <= 1200 / 25 + 1,
+        "{} failures in 1.2 s",
+        failures.len()
+    );
+    assert!(failures.iter().all(|f| {
+        f["retry_in_ms"]
+            .as_u64()
+            .is_some_and(|ms| (25..=400).contains(&ms))
+    }));
     assert!(hand.grasps().is_empty());
 
     let service = fixture_service(service_addr, ok_service()).await;
-    assert!(wait_until(Duration::from_secs(5), || !hand.grasps().is_empty()).await, "recovered");
+    assert!(
+        wait_until(Duration::from_secs(5), || !hand.grasps().is_empty()).await,
+        "recovered"
+    );
     agent.stop().await.expect("stop");
     // The grasp is for a frame captured after the outage, not one queued during it.
     let first_served = service.requests()[0].1;
@@ -80,7 +110,11 @@ async fn slow_service_builds_no_backlog_and_plans_the_newest_frame() {
     let summary = agent.stop().await.expect("stop");
     let requests = service.requests();
     // 2.5 s at 400 ms a plan: at most 7 requests although ~125 frames were captured.
-    assert!((3..=7).contains(&requests.len()), "{} plan requests", requests.len());
+    assert!(
+        (3..=7).contains(&requests.len()),
+        "{} plan requests",
+        requests.len()
+    );
     assert!(summary.counts.frames_captured >= 80, "{:?}", summary.counts);
     assert!(summary.counts.frames_skipped >= 60, "{:?}", summary.counts);
     // Each plan is for a frame at most ~one period old when sent (50 Hz: 20 ms; tolerance 60 ms).
@@ -89,7 +123,10 @@ async fn slow_service_builds_no_backlog_and_plans_the_newest_frame() {
         assert!(age < 60.0, "frame {} was {age:.1} ms old when sent", r["frame"]);
     }
     let frames: Vec<u64> = requests.iter().map(|r| r.1).collect();
-    assert!(frames.windows(2).all(|w| w[1] > w[0] + 10), "newest frames only: {frames:?}");
+    assert!(
+        frames.windows(2).all(|w| w[1] > w[0] + 10),
+        "newest frames only: {frames:?}"
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -106,15 +143,27 @@ async fn hand_that_stops_acking_is_opened_and_gets_nothing_until_it_recovers() {
         ..Behaviour::default()
     });
     assert!(
-        wait_until(Duration::from_secs(5), || !events(&cfg.journal, "watchdog").is_empty()).await,
+        wait_until(Duration::from_secs(5), || !events(&cfg.journal, "watchdog")
+            .is_empty())
+        .await,
         "watchdog tripped"
     );
     let tripped_at = std::time::Instant::now();
     tokio::time::sleep(Duration::from_millis(1000)).await;
-    let during: Vec<_> = hand.received().into_iter().filter(|r| r.at > tripped_at).collect();
+    let during: Vec<_> = hand
+        .received()
+        .into_iter()
+        .filter(|r| r.at > tripped_at)
+        .collect();
     let names: std::collections::BTreeSet<&str> = during.iter().map(|r| r.request.command.name()).collect();
-    assert!(names.iter().all(|n| *n == "ping" || *n == "open"), "sent while paused: {names:?}");
-    assert!(hand.received().iter().any(|r| r.request.command.name() == "open"), "the trip opened the hand");
+    assert!(
+        names.iter().all(|n| *n == "ping" || *n == "open"),
+        "sent while paused: {names:?}"
+    );
+    assert!(
+        hand.received().iter().any(|r| r.request.command.name() == "open"),
+        "the trip opened the hand"
+    );
     assert_eq!(agent.status.snapshot().status, "paused");
 
     let grasps_before = hand.grasps().len();
@@ -139,7 +188,11 @@ async fn stale_plan_is_refused_and_the_reason_journaled() {
     let mut cfg = TestConfig::new(&dir, service.addr, hand.addr());
     cfg.max_plan_age_ms = 100;
     let agent = run::start(&cfg.config()).await.expect("start");
-    assert!(wait_until(Duration::from_secs(5), || events(&cfg.journal, "decision").len() >= 2).await);
+    assert!(
+        wait_until(Duration::from_secs(5), || events(&cfg.journal, "decision").len()
+            >= 2)
+        .await
+    );
     agent.stop().await.expect("stop");
     assert!(hand.grasps().is_empty(), "a stale plan never reaches the hand");
     for d in events(&cfg.journal, "decision") {
@@ -166,7 +219,11 @@ async fn grasp_outside_the_workspace_is_refused_and_the_reason_journaled() {
     // The contacts are at base z = 0.05 m: a box topping out at 0.04 m excludes them.
     cfg.workspace_max_m = [0.70, 0.30, 0.04];
     let agent = run::start(&cfg.config()).await.expect("start");
-    assert!(wait_until(Duration::from_secs(5), || !events(&cfg.journal, "decision").is_empty()).await);
+    assert!(
+        wait_until(Duration::from_secs(5), || !events(&cfg.journal, "decision")
+            .is_empty())
+        .await
+    );
     agent.stop().await.expect("stop");
     assert!(hand.grasps().is_empty());
     let d = &events(&cfg.journal, "decision")[0];
@@ -180,7 +237,10 @@ async fn grasp_outside_the_workspace_is_refused_and_the_reason_journaled() {
         .cloned()
         .expect("workspace check");
     assert_eq!(workspace["passed"], false);
-    assert!(workspace["detail"].as_str().unwrap_or("").contains("contact"), "{workspace}");
+    assert!(
+        workspace["detail"].as_str().unwrap_or("").contains("contact"),
+        "{workspace}"
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -193,5 +253,8 @@ async fn every_frame_is_executed_at_most_once() {
     assert!(wait_until(Duration::from_secs(10), || hand.grasps().len() >= 5).await);
     agent.stop().await.expect("stop");
     let frames: Vec<u64> = hand.grasps().iter().map(|g| g.frame_seq).collect();
-    assert!(frames.windows(2).all(|w| w[1] > w[0]), "frames strictly increase: {frames:?}");
+    assert!(
+        frames.windows(2).all(|w| w[1] > w[0]),
+        "frames strictly increase: {frames:?}"
+    );
 }

@@ -16,7 +16,10 @@ use support::*;
 const BIN: &str = env!("CARGO_BIN_EXE_graspd-agent");
 
 fn signal(pid: u32, name: &str) {
-    let status = Command::new("kill").args([&format!("-{name}"), &pid.to_string()]).status().expect("kill");
+    let status = Command::new("kill")
+        .args([&format!("-{name}"), &pid.to_string()])
+        .status()
+        .expect("kill");
     assert!(status.success(), "kill -{name} {pid}");
 }
 
@@ -55,7 +58,10 @@ async fn sigterm_mid_grasp_opens_the_hand_finishes_the_journal_and_exits_zero() 
         .stderr(Stdio::null())
         .spawn()
         .expect("spawn agent");
-    assert!(wait_until(Duration::from_secs(10), || !hand.grasps().is_empty()).await, "grasp started");
+    assert!(
+        wait_until(Duration::from_secs(10), || !hand.grasps().is_empty()).await,
+        "grasp started"
+    );
     assert!(matches!(hand.state(), HandState::Moving { .. }));
     signal(child.id(), "TERM");
     let status = wait_exit(&mut child, Duration::from_secs(5)).await;
@@ -68,11 +74,21 @@ async fn sigterm_mid_grasp_opens_the_hand_finishes_the_journal_and_exits_zero() 
     let received = hand.received();
     let names: Vec<&str> = received.iter().map(|r| r.request.command.name()).collect();
     let grasp_at = names.iter().position(|n| *n == "grasp").expect("grasp");
-    assert!(names[grasp_at..].contains(&"open"), "open after the grasp: {names:?}");
+    assert!(
+        names[grasp_at..].contains(&"open"),
+        "open after the grasp: {names:?}"
+    );
     let journal = graspd_agent::journal::read_journal(&cfg.journal).expect("journal");
     let last = journal.last().expect("lines");
-    assert_eq!((last["event"].as_str(), last["hand_opened"].as_bool()), (Some("stop"), Some(true)));
-    assert!(events(&cfg.journal, "hand_error").iter().any(|e| e["code"] == "interrupted"));
+    assert_eq!(
+        (last["event"].as_str(), last["hand_opened"].as_bool()),
+        (Some("stop"), Some(true))
+    );
+    assert!(
+        events(&cfg.journal, "hand_error")
+            .iter()
+            .any(|e| e["code"] == "interrupted")
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -84,10 +100,17 @@ async fn sigint_when_idle_exits_zero() {
         .expect("sim-hand");
     let cfg = TestConfig::new(&dir, service.addr, hand.addr());
     let config = cfg.write(&dir);
-    let mut child = Command::new(BIN).args(["run", "--config"]).arg(&config).stderr(Stdio::null()).spawn().expect("spawn");
+    let mut child = Command::new(BIN)
+        .args(["run", "--config"])
+        .arg(&config)
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn");
     assert!(wait_until(Duration::from_secs(10), || !hand.grasps().is_empty()).await);
     signal(child.id(), "INT");
-    let status = wait_exit(&mut child, Duration::from_secs(5)).await.expect("exited");
+    let status = wait_exit(&mut child, Duration::from_secs(5))
+        .await
+        .expect("exited");
     assert!(status.success(), "{status:?}");
 }
 
@@ -100,14 +123,26 @@ async fn a_killed_agent_leaves_every_sent_command_in_the_journal() {
         .expect("sim-hand");
     let cfg = TestConfig::new(&dir, service.addr, hand.addr());
     let config = cfg.write(&dir);
-    let mut child = Command::new(BIN).args(["run", "--config"]).arg(&config).stderr(Stdio::null()).spawn().expect("spawn");
+    let mut child = Command::new(BIN)
+        .args(["run", "--config"])
+        .arg(&config)
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn");
     assert!(wait_until(Duration::from_secs(10), || hand.grasps().len() >= 4).await);
     signal(child.id(), "KILL");
     let _ = wait_exit(&mut child, Duration::from_secs(5)).await;
     // Write-ahead + fsync per line: whatever the hand received is in the journal, crash or not.
-    let journaled: Vec<u64> = events(&cfg.journal, "command").iter().filter_map(|c| c["frame"].as_u64()).collect();
+    let journaled: Vec<u64> = events(&cfg.journal, "command")
+        .iter()
+        .filter_map(|c| c["frame"].as_u64())
+        .collect();
     for g in hand.grasps() {
-        assert!(journaled.contains(&g.frame_seq), "frame {} reached the hand but not the journal", g.frame_seq);
+        assert!(
+            journaled.contains(&g.frame_seq),
+            "frame {} reached the hand but not the journal",
+            g.frame_seq
+        );
     }
     assert!(events(&cfg.journal, "stop").is_empty(), "killed, so no stop line");
 }
@@ -121,26 +156,42 @@ async fn check_reports_each_piece_and_fails_when_the_hand_is_missing() {
         .expect("sim-hand");
     let cfg = TestConfig::new(&dir, service.addr, hand.addr());
     let config = cfg.write(&dir);
-    let out = tokio::task::spawn_blocking(move || Command::new(BIN).args(["check", "--config"]).arg(&config).output())
-        .await
-        .expect("join")
-        .expect("run check");
+    let out = tokio::task::spawn_blocking(move || {
+        Command::new(BIN)
+            .args(["check", "--config"])
+            .arg(&config)
+            .output()
+    })
+    .await
+    .expect("join")
+    .expect("run check");
     let text = String::from_utf8_lossy(&out.stdout).to_string();
     assert!(out.status.success(), "{text}");
     for piece in ["config", "camera", "service", "hand"] {
-        assert!(text.lines().any(|l| l.starts_with("ok") && l.contains(piece)), "{piece} in {text}");
+        assert!(
+            text.lines().any(|l| l.starts_with("ok") && l.contains(piece)),
+            "{piece} in {text}"
+        );
     }
 
     let mut cfg = TestConfig::new(&dir, service.addr, free_port());
     cfg.journal = dir.join("journal2.jsonl");
     let config = cfg.write(&dir);
-    let out = tokio::task::spawn_blocking(move || Command::new(BIN).args(["check", "--config"]).arg(&config).output())
-        .await
-        .expect("join")
-        .expect("run check");
+    let out = tokio::task::spawn_blocking(move || {
+        Command::new(BIN)
+            .args(["check", "--config"])
+            .arg(&config)
+            .output()
+    })
+    .await
+    .expect("join")
+    .expect("run check");
     let text = String::from_utf8_lossy(&out.stdout).to_string();
     assert_eq!(out.status.code(), Some(1), "{text}");
-    assert!(text.lines().any(|l| l.starts_with("FAIL") && l.contains("hand")), "{text}");
+    assert!(
+        text.lines().any(|l| l.starts_with("FAIL") && l.contains("hand")),
+        "{text}"
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -149,7 +200,11 @@ async fn config_with_an_unknown_key_is_refused_by_run() {
     let cfg = TestConfig::new(&dir, free_port(), free_port());
     let path = dir.join("bad.toml");
     std::fs::write(&path, format!("{}\n[camera_extra]\nx = 1\n", cfg.toml())).expect("write");
-    let out = Command::new(BIN).args(["run", "--config"]).arg(&path).output().expect("run");
+    let out = Command::new(BIN)
+        .args(["run", "--config"])
+        .arg(&path)
+        .output()
+        .expect("run");
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("camera_extra"));
 }
@@ -191,10 +246,14 @@ async fn sim_hand_subcommand_plays_a_controller_that_can_refuse() {
         base_from_camera: Isometry3::identity(),
     };
     let now = std::time::Instant::now();
-    let grasp = safety::select(&plan, now, &limits, now).chosen.expect("checked grasp");
+    let grasp = safety::select(&plan, now, &limits, now)
+        .chosen
+        .expect("checked grasp");
     let err = hand.grasp(&grasp).await.expect_err("--refuse");
     assert!(err.to_string().contains("refuse"), "{err}");
     signal(child.id(), "TERM");
-    let status = wait_exit(&mut child, Duration::from_secs(5)).await.expect("exited");
+    let status = wait_exit(&mut child, Duration::from_secs(5))
+        .await
+        .expect("exited");
     assert!(status.success());
 }

@@ -158,9 +158,12 @@ mod tests {
     #[tokio::test]
     async fn side_by_side_snapshot_is_split() {
         let addr = cameras().await;
-        let mut source =
-            HttpSource::new(SnapshotUrls::SideBySide(format!("http://{addr}/sbs.png")), 100.0, 2000)
-                .expect("source");
+        let mut source = HttpSource::new(
+            SnapshotUrls::SideBySide(format!("http://{addr}/sbs.png")),
+            100.0,
+            2000,
+        )
+        .expect("source");
         let f = source.next_frame().await.expect("frame");
         assert_eq!((f.width_px, f.height_px), (3, 2));
     }
@@ -173,7 +176,10 @@ mod tests {
             right: format!("http://{addr}/right.png"),
         };
         let mut source = HttpSource::new(urls, 100.0, 2000).expect("source");
-        assert!(matches!(source.next_frame().await, Err(FrameError::Malformed { .. })));
+        assert!(matches!(
+            source.next_frame().await,
+            Err(FrameError::Malformed { .. })
+        ));
         let urls = SnapshotUrls::Pair {
             left: format!("http://{addr}/nothing.png"),
             right: format!("http://{addr}/right.png"),

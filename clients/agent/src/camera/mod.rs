@@ -4,8 +4,6 @@
 pub mod pngs;
 pub mod replay;
 pub mod http;
-#[cfg(feature = "v4l2")]
-pub mod v4l2;
 
 use crate::BoxFuture;
 use crate::config::CameraConfig;
@@ -36,8 +34,8 @@ pub enum FrameError {
     Unavailable { source_name: String, detail: String },
     #[error("frame {origin}: {detail}")]
     Malformed { origin: String, detail: String },
-    #[error("frame source {0} is not compiled in (build with --features {1})")]
-    NotCompiled(&'static str, &'static str),
+    #[error("frame source {0} is not implemented in this version of graspd-agent")]
+    NotImplemented(&'static str),
 }
 
 /// A source of stereo frames. `next_frame` waits for the next capture (pacing is the source's job).
@@ -77,22 +75,9 @@ pub fn from_config(config: &CameraConfig) -> Result<Box<dyn FrameSource>, FrameE
             };
             Ok(Box::new(http::HttpSource::new(urls, *rate_hz, *timeout_ms)?))
         }
-        #[cfg(feature = "v4l2")]
-        CameraConfig::V4l2 {
-            left_device,
-            right_device,
-            width,
-            height,
-            rate_hz,
-        } => Ok(Box::new(v4l2::V4l2Source::open(
-            left_device,
-            right_device,
-            *width,
-            *height,
-            *rate_hz,
-        )?)),
-        #[cfg(not(feature = "v4l2"))]
-        CameraConfig::V4l2 { .. } => Err(FrameError::NotCompiled("v4l2", "v4l2")),
+        // Not implemented yet: the v4l crate needs libclang-dev (bindgen) and no camera was at hand
+        // to test against. The config variant exists so robot configs can be written and validated.
+        CameraConfig::V4l2 { .. } => Err(FrameError::NotImplemented("v4l2")),
     }
 }
 

@@ -11,7 +11,10 @@ const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
 /// Width and height from the IHDR chunk, without decoding pixels.
 pub fn png_size(bytes: &[u8]) -> Result<(u32, u32), String> {
     if bytes.len() < 24 || bytes[..8] != PNG_SIGNATURE || &bytes[12..16] != b"IHDR" {
-        return Err(format!("not a PNG ({} bytes, no PNG signature and IHDR)", bytes.len()));
+        return Err(format!(
+            "not a PNG ({} bytes, no PNG signature and IHDR)",
+            bytes.len()
+        ));
     }
     let be = |at: usize| u32::from_be_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
     let (w, h) = (be(16), be(20));
@@ -43,10 +46,14 @@ fn decode8(bytes: &[u8]) -> Result<Decoded, String> {
         .output_buffer_size()
         .ok_or_else(|| "PNG too large to decode".to_string())?;
     if size > MAX_DECODED_BYTES {
-        return Err(format!("decoded PNG would be {size} bytes (limit {MAX_DECODED_BYTES})"));
+        return Err(format!(
+            "decoded PNG would be {size} bytes (limit {MAX_DECODED_BYTES})"
+        ));
     }
     let mut data = vec![0; size];
-    let info = reader.next_frame(&mut data).map_err(|e| format!("PNG data: {e}"))?;
+    let info = reader
+        .next_frame(&mut data)
+        .map_err(|e| format!("PNG data: {e}"))?;
     data.truncate(info.buffer_size());
     let channels = info.color_type.samples();
     Ok(Decoded {

@@ -41,17 +41,13 @@ fn pngs_under(folder: &Path) -> Result<Vec<PathBuf>, FrameError> {
     let mut out = Vec::new();
     let mut stack = vec![folder.to_path_buf()];
     while let Some(dir) = stack.pop() {
-        let entries = std::fs::read_dir(&dir).map_err(|e| unavailable(folder, format!("{}: {e}", dir.display())))?;
+        let entries =
+            std::fs::read_dir(&dir).map_err(|e| unavailable(folder, format!("{}: {e}", dir.display())))?;
         for entry in entries {
-            let path = entry
-                .map_err(|e| unavailable(folder, e.to_string()))?
-                .path();
+            let path = entry.map_err(|e| unavailable(folder, e.to_string()))?.path();
             if path.is_dir() {
                 stack.push(path);
-            } else if path
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("png"))
-            {
+            } else if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
                 out.push(path);
             }
         }
@@ -106,7 +102,11 @@ impl ReplaySource {
             }
             Layout::SideBySide => {
                 for path in &files {
-                    let origin = path.strip_prefix(folder).unwrap_or(path).to_string_lossy().to_string();
+                    let origin = path
+                        .strip_prefix(folder)
+                        .unwrap_or(path)
+                        .to_string_lossy()
+                        .to_string();
                     let bytes = read(folder, path)?;
                     let (left_png, right_png, w, h) =
                         pngs::split_side_by_side(&bytes).map_err(|detail| FrameError::Malformed {
@@ -167,7 +167,11 @@ impl FrameSource for ReplaySource {
     }
 
     fn describe(&self) -> String {
-        format!("replay of {} frames from {}", self.frames.len(), self.folder.display())
+        format!(
+            "replay of {} frames from {}",
+            self.frames.len(),
+            self.folder.display()
+        )
     }
 }
 
@@ -202,7 +206,16 @@ mod tests {
             assert_eq!((f.width_px, f.height_px), (4, 3));
         }
         let origins: Vec<&str> = seen.iter().map(|(_, o)| o.as_str()).collect();
-        assert_eq!(origins, ["a_left.png", "b_left.png", "a_left.png", "b_left.png", "a_left.png"]);
+        assert_eq!(
+            origins,
+            [
+                "a_left.png",
+                "b_left.png",
+                "a_left.png",
+                "b_left.png",
+                "a_left.png"
+            ]
+        );
         let seqs: Vec<u64> = seen.iter().map(|(s, _)| *s).collect();
         assert_eq!(seqs, [0, 1, 2, 3, 4]);
         let _ = std::fs::remove_dir_all(&dir);
@@ -235,7 +248,10 @@ mod tests {
         std::fs::write(dir.join("x_left.png"), gray(2, 2, 5)).expect("write");
         std::fs::write(dir.join("x_right.png"), gray(3, 2, 5)).expect("write");
         let err = ReplaySource::open(&dir, 10.0, Layout::Pairs).expect_err("sizes");
-        assert!(err.to_string().contains("left is 2 x 2 px, right 3 x 2 px"), "{err}");
+        assert!(
+            err.to_string().contains("left is 2 x 2 px, right 3 x 2 px"),
+            "{err}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -167,12 +167,16 @@ async fn serve_lines(lines: Lines, shared: Arc<Shared>) {
             }
         };
         let behaviour = shared.behaviour.lock().map(|b| b.clone()).unwrap_or_default();
-        let dropped = match (&request.command, behaviour.drop) {
-            (_, DropMode::All) => true,
-            (Command::Grasp(_), DropMode::Grasps) => true,
-            _ => false,
-        };
-        tracing::info!(id = request.id, command = request.command.name(), dropped, "sim-hand: command");
+        let dropped = matches!(
+            (&request.command, behaviour.drop),
+            (_, DropMode::All) | (Command::Grasp(_), DropMode::Grasps)
+        );
+        tracing::info!(
+            id = request.id,
+            command = request.command.name(),
+            dropped,
+            "sim-hand: command"
+        );
         if let Ok(mut r) = shared.received.lock() {
             r.push(Received {
                 at: Instant::now(),
@@ -184,9 +188,11 @@ async fn serve_lines(lines: Lines, shared: Arc<Shared>) {
             continue;
         }
         let (status, reason, delay) = match &request.command {
-            Command::Grasp(_) if behaviour.refuse_grasps => {
-                (ReplyStatus::Refused, Some("sim-hand told to refuse grasps".to_string()), behaviour.reply_delay)
-            }
+            Command::Grasp(_) if behaviour.refuse_grasps => (
+                ReplyStatus::Refused,
+                Some("sim-hand told to refuse grasps".to_string()),
+                behaviour.reply_delay,
+            ),
             Command::Grasp(g) => {
                 if let Ok(mut s) = shared.state.lock() {
                     *s = HandState::Moving { grasp_id: g.grasp_id };
@@ -246,7 +252,11 @@ mod tests {
         )
         .await
         .expect("controller");
-        let hand = Arc::new(LineHand::tcp(controller.addr().to_string(), Duration::from_secs(2), 0.12));
+        let hand = Arc::new(LineHand::tcp(
+            controller.addr().to_string(),
+            Duration::from_secs(2),
+            0.12,
+        ));
         let h = hand.clone();
         let grasp = tokio::spawn(async move { h.grasp(&crate::safety::testing::checked(1)).await });
         tokio::time::sleep(Duration::from_millis(100)).await;

@@ -95,10 +95,11 @@ impl LineHand {
         let connector: Connector = Box::new(move || {
             let target = target.clone();
             Box::pin(async move {
-                let stream = tokio::time::timeout(Duration::from_secs(2), tokio::net::TcpStream::connect(&target))
-                    .await
-                    .map_err(|_| format!("connect to {target} timed out after 2000 ms"))?
-                    .map_err(|e| format!("connect to {target}: {e}"))?;
+                let stream =
+                    tokio::time::timeout(Duration::from_secs(2), tokio::net::TcpStream::connect(&target))
+                        .await
+                        .map_err(|_| format!("connect to {target} timed out after 2000 ms"))?
+                        .map_err(|e| format!("connect to {target}: {e}"))?;
                 let _ = stream.set_nodelay(true);
                 Ok(lines_of(stream))
             })
@@ -130,10 +131,15 @@ impl LineHand {
         {
             return Ok((c.outgoing.clone(), c.pending.clone()));
         }
-        let Lines { mut incoming, outgoing } = (self.connector)().await.map_err(|detail| HandError::Disconnected {
-            hand: self.name.clone(),
-            detail,
-        })?;
+        let Lines {
+            mut incoming,
+            outgoing,
+        } = (self.connector)()
+            .await
+            .map_err(|detail| HandError::Disconnected {
+                hand: self.name.clone(),
+                detail,
+            })?;
         let pending: Pending = Arc::new(Mutex::new(HashMap::new()));
         let alive = Arc::new(AtomicBool::new(true));
         let (p, a, name) = (pending.clone(), alive.clone(), self.name.clone());
@@ -146,10 +152,14 @@ impl LineHand {
                             Some(w) => {
                                 let _ = w.send(reply);
                             }
-                            None => tracing::debug!(hand = %name, id = reply.id, "reply to no waiting command (late ack)"),
+                            None => {
+                                tracing::debug!(hand = %name, id = reply.id, "reply to no waiting command (late ack)")
+                            }
                         }
                     }
-                    Err(e) => tracing::warn!(hand = %name, error = %e, "unreadable line from the hand controller"),
+                    Err(e) => {
+                        tracing::warn!(hand = %name, error = %e, "unreadable line from the hand controller")
+                    }
                 }
             }
             a.store(false, Ordering::Release);
@@ -174,7 +184,8 @@ impl LineHand {
         let name = command.name();
         let (outgoing, pending) = self.connection().await?;
         let id = self.next_id.fetch_add(1, Ordering::Relaxed);
-        let line = protocol::to_line(&Request { id, command }).map_err(|detail| HandError::Protocol { detail })?;
+        let line =
+            protocol::to_line(&Request { id, command }).map_err(|detail| HandError::Protocol { detail })?;
         let (tx, rx) = oneshot::channel();
         if let Ok(mut m) = pending.lock() {
             m.insert(id, tx);
@@ -216,7 +227,9 @@ impl LineHand {
             ReplyStatus::Refused | ReplyStatus::Error => Err(HandError::Refused {
                 command: name,
                 id,
-                reason: reply.reason.unwrap_or_else(|| format!("{:?}", reply.status).to_lowercase()),
+                reason: reply
+                    .reason
+                    .unwrap_or_else(|| format!("{:?}", reply.status).to_lowercase()),
             }),
         }
     }
@@ -249,10 +262,17 @@ mod tests {
             .expect("controller");
         let hand = LineHand::tcp(controller.addr().to_string(), Duration::from_secs(2), 0.12);
         let a = hand.heartbeat().await.expect("ping");
-        let b = hand.grasp(&crate::safety::testing::checked(3)).await.expect("grasp");
+        let b = hand
+            .grasp(&crate::safety::testing::checked(3))
+            .await
+            .expect("grasp");
         let c = hand.open().await.expect("open");
         assert_eq!((a.id, b.id, c.id), (1, 2, 3));
-        let seen: Vec<&str> = controller.received().iter().map(|r| r.request.command.name()).collect();
+        let seen: Vec<&str> = controller
+            .received()
+            .iter()
+            .map(|r| r.request.command.name())
+            .collect();
         assert_eq!(seen, ["ping", "grasp", "open"]);
     }
 
@@ -266,8 +286,14 @@ mod tests {
             .await
             .expect("controller");
         let hand = LineHand::tcp(controller.addr().to_string(), Duration::from_secs(2), 0.12);
-        let err = hand.grasp(&crate::safety::testing::checked(3)).await.expect_err("refused");
-        assert!(matches!(err, HandError::Refused { command: "grasp", .. }), "{err}");
+        let err = hand
+            .grasp(&crate::safety::testing::checked(3))
+            .await
+            .expect_err("refused");
+        assert!(
+            matches!(err, HandError::Refused { command: "grasp", .. }),
+            "{err}"
+        );
     }
 
     #[tokio::test]
@@ -281,21 +307,41 @@ mod tests {
         )
         .await
         .expect("controller");
-        let hand = Arc::new(LineHand::tcp(controller.addr().to_string(), Duration::from_millis(300), 0.12));
+        let hand = Arc::new(LineHand::tcp(
+            controller.addr().to_string(),
+            Duration::from_millis(300),
+            0.12,
+        ));
         let slow = {
             let hand = hand.clone();
             tokio::spawn(async move { hand.grasp(&crate::safety::testing::checked(1)).await })
         };
         tokio::time::sleep(Duration::from_millis(50)).await;
         hand.heartbeat().await.expect("ping answered during the motion");
-        let err = slow.await.expect("join").expect_err("600 ms motion > 300 ms ack timeout");
-        assert!(matches!(err, HandError::AckTimeout { command: "grasp", after_ms: 300, .. }), "{err}");
+        let err = slow
+            .await
+            .expect("join")
+            .expect_err("600 ms motion > 300 ms ack timeout");
+        assert!(
+            matches!(
+                err,
+                HandError::AckTimeout {
+                    command: "grasp",
+                    after_ms: 300,
+                    ..
+                }
+            ),
+            "{err}"
+        );
         controller.set_behaviour(Behaviour {
             drop: DropMode::All,
             ..Behaviour::default()
         });
         let err = hand.heartbeat().await.expect_err("dropped");
-        assert!(matches!(err, HandError::AckTimeout { command: "ping", .. }), "{err}");
+        assert!(
+            matches!(err, HandError::AckTimeout { command: "ping", .. }),
+            "{err}"
+        );
     }
 
     #[tokio::test]
@@ -304,21 +350,35 @@ mod tests {
         let addr = probe.local_addr().expect("addr");
         drop(probe);
         let hand = LineHand::tcp(addr.to_string(), Duration::from_millis(500), 0.12);
-        assert!(matches!(hand.heartbeat().await, Err(HandError::Disconnected { .. })));
-        let _controller = SimController::spawn(addr, Behaviour::default()).await.expect("controller");
+        assert!(matches!(
+            hand.heartbeat().await,
+            Err(HandError::Disconnected { .. })
+        ));
+        let _controller = SimController::spawn(addr, Behaviour::default())
+            .await
+            .expect("controller");
         hand.heartbeat().await.expect("reconnected");
     }
 
     #[tokio::test]
     async fn controller_that_goes_away_is_noticed_and_reconnected() {
         let addr: std::net::SocketAddr = "127.0.0.1:0".parse().expect("addr");
-        let first = SimController::spawn(addr, Behaviour::default()).await.expect("controller");
+        let first = SimController::spawn(addr, Behaviour::default())
+            .await
+            .expect("controller");
         let addr = first.addr();
         let hand = LineHand::tcp(addr.to_string(), Duration::from_millis(500), 0.12);
         hand.heartbeat().await.expect("first");
         first.shutdown().await;
-        assert!(hand.heartbeat().await.is_err(), "the closed connection is an error");
-        let _second = SimController::spawn(addr, Behaviour::default()).await.expect("controller again");
-        hand.heartbeat().await.expect("reconnected to the second controller");
+        assert!(
+            hand.heartbeat().await.is_err(),
+            "the closed connection is an error"
+        );
+        let _second = SimController::spawn(addr, Behaviour::default())
+            .await
+            .expect("controller again");
+        hand.heartbeat()
+            .await
+            .expect("reconnected to the second controller");
     }
 }

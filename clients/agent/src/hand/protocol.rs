@@ -25,6 +25,8 @@ pub struct Request {
     pub command: Command,
 }
 
+// One command per grasp: the size of the enum does not matter, the flat wire shape does.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, Deserialize, PartialEq, Serialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum Command {
@@ -143,7 +145,11 @@ mod tests {
 
     #[test]
     fn ping_is_one_line_with_its_id_and_type() {
-        let line = to_line(&Request { id: 3, command: Command::Ping }).expect("encode");
+        let line = to_line(&Request {
+            id: 3,
+            command: Command::Ping,
+        })
+        .expect("encode");
         assert_eq!(line, "{\"id\":3,\"type\":\"ping\"}\n");
     }
 
@@ -167,8 +173,11 @@ mod tests {
 
     #[test]
     fn reply_with_unknown_fields_parses() {
-        let r: Reply = serde_json::from_str(r#"{"id":4,"status":"refused","reason":"busy","t":1}"#)
-            .expect("tolerant");
-        assert_eq!((r.id, r.status, r.reason.as_deref()), (4, ReplyStatus::Refused, Some("busy")));
+        let r: Reply =
+            serde_json::from_str(r#"{"id":4,"status":"refused","reason":"busy","t":1}"#).expect("tolerant");
+        assert_eq!(
+            (r.id, r.status, r.reason.as_deref()),
+            (4, ReplyStatus::Refused, Some("busy"))
+        );
     }
 }

@@ -50,7 +50,11 @@ pub fn lines_of_port(port: Box<dyn serialport::SerialPort>) -> Result<Lines, Str
         .spawn(move || {
             while let Some(mut text) = out_rx.blocking_recv() {
                 text.push('\n');
-                if writer.write_all(text.as_bytes()).and_then(|()| writer.flush()).is_err() {
+                if writer
+                    .write_all(text.as_bytes())
+                    .and_then(|()| writer.flush())
+                    .is_err()
+                {
                     return;
                 }
             }
@@ -77,7 +81,11 @@ mod tests {
             let mut line = String::new();
             while reader.read_line(&mut line).map(|n| n > 0).unwrap_or(false) {
                 if let Ok(request) = serde_json::from_str::<Request>(line.trim_end()) {
-                    let reply = Reply { id: request.id, status: ReplyStatus::Ok, reason: None };
+                    let reply = Reply {
+                        id: request.id,
+                        status: ReplyStatus::Ok,
+                        reason: None,
+                    };
                     let text = format!("{}\n", serde_json::to_string(&reply).unwrap_or_default());
                     if controller_end.write_all(text.as_bytes()).is_err() {
                         return;

@@ -79,7 +79,11 @@ pub struct GraspReport {
 impl GraspReport {
     /// Names of the checks that failed.
     pub fn refused_because(&self) -> Vec<&'static str> {
-        self.checks.iter().filter(|c| !c.passed).map(|c| c.check).collect()
+        self.checks
+            .iter()
+            .filter(|c| !c.passed)
+            .map(|c| c.check)
+            .collect()
     }
 }
 
@@ -167,7 +171,8 @@ fn check_grasp(
     ));
 
     let geometry = three_d(grasp).and_then(|(contacts, approach)| {
-        place_grasp(&limits.base_from_camera, &contacts, approach, limits.standoff_m).map_err(|e| e.to_string())
+        place_grasp(&limits.base_from_camera, &contacts, approach, limits.standoff_m)
+            .map_err(|e| e.to_string())
     });
     let geometry = match geometry {
         Ok(g) => {
@@ -179,10 +184,16 @@ fn check_grasp(
                 .filter(|f| !limits.inside_workspace(&f.point_base_m))
                 .map(|f| {
                     let p = f.point_base_m;
-                    format!("contact {} at [{:.4}, {:.4}, {:.4}] m", f.contact_index, p.x, p.y, p.z)
+                    format!(
+                        "contact {} at [{:.4}, {:.4}, {:.4}] m",
+                        f.contact_index, p.x, p.y, p.z
+                    )
                 })
                 .chain((!limits.inside_workspace(&pregrasp)).then(|| {
-                    format!("pre-grasp at [{:.4}, {:.4}, {:.4}] m", pregrasp.x, pregrasp.y, pregrasp.z)
+                    format!(
+                        "pre-grasp at [{:.4}, {:.4}, {:.4}] m",
+                        pregrasp.x, pregrasp.y, pregrasp.z
+                    )
                 }))
                 .collect();
             checks.push(CheckOutcome {
@@ -190,7 +201,8 @@ fn check_grasp(
                 passed: outside.is_empty(),
                 value: None,
                 limit: None,
-                detail: (!outside.is_empty()).then(|| format!("outside the workspace box: {}", outside.join("; "))),
+                detail: (!outside.is_empty())
+                    .then(|| format!("outside the workspace box: {}", outside.join("; "))),
             });
             checks.push(outcome(
                 "hand_span",
@@ -236,7 +248,10 @@ type CameraContacts = ([(Point3<f64>, Vector3<f64>); 3], Vector3<f64>);
 /// The camera-frame 3-D data a grasp needs, or why it is missing.
 fn three_d(grasp: &wire::Grasp) -> Result<CameraContacts, String> {
     if grasp.contacts.len() != 3 {
-        return Err(format!("{} contacts; a three-finger grasp needs 3", grasp.contacts.len()));
+        return Err(format!(
+            "{} contacts; a three-finger grasp needs 3",
+            grasp.contacts.len()
+        ));
     }
     let mut out = [(Point3::origin(), Vector3::zeros()); 3];
     for (i, c) in grasp.contacts.iter().enumerate() {
@@ -259,10 +274,16 @@ pub fn select(plan: &Plan, captured_mono: Instant, limits: &SafetyLimits, now: I
         let (report, checked) = check_grasp(grasp, plan, captured_mono, limits, now);
         reports.push(report);
         if checked.is_some() {
-            return Selection { chosen: checked, reports };
+            return Selection {
+                chosen: checked,
+                reports,
+            };
         }
     }
-    Selection { chosen: None, reports }
+    Selection {
+        chosen: None,
+        reports,
+    }
 }
 
 /// Test support for other modules' tests: a checked grasp of a plausible plan, through [`select`].
@@ -322,7 +343,12 @@ pub(crate) mod testing {
 
     pub fn checked(frame_seq: u64) -> CheckedGrasp {
         let now = Instant::now();
-        let selection = select(&plan(frame_seq, vec![grasp(0, 0.2, [0.0; 3])]), now, &limits(), now);
+        let selection = select(
+            &plan(frame_seq, vec![grasp(0, 0.2, [0.0; 3])]),
+            now,
+            &limits(),
+            now,
+        );
         match selection.chosen {
             Some(g) => g,
             None => panic!("test grasp refused: {:?}", selection.reports),
@@ -339,10 +365,20 @@ mod tests {
     #[test]
     fn first_grasp_passing_every_check_is_chosen() {
         let now = Instant::now();
-        let p = plan(7, vec![grasp(0, 0.001, [0.0; 3]), grasp(1, 0.2, [0.0; 3]), grasp(2, 0.3, [0.0; 3])]);
+        let p = plan(
+            7,
+            vec![
+                grasp(0, 0.001, [0.0; 3]),
+                grasp(1, 0.2, [0.0; 3]),
+                grasp(2, 0.3, [0.0; 3]),
+            ],
+        );
         let s = select(&p, now, &limits(), now);
         let chosen = s.chosen.expect("grasp 1 passes");
-        assert_eq!((chosen.grasp_id(), chosen.frame_seq(), chosen.plan_id()), (1, 7, "plan-7"));
+        assert_eq!(
+            (chosen.grasp_id(), chosen.frame_seq(), chosen.plan_id()),
+            (1, 7, "plan-7")
+        );
         assert_eq!(s.reports.len(), 2, "stops at the first passing grasp");
         assert_eq!(s.reports[0].refused_because(), ["epsilon"]);
     }
@@ -361,11 +397,19 @@ mod tests {
     #[test]
     fn grasp_outside_the_workspace_is_refused_naming_the_contact() {
         let now = Instant::now();
-        let s = select(&plan(1, vec![grasp(0, 0.2, [0.0, 0.0, 0.6])]), now, &limits(), now);
+        let s = select(
+            &plan(1, vec![grasp(0, 0.2, [0.0, 0.0, 0.6])]),
+            now,
+            &limits(),
+            now,
+        );
         assert!(s.chosen.is_none());
         assert_eq!(s.reports[0].refused_because(), ["workspace"]);
         let detail = s.reports[0].checks[4].detail.clone().unwrap_or_default();
-        assert!(detail.contains("contact 0 at [-0.0300, 0.0000, 1.1000] m"), "{detail}");
+        assert!(
+            detail.contains("contact 0 at [-0.0300, 0.0000, 1.1000] m"),
+            "{detail}"
+        );
     }
 
     #[test]

@@ -57,7 +57,10 @@ impl<H: Hand + 'static> State<H> {
         let opened = match &open {
             Ok(Ok(_)) => "acknowledged".to_string(),
             Ok(Err(e)) => format!("not acknowledged: {e}"),
-            Err(_) => format!("not acknowledged within {} ms", self.config.ack_timeout.as_millis()),
+            Err(_) => format!(
+                "not acknowledged within {} ms",
+                self.config.ack_timeout.as_millis()
+            ),
         };
         self.note(json!({"action": "tripped", "reason": reason, "open": opened}));
     }
@@ -227,20 +230,43 @@ mod tests {
     async fn silent_hand_trips_the_watchdog_and_grasps_are_then_refused_without_reaching_it() {
         let hand = Arc::new(SimHand::new());
         let dog = Watchdog::start(hand.clone(), config(), None);
-        dog.grasp(&crate::safety::testing::checked(1)).await.expect("first grasp acked");
+        dog.grasp(&crate::safety::testing::checked(1))
+            .await
+            .expect("first grasp acked");
         hand.set_silent(true);
-        assert!(wait_until(|| dog.paused().is_some(), Duration::from_secs(2)).await, "tripped");
-        let grasps_before = hand.commands().iter().filter(|c| matches!(c, Command::Grasp(_))).count();
-        let err = dog.grasp(&crate::safety::testing::checked(2)).await.expect_err("paused");
+        assert!(
+            wait_until(|| dog.paused().is_some(), Duration::from_secs(2)).await,
+            "tripped"
+        );
+        let grasps_before = hand
+            .commands()
+            .iter()
+            .filter(|c| matches!(c, Command::Grasp(_)))
+            .count();
+        let err = dog
+            .grasp(&crate::safety::testing::checked(2))
+            .await
+            .expect_err("paused");
         assert!(matches!(err, HandError::Paused { .. }), "{err}");
         let cmds = hand.commands();
-        assert_eq!(cmds.iter().filter(|c| matches!(c, Command::Grasp(_))).count(), grasps_before);
-        assert!(cmds.iter().any(|c| matches!(c, Command::Open)), "tripping sent open");
+        assert_eq!(
+            cmds.iter().filter(|c| matches!(c, Command::Grasp(_))).count(),
+            grasps_before
+        );
+        assert!(
+            cmds.iter().any(|c| matches!(c, Command::Open)),
+            "tripping sent open"
+        );
         assert_eq!(dog.trips(), 1);
 
         hand.set_silent(false);
-        assert!(wait_until(|| dog.paused().is_none(), Duration::from_secs(2)).await, "recovered");
-        dog.grasp(&crate::safety::testing::checked(3)).await.expect("grasps flow again");
+        assert!(
+            wait_until(|| dog.paused().is_none(), Duration::from_secs(2)).await,
+            "recovered"
+        );
+        dog.grasp(&crate::safety::testing::checked(3))
+            .await
+            .expect("grasps flow again");
     }
 
     #[tokio::test]
@@ -252,8 +278,14 @@ mod tests {
         let dog = Watchdog::start(hand.clone(), slow, None);
         tokio::time::sleep(Duration::from_millis(10)).await;
         hand.set_silent(true);
-        let err = dog.grasp(&crate::safety::testing::checked(1)).await.expect_err("timeout");
-        assert!(matches!(err, HandError::AckTimeout { command: "grasp", .. }), "{err}");
+        let err = dog
+            .grasp(&crate::safety::testing::checked(1))
+            .await
+            .expect_err("timeout");
+        assert!(
+            matches!(err, HandError::AckTimeout { command: "grasp", .. }),
+            "{err}"
+        );
         assert!(dog.paused().is_some());
         assert!(matches!(hand.commands().last(), Some(Command::Open)));
     }

@@ -62,7 +62,11 @@ fn frame_of(headers: &HeaderMap) -> u64 {
         .unwrap_or(u64::MAX)
 }
 
-async fn plan(State(state): State<Arc<FixtureState>>, headers: HeaderMap, _body: axum::body::Bytes) -> Response {
+async fn plan(
+    State(state): State<Arc<FixtureState>>,
+    headers: HeaderMap,
+    _body: axum::body::Bytes,
+) -> Response {
     let n = {
         let mut r = state.requests.lock().expect("lock");
         r.push((Instant::now(), frame_of(&headers)));
@@ -93,7 +97,9 @@ pub async fn fixture_service(addr: SocketAddr, behaviour: ServiceBehaviour) -> F
         .route("/v1/plan/stereo", post(plan))
         .route("/healthz", get(|| async { r#"{"status":"ok"}"# }))
         .with_state(state.clone());
-    let listener = tokio::net::TcpListener::bind(addr).await.expect("bind fixture service");
+    let listener = tokio::net::TcpListener::bind(addr)
+        .await
+        .expect("bind fixture service");
     let addr = listener.local_addr().expect("addr");
     let task = tokio::spawn(async move {
         let _ = axum::serve(listener, app).await;
