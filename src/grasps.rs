@@ -34,6 +34,12 @@ pub struct GraspContact {
     /// others within theirs) and the grasp stays force-closure. `null` for rejected grasps.
     pub independent_range_px: Option<[f64; 2]>,
     pub cone: FrictionCone,
+    /// The contact in the rectified left camera frame, m (stereo plans only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point_m: Option<crate::stereo::Vec3>,
+    /// The inward normal lifted into the object's top plane, unit, camera frame (stereo plans only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal: Option<crate::stereo::Vec3>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema)]
@@ -61,6 +67,10 @@ pub struct Grasp {
     pub focus: Option<Point2>,
     pub quality: Option<Quality>,
     pub reason: Option<Rejection>,
+    /// Unit approach direction of the hand, camera frame: minus the top plane's normal, i.e. from
+    /// the camera into the surface (stereo plans only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub approach: Option<crate::stereo::Vec3>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema, Default)]
@@ -174,24 +184,30 @@ pub fn plan_grasps_until(
         .collect();
     plan.triplets = triplets.len();
     // Collecting into Option stops every thread at its next triplet once one sees the flag.
-    let outcomes: Vec<Outcome> = triplets
+    // A valid triplet's entry (its quality, min_friction included) is made in the parallel map too:
+    // it costs about as much as the search itself.
+    let outcomes: Vec<Result<Grasp, Rejection>> = triplets
         .par_iter()
-        .map_init(Searcher::new, |searcher, t| {
-            (!cancel.is_cancelled()).then(|| searcher.search(&t.map(|k| lines[k]), &settings))
+        .enumerate()
+        .map_init(Searcher::new, |searcher, (id, t)| {
+            (!cancel.is_cancelled()).then(|| match searcher.search(&t.map(|k| lines[k]), &settings) {
+                Outcome::Valid(p) => Ok(valid_grasp(id, *t, &p, regions, frame, params)),
+                Outcome::Rejected(reason) => Err(reason),
+            })
         })
-        .collect::<Option<Vec<Outcome>>>()?;
+        .collect::<Option<Vec<_>>>()?;
 
     let mut valid = Vec::new();
-    for (id, (t, outcome)) in triplets.iter().zip(&outcomes).enumerate() {
+    for (id, (t, outcome)) in triplets.iter().zip(outcomes).enumerate() {
         match outcome {
-            Outcome::Valid(p) => valid.push(valid_grasp(id, *t, p, regions, frame, params)),
-            Outcome::Rejected(reason) => {
+            Ok(grasp) => valid.push(grasp),
+            Err(reason) => {
                 plan.rejected_total += 1;
-                *plan.rejected_by_reason.entry(*reason).or_default() += 1;
+                *plan.rejected_by_reason.entry(reason).or_default() += 1;
                 if plan.grasps.rejected.len() < params.max_rejected {
                     plan.grasps
                         .rejected
-                        .push(rejected_grasp(id, *t, *reason, regions, frame, params));
+                        .push(rejected_grasp(id, *t, reason, regions, frame, params));
                 }
             }
         }
@@ -222,6 +238,8 @@ fn contact_entry(
         beta_px,
         independent_range_px: range,
         cone: friction_cone(point, region.inward_normal, mu, frame.cone_length_px),
+        point_m: None,
+        normal: None,
     }
 }
 
@@ -273,6 +291,7 @@ fn valid_grasp(
             score,
         }),
         reason: None,
+        approach: None,
     }
 }
 
@@ -303,5 +322,6 @@ fn rejected_grasp(
         focus: None,
         quality: None,
         reason: Some(reason),
+        approach: None,
     }
 }

@@ -12,6 +12,8 @@ pub mod plan;
 pub mod problem;
 mod schema;
 pub mod settings;
+pub mod stereo;
+pub mod work;
 
 use crate::database::Timings;
 use crate::decode::DecodeLimits;
@@ -128,6 +130,8 @@ struct ApiDoc;
 fn routes(state: Arc<AppState>) -> (Router, utoipa::openapi::OpenApi) {
     let (router, mut api) = OpenApiRouter::with_openapi(ApiDoc::openapi())
         .routes(routes!(plan::plan))
+        .routes(routes!(stereo::plan_stereo))
+        .routes(routes!(stereo::disparity))
         .routes(routes!(analyze::analyze_contacts))
         .routes(routes!(healthz))
         .routes(routes!(readyz))

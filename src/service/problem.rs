@@ -49,6 +49,7 @@ pub const CODES: &[(&str, u16, &str)] = &[
     ("empty_image", 400, "The image body is empty"),
     ("malformed_multipart", 400, "The multipart body could not be read"),
     ("missing_image", 400, "The multipart body has no `image` part"),
+    ("missing_part", 400, "A required multipart part is missing"),
     (
         "unknown_part",
         400,
@@ -90,6 +91,16 @@ pub const CODES: &[(&str, u16, &str)] = &[
     ),
     ("unknown_parameter", 422, "A parameter name is not known"),
     ("mask_size_mismatch", 422, "The mask and the image differ in size"),
+    (
+        "invalid_calibration",
+        422,
+        "The stereo calibration is invalid or not rectified",
+    ),
+    (
+        "stereo_size_mismatch",
+        422,
+        "The left and right images differ in size",
+    ),
     ("invalid_contacts", 422, "The contacts cannot be analysed"),
     ("internal_error", 500, "Internal error"),
     ("overloaded", 503, "The server is at its plan limit; retry later"),
@@ -215,6 +226,13 @@ mod tests {
                 mask_height: 1,
                 image_width: 2,
                 image_height: 2,
+            },
+            InputError::InvalidCalibration { detail: "x".into() },
+            InputError::StereoSizeMismatch {
+                left_width: 1,
+                left_height: 1,
+                right_width: 2,
+                right_height: 2,
             },
         ];
         for e in errors {

@@ -35,6 +35,8 @@ fn the_document_is_openapi_3_1_and_documents_every_route_and_error() {
     for (path, method) in [
         ("/v1/plan", "post"),
         ("/v1/analyze", "post"),
+        ("/v1/plan/stereo", "post"),
+        ("/v1/disparity", "post"),
         ("/healthz", "get"),
         ("/readyz", "get"),
         ("/metrics", "get"),
@@ -157,6 +159,47 @@ async fn real_responses_conform_to_their_schemas() {
         .await
         .expect("JSON");
     check(&doc, &schema_ref("Analysis"), &analysis, "$analysis", &mut errors);
+
+    // The stereo database: the planar fields, the 3-D ones and the `stereo` part.
+    let scene = crate::scene::Scene::new();
+    let pair = |x: f64| {
+        encode(
+            image::DynamicImage::ImageLuma8(scene.render(x)),
+            image::ImageFormat::Png,
+        )
+    };
+    let cal = crate::scene::CAL;
+    let form = reqwest::multipart::Form::new()
+        .part("left", reqwest::multipart::Part::bytes(pair(0.0)))
+        .part("right", reqwest::multipart::Part::bytes(pair(cal.baseline_m)))
+        .text(
+            "calibration",
+            serde_json::json!({"fx": cal.fx, "fy": cal.fy, "cx": cal.cx, "cy": cal.cy, "baseline_m": cal.baseline_m})
+                .to_string(),
+        )
+        .text("params", r#"{"num_disparities": 96, "max_rejected": 3}"#);
+    let stereo: Value = t
+        .client
+        .post(t.url("/v1/plan/stereo"))
+        .multipart(form)
+        .send()
+        .await
+        .expect("stereo plan")
+        .json()
+        .await
+        .expect("JSON");
+    assert!(
+        stereo["grasps"]["best"][0]["contacts"][0]["point_m"].is_array(),
+        "{}",
+        stereo["stereo"]
+    );
+    check(
+        &doc,
+        &schema_ref("StereoDatabase"),
+        &stereo,
+        "$stereo",
+        &mut errors,
+    );
     assert!(
         errors.is_empty(),
         "responses differ from the schema:\n{}",
