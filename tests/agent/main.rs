@@ -167,9 +167,6 @@ fn distance_from_plate_rim_m(p: &Point3<f64>) -> f64 {
     (in_plane * in_plane + (p.z - PLATE_Z_M).powi(2)).sqrt()
 }
 
-// Needs `POST /v1/plan/stereo` (the stereo endpoint, being built in parallel); run with
-// `cargo test --test agent -- --ignored` once it is on the branch.
-#[ignore = "needs /v1/plan/stereo on this branch"]
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn hand_receives_the_best_checked_grasp_within_2_mm_of_the_plate_rim_in_the_base_frame() {
     let dir = temp_dir("plate");
@@ -201,6 +198,12 @@ async fn hand_receives_the_best_checked_grasp_within_2_mm_of_the_plate_rim_in_th
     for f in &g.fingers {
         let in_camera = camera_from_base * Point3::from(f.point_m);
         let off_m = distance_from_plate_rim_m(&in_camera);
+        eprintln!(
+            "{:?}: base {:?}, {:.3} mm from the rim",
+            f.finger,
+            f.point_m,
+            off_m * 1e3
+        );
         assert!(
             off_m < 0.002,
             "{:?} at {in_camera:?} is {:.2} mm off the plate rim",
@@ -216,10 +219,10 @@ async fn hand_receives_the_best_checked_grasp_within_2_mm_of_the_plate_rim_in_th
     );
 }
 
-/// Runs today against the real server: the agent reaches graspd's health probe, and a server without
-/// the stereo endpoint is a non-retryable refusal that is journaled, never a grasp.
+/// `check` reaches the real server and the hand, and every plan the agent asks for is answered and
+/// journaled as a decision (no failures, no retries against a healthy server).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn agent_talks_to_the_real_server_and_journals_its_refusals() {
+async fn check_passes_and_every_plan_of_the_real_server_is_journaled_as_a_decision() {
     let dir = temp_dir("contract");
     let server = server().await;
     let hand = SimController::spawn("127.0.0.1:0".parse().expect("addr"), Behaviour::default())
@@ -232,22 +235,21 @@ async fn agent_talks_to_the_real_server_and_journals_its_refusals() {
     let agent = graspd_agent::run::start(&cfg).await.expect("agent");
     let journal = cfg.journal.path.clone();
     let start = Instant::now();
-    while events(&journal, "plan_failed").is_empty()
-        && events(&journal, "decision").is_empty()
-        && start.elapsed() < Duration::from_secs(60)
-    {
+    while events(&journal, "decision").len() < 2 && start.elapsed() < Duration::from_secs(60) {
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
     agent.stop().await.expect("stop");
     server.shutdown().await.expect("server stops");
-    let failed = events(&journal, "plan_failed");
-    if let Some(f) = failed.first() {
-        // Without the endpoint: the server's problem+json code, classified as not retryable.
-        assert_eq!(f["retryable"], false, "{f}");
-        assert!(f["code"].as_str().is_some_and(|c| !c.is_empty()), "{f}");
-        assert!(hand.grasps().is_empty());
-    } else {
-        // With the endpoint: a decision was journaled for a planned frame.
-        assert!(!events(&journal, "decision").is_empty());
-    }
+    assert!(
+        events(&journal, "plan_failed").is_empty(),
+        "{:?}",
+        events(&journal, "plan_failed")
+    );
+    let decisions = events(&journal, "decision");
+    assert!(decisions.len() >= 2, "{decisions:?}");
+    assert!(
+        decisions
+            .iter()
+            .all(|d| d["plan_id"].as_str().is_some_and(|id| !id.is_empty()))
+    );
 }
