@@ -149,7 +149,8 @@ impl Settings {
         }
         let mut env: Vec<(String, String)> = env
             .into_iter()
-            .filter(|(name, _)| name.starts_with("GRASPD_"))
+            // GRASPD_AGENT_* belong to the on-robot agent, which may share a machine with the server.
+            .filter(|(name, _)| name.starts_with("GRASPD_") && !name.starts_with("GRASPD_AGENT_"))
             .collect();
         env.sort();
         for (name, value) in env {
@@ -338,6 +339,8 @@ mod tests {
         assert!(e.to_string().contains("max_body_byte"), "{e}");
         let e = Settings::load(None, env(&[("GRASPD_MAX_BODY", "3")]), &[]).expect_err("unknown env");
         assert!(matches!(e, SettingsError::UnknownEnv { .. }), "{e}");
+        // The agent's variables are not the server's business.
+        Settings::load(None, env(&[("GRASPD_AGENT_LOG", "debug")]), &[]).expect("agent variables ignored");
         std::fs::remove_dir_all(&dir).ok();
     }
 
