@@ -105,15 +105,57 @@ pub enum CameraConfig {
         #[serde(default = "default_snapshot_timeout_ms")]
         timeout_ms: u64,
     },
-    /// Two V4L2 devices, grey frames. Accepted and validated, but the source is not implemented yet.
+    /// V4L2 cameras (Linux; the source needs `--features v4l2`): two devices (`left_device`,
+    /// `right_device`) or one side-by-side device (`device`, `width` counts both halves).
     V4l2 {
-        left_device: PathBuf,
-        right_device: PathBuf,
+        #[serde(default)]
+        left_device: Option<PathBuf>,
+        #[serde(default)]
+        right_device: Option<PathBuf>,
+        #[serde(default)]
+        device: Option<PathBuf>,
         width: u32,
         height: u32,
+        /// Frame rate asked of the camera. The driver's current rate when absent.
+        #[serde(default)]
+        fps: Option<u32>,
+        /// `GREY` (default) or `YUYV`; either becomes an 8-bit grey image.
+        #[serde(default)]
+        pixel_format: PixelFormat,
+        /// How often the agent takes a frame. Default 5.
         #[serde(default = "default_rate_hz")]
         rate_hz: f64,
     },
+}
+
+/// The raw pixel layouts the V4L2 source converts to 8-bit grey, named by their V4L2 fourcc.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+pub enum PixelFormat {
+    /// One luma byte per pixel.
+    #[default]
+    #[serde(rename = "GREY")]
+    Grey,
+    /// 4:2:2, Y0 U Y1 V per two pixels.
+    #[serde(rename = "YUYV")]
+    Yuyv,
+}
+
+impl PixelFormat {
+    /// The V4L2 fourcc.
+    pub fn fourcc(self) -> [u8; 4] {
+        match self {
+            PixelFormat::Grey => *b"GREY",
+            PixelFormat::Yuyv => *b"YUYV",
+        }
+    }
+
+    /// Bytes per pixel in a packed row (YUYV: 4 bytes per 2 pixels).
+    pub fn bytes_per_pixel(self) -> usize {
+        match self {
+            PixelFormat::Grey => 1,
+            PixelFormat::Yuyv => 2,
+        }
+    }
 }
 
 fn default_rate_hz() -> f64 {
@@ -416,7 +458,45 @@ impl AgentConfig {
             }
         }
         let rate_hz = match &self.camera {
-            CameraConfig::Replay { rate_hz, .. } | CameraConfig::V4l2 { rate_hz, .. } => *rate_hz,
+            CameraConfig::Replay { rate_hz, .. } => *rate_hz,
+            CameraConfig::V4l2 {
+                left_device,
+                right_device,
+                device,
+                width,
+                height,
+                fps,
+                pixel_format,
+                rate_hz,
+            } => {
+                let pair = left_device.is_some() && right_device.is_some() && device.is_none();
+                let single = device.is_some() && left_device.is_none() && right_device.is_none();
+                if !(pair ^ single) {
+                    return invalid(
+                        "camera",
+                        "v4l2 camera: give left_device and right_device, or device (side by side)".into(),
+                    );
+                }
+                if !(1..=8192).contains(width) || !(1..=8192).contains(height) {
+                    return invalid(
+                        "camera.width",
+                        format!("{width} x {height} px: both must be in 1..=8192"),
+                    );
+                }
+                // Side by side needs two equal halves; YUYV packs pixels in twos.
+                if (single || *pixel_format == PixelFormat::Yuyv) && !width.is_multiple_of(2) {
+                    return invalid(
+                        "camera.width",
+                        format!("{width} px must be even (side by side or YUYV)"),
+                    );
+                }
+                if let Some(fps) = fps
+                    && !(1..=1000).contains(fps)
+                {
+                    return invalid("camera.fps", format!("{fps} must be in 1..=1000"));
+                }
+                *rate_hz
+            }
             CameraConfig::Http {
                 left_url,
                 right_url,
@@ -517,6 +597,58 @@ mod tests {
         [journal]
         path = "journal.jsonl"
     "#;
+
+    fn with_camera(camera: &str) -> Result<AgentConfig, ConfigError> {
+        let text = MINIMAL.replace("kind = \"replay\"\n        folder = \"frames\"", camera);
+        let config = AgentConfig::parse(&text)?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    #[test]
+    fn v4l2_camera_takes_a_pair_or_one_side_by_side_device_and_defaults_to_grey() {
+        let pair = with_camera(
+            "kind = \"v4l2\"\nleft_device = \"/dev/video0\"\nright_device = \"/dev/video2\"\nwidth = 640\nheight = 480",
+        )
+        .expect("pair");
+        assert!(matches!(
+            pair.camera,
+            CameraConfig::V4l2 {
+                pixel_format: PixelFormat::Grey,
+                fps: None,
+                ..
+            }
+        ));
+        with_camera(
+            "kind = \"v4l2\"\ndevice = \"/dev/video0\"\nwidth = 1280\nheight = 480\npixel_format = \"YUYV\"",
+        )
+        .expect("side by side");
+    }
+
+    #[test]
+    fn v4l2_camera_with_both_device_forms_odd_side_by_side_width_or_unknown_format_is_refused() {
+        let both = with_camera(
+            "kind = \"v4l2\"\ndevice = \"/dev/video0\"\nleft_device = \"/dev/video1\"\nright_device = \"/dev/video2\"\nwidth = 640\nheight = 480",
+        )
+        .expect_err("both forms");
+        assert!(
+            both.to_string()
+                .contains("give left_device and right_device, or device"),
+            "{both}"
+        );
+        let odd = with_camera("kind = \"v4l2\"\ndevice = \"/dev/video0\"\nwidth = 641\nheight = 480")
+            .expect_err("odd width");
+        assert!(odd.to_string().contains("641 px must be even"), "{odd}");
+        let mjpg = with_camera(
+            "kind = \"v4l2\"\ndevice = \"/dev/video0\"\nwidth = 640\nheight = 480\npixel_format = \"MJPG\"",
+        )
+        .expect_err("unknown format");
+        assert!(mjpg.to_string().contains("MJPG"), "{mjpg}");
+        let fps =
+            with_camera("kind = \"v4l2\"\ndevice = \"/dev/video0\"\nwidth = 640\nheight = 480\nfps = 0")
+                .expect_err("fps 0");
+        assert!(fps.to_string().contains("camera.fps"), "{fps}");
+    }
 
     #[test]
     fn minimal_config_parses_with_defaults_filled_in() {

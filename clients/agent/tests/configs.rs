@@ -27,7 +27,62 @@ fn every_example_config_loads() {
         [
             "replay-sim-hand.toml",
             "robot-http-cameras.toml",
-            "serial-side-by-side.toml"
+            "serial-side-by-side.toml",
+            "v4l2-stereo-pair.toml"
         ]
     );
+}
+
+#[test]
+fn v4l2_example_loads_with_its_devices_and_pixel_format() {
+    use graspd_agent::config::{CameraConfig, PixelFormat};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/v4l2-stereo-pair.toml");
+    let config = AgentConfig::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    config.validate().expect("valid");
+    match &config.camera {
+        CameraConfig::V4l2 {
+            left_device,
+            right_device,
+            device,
+            width,
+            height,
+            fps,
+            pixel_format,
+            ..
+        } => {
+            assert_eq!(left_device.as_deref(), Some(std::path::Path::new("/dev/video0")));
+            assert_eq!(right_device.as_deref(), Some(std::path::Path::new("/dev/video2")));
+            assert_eq!(device, &None);
+            assert_eq!((*width, *height, *fps), (640, 480, Some(30)));
+            assert_eq!(*pixel_format, PixelFormat::Yuyv);
+        }
+        other => panic!("expected a v4l2 camera, got {other:?}"),
+    }
+}
+
+/// Without the feature the config still loads, and building the source says which feature is missing.
+#[cfg(not(feature = "v4l2"))]
+#[test]
+fn v4l2_source_without_the_feature_names_the_feature() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/v4l2-stereo-pair.toml");
+    let config = AgentConfig::load(&path).expect("load");
+    let err = graspd_agent::camera::from_config(&config.camera)
+        .err()
+        .expect("no v4l2 without the feature");
+    assert!(err.to_string().contains("--features v4l2"), "{err}");
+}
+
+/// With the feature, the example's devices are opened; on a machine without them the error names the
+/// device (CI has no camera, so this is the path it takes there).
+#[cfg(feature = "v4l2")]
+#[test]
+fn v4l2_source_from_the_example_opens_or_names_the_missing_device() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/v4l2-stereo-pair.toml");
+    let config = AgentConfig::load(&path).expect("load");
+    if !std::path::Path::new("/dev/video0").exists() {
+        let err = graspd_agent::camera::from_config(&config.camera)
+            .err()
+            .expect("no camera here");
+        assert!(err.to_string().contains("v4l2 /dev/video0: cannot open"), "{err}");
+    }
 }

@@ -2,8 +2,11 @@
 //! its capture time. One small trait, one file per source.
 
 pub mod pngs;
+pub mod pixels;
 pub mod replay;
 pub mod http;
+#[cfg(feature = "v4l2")]
+pub mod v4l2;
 
 use crate::BoxFuture;
 use crate::config::CameraConfig;
@@ -34,8 +37,11 @@ pub enum FrameError {
     Unavailable { source_name: String, detail: String },
     #[error("frame {origin}: {detail}")]
     Malformed { origin: String, detail: String },
-    #[error("frame source {0} is not implemented in this version of graspd-agent")]
-    NotImplemented(&'static str),
+    #[error("frame source {source_name} needs graspd-agent built with `--features {feature}`")]
+    FeatureMissing {
+        source_name: &'static str,
+        feature: &'static str,
+    },
 }
 
 /// A source of stereo frames. `next_frame` waits for the next capture (pacing is the source's job).
@@ -75,9 +81,44 @@ pub fn from_config(config: &CameraConfig) -> Result<Box<dyn FrameSource>, FrameE
             };
             Ok(Box::new(http::HttpSource::new(urls, *rate_hz, *timeout_ms)?))
         }
-        // Not implemented yet: the v4l crate needs libclang-dev (bindgen) and no camera was at hand
-        // to test against. The config variant exists so robot configs can be written and validated.
-        CameraConfig::V4l2 { .. } => Err(FrameError::NotImplemented("v4l2")),
+        #[cfg(feature = "v4l2")]
+        CameraConfig::V4l2 {
+            left_device,
+            right_device,
+            device,
+            width,
+            height,
+            fps,
+            pixel_format,
+            rate_hz,
+        } => {
+            let devices = match (left_device, right_device, device) {
+                (Some(l), Some(r), None) => v4l2::Devices::Pair {
+                    left: l.clone(),
+                    right: r.clone(),
+                },
+                (None, None, Some(d)) => v4l2::Devices::SideBySide(d.clone()),
+                _ => {
+                    return Err(FrameError::Unavailable {
+                        source_name: "v4l2".into(),
+                        detail: "give left_device and right_device, or device".into(),
+                    });
+                }
+            };
+            let settings = v4l2::CaptureSettings {
+                width_px: *width,
+                height_px: *height,
+                fps: *fps,
+                pixel_format: *pixel_format,
+                rate_hz: *rate_hz,
+            };
+            Ok(Box::new(v4l2::V4l2Source::open(devices, settings)?))
+        }
+        #[cfg(not(feature = "v4l2"))]
+        CameraConfig::V4l2 { .. } => Err(FrameError::FeatureMissing {
+            source_name: "v4l2",
+            feature: "v4l2",
+        }),
     }
 }
 

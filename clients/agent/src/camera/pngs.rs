@@ -80,24 +80,41 @@ fn encode8(width: u32, height: u32, color: png::ColorType, data: &[u8]) -> Resul
     Ok(out)
 }
 
-/// Split a side-by-side frame into (left, right) PNGs of half its width. The width must be even.
-pub fn split_side_by_side(bytes: &[u8]) -> Result<(Vec<u8>, Vec<u8>, u32, u32), String> {
-    let image = decode8(bytes)?;
-    if image.width % 2 != 0 {
+/// Split the rows of a decoded side-by-side image (`channels` interleaved 8-bit samples per pixel) into
+/// its (left, right) halves. The width must be even. The PNG path and the V4L2 source share this.
+pub fn split_halves(
+    data: &[u8],
+    width_px: u32,
+    height_px: u32,
+    channels: usize,
+) -> Result<(Vec<u8>, Vec<u8>), String> {
+    if !width_px.is_multiple_of(2) {
         return Err(format!(
-            "side-by-side frame is {} px wide; it must be even",
-            image.width
+            "side-by-side frame is {width_px} px wide; it must be even"
         ));
     }
-    let half = (image.width / 2) as usize;
-    let row_bytes = image.width as usize * image.channels;
-    let half_bytes = half * image.channels;
-    let mut left = Vec::with_capacity(half_bytes * image.height as usize);
-    let mut right = Vec::with_capacity(half_bytes * image.height as usize);
-    for row in image.data.chunks_exact(row_bytes) {
+    let row_bytes = width_px as usize * channels;
+    let expected = row_bytes * height_px as usize;
+    if data.len() != expected || row_bytes == 0 {
+        return Err(format!(
+            "side-by-side frame of {width_px} x {height_px} px x {channels} has {} bytes, expected {expected}",
+            data.len()
+        ));
+    }
+    let half_bytes = row_bytes / 2;
+    let mut left = Vec::with_capacity(expected / 2);
+    let mut right = Vec::with_capacity(expected / 2);
+    for row in data.chunks_exact(row_bytes) {
         left.extend_from_slice(&row[..half_bytes]);
         right.extend_from_slice(&row[half_bytes..]);
     }
+    Ok((left, right))
+}
+
+/// Split a side-by-side frame into (left, right) PNGs of half its width. The width must be even.
+pub fn split_side_by_side(bytes: &[u8]) -> Result<(Vec<u8>, Vec<u8>, u32, u32), String> {
+    let image = decode8(bytes)?;
+    let (left, right) = split_halves(&image.data, image.width, image.height, image.channels)?;
     let w = image.width / 2;
     Ok((
         encode8(w, image.height, image.color, &left)?,
@@ -135,6 +152,14 @@ mod tests {
         let sbs = encode_gray8(3, 1, &[1, 2, 3]).expect("encode");
         let err = split_side_by_side(&sbs).expect_err("odd width");
         assert!(err.contains("3 px wide"), "{err}");
+    }
+
+    #[test]
+    fn raw_rows_split_into_halves_and_a_short_buffer_is_refused() {
+        let (l, r) = split_halves(&[1, 2, 3, 4, 5, 6, 7, 8], 4, 2, 1).expect("split");
+        assert_eq!((l, r), (vec![1, 2, 5, 6], vec![3, 4, 7, 8]));
+        let err = split_halves(&[1, 2, 3], 4, 1, 1).expect_err("short");
+        assert!(err.contains("has 3 bytes, expected 4"), "{err}");
     }
 
     #[test]
