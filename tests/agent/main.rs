@@ -1,5 +1,8 @@
 //! The agent against the real graspd server on a random loopback port (issue 6): a rendered stereo
 //! pair of a known plate at a known pose, the agent with a replay source, the sim-hand over TCP.
+//! The service and safety faults of the issue, against the same real server, are in `faults`.
+
+mod faults;
 
 use graspd::service::settings::Settings;
 use graspd_agent::config::AgentConfig;
@@ -93,15 +96,54 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
+/// What a test varies in the agent's config; `Knobs::default()` is the healthy end-to-end setup.
+struct Knobs {
+    /// The replay source's rate, Hz.
+    rate_hz: f64,
+    /// The inside of the `[service] params` inline table.
+    params: String,
+    /// `[service] api_key`, when the server has cell keys.
+    api_key: Option<String>,
+    max_plan_age_ms: u64,
+    workspace_max_m: [f64; 3],
+}
+
+impl Default for Knobs {
+    fn default() -> Self {
+        Self {
+            rate_hz: 2.0,
+            params: "friction = 0.5, finger_radius_m = 0.004".to_string(),
+            api_key: None,
+            max_plan_age_ms: 60_000,
+            workspace_max_m: [0.70, 0.30, 0.30],
+        }
+    }
+}
+
 fn config(dir: &Path, service: std::net::SocketAddr, hand: std::net::SocketAddr) -> AgentConfig {
+    config_with(dir, service, hand, &Knobs::default())
+}
+
+fn config_with(
+    dir: &Path,
+    service: std::net::SocketAddr,
+    hand: std::net::SocketAddr,
+    knobs: &Knobs,
+) -> AgentConfig {
+    let api_key = knobs
+        .api_key
+        .as_ref()
+        .map_or_else(String::new, |k| format!("api_key = \"{k}\""));
+    let [wx, wy, wz] = knobs.workspace_max_m;
     let text = format!(
         r#"
 [service]
 url = "http://{service}"
+{api_key}
 request_timeout_ms = 60000
 initial_backoff_ms = 50
 max_backoff_ms = 500
-params = {{ friction = 0.5, finger_radius_m = 0.004 }}
+params = {{ {params} }}
 [calibration]
 fx = {FX}
 fy = {FX}
@@ -112,7 +154,7 @@ doffs_px = 0.0
 [camera]
 kind = "replay"
 folder = "{frames}"
-rate_hz = 2.0
+rate_hz = {rate_hz:?}
 [hand_eye.base_from_camera]
 translation_m = [0.40, 0.0, 0.60]
 rpy_rad = [3.141592653589793, 0.0, 0.0]
@@ -121,12 +163,15 @@ driver = {{ kind = "tcp", address = "{hand}" }}
 max_aperture_m = 0.14
 standoff_m = 0.05
 [safety]
-max_plan_age_ms = 60000
+max_plan_age_ms = {max_plan_age_ms}
 workspace_min_m = [0.10, -0.30, -0.02]
-workspace_max_m = [0.70, 0.30, 0.30]
+workspace_max_m = [{wx:?}, {wy:?}, {wz:?}]
 [journal]
 path = "{journal}"
 "#,
+        params = knobs.params,
+        rate_hz = knobs.rate_hz,
+        max_plan_age_ms = knobs.max_plan_age_ms,
         frames = write_frames(dir).display(),
         journal = dir.join("journal.jsonl").display(),
     );
