@@ -4,8 +4,11 @@
 //! on the order of grey values and so survives gain and offset differences between the cameras.
 //!
 //! The image is padded by replicating its border, so every pixel has a full window and the inner
-//! loop runs over x with no clamping (the compiler vectorises it).
+//! loops run over x with no clamping. A window has `block^2 - 1` neighbours, a multiple of 8 for
+//! every odd block, so the code is built a byte at a time: eight comparisons over a row in 8-bit
+//! lanes (32 per AVX2 vector), then one shift-or of the byte into the 64-bit codes.
 
+use super::sgm::{Isa, dispatch};
 use image::GrayImage;
 use rayon::prelude::*;
 
@@ -33,6 +36,11 @@ pub fn census_bits(block: u32) -> u32 {
 
 /// The census transform of `gray` with an odd `block` in `3..=MAX_CENSUS_BLOCK`.
 pub fn census_transform(gray: &GrayImage, block: u32) -> CensusImage {
+    census_transform_with(Isa::detect(), gray, block)
+}
+
+/// [`census_transform`] with the given kernels (the tests compare the portable ones with AVX2).
+pub(super) fn census_transform_with(isa: Isa, gray: &GrayImage, block: u32) -> CensusImage {
     let (width, height) = (gray.width() as usize, gray.height() as usize);
     let r = (block.clamp(3, MAX_CENSUS_BLOCK) / 2) as usize;
     let padded_width = width + 2 * r;
@@ -50,28 +58,85 @@ pub fn census_transform(gray: &GrayImage, block: u32) -> CensusImage {
     if width == 0 {
         return CensusImage { width, height, codes };
     }
+    let side = 2 * r + 1;
+    // The window offsets in raster order without the centre: bit 47 (for 7 x 7) is the first.
+    let offsets: Vec<(usize, usize)> = (0..side)
+        .flat_map(|dy| (0..side).map(move |dx| (dy, dx)))
+        .filter(|&o| o != (r, r))
+        .collect();
     codes.par_chunks_mut(width).enumerate().for_each(|(y, out)| {
-        let centre = &padded[(y + r) * padded_width + r..][..width];
-        for dy in 0..=2 * r {
-            let line = &padded[(y + dy) * padded_width..][..padded_width];
-            for dx in 0..=2 * r {
-                if dy == r && dx == r {
-                    continue;
-                }
-                let neighbour = &line[dx..dx + width];
-                for ((code, &n), &c) in out.iter_mut().zip(neighbour).zip(centre) {
-                    *code = (*code << 1) | u64::from(n < c);
-                }
-            }
-        }
+        let rows = Rows {
+            padded: &padded,
+            padded_width,
+            width,
+            y,
+            r,
+        };
+        let mut byte = vec![0u8; width];
+        dispatch!(isa, census_row(&rows, &offsets, &mut byte, out))
     });
     CensusImage { width, height, codes }
+}
+
+/// The padded image around one output row.
+struct Rows<'a> {
+    padded: &'a [u8],
+    padded_width: usize,
+    width: usize,
+    y: usize,
+    r: usize,
+}
+
+impl Rows<'_> {
+    /// The `width` padded pixels at window offset (dy, dx) of the output row.
+    #[inline(always)]
+    fn at(&self, (dy, dx): (usize, usize)) -> &[u8] {
+        &self.padded[(self.y + dy) * self.padded_width + dx..][..self.width]
+    }
+}
+
+/// The codes of one row; `byte` is scratch of the row's width.
+#[inline(always)]
+fn census_row(rows: &Rows<'_>, offsets: &[(usize, usize)], byte: &mut [u8], out: &mut [u64]) {
+    let centre = rows.at((rows.r, rows.r));
+    for group in offsets.chunks_exact(8) {
+        let n = [0, 1, 2, 3, 4, 5, 6, 7].map(|k| rows.at(group[k]));
+        for (x, (b, &c)) in byte.iter_mut().zip(centre).enumerate() {
+            let mut v = 0u8;
+            for nk in &n {
+                v = (v << 1) | u8::from(nk[x] < c);
+            }
+            *b = v;
+        }
+        for (code, &b) in out.iter_mut().zip(byte.iter()) {
+            *code = (*code << 8) | u64::from(b);
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::Rows;
+
+    #[target_feature(enable = "avx2,popcnt")]
+    pub(super) fn census_row(rows: &Rows<'_>, offsets: &[(usize, usize)], byte: &mut [u8], out: &mut [u64]) {
+        super::census_row(rows, offsets, byte, out)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn bits_follow_the_window_in_raster_order_first_neighbour_highest() {
+        // 3 x 3: neighbours (0,0) (1,0) (2,0) (0,1) (2,1) (0,2) (1,2) (2,2) give bits 7 .. 0.
+        let mut g = GrayImage::from_pixel(3, 3, image::Luma([100]));
+        g.put_pixel(0, 0, image::Luma([10]));
+        g.put_pixel(2, 2, image::Luma([10]));
+        assert_eq!(census_transform(&g, 3).codes[4], 0b1000_0001);
+    }
 
     #[test]
     fn a_pixel_brighter_than_all_neighbours_has_every_bit_set() {
@@ -92,6 +157,18 @@ mod tests {
             let a = GrayImage::from_raw(7, 6, pixels.clone()).unwrap();
             let b = GrayImage::from_raw(7, 6, pixels.iter().map(|p| p + offset).collect()).unwrap();
             prop_assert_eq!(census_transform(&a, block), census_transform(&b, block));
+        }
+
+        #[test]
+        fn portable_and_detected_kernels_give_the_same_codes(
+            pixels in proptest::collection::vec(any::<u8>(), 37 * 5),
+            block in prop::sample::select(vec![3u32, 5, 7]),
+        ) {
+            let g = GrayImage::from_raw(37, 5, pixels).unwrap();
+            prop_assert_eq!(
+                census_transform_with(Isa::Portable, &g, block),
+                census_transform_with(Isa::detect(), &g, block)
+            );
         }
     }
 }

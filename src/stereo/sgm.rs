@@ -6,12 +6,15 @@
 //! min_k L_r(p-r, k) + P2) - min_k L_r(p-r, k)`, and `S(p, d) = sum_r L_r(p, d)`. Each `L_r` stays
 //! below `C_max + P2`, so u16 holds the sum of eight paths for the penalties the parameters allow.
 //!
-//! Two sweeps: top to bottom (left-to-right, down, and with eight paths the two downward diagonals)
-//! writes S into a u16 volume; bottom to top adds the four mirrored paths, after which a row's S is
-//! final and the winner-take-all for both images runs on it at once. Costs are recomputed per row
-//! from the census codes instead of being stored. Inside a row the non-horizontal paths only read
-//! the previous row, so they run in parallel over chunks of columns; the disparity loop is the
-//! innermost, contiguous, and vectorises.
+//! Five paths (the default, OpenCV's `MODE_SGBM`): one top-to-bottom sweep runs down, the two
+//! downward diagonals and both horizontal directions, so a row's S is final as soon as its row is
+//! done and the winner-take-all for both images runs on it at once; only one row of S exists.
+//! Four and eight paths take two sweeps: top to bottom writes S into a u16 volume, bottom to top adds
+//! the mirrored paths and then runs the winner-take-all. Costs are computed per row from the census
+//! codes. Inside a row the non-horizontal paths only read the previous row, so they run in parallel
+//! over chunks of columns. The disparity axis is innermost and padded to whole 16-lane vectors;
+//! the kernels work on fixed-size `[_; 16]` blocks, which the compiler turns into one vector
+//! operation each (16 u16 lanes with AVX2, two 8-lane halves otherwise).
 
 use super::census::CensusImage;
 use rayon::prelude::*;
@@ -22,6 +25,9 @@ use rayon::prelude::*;
 pub enum Paths {
     /// Horizontal and vertical, both ways.
     Four,
+    /// Left to right, right to left, down, and the two downward diagonals: one top-to-bottom sweep
+    /// with no cost volume (OpenCV's `MODE_SGBM`).
+    Five,
     /// Also the four diagonals.
     Eight,
 }
@@ -45,23 +51,37 @@ pub struct SgmSettings {
 pub const INVALID: f32 = -1.0;
 
 const SENTINEL: u16 = u16::MAX;
+/// S of a disparity without a match, in the winner-take-all.
+const NO_MATCH: u16 = u16::MAX;
+/// u16 lanes of an AVX2 vector.
+const LANES: usize = 16;
 /// Columns per parallel task in the row sweeps.
 const CHUNK_PX: usize = 64;
 
 /// Disparity of every pixel of the left image (row-major), [`INVALID`] where the checks fail.
 pub fn sgm_disparity(left: &CensusImage, right: &CensusImage, s: &SgmSettings) -> Vec<f32> {
-    let (w, h, nd) = (left.width, left.height, s.num_disparities);
+    sgm_disparity_with(Isa::detect(), left, right, s)
+}
+
+/// [`sgm_disparity`] with the given kernels (the tests compare the portable ones with AVX2).
+fn sgm_disparity_with(isa: Isa, left: &CensusImage, right: &CensusImage, s: &SgmSettings) -> Vec<f32> {
+    let (w, h) = (left.width, left.height);
     let mut disparity = vec![INVALID; w * h];
-    if w == 0 || h == 0 || nd == 0 {
+    if w == 0 || h == 0 || s.num_disparities == 0 {
         return disparity;
     }
-    let isa = Isa::detect();
+    // The cost and path rows are padded to whole 16-lane vectors, so the recursion has no scalar
+    // tail; the padding disparities cost as much as a match outside the right image, and the
+    // winner-take-all never picks them.
+    let nd = s.num_disparities.next_multiple_of(LANES);
     let e = nd + 2;
     let lanes = match s.paths {
         Paths::Four => 1,
-        Paths::Eight => 3,
+        Paths::Five | Paths::Eight => 3,
     };
-    let mut volume = vec![0u16; w * h * nd];
+    // With five paths a row's S is final once its row is done, so one row of S suffices.
+    let one_sweep = s.paths == Paths::Five;
+    let mut volume = vec![0u16; if one_sweep { w * nd } else { w * h * nd }];
     let mut cost = vec![0u8; w * nd];
     let mut reversed = vec![0u64; w];
     let mut prev = vec![0u16; w * lanes * e];
@@ -71,9 +91,14 @@ pub fn sgm_disparity(left: &CensusImage, right: &CensusImage, s: &SgmSettings) -
     let mut line = vec![0u16; 2 * e];
     let zeros = vec![0u16; e];
     let mut right_best = vec![-1i32; w];
-    let mut right_packed = vec![u32::MAX; w];
+    let mut right_packed = vec![u32::MAX; w + nd];
 
-    for pass in [Sweep::Down, Sweep::Up] {
+    let passes: &[Sweep] = if one_sweep {
+        &[Sweep::Down]
+    } else {
+        &[Sweep::Down, Sweep::Up]
+    };
+    for &pass in passes {
         prev.fill(0);
         prev_min.fill([0; 3]);
         let rows: Vec<usize> = match pass {
@@ -84,8 +109,13 @@ pub fn sgm_disparity(left: &CensusImage, right: &CensusImage, s: &SgmSettings) -
             for (r, &c) in reversed.iter_mut().zip(right.row(y).iter().rev()) {
                 *r = c;
             }
-            dispatch!(isa, cost_row(left.row(y), &reversed, s, &mut cost));
-            let acc = &mut volume[y * w * nd..(y + 1) * w * nd];
+            dispatch!(isa, cost_row(left.row(y), &reversed, s, nd, &mut cost));
+            let acc = if one_sweep {
+                volume.fill(0);
+                &mut volume[..]
+            } else {
+                &mut volume[y * w * nd..(y + 1) * w * nd]
+            };
             let ctx = RowContext {
                 cost: &cost,
                 prev: &prev,
@@ -105,13 +135,16 @@ pub fn sgm_disparity(left: &CensusImage, right: &CensusImage, s: &SgmSettings) -
                     dispatch!(isa, paths_row(&ctx, chunk * CHUNK_PX, out, out_min, acc))
                 });
             dispatch!(isa, horizontal(&cost, nd, s.p1, s.p2, pass, &mut line, acc));
+            if one_sweep {
+                dispatch!(isa, horizontal(&cost, nd, s.p1, s.p2, Sweep::Up, &mut line, acc));
+            }
             std::mem::swap(&mut prev, &mut cur);
             std::mem::swap(&mut prev_min, &mut cur_min);
-            if pass == Sweep::Up {
+            if pass == Sweep::Up || one_sweep {
                 let out = &mut disparity[y * w..(y + 1) * w];
                 dispatch!(
                     isa,
-                    winner_take_all(acc, s, &mut right_packed, &mut right_best, out)
+                    winner_take_all(acc, s, nd, &mut right_packed, &mut right_best, out)
                 );
             }
         }
@@ -124,14 +157,14 @@ pub fn sgm_disparity(left: &CensusImage, right: &CensusImage, s: &SgmSettings) -
 /// that only exists when the CPU has them, with AVX2 and POPCNT, which doubles the vector width of
 /// the path recursion and makes the census popcount one instruction. Both give the same integers.
 #[derive(Clone, Copy)]
-enum Isa {
+pub(super) enum Isa {
     Portable,
     #[cfg(target_arch = "x86_64")]
     Avx2(avx2::Token),
 }
 
 impl Isa {
-    fn detect() -> Self {
+    pub(super) fn detect() -> Self {
         #[cfg(target_arch = "x86_64")]
         if let Some(token) = avx2::Token::detect() {
             return Self::Avx2(token);
@@ -152,7 +185,7 @@ macro_rules! dispatch {
         }
     };
 }
-use dispatch;
+pub(super) use dispatch;
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
@@ -160,7 +193,7 @@ mod avx2 {
 
     /// Proof that the CPU has AVX2 and POPCNT.
     #[derive(Clone, Copy)]
-    pub(super) struct Token(());
+    pub(in crate::stereo) struct Token(());
 
     impl Token {
         pub(super) fn detect() -> Option<Self> {
@@ -170,8 +203,8 @@ mod avx2 {
     }
 
     #[target_feature(enable = "avx2,popcnt")]
-    pub(super) fn cost_row(left: &[u64], reversed: &[u64], s: &SgmSettings, out: &mut [u8]) {
-        super::cost_row(left, reversed, s, out)
+    pub(super) fn cost_row(left: &[u64], reversed: &[u64], s: &SgmSettings, stride: usize, out: &mut [u8]) {
+        super::cost_row(left, reversed, s, stride, out)
     }
 
     #[target_feature(enable = "avx2,popcnt")]
@@ -200,13 +233,14 @@ mod avx2 {
 
     #[target_feature(enable = "avx2,popcnt")]
     pub(super) fn winner_take_all(
-        acc: &[u16],
+        acc: &mut [u16],
         s: &SgmSettings,
+        stride: usize,
         right_packed: &mut [u32],
         right_best: &mut [i32],
         out: &mut [f32],
     ) {
-        super::winner_take_all(acc, s, right_packed, right_best, out)
+        super::winner_take_all(acc, s, stride, right_packed, right_best, out)
     }
 }
 
@@ -216,12 +250,13 @@ enum Sweep {
     Up,
 }
 
-/// C(x, k) for d = min_disparity + k: Hamming distance of left(x) and right(x - d). `reversed` is
-/// the right row reversed, so the right codes for increasing d are contiguous.
+/// C(x, k) for d = min_disparity + k at `out[x * stride + k]`: Hamming distance of left(x) and
+/// right(x - d). `reversed` is the right row reversed, so the right codes for increasing d are
+/// contiguous.
 #[inline(always)]
-fn cost_row(left: &[u64], reversed: &[u64], s: &SgmSettings, out: &mut [u8]) {
+fn cost_row(left: &[u64], reversed: &[u64], s: &SgmSettings, stride: usize, out: &mut [u8]) {
     let (w, nd, dmin) = (left.len(), s.num_disparities, s.min_disparity);
-    for (x, (o, &code)) in out.chunks_exact_mut(nd).zip(left).enumerate() {
+    for (x, (o, &code)) in out.chunks_exact_mut(stride).zip(left).enumerate() {
         let valid = if x >= dmin { (x - dmin + 1).min(nd) } else { 0 };
         if valid > 0 {
             let start = w - 1 - x + dmin;
@@ -233,31 +268,65 @@ fn cost_row(left: &[u64], reversed: &[u64], s: &SgmSettings, out: &mut [u8]) {
     }
 }
 
+/// `LANES` consecutive values of `s` from `at` as an array, so that the loops over them have a
+/// fixed length and become one vector operation each (the range is always in bounds: the rows are
+/// padded to whole vectors, and the fallback is never taken).
+#[inline(always)]
+fn lanes<T: Copy + Default>(s: &[T], at: usize) -> [T; LANES] {
+    <[T; LANES]>::try_from(&s[at..at + LANES]).unwrap_or([T::default(); LANES])
+}
+
+/// The recursion for disparities `d0 .. d0 + LANES` from the previous L (`prev`, with a sentinel on
+/// each side, so `prev[d + 1]` is L(p - r, d)).
+#[inline(always)]
+fn recur(prev: &[u16], d0: usize, cost: &[u8], jump: u16, prev_min: u16, p1: u16) -> [u16; LANES] {
+    let (below, same, above) = (lanes(prev, d0), lanes(prev, d0 + 1), lanes(prev, d0 + 2));
+    let c = lanes(cost, d0);
+    let mut v = [0u16; LANES];
+    for i in 0..LANES {
+        let best = same[i]
+            .min(below[i].saturating_add(p1))
+            .min(above[i].saturating_add(p1))
+            .min(jump);
+        // best >= prev_min (every L(p - r, .) is), and best - prev_min <= P2.
+        v[i] = u16::from(c[i]) + (best - prev_min);
+    }
+    v
+}
+
 /// One step of the path recursion: `out` (sentinel, L(p, 0..nd), sentinel) from `prev` (the same
-/// layout at p - r) and its minimum; adds L into `acc` and returns min_d L(p, d).
+/// layout at p - r) and its minimum; adds L into `acc` and returns min_d L(p, d). `cost.len()` is a
+/// multiple of `LANES`.
 #[inline(always)]
 fn step(prev: &[u16], prev_min: u16, cost: &[u8], p1: u16, p2: u16, out: &mut [u16], acc: &mut [u16]) -> u16 {
     let nd = cost.len();
-    let (prev, out, acc) = (&prev[..nd + 2], &mut out[..nd + 2], &mut acc[..nd]);
     let jump = prev_min.saturating_add(p2);
-    let mut new_min = SENTINEL;
-    for d in 0..nd {
-        let best = prev[d + 1]
-            .min(prev[d].saturating_add(p1))
-            .min(prev[d + 2].saturating_add(p1))
-            .min(jump);
-        let v = u16::from(cost[d]) + (best - prev_min);
-        out[d + 1] = v;
-        acc[d] = acc[d].saturating_add(v);
-        new_min = new_min.min(v);
+    let mut mins = [SENTINEL; LANES];
+    for d0 in (0..nd).step_by(LANES) {
+        let v = recur(prev, d0, cost, jump, prev_min, p1);
+        out[d0 + 1..d0 + 1 + LANES].copy_from_slice(&v);
+        let a = &mut acc[d0..d0 + LANES];
+        for i in 0..LANES {
+            a[i] = a[i].saturating_add(v[i]);
+            mins[i] = mins[i].min(v[i]);
+        }
     }
     out[0] = SENTINEL;
     out[nd + 1] = SENTINEL;
-    new_min
+    min_of(&mins)
+}
+
+#[inline(always)]
+fn min_of(v: &[u16; LANES]) -> u16 {
+    let mut m = SENTINEL;
+    for &x in v {
+        m = m.min(x);
+    }
+    m
 }
 
 /// [`step`] for the three non-horizontal paths of one pixel at once, adding their sum to `acc` in
-/// one pass (the volume row is the largest thing the sweep touches).
+/// one pass (the S row is the largest thing the sweep touches).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn step3(
@@ -271,36 +340,35 @@ fn step3(
 ) -> [u16; 3] {
     let nd = cost.len();
     let e = nd + 2;
-    let (o0, rest) = out[..3 * e].split_at_mut(e);
-    let (o1, o2) = rest.split_at_mut(e);
-    let (a, b, c) = (&prev[0][..e], &prev[1][..e], &prev[2][..e]);
-    let acc = &mut acc[..nd];
-    let jump = prev_min.map(|m| m.saturating_add(p2));
-    let mut new_min = [SENTINEL; 3];
-    let lane = |p: &[u16], d: usize, jump: u16, m: u16| -> u16 {
-        let best = p[d + 1]
-            .min(p[d].saturating_add(p1))
-            .min(p[d + 2].saturating_add(p1))
-            .min(jump);
-        u16::from(cost[d]) + (best - m)
-    };
-    for d in 0..nd {
-        let v0 = lane(a, d, jump[0], prev_min[0]);
-        let v1 = lane(b, d, jump[1], prev_min[1]);
-        let v2 = lane(c, d, jump[2], prev_min[2]);
-        o0[d + 1] = v0;
-        o1[d + 1] = v1;
-        o2[d + 1] = v2;
-        acc[d] = acc[d].saturating_add(v0.saturating_add(v1).saturating_add(v2));
-        new_min[0] = new_min[0].min(v0);
-        new_min[1] = new_min[1].min(v1);
-        new_min[2] = new_min[2].min(v2);
+    let jump = [
+        prev_min[0].saturating_add(p2),
+        prev_min[1].saturating_add(p2),
+        prev_min[2].saturating_add(p2),
+    ];
+    let mut mins = [[SENTINEL; LANES]; 3];
+    for d0 in (0..nd).step_by(LANES) {
+        // Three explicit calls: a closure over [0, 1, 2] would not be inlined into the AVX2 copy.
+        let v = [
+            recur(prev[0], d0, cost, jump[0], prev_min[0], p1),
+            recur(prev[1], d0, cost, jump[1], prev_min[1], p1),
+            recur(prev[2], d0, cost, jump[2], prev_min[2], p1),
+        ];
+        let a = &mut acc[d0..d0 + LANES];
+        for i in 0..LANES {
+            a[i] = a[i].saturating_add(v[0][i].saturating_add(v[1][i]).saturating_add(v[2][i]));
+        }
+        for k in 0..3 {
+            out[k * e + d0 + 1..k * e + d0 + 1 + LANES].copy_from_slice(&v[k]);
+            for i in 0..LANES {
+                mins[k][i] = mins[k][i].min(v[k][i]);
+            }
+        }
     }
-    for o in [o0, o1, o2] {
-        o[0] = SENTINEL;
-        o[nd + 1] = SENTINEL;
+    for k in 0..3 {
+        out[k * e] = SENTINEL;
+        out[k * e + nd + 1] = SENTINEL;
     }
-    new_min
+    [min_of(&mins[0]), min_of(&mins[1]), min_of(&mins[2])]
 }
 
 struct RowContext<'a> {
@@ -383,33 +451,72 @@ fn horizontal(cost: &[u8], nd: usize, p1: u16, p2: u16, sweep: Sweep, line: &mut
     }
 }
 
-/// Winner-take-all on one row's final S for the left image (with uniqueness, sub-pixel parabola
-/// and the left-right check against the right image's own winners, read from the same S).
+/// `S << 16 | k` for the `LANES` disparities from `k0` of one pixel's S: the minimum of packed
+/// values carries its argmin, ties going to the smaller k.
+#[inline(always)]
+fn packed(sp: &[u16], k0: usize) -> [u32; LANES] {
+    let v = lanes(sp, k0);
+    let mut out = [0u32; LANES];
+    for i in 0..LANES {
+        out[i] = u32::from(v[i]) << 16 | (k0 + i) as u32;
+    }
+    out
+}
+
+#[inline(always)]
+fn min_packed(v: &[u32; LANES]) -> u32 {
+    let mut m = u32::MAX;
+    for &x in v {
+        m = m.min(x);
+    }
+    m
+}
+
+/// Winner-take-all on one row's final S (pixel x at `acc[x * stride..]`) for the left image, with
+/// uniqueness, sub-pixel parabola and the left-right check against the right image's own winners,
+/// read from the same S.
 #[inline(always)]
 fn winner_take_all(
-    acc: &[u16],
+    acc: &mut [u16],
     s: &SgmSettings,
+    stride: usize,
     right_packed: &mut [u32],
     right_best: &mut [i32],
     out: &mut [f32],
 ) {
     let (nd, dmin, w) = (s.num_disparities, s.min_disparity, out.len());
+    let valid_at = |x: usize| if x >= dmin { (x - dmin + 1).min(nd) } else { 0 };
+    // Disparities without a match (outside the right image, or padding) get the largest S, which
+    // no real S reaches (five or eight paths of at most C_max + P2 each stay far below it), so the
+    // vector loops below run over whole rows without masks.
+    for (x, sp) in acc.chunks_exact_mut(stride).enumerate() {
+        sp[valid_at(x)..].fill(NO_MATCH);
+    }
+    let acc = &*acc;
     if s.lr_max_diff.is_some() {
         // Right pixel xr matches left pixel xr + d: min over d of S(xr + d, d). Visiting the left
         // pixels in order, the right pixels x - d for increasing d are contiguous in a reversed
-        // array; packing (S << 16 | k) makes the running min carry its argmin (ties to small k).
+        // array (`right_packed` has `stride` spare cells at the end for the masked lanes).
+        // The pixels go in LANES interleaved passes: the windows of consecutive pixels then lie a
+        // whole vector apart, so every load meets an earlier store at the same address instead of
+        // straddling two (a store-forwarding stall per vector otherwise). The min does not care
+        // about the order.
         right_packed.fill(u32::MAX);
-        for x in dmin..w {
-            let valid = (x - dmin + 1).min(nd);
+        let order = (0..LANES).flat_map(|phase| (dmin + phase..w).step_by(LANES));
+        for x in order {
             let base = w - 1 - x + dmin;
-            let sp = &acc[x * nd..x * nd + valid];
-            for (k, (r, &v)) in right_packed[base..base + valid].iter_mut().zip(sp).enumerate() {
-                *r = (*r).min(u32::from(v) << 16 | k as u32);
+            let sp = &acc[x * stride..(x + 1) * stride];
+            for k0 in (0..stride).step_by(LANES) {
+                let p = packed(sp, k0);
+                let r = &mut right_packed[base + k0..base + k0 + LANES];
+                for i in 0..LANES {
+                    r[i] = r[i].min(p[i]);
+                }
             }
         }
         for (xr, best) in right_best.iter_mut().enumerate() {
             let packed = right_packed[w - 1 - xr];
-            *best = if packed == u32::MAX {
+            *best = if packed >> 16 == u32::from(NO_MATCH) {
                 -1
             } else {
                 (packed & 0xFFFF) as i32
@@ -419,23 +526,32 @@ fn winner_take_all(
     let keep = 100 - s.uniqueness_pct.min(100);
     for (x, o) in out.iter_mut().enumerate() {
         *o = INVALID;
-        let valid = if x >= dmin { (x - dmin + 1).min(nd) } else { 0 };
+        let valid = valid_at(x);
         if valid == 0 {
             continue;
         }
-        let sp = &acc[x * nd..x * nd + valid];
-        let min = sp.iter().copied().min().unwrap_or(u16::MAX);
-        let best = sp.iter().position(|&v| v == min).unwrap_or(0);
-        // The runner-up away from the winner's immediate neighbours.
-        let (lo, hi) = (best.saturating_sub(1), (best + 2).min(valid));
-        let second = sp[..lo]
-            .iter()
-            .copied()
-            .min()
-            .unwrap_or(u16::MAX)
-            .min(sp[hi..].iter().copied().min().unwrap_or(u16::MAX));
-        if u32::from(second) * keep < u32::from(min) * 100 {
-            continue;
+        let sp = &acc[x * stride..(x + 1) * stride];
+        let mut mins = [u32::MAX; LANES];
+        for k0 in (0..stride).step_by(LANES) {
+            let p = packed(sp, k0);
+            for i in 0..LANES {
+                mins[i] = mins[i].min(p[i]);
+            }
+        }
+        let winner = min_packed(&mins);
+        let (min, best) = ((winner >> 16) as u16, (winner & 0xFFFF) as usize);
+        if keep < 100 {
+            // The runner-up away from the winner's immediate neighbours.
+            let (lo, hi) = (best.saturating_sub(1), (best + 2).min(valid));
+            let second = sp[..lo]
+                .iter()
+                .copied()
+                .min()
+                .unwrap_or(u16::MAX)
+                .min(sp[hi..valid].iter().copied().min().unwrap_or(u16::MAX));
+            if u32::from(second) * keep < u32::from(min) * 100 {
+                continue;
+            }
         }
         if let Some(max_diff) = s.lr_max_diff {
             let xr = x - dmin - best;
@@ -457,5 +573,85 @@ fn winner_take_all(
             }
         }
         *o = (dmin + best) as f32 + delta;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stereo::census::census_transform;
+    use image::GrayImage;
+    use proptest::prelude::*;
+
+    fn census_pair(pixels: &[u8], w: u32, h: u32, shift: u32) -> (CensusImage, CensusImage) {
+        let wide = GrayImage::from_fn(w + shift, h, |x, y| {
+            image::Luma([pixels[(y * (w + shift) + x) as usize % pixels.len()]])
+        });
+        let left = image::imageops::crop_imm(&wide, 0, 0, w, h).to_image();
+        let right = image::imageops::crop_imm(&wide, shift, 0, w, h).to_image();
+        (census_transform(&left, 5), census_transform(&right, 5))
+    }
+
+    proptest! {
+        #[test]
+        fn portable_and_detected_kernels_give_the_same_disparities(
+            pixels in proptest::collection::vec(any::<u8>(), 64..400),
+            shift in 0u32..9,
+            min_disparity in 0usize..3,
+            num_disparities in 1usize..37,
+            paths in prop::sample::select(vec![Paths::Four, Paths::Five, Paths::Eight]),
+            uniqueness_pct in prop::sample::select(vec![0u32, 15]),
+            lr_max_diff in prop::sample::select(vec![None, Some(0u32), Some(2)]),
+        ) {
+            let (l, r) = census_pair(&pixels, 45, 7, shift);
+            let s = SgmSettings {
+                min_disparity,
+                num_disparities,
+                p1: 10,
+                p2: 60,
+                paths,
+                uniqueness_pct,
+                lr_max_diff,
+                out_of_view_cost: 24,
+            };
+            let portable = sgm_disparity_with(Isa::Portable, &l, &r, &s);
+            let detected = sgm_disparity_with(Isa::detect(), &l, &r, &s);
+            // Bit-identical: the same integers, and the same f32 operations on them.
+            prop_assert_eq!(
+                portable.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+                detected.iter().map(|d| d.to_bits()).collect::<Vec<_>>()
+            );
+        }
+    }
+
+    #[test]
+    fn five_paths_recover_a_uniform_shift_like_eight() {
+        let pixels: Vec<u8> = (0u32..997)
+            .map(|i| (i.wrapping_mul(2_654_435_761) >> 24) as u8)
+            .collect();
+        let (l, r) = census_pair(&pixels, 60, 20, 6);
+        for paths in [Paths::Five, Paths::Eight] {
+            let s = SgmSettings {
+                min_disparity: 0,
+                num_disparities: 20,
+                p1: 10,
+                p2: 60,
+                paths,
+                uniqueness_pct: 0,
+                lr_max_diff: Some(1),
+                out_of_view_cost: 24,
+            };
+            let d = sgm_disparity(&l, &r, &s);
+            for y in 3..17 {
+                for x in 26..57 {
+                    let v = d[y * 60 + x];
+                    // Sub-pixel parabola on an exact integer shift: within half a pixel.
+                    assert!(
+                        (v - 6.0).abs() < 0.5,
+                        "{paths:?} ({x}, {y}): {v} (tolerance 0.5 px)"
+                    );
+                }
+            }
+        }
     }
 }
