@@ -1,12 +1,14 @@
 //! Dense disparity of a rectified pair: census costs, semi-global aggregation, winner-take-all with
-//! the uniqueness and left-right checks, sub-pixel parabola, then small-speckle removal; on the
-//! whole frame or on a rectangle of the left image.
+//! the uniqueness and left-right checks, sub-pixel parabola, small-speckle removal, then (by
+//! default) a background fill of the invalidated pixels along each row; on the whole frame or on a
+//! rectangle of the left image.
 //!
 //! Disparity d of left pixel (x, y) means its match is right pixel (x - d, y). Speckles are the
 //! 4-connected regions whose neighbours differ by at most `speckle_range_px`; those smaller than
 //! `speckle_window_px` pixels are invalidated (they are mostly mismatches on weak texture).
 
 use super::census::{MAX_CENSUS_BLOCK, census_bits, census_transform};
+use super::fill::fill_invalid_rows;
 use super::sgm::{INVALID, Paths, SgmSettings, sgm_disparity};
 use crate::error::InputError;
 use crate::params::Roi;
@@ -28,6 +30,7 @@ pub struct DisparityParams {
     pub p1: u16,
     /// SGM penalty for a larger jump. Default 60.
     pub p2: u16,
+    /// Aggregation paths. Default five (one sweep, like OpenCV's `MODE_SGBM`).
     pub paths: Paths,
     /// The best cost must be this many percent below every other cost (its neighbours excepted).
     /// Default 0 (off: on the Middlebury pairs the left-right check removes the same mismatches).
@@ -38,6 +41,10 @@ pub struct DisparityParams {
     pub speckle_window_px: u32,
     /// Neighbours within this disparity difference belong to one region, px. Default 1.5.
     pub speckle_range_px: f32,
+    /// Give every pixel left invalid the farther of the disparities bounding it in its row (see
+    /// [`super::fill`]). Default true: on the Middlebury pairs the guess is right far more often
+    /// than not, and a dense map is what the planner's plane fit wants.
+    pub fill_invalid: bool,
 }
 
 impl Default for DisparityParams {
@@ -48,16 +55,17 @@ impl Default for DisparityParams {
             block_size: 7,
             p1: 10,
             p2: 60,
-            paths: Paths::Eight,
+            paths: Paths::Five,
             uniqueness_pct: 0,
             lr_max_diff: Some(2),
             speckle_window_px: 60,
             speckle_range_px: 1.5,
+            fill_invalid: true,
         }
     }
 }
 
-/// Upper bounds that keep the u16 path sums from saturating: 8 (C_max + P2) < 2^16.
+/// Upper bounds that keep the u16 path sums from saturating: 8 (C_max + P2) < 2^16 - 1.
 const MAX_P2: u16 = 4000;
 const MAX_DISPARITIES: u32 = 2048;
 
@@ -281,6 +289,9 @@ pub fn disparity_map(
     let cr = census_transform(right, params.block_size);
     let mut disparity = sgm_disparity(&cl, &cr, &params.sgm());
     remove_speckles(&mut disparity, left.width() as usize, params);
+    if params.fill_invalid {
+        fill_invalid_rows(&mut disparity, left.width() as usize);
+    }
     Ok(DisparityMap {
         width: left.width(),
         height: left.height(),

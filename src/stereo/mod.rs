@@ -5,6 +5,7 @@
 pub mod census;
 pub mod sgm;
 pub mod disparity;
+pub mod fill;
 pub mod calibration;
 pub mod params;
 pub mod lift;

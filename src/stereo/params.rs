@@ -55,6 +55,11 @@ pub const STEREO_PARAMETERS: &[(&str, &str, &str)] = &[
         "smallest kept region of similar disparity, px [default: 60]",
     ),
     (
+        "fill_invalid",
+        "one of 0, 1",
+        "1: pixels left without a disparity take the farther bounding disparity of their row [default: 1]",
+    ),
+    (
         "roi_margin_px",
         "integer in [0, 10000]",
         "margin around the object's box for the disparity, px [default: 24]",
@@ -135,6 +140,7 @@ impl StereoParams {
             "uniqueness_pct" => d.uniqueness_pct = int(0.0, 99.0)?,
             "lr_max_diff" => d.lr_max_diff = Some(int(0.0, 2048.0)?),
             "speckle_window_px" => d.speckle_window_px = int(0.0, 1e6)?,
+            "fill_invalid" => d.fill_invalid = int(0.0, 1.0)? == 1,
             "roi_margin_px" => self.roi_margin_px = int(0.0, 1e4)?,
             _ => return Err(bad()),
         }
@@ -164,6 +170,7 @@ mod tests {
             ("uniqueness_pct", "10"),
             ("lr_max_diff", "1"),
             ("speckle_window_px", "0"),
+            ("fill_invalid", "0"),
             ("roi_margin_px", "10"),
         ] {
             assert!(is_stereo_parameter(name));
@@ -171,6 +178,7 @@ mod tests {
         }
         assert_eq!(p.finger_radius_m, Some(0.01));
         assert_eq!((p.disparity.num_disparities, p.disparity.block_size), (96, 5));
+        assert!(!p.disparity.fill_invalid);
         p.validate().unwrap();
         assert!(!is_stereo_parameter("finger_radius_px"));
     }
@@ -181,6 +189,7 @@ mod tests {
             ("finger_radius_m", "0"),
             ("finger_radius_m", "NaN"),
             ("block_size", "4"),
+            ("fill_invalid", "2"),
             ("num_disparities", "0"),
             ("p1", "1.5"),
             ("roi_margin_px", "-1"),

@@ -8,8 +8,9 @@ use std::time::Instant;
 
 pub const PAIRS: &[&str] = &["Adirondack", "ArtL", "Playtable", "Teddy"];
 
-/// Our measured bad-2.0 (%) plus one point; OpenCV StereoSGBM scores 16.4, 32.6, 19.3, 15.7.
-const BAD2_THRESHOLD_PCT: &[f64] = &[7.5, 15.0, 24.6, 8.7];
+/// Our measured bad-2.0 (%) with the defaults (five paths, background fill) plus one point: 4.81,
+/// 10.59, 15.66, 5.32 measured. OpenCV StereoSGBM (block 5, five paths) scores 16.4, 32.6, 19.3, 15.7.
+const BAD2_THRESHOLD_PCT: &[f64] = &[5.8, 11.6, 16.7, 6.3];
 
 pub fn data_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/stereo_middeval3_q")
@@ -93,6 +94,17 @@ fn middlebury_bad_2_stays_under_its_committed_threshold() {
         let ms = started.elapsed().as_secs_f64() * 1e3;
         let (bad2, density) = score(&map, &pair);
         println!("{name}: bad-2.0 {bad2:.2} % (threshold {threshold}), density {density:.1} %, {ms:.0} ms");
+        // The matcher's own density (before the fill), for BENCHMARKS.md; release builds only, so
+        // that the test profile stays fast.
+        if !cfg!(debug_assertions) {
+            let unfilled = DisparityParams {
+                fill_invalid: false,
+                ..params_for(&pair)
+            };
+            let map = disparity_map(&pair.left, &pair.right, &unfilled).expect("pair matches");
+            let (bad2, density) = score(&map, &pair);
+            println!("  without the fill: bad-2.0 {bad2:.2} %, density {density:.1} %");
+        }
         assert!(
             bad2 <= threshold,
             "{name}: bad-2.0 {bad2:.2} % over {threshold} %"
