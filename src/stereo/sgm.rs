@@ -90,8 +90,11 @@ fn sgm_disparity_with(isa: Isa, left: &CensusImage, right: &CensusImage, s: &Sgm
     let mut cur_min = vec![[0u16; 3]; w];
     let mut line = vec![0u16; 2 * e];
     let zeros = vec![0u16; e];
-    let mut right_best = vec![-1i32; w];
-    let mut right_packed = vec![u32::MAX; w + nd];
+    let mut scratch = WtaScratch {
+        right_packed: vec![u32::MAX; w + nd],
+        right_best: vec![-1; w],
+        left_winner: vec![u32::MAX; w],
+    };
 
     let passes: &[Sweep] = if one_sweep {
         &[Sweep::Down]
@@ -111,7 +114,7 @@ fn sgm_disparity_with(isa: Isa, left: &CensusImage, right: &CensusImage, s: &Sgm
             }
             dispatch!(isa, cost_row(left.row(y), &reversed, s, nd, &mut cost));
             let acc = if one_sweep {
-                volume.fill(0);
+                // No need to clear it: the first paths assign S instead of adding to it.
                 &mut volume[..]
             } else {
                 &mut volume[y * w * nd..(y + 1) * w * nd]
@@ -126,6 +129,7 @@ fn sgm_disparity_with(isa: Isa, left: &CensusImage, right: &CensusImage, s: &Sgm
                 lanes,
                 p1: s.p1,
                 p2: s.p2,
+                assign: pass == Sweep::Down,
             };
             cur.par_chunks_mut(CHUNK_PX * lanes * e)
                 .zip(cur_min.par_chunks_mut(CHUNK_PX))
@@ -142,10 +146,7 @@ fn sgm_disparity_with(isa: Isa, left: &CensusImage, right: &CensusImage, s: &Sgm
             std::mem::swap(&mut prev_min, &mut cur_min);
             if pass == Sweep::Up || one_sweep {
                 let out = &mut disparity[y * w..(y + 1) * w];
-                dispatch!(
-                    isa,
-                    winner_take_all(acc, s, nd, &mut right_packed, &mut right_best, out)
-                );
+                dispatch!(isa, winner_take_all(acc, s, nd, &mut scratch, out));
             }
         }
     }
@@ -189,7 +190,7 @@ pub(super) use dispatch;
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{RowContext, SgmSettings, Sweep};
+    use super::{RowContext, SgmSettings, Sweep, WtaScratch};
 
     /// Proof that the CPU has AVX2 and POPCNT.
     #[derive(Clone, Copy)]
@@ -236,11 +237,10 @@ mod avx2 {
         acc: &mut [u16],
         s: &SgmSettings,
         stride: usize,
-        right_packed: &mut [u32],
-        right_best: &mut [i32],
+        scratch: &mut WtaScratch,
         out: &mut [f32],
     ) {
-        super::winner_take_all(acc, s, stride, right_packed, right_best, out)
+        super::winner_take_all(acc, s, stride, scratch, out)
     }
 }
 
@@ -326,7 +326,8 @@ fn min_of(v: &[u16; LANES]) -> u16 {
 }
 
 /// [`step`] for the three non-horizontal paths of one pixel at once, adding their sum to `acc` in
-/// one pass (the S row is the largest thing the sweep touches).
+/// one pass (the S row is the largest thing the sweep touches), or with `assign` storing it: the
+/// first paths of the top-to-bottom sweep start S.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn step3(
@@ -337,6 +338,7 @@ fn step3(
     p2: u16,
     out: &mut [u16],
     acc: &mut [u16],
+    assign: bool,
 ) -> [u16; 3] {
     let nd = cost.len();
     let e = nd + 2;
@@ -353,10 +355,13 @@ fn step3(
             recur(prev[1], d0, cost, jump[1], prev_min[1], p1),
             recur(prev[2], d0, cost, jump[2], prev_min[2], p1),
         ];
-        let a = &mut acc[d0..d0 + LANES];
+        // The choice is made once per block: inside the lane loop it would stop the vectorising.
+        let old = if assign { [0; LANES] } else { lanes(acc, d0) };
+        let mut new = [0u16; LANES];
         for i in 0..LANES {
-            a[i] = a[i].saturating_add(v[0][i].saturating_add(v[1][i]).saturating_add(v[2][i]));
+            new[i] = old[i].saturating_add(v[0][i].saturating_add(v[1][i]).saturating_add(v[2][i]));
         }
+        acc[d0..d0 + LANES].copy_from_slice(&new);
         for k in 0..3 {
             out[k * e + d0 + 1..k * e + d0 + 1 + LANES].copy_from_slice(&v[k]);
             for i in 0..LANES {
@@ -381,6 +386,8 @@ struct RowContext<'a> {
     lanes: usize,
     p1: u16,
     p2: u16,
+    /// Store the three paths' sum into S instead of adding it (the first paths of a fresh S).
+    assign: bool,
 }
 
 impl RowContext<'_> {
@@ -411,7 +418,16 @@ impl RowContext<'_> {
             if lanes == 3 {
                 let (pa, ma) = lane(x.checked_sub(1), 1);
                 let (pb, mb) = lane(Some(x + 1), 2);
-                *out_min = step3([pv, pa, pb], [mv, ma, mb], cost, self.p1, self.p2, out, acc);
+                *out_min = step3(
+                    [pv, pa, pb],
+                    [mv, ma, mb],
+                    cost,
+                    self.p1,
+                    self.p2,
+                    out,
+                    acc,
+                    self.assign,
+                );
             } else {
                 out_min[0] = step(pv, mv, cost, self.p1, self.p2, &mut out[..e], acc);
             }
@@ -451,6 +467,15 @@ fn horizontal(cost: &[u8], nd: usize, p1: u16, p2: u16, sweep: Sweep, line: &mut
     }
 }
 
+/// Per-row buffers of the winner-take-all: packed (S << 16 | k) minima of the right pixels (in
+/// reverse order, `stride` cells longer than the row) and of the left pixels, and the right
+/// pixels' winning k (-1 for none).
+struct WtaScratch {
+    right_packed: Vec<u32>,
+    right_best: Vec<i32>,
+    left_winner: Vec<u32>,
+}
+
 /// `S << 16 | k` for the `LANES` disparities from `k0` of one pixel's S: the minimum of packed
 /// values carries its argmin, ties going to the smaller k.
 #[inline(always)]
@@ -480,8 +505,7 @@ fn winner_take_all(
     acc: &mut [u16],
     s: &SgmSettings,
     stride: usize,
-    right_packed: &mut [u32],
-    right_best: &mut [i32],
+    scratch: &mut WtaScratch,
     out: &mut [f32],
 ) {
     let (nd, dmin, w) = (s.num_disparities, s.min_disparity, out.len());
@@ -493,27 +517,40 @@ fn winner_take_all(
         sp[valid_at(x)..].fill(NO_MATCH);
     }
     let acc = &*acc;
-    if s.lr_max_diff.is_some() {
-        // Right pixel xr matches left pixel xr + d: min over d of S(xr + d, d). Visiting the left
-        // pixels in order, the right pixels x - d for increasing d are contiguous in a reversed
-        // array (`right_packed` has `stride` spare cells at the end for the masked lanes).
-        // The pixels go in LANES interleaved passes: the windows of consecutive pixels then lie a
-        // whole vector apart, so every load meets an earlier store at the same address instead of
-        // straddling two (a store-forwarding stall per vector otherwise). The min does not care
-        // about the order.
-        right_packed.fill(u32::MAX);
-        let order = (0..LANES).flat_map(|phase| (dmin + phase..w).step_by(LANES));
-        for x in order {
-            let base = w - 1 - x + dmin;
-            let sp = &acc[x * stride..(x + 1) * stride];
-            for k0 in (0..stride).step_by(LANES) {
-                let p = packed(sp, k0);
+    let WtaScratch {
+        right_packed,
+        right_best,
+        left_winner,
+    } = scratch;
+    // One pass over S finds each left pixel's winner and, for the left-right check, each right
+    // pixel's: right pixel xr matches left pixel xr + d, so its winner is the min over d of
+    // S(xr + d, d); visiting the left pixels in order, the right pixels x - d for increasing d are
+    // contiguous in a reversed array (`right_packed` has `stride` spare cells at its end). The
+    // pixels go in LANES interleaved passes: the windows of consecutive pixels then lie a whole
+    // vector apart, so every load meets an earlier store at the same address instead of straddling
+    // two (a store-forwarding stall per vector otherwise). The mins do not depend on the order.
+    let check = s.lr_max_diff.is_some();
+    right_packed.fill(u32::MAX);
+    let order = (0..LANES).flat_map(|phase| (dmin + phase..w).step_by(LANES));
+    for x in order {
+        let base = w - 1 - x + dmin;
+        let sp = &acc[x * stride..(x + 1) * stride];
+        let mut mins = [u32::MAX; LANES];
+        for k0 in (0..stride).step_by(LANES) {
+            let p = packed(sp, k0);
+            for i in 0..LANES {
+                mins[i] = mins[i].min(p[i]);
+            }
+            if check {
                 let r = &mut right_packed[base + k0..base + k0 + LANES];
                 for i in 0..LANES {
                     r[i] = r[i].min(p[i]);
                 }
             }
         }
+        left_winner[x] = min_packed(&mins);
+    }
+    if check {
         for (xr, best) in right_best.iter_mut().enumerate() {
             let packed = right_packed[w - 1 - xr];
             *best = if packed >> 16 == u32::from(NO_MATCH) {
@@ -531,14 +568,7 @@ fn winner_take_all(
             continue;
         }
         let sp = &acc[x * stride..(x + 1) * stride];
-        let mut mins = [u32::MAX; LANES];
-        for k0 in (0..stride).step_by(LANES) {
-            let p = packed(sp, k0);
-            for i in 0..LANES {
-                mins[i] = mins[i].min(p[i]);
-            }
-        }
-        let winner = min_packed(&mins);
+        let winner = left_winner[x];
         let (min, best) = ((winner >> 16) as u16, (winner & 0xFFFF) as usize);
         if keep < 100 {
             // The runner-up away from the winner's immediate neighbours.
