@@ -41,9 +41,9 @@ pub struct DisparityParams {
     pub speckle_window_px: u32,
     /// Neighbours within this disparity difference belong to one region, px. Default 1.5.
     pub speckle_range_px: f32,
-    /// Give every pixel left invalid the farther of the disparities bounding it in its row (see
-    /// [`super::fill`]). Default true: on the Middlebury pairs the guess is right far more often
-    /// than not, and a dense map is what the planner's plane fit wants.
+    /// Give every pixel left invalid the farther (smaller) of the two disparities bounding it in
+    /// its row. Default true: on the Middlebury pairs the guess is right far more often than not,
+    /// and a dense map is what the planner's plane fit wants.
     pub fill_invalid: bool,
 }
 
