@@ -374,7 +374,13 @@ pub fn plan_stereo_gray(
             y1: y1.saturating_add(m).min(h),
         };
         info.disparity_roi = Some(roi.into());
-        disparity = crate::stereo::disparity_map_roi(left, right, &stereo.disparity, roi)?;
+        // Only measured disparities go into the plane fit and the coverage: the background fill
+        // of /v1/disparity would put the background's depth inside the object.
+        let measured = crate::stereo::DisparityParams {
+            fill_invalid: false,
+            ..stereo.disparity.clone()
+        };
+        disparity = crate::stereo::disparity_map_roi(left, right, &measured, roi)?;
         timings.disparity = elapsed_ms(stage);
 
         let stage = Instant::now();
