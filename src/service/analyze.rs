@@ -2,6 +2,7 @@
 //! centre of mass, torque scale), answered by [`crate::analyze::analyze`].
 
 use super::AppState;
+use super::form::within_body_deadline;
 use super::plan::{media_type, read_body};
 use super::problem::{ApiError, Problem};
 use crate::analyze::{Analysis, analyze};
@@ -67,18 +68,8 @@ pub async fn analyze_contacts(
             "/v1/analyze takes `Content-Type: application/json`",
         ));
     }
-    let deadline = std::time::Duration::from_millis(state.settings.request_timeout_ms);
-    let body = tokio::time::timeout(
-        deadline,
-        read_body(request.into_body(), state.settings.max_body_bytes),
-    )
-    .await
-    .map_err(|_| {
-        ApiError::new(
-            "body_timeout",
-            "the request body did not arrive within request_timeout_ms",
-        )
-    })??;
+    let read = read_body(request.into_body(), state.settings.max_body_bytes);
+    let body = within_body_deadline(&state, read).await?;
     let req: AnalyzeRequest = serde_json::from_slice(&body).map_err(|e| {
         ApiError::new(
             "malformed_json",

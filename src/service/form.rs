@@ -2,6 +2,7 @@
 //! parts refused), image parts checked against their declared type, the `params` part, and the
 //! parameters of the query string and `params` merged with one rule (a name may come from one place).
 
+use super::AppState;
 use super::problem::ApiError;
 use crate::error::InputError;
 use crate::params::ParamValue;
@@ -10,6 +11,8 @@ use axum::extract::Multipart;
 use axum::http::StatusCode;
 use image::ImageFormat;
 use std::collections::BTreeMap;
+use std::future::Future;
+use std::time::Duration;
 
 /// The raw-body content types the image endpoints take; `application/octet-stream` means "sniff it".
 pub const IMAGE_MEDIA_TYPES: &[(&str, Option<ImageFormat>)] = &[
@@ -152,6 +155,52 @@ pub fn names_parameter(
     name: &str,
 ) -> bool {
     query.iter().any(|(k, _)| k == name) || json.is_some_and(|j| j.contains_key(name))
+}
+
+/// `name=value` pairs of a query string.
+pub type Pairs = Vec<(String, String)>;
+
+/// The query string as `name=value` pairs with `format` taken out; `format`, when given, must be
+/// one of `formats` (the first is the default, chosen by the caller).
+pub fn query_and_format<'f>(
+    query: Option<&str>,
+    formats: &[&'f str],
+) -> Result<(Pairs, Option<&'f str>), ApiError> {
+    let pairs: Vec<(String, String)> = serde_urlencoded::from_str(query.unwrap_or(""))
+        .map_err(|e| ApiError::new("invalid_parameter", format!("the query string is malformed: {e}")))?;
+    let mut format = None;
+    let mut rest = Vec::with_capacity(pairs.len());
+    for (k, v) in pairs {
+        if k != "format" {
+            rest.push((k, v));
+            continue;
+        }
+        if format.is_some() {
+            return Err(InputError::invalid("format", v, "the parameter only once").into());
+        }
+        let Some(&known) = formats.iter().find(|f| **f == v) else {
+            return Err(InputError::invalid("format", v, format!("one of {}", formats.join(", "))).into());
+        };
+        format = Some(known);
+    }
+    Ok((rest, format))
+}
+
+/// Reading a body gets `request_timeout_ms`: a body that trickles in holds a connection, not a
+/// plan slot, but it must not hold it for ever.
+pub async fn within_body_deadline<T>(
+    state: &AppState,
+    read: impl Future<Output = Result<T, ApiError>>,
+) -> Result<T, ApiError> {
+    let limit_ms = state.settings.request_timeout_ms;
+    tokio::time::timeout(Duration::from_millis(limit_ms), read)
+        .await
+        .map_err(|_| {
+            ApiError::new(
+                "body_timeout",
+                format!("the request body did not arrive within request_timeout_ms = {limit_ms}"),
+            )
+        })?
 }
 
 fn multipart_error(e: axum::extract::multipart::MultipartError) -> ApiError {

@@ -5,7 +5,10 @@
 //! the plan itself, its JSON and its picture are made on a blocking thread inside an admission slot,
 //! bounded by `request_timeout_ms` and cancelled when the request gives up on it.
 
-use super::form::{Form, IMAGE_MEDIA_TYPES, check_format, merge_params, names_parameter};
+use super::form::{
+    Form, IMAGE_MEDIA_TYPES, check_format, merge_params, names_parameter, query_and_format,
+    within_body_deadline,
+};
 use super::problem::{ApiError, Problem};
 use super::work::{Encoded, run_admitted, to_json};
 use super::{AppState, PlanReport, RequestId};
@@ -17,7 +20,6 @@ use axum::extract::{FromRequest, Multipart, Request, State};
 use axum::http::{HeaderMap, header};
 use axum::response::{IntoResponse, Response};
 use std::sync::Arc;
-use std::time::Duration;
 
 /// What the response is: the database or the overlay.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -95,24 +97,16 @@ async fn plan_inner(state: Arc<AppState>, request: Request) -> Result<Response, 
         .extensions()
         .get::<RequestId>()
         .map_or_else(String::new, |id| id.0.clone());
-    let query = request.uri().query().unwrap_or("").to_string();
-    let accept_png = prefers_png(request.headers());
     let content_type = media_type(request.headers());
-    let (query_pairs, format) = split_query(&query)?;
-    let format = format.unwrap_or(if accept_png { Format::Png } else { Format::Json });
-
-    // A body that trickles in holds a connection, not a plan slot; still, it gets a deadline.
-    let body_deadline = Duration::from_millis(state.settings.request_timeout_ms);
-    let read = async { read_input(&state, request, content_type.as_deref(), &query_pairs, format).await };
-    let input = tokio::time::timeout(body_deadline, read).await.map_err(|_| {
-        ApiError::new(
-            "body_timeout",
-            format!(
-                "the request body did not arrive within request_timeout_ms = {}",
-                state.settings.request_timeout_ms
-            ),
-        )
-    })??;
+    let (query_pairs, format) = query_and_format(request.uri().query(), &["json", "png"])?;
+    let format = match format {
+        Some("png") => Format::Png,
+        Some(_) => Format::Json,
+        None if prefers_png(request.headers()) => Format::Png,
+        None => Format::Json,
+    };
+    let read = read_input(&state, request, content_type.as_deref(), &query_pairs, format);
+    let input = within_body_deadline(&state, read).await?;
     run_plan(state, input, request_id).await
 }
 
@@ -245,42 +239,6 @@ pub async fn read_body(mut body: Body, limit: usize) -> Result<Bytes, ApiError> 
         }
     }
     Ok(Bytes::from(buffer))
-}
-
-/// `name=value` pairs of a query string.
-type Pairs = Vec<(String, String)>;
-
-/// The query string as pairs, with `format` taken out.
-fn split_query(query: &str) -> Result<(Pairs, Option<Format>), ApiError> {
-    let pairs: Vec<(String, String)> = serde_urlencoded::from_str(query)
-        .map_err(|e| ApiError::new("invalid_parameter", format!("the query string is malformed: {e}")))?;
-    let mut format = None;
-    let mut rest = Vec::with_capacity(pairs.len());
-    for (k, v) in pairs {
-        if k == "format" {
-            if format.is_some() {
-                return Err(ApiError::from(crate::error::InputError::invalid(
-                    "format",
-                    v,
-                    "the parameter only once",
-                )));
-            }
-            format = Some(match v.as_str() {
-                "json" => Format::Json,
-                "png" => Format::Png,
-                _ => {
-                    return Err(ApiError::from(crate::error::InputError::invalid(
-                        "format",
-                        v,
-                        "one of json, png",
-                    )));
-                }
-            });
-        } else {
-            rest.push((k, v));
-        }
-    }
-    Ok((rest, format))
 }
 
 /// The media type of the body without parameters, lower case.

@@ -4,7 +4,7 @@
 //! Same error model, limits and admission as `/v1/plan`; the parameters of the query string and
 //! the `params` part go to the planar or the stereo table by name.
 
-use super::form::{Form, merge_params, names_parameter};
+use super::form::{Form, merge_params, names_parameter, query_and_format, within_body_deadline};
 use super::plan::media_type;
 use super::problem::{ApiError, Problem};
 use super::work::{Encoded, run_admitted, to_json};
@@ -79,14 +79,8 @@ pub async fn plan_stereo(State(state): State<Arc<AppState>>, request: Request) -
         .extensions()
         .get::<RequestId>()
         .map_or_else(String::new, |id| id.0.clone());
-    let mut query = query_pairs(&request)?;
-    let overlay = match take_format(&mut query)?.as_deref() {
-        None | Some("json") => false,
-        Some("png") => true,
-        Some(other) => {
-            return Err(crate::error::InputError::invalid("format", other, "one of json, png").into());
-        }
-    };
+    let (query, format) = query_and_format(request.uri().query(), &["json", "png"])?;
+    let overlay = format == Some("png");
     let mut form = read_form(&state, request, &["left", "right", "calibration", "params"]).await?;
     let left = form.required_image("left", "missing_part")?;
     let right = form.required_image("right", "missing_part")?;
@@ -155,14 +149,8 @@ pub async fn plan_stereo(State(state): State<Arc<AppState>>, request: Request) -
     )
 )]
 pub async fn disparity(State(state): State<Arc<AppState>>, request: Request) -> Result<Response, ApiError> {
-    let mut query = query_pairs(&request)?;
-    let color = match take_format(&mut query)?.as_deref() {
-        None | Some("png16") => false,
-        Some("color") => true,
-        Some(other) => {
-            return Err(crate::error::InputError::invalid("format", other, "one of png16, color").into());
-        }
-    };
+    let (query, format) = query_and_format(request.uri().query(), &["png16", "color"])?;
+    let color = format == Some("color");
     let mut form = read_form(&state, request, &["left", "right", "params"]).await?;
     let left = form.required_image("left", "missing_part")?;
     let right = form.required_image("right", "missing_part")?;
@@ -225,27 +213,6 @@ fn parse_calibration(bytes: &Bytes) -> Result<Calibration, ApiError> {
     }
 }
 
-fn query_pairs(request: &Request) -> Result<Vec<(String, String)>, ApiError> {
-    serde_urlencoded::from_str(request.uri().query().unwrap_or(""))
-        .map_err(|e| ApiError::new("invalid_parameter", format!("the query string is malformed: {e}")))
-}
-
-fn take_format(query: &mut Vec<(String, String)>) -> Result<Option<String>, ApiError> {
-    let mut format = None;
-    let mut rest = Vec::with_capacity(query.len());
-    for (k, v) in query.drain(..) {
-        if k == "format" {
-            if format.replace(v.clone()).is_some() {
-                return Err(crate::error::InputError::invalid("format", v, "the parameter only once").into());
-            }
-        } else {
-            rest.push((k, v));
-        }
-    }
-    *query = rest;
-    Ok(format)
-}
-
 async fn read_form(state: &Arc<AppState>, request: Request, allowed: &[&str]) -> Result<Form, ApiError> {
     if media_type(request.headers()).as_deref() != Some("multipart/form-data") {
         return Err(ApiError::new(
@@ -253,20 +220,11 @@ async fn read_form(state: &Arc<AppState>, request: Request, allowed: &[&str]) ->
             format!("{} takes multipart/form-data", request.uri().path()),
         ));
     }
-    let deadline = std::time::Duration::from_millis(state.settings.request_timeout_ms);
     let read = async {
         let multipart = Multipart::from_request(request, state)
             .await
             .map_err(|e| ApiError::new("malformed_multipart", e.body_text()))?;
         Form::read(multipart, allowed).await
     };
-    tokio::time::timeout(deadline, read).await.map_err(|_| {
-        ApiError::new(
-            "body_timeout",
-            format!(
-                "the request body did not arrive within request_timeout_ms = {}",
-                state.settings.request_timeout_ms
-            ),
-        )
-    })?
+    within_body_deadline(state, read).await
 }
