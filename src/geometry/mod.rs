@@ -38,7 +38,9 @@ impl Vec2 {
     }
 
     pub fn norm(self) -> f64 {
-        self.x.hypot(self.y)
+        // No overflow guard needed (coordinates are pixels), and hypot costs a libm call in the grasp
+        // search's inner loops.
+        (self.x * self.x + self.y * self.y).sqrt()
     }
 
     pub fn norm_sq(self) -> f64 {

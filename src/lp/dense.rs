@@ -22,6 +22,11 @@
 //!   (Bland: smallest variable index). No limit at all means unbounded.
 //! - The final basic values are recomputed from B^-1 b, and the answer is checked against the
 //!   original rows and bounds ([`ACCURACY_TOLERANCE`]) before it is returned.
+//! - [`DenseSolver::resolve`] solves an LP that differs from the last one only in bounds and
+//!   objective from the last optimal tableau: an optimal basis stays primal feasible when no basic
+//!   variable leaves its new bounds, so phase 1 is skipped and phase 2 starts with the new reduced
+//!   costs d = c - c_B T (non-basic variables may then sit inside their bounds; the ratio test
+//!   measures a bound flip from the current value).
 //!
 //! Cost: one pivot is O(rows x (variables + `<=` rows)); a 10-variable, 16-row LP takes about a
 //! dozen pivots. The workspace is reused, so [`DenseSolver::solve`] allocates only when a problem is
@@ -133,6 +138,8 @@ pub struct DenseSolver {
     n_columns: usize,
     /// Active rows; redundant equalities are deleted after phase 1.
     n_rows: usize,
+    /// Rows of the LP last loaded (before any deletion).
+    loaded_rows: usize,
     /// n_columns + 1: the last entry of each tableau row is (B^-1 b)_i.
     stride: usize,
     tableau: Vec<f64>,
@@ -155,6 +162,8 @@ pub struct DenseSolver {
     nonzero_nonbasic: Vec<(usize, f64)>,
     iterations: usize,
     rules: PivotRules,
+    /// The last solve ended optimal, so its tableau can seed [`DenseSolver::resolve`].
+    warm: bool,
 }
 
 /// Solves `lp` with a fresh [`DenseSolver`]; use a kept solver in loops to skip the allocations.
@@ -187,6 +196,86 @@ impl DenseSolver {
 
     /// Solves `lp`; the solution vector is then in [`DenseSolver::x`].
     pub fn solve(&mut self, lp: &Lp) -> Result<LpStatus, LpError> {
+        self.warm = false;
+        let status = self.solve_cold(lp)?;
+        self.warm = matches!(status, LpStatus::Optimal { .. });
+        Ok(status)
+    }
+
+    /// Solves `lp`, which must have the rows of the LP solved last and differ from it only in its
+    /// bounds and objective, starting from that solve's optimal basis: the basis stays, the
+    /// non-basic variables move to their new bounds, and phase 2 starts at once with the new
+    /// reduced costs d = c - c_B T. A cold [`DenseSolver::solve`] is made instead when the last
+    /// solve did not end optimal, when the shape differs, or when the new bounds leave a basic
+    /// variable outside its bounds (the old basis is then not primal feasible).
+    pub fn resolve(&mut self, lp: &Lp) -> Result<LpStatus, LpError> {
+        if !self.warm || lp.n_vars() != self.n_vars || lp.n_rows() != self.loaded_rows {
+            return self.solve(lp);
+        }
+        self.warm = false;
+        lp.check()?;
+        if lp.has_crossed_bounds() {
+            return Ok(LpStatus::Infeasible);
+        }
+        self.x.clear();
+        self.iterations = 0;
+        for j in 0..self.n_vars {
+            let (lower, upper) = (lp.lower()[j], lp.upper()[j]);
+            self.lower[j] = lower;
+            self.upper[j] = upper;
+            if self.row_of[j] == NOT_BASIC {
+                self.value[j] = self.value[j].clamp(lower, upper);
+            }
+        }
+        self.refresh_basic_values();
+        let outside = self.basis[..self.n_rows].iter().any(|&var| {
+            let value = self.value[var];
+            value < self.lower[var] - FEASIBILITY_TOLERANCE * (1.0 + self.lower[var].abs())
+                || value > self.upper[var] + FEASIBILITY_TOLERANCE * (1.0 + self.upper[var].abs())
+        });
+        if outside {
+            return self.solve(lp);
+        }
+        let objective_scale = max_abs(lp.objective());
+        let scale = if objective_scale > 0.0 {
+            1.0 / objective_scale
+        } else {
+            0.0
+        };
+        let costs = |var: usize| {
+            if var < self.n_vars {
+                scale * lp.objective()[var]
+            } else {
+                0.0
+            }
+        };
+        let mut reduced: Vec<f64> = std::mem::take(&mut self.phase2_cost);
+        for (j, d) in reduced.iter_mut().enumerate() {
+            *d = costs(j);
+        }
+        for (tableau_row, &var) in self
+            .tableau
+            .chunks_exact(self.stride)
+            .zip(&self.basis[..self.n_rows])
+        {
+            let c = costs(var);
+            if c != 0.0 {
+                for (d, entry) in reduced.iter_mut().zip(tableau_row) {
+                    *d -= c * entry;
+                }
+            }
+        }
+        for &var in &self.basis[..self.n_rows] {
+            reduced[var] = 0.0;
+        }
+        self.phase2_cost = reduced;
+        let cap = iteration_cap(self.n_rows, self.n_columns);
+        let status = self.finish(lp, cap)?;
+        self.warm = matches!(status, LpStatus::Optimal { .. });
+        Ok(status)
+    }
+
+    fn solve_cold(&mut self, lp: &Lp) -> Result<LpStatus, LpError> {
         self.x.clear();
         self.iterations = 0;
         lp.check()?;
@@ -214,6 +303,11 @@ impl DenseSolver {
             self.phase1_active = false;
             self.refresh_basic_values();
         }
+        self.finish(lp, cap)
+    }
+
+    /// Phase 2 from a feasible basis, then the answer checked against `lp`.
+    fn finish(&mut self, lp: &Lp, cap: usize) -> Result<LpStatus, LpError> {
         if self.run(Phase::Two, cap)? == PhaseEnd::Unbounded {
             return Ok(LpStatus::Unbounded);
         }
@@ -243,6 +337,7 @@ impl DenseSolver {
         self.n_vars = n_vars;
         self.n_columns = n_vars + n_le;
         self.n_rows = n_rows;
+        self.loaded_rows = n_rows;
         self.stride = self.n_columns + 1;
         let n_all = self.n_columns + n_rows;
 
@@ -426,7 +521,12 @@ impl DenseSolver {
     /// How far the entering column can move, and the leaving row with the bound its basic variable
     /// stops at (`None`: the entering variable flips to its other bound, or the step is infinite).
     fn ratio_test(&mut self, entering: usize, direction: f64, bland: bool) -> (f64, Option<(usize, f64)>) {
-        let flip = self.upper[entering] - self.lower[entering];
+        // A non-basic variable sits at a bound, or inside its bounds after `resolve` moved them.
+        let flip = if direction > 0.0 {
+            self.upper[entering] - self.value[entering]
+        } else {
+            self.value[entering] - self.lower[entering]
+        };
         let mut smallest = f64::INFINITY;
         self.limits.clear();
         for i in 0..self.n_rows {
@@ -482,7 +582,28 @@ impl DenseSolver {
     }
 
     /// Gauss-Jordan pivot on (row, column): `column` becomes basic in `row`.
+    ///
+    /// With AVX2 the same code runs four entries at a time. Rust never fuses a multiply and a
+    /// subtract, so both versions round every entry identically: the answer does not depend on
+    /// the machine.
     fn pivot(&mut self, row: usize, column: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            unsafe { self.pivot_avx2(row, column) };
+            return;
+        }
+        self.pivot_portable(row, column);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn pivot_avx2(&mut self, row: usize, column: usize) {
+        self.pivot_portable(row, column);
+    }
+
+    #[inline(always)]
+    fn pivot_portable(&mut self, row: usize, column: usize) {
         let stride = self.stride;
         let start = row * stride;
         let inverse = 1.0 / self.tableau[start + column];
@@ -1030,5 +1151,47 @@ mod tests {
                 other => panic!("expected two optima, got {other:?}"),
             }
         }
+    }
+
+    #[test]
+    fn resolve_with_a_new_objective_starts_from_the_old_vertex() {
+        // maximise 3x + 5y on x <= 4, 2y <= 12, 3x + 2y <= 18: optimum (2, 6); then 5x + 3y, whose
+        // optimum (4, 3) is one pivot away along 3x + 2y = 18.
+        let mut lp = Lp::new(2);
+        lp.maximise(&[3.0, 5.0]).set_all_bounds(0.0, f64::INFINITY);
+        lp.add_le(&[1.0, 0.0], 4.0)
+            .add_le(&[0.0, 2.0], 12.0)
+            .add_le(&[3.0, 2.0], 18.0);
+        let mut solver = DenseSolver::new();
+        assert!(matches!(solver.solve(&lp), Ok(LpStatus::Optimal { .. })));
+        lp.maximise(&[5.0, 3.0]);
+        let Ok(LpStatus::Optimal { objective }) = solver.resolve(&lp) else {
+            panic!("bounded")
+        };
+        assert_close(objective, 29.0);
+        assert_close(solver.x()[0], 4.0);
+        assert_close(solver.x()[1], 3.0);
+        assert_eq!(solver.iterations(), 1, "one pivot from (2, 6)");
+        // A bound that cuts the old optimum off: the basis is infeasible and a cold solve decides.
+        lp.set_bounds(0, 0.0, 1.0);
+        let Ok(LpStatus::Optimal { objective }) = solver.resolve(&lp) else {
+            panic!("bounded")
+        };
+        assert_close(objective, 5.0 + 18.0);
+        assert_close(solver.x()[1], 6.0);
+    }
+
+    #[test]
+    fn resolve_after_an_infeasible_solve_is_a_cold_solve() {
+        let mut lp = Lp::new(1);
+        lp.maximise(&[1.0]).set_bounds(0, 0.0, 1.0).add_ge(&[1.0], 2.0);
+        let mut solver = DenseSolver::new();
+        assert_eq!(solver.solve(&lp), Ok(LpStatus::Infeasible));
+        lp.reset(1);
+        lp.maximise(&[1.0]).set_bounds(0, 0.0, 1.0).add_ge(&[1.0], 0.5);
+        let Ok(LpStatus::Optimal { objective }) = solver.resolve(&lp) else {
+            panic!("feasible")
+        };
+        assert_close(objective, 1.0);
     }
 }

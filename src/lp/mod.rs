@@ -313,14 +313,21 @@ impl Lp {
             worst = worst.max((self.lower[j] - value).max(0.0) / (1.0 + self.lower[j].abs()));
             worst = worst.max((value - self.upper[j]).max(0.0) / (1.0 + self.upper[j].abs()));
         }
-        for row in self.rows() {
-            let activity = dot(row.coefficients, x);
-            let magnitude: f64 = row.coefficients.iter().zip(x).map(|(a, v)| (a * v).abs()).sum();
-            let excess = match row.kind {
-                RowKind::LessEqual => (activity - row.rhs).max(0.0),
-                RowKind::Equal => (activity - row.rhs).abs(),
+        // One pass over the flat store (this check runs after every dense solve of the search).
+        let n = self.n_vars;
+        let rows = (0..self.n_rows()).map(|i| &self.coefficients[i * n..(i + 1) * n]);
+        for ((coefficients, &rhs), &kind) in rows.zip(&self.rhs).zip(&self.kinds) {
+            let (mut activity, mut magnitude) = (0.0, 0.0);
+            for (a, v) in coefficients.iter().zip(x) {
+                let term = a * v;
+                activity += term;
+                magnitude += term.abs();
+            }
+            let excess = match kind {
+                RowKind::LessEqual => (activity - rhs).max(0.0),
+                RowKind::Equal => (activity - rhs).abs(),
             };
-            worst = worst.max(excess / (1.0 + row.rhs.abs() + magnitude));
+            worst = worst.max(excess / (1.0 + rhs.abs() + magnitude));
         }
         worst
     }
@@ -837,6 +844,11 @@ mod tests {
     /// Both solvers' verdicts, checked for agreement; returns the common status.
     fn check_agreement(lp: &Lp) -> Result<LpStatus, TestCaseError> {
         let dense = solve_dense(lp).map_err(|e| TestCaseError::fail(format!("dense: {e}")))?;
+        check_agreement_of(lp, dense)
+    }
+
+    /// As [`check_agreement`], for a dense outcome obtained some other way.
+    fn check_agreement_of(lp: &Lp, dense: LpOutcome) -> Result<LpStatus, TestCaseError> {
         let reference = solve_clarabel(lp).map_err(|e| TestCaseError::fail(format!("clarabel: {e}")))?;
         match (&dense, &reference) {
             (
@@ -921,6 +933,42 @@ mod tests {
             prop_assert!(lp.max_relative_violation(&x0) <= 1e-12, "the generator's point is feasible");
             let status = check_agreement(&lp)?;
             prop_assert!(matches!(status, LpStatus::Optimal { objective } if objective >= 0.0), "{status:?}");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(config(1000, 0x6c70_0006))]
+        #[test]
+        fn a_warm_resolve_after_new_bounds_and_objective_agrees_with_clarabel(
+            (spec, _x0) in feasible_spec(),
+            objective in vec(coefficient(), 12),
+            moves in vec((0u8..4, 0.0..1.5_f64), 12),
+        ) {
+            let mut solver = DenseSolver::new();
+            let first = solver.solve(&spec.build());
+            prop_assert!(matches!(first, Ok(LpStatus::Optimal { .. })), "{first:?}");
+            // New objective, and each finite bound kept, moved in or out, or dropped: the old
+            // basis may stay optimal, need phase 2, or stop being feasible (a cold solve then).
+            let mut changed = spec.clone();
+            for (j, (c, bounds)) in changed.objective.iter_mut().zip(changed.bounds.iter_mut()).enumerate() {
+                *c = objective[j];
+                let (kind, by) = moves[j];
+                let (lower, upper) = *bounds;
+                *bounds = match kind {
+                    0 => (lower, upper),
+                    1 => (lower - by, upper + by),
+                    2 if lower < upper => (lower + 0.5 * by.min(upper - lower), upper),
+                    _ => (lower, if upper.is_finite() { f64::INFINITY } else { upper }),
+                };
+            }
+            let lp = changed.build();
+            let warm = match solver.resolve(&lp) {
+                Ok(LpStatus::Optimal { objective }) => LpOutcome::Optimal { x: solver.x().to_vec(), objective },
+                Ok(LpStatus::Infeasible) => LpOutcome::Infeasible,
+                Ok(LpStatus::Unbounded) => LpOutcome::Unbounded,
+                Err(e) => return Err(TestCaseError::fail(format!("dense resolve: {e}"))),
+            };
+            check_agreement_of(&lp, warm)?;
         }
     }
 }

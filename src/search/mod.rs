@@ -27,7 +27,8 @@
 //!    Z exactly: for fixed forces, Z_i in [0, N_i] solving the torque equation exist iff the
 //!    torque of the forces about the regions' starts lies in an interval linear in N, so two rows
 //!    replace the torque equation and the Z bounds (7 variables, 5 rows). A second pass keeps half
-//!    the margin and centres that torque in its interval; the placement puts every finger at the
+//!    the margin and centres that torque in its interval (only bounds and the objective change, so
+//!    it starts from the first pass's optimal basis); the placement puts every finger at the
 //!    same relative offset from its region's middle (all at the middle when the torque is centred).
 //! 3. **Independent contact regions** (one LP). At that placement the equilibrium's lines of
 //!    action meet at a focus p, which with the signs s and the orientation o is a certificate
@@ -330,7 +331,8 @@ impl Searcher {
         self.lp.set_bounds(6, 0.5 * t, 1.0);
         self.lp.set_bounds(7, 0.0, f64::INFINITY);
         self.lp.maximise_terms(&[(7, 1.0)]);
-        let x: [f64; 7] = match self.solve(settings.solver) {
+        // Only bounds and the objective changed: the dense solver goes on from the first optimum.
+        let x: [f64; 7] = match self.solve_again(settings.solver) {
             Some(_) => std::array::from_fn(|j| self.x.get(j).copied().unwrap_or(0.0)),
             None => first,
         };
@@ -435,9 +437,23 @@ impl Searcher {
     /// Solve the LP in `self.lp` with `solver`: the optimum's objective, with x in `self.x`;
     /// None when infeasible (or unbounded, which these LPs are not).
     fn solve(&mut self, solver: Solver) -> Option<f64> {
+        self.solve_from(solver, false)
+    }
+
+    /// [`Searcher::solve`] for an LP that differs from the last one only in bounds and objective.
+    fn solve_again(&mut self, solver: Solver) -> Option<f64> {
+        self.solve_from(solver, true)
+    }
+
+    fn solve_from(&mut self, solver: Solver, warm: bool) -> Option<f64> {
         self.x.clear();
         if solver == Solver::Dense {
-            match self.dense.solve(&self.lp) {
+            let status = if warm {
+                self.dense.resolve(&self.lp)
+            } else {
+                self.dense.solve(&self.lp)
+            };
+            match status {
                 Ok(LpStatus::Optimal { objective }) => {
                     self.x.extend_from_slice(self.dense.x());
                     return Some(objective);
