@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# POST /v1/plan as multipart/form-data: the image, a mask of the same size (non-zero = object) and a
+# params part in JSON (README: "Multipart: image, optional mask, optional params").
+source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
+
+# The silhouette is already binary, so it serves as its own mask: the plan must take the mask's
+# object (the same pixel area) rather than segmenting the image.
+call POST /v1/plan \
+  -F "image=@$IMAGES/mpeg7_hammer-1.png" \
+  -F "mask=@$IMAGES/mpeg7_hammer-1.png" \
+  -F 'params={"friction": 0.3, "finger_radius_px": 5, "rank_by": "robustness"}'
+expect_status 200
+expect_type application/json
+expect_request_id
+expect_json 'api_version request_id image params object contour segments regions grasps counts timings_ms warnings' \
+  'd["params"]["friction"] == 0.3 and d["params"]["finger_radius_px"] == 5
+   and d["params"]["rank_by"] == "robustness" and d["object"]["area_px"] > 0 and d["counts"]["valid"] > 0'
+ok "$LABEL (image, mask, params): 200 application/json, $(json_value 'd["counts"]["valid"]') valid grasps"

@@ -1,0 +1,64 @@
+# Three graspd replicas behind HAProxy (least connections, active health checks on /readyz).
+# From the repository root:
+#
+#   cp docker/.env.example docker/.env     # then put real keys in it (16+ printable characters each)
+#   docker compose -f docker/compose.yaml up --build -d
+#   clients/curl/run-all.sh http://127.0.0.1:8080     (with GRASPD_API_KEY=one of the keys)
+#
+# Settings: docker/graspd.toml, mounted read-only (edit, then `docker compose restart graspd`).
+# API keys: GRASPD_API_KEYS from the shell or docker/.env; compose refuses to start without it, so
+# the sample keys in graspd.toml are never what a deployment runs with.
+# HAProxy's status page: http://127.0.0.1:8404/ (loopback only).
+name: graspd
+
+services:
+  graspd:
+    build:
+      context: ..
+      dockerfile: docker/Dockerfile
+    image: graspd:0.1.0
+    deploy:
+      replicas: 3
+      resources:
+        limits:
+          cpus: "2"
+          memory: 2g
+    command: ["serve", "--config", "/etc/graspd/graspd.toml"]
+    environment:
+      GRASPD_API_KEYS: ${GRASPD_API_KEYS:?set GRASPD_API_KEYS="cell-a:KEY,cell-b:KEY" in the shell or docker/.env (see docker/.env.example)}
+    volumes:
+      - ./graspd.toml:/etc/graspd/graspd.toml:ro
+    # Reached only through the load balancer: no published port.
+    expose:
+      - "8080"
+    healthcheck:
+      test: ["CMD", "/usr/local/bin/graspd-healthcheck", "8080", "/healthz"]
+      interval: 10s
+      timeout: 3s
+      start_period: 5s
+      retries: 3
+    # Longer than shutdown_grace_ms (30 s), so in-flight plans finish before a stop turns into a kill.
+    stop_grace_period: 35s
+    read_only: true
+    cap_drop:
+      - ALL
+    security_opt:
+      - no-new-privileges:true
+    restart: unless-stopped
+
+  lb:
+    image: haproxy:3.0
+    depends_on:
+      graspd:
+        condition: service_healthy
+    volumes:
+      - ./haproxy.cfg:/usr/local/etc/haproxy/haproxy.cfg:ro
+    ports:
+      - "8080:8080"
+      - "127.0.0.1:8404:8404"
+    read_only: true
+    cap_drop:
+      - ALL
+    security_opt:
+      - no-new-privileges:true
+    restart: unless-stopped
