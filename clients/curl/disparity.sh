@@ -9,7 +9,9 @@ if [ -n "${STEREO_DIR:-}" ]; then
 else
   left="$IMAGES/mpeg7_spoon-1.png" right="$IMAGES/mpeg7_spoon-1.png" params='{"num_disparities": 16}'
 fi
-[ -f "$left" ] && [ -f "$right" ] || fail "no stereo pair at $left, $right"
+if [ ! -f "$left" ] || [ ! -f "$right" ]; then
+  fail "no stereo pair at $left, $right"
+fi
 
 call POST /v1/disparity -F "left=@$left" -F "right=@$right" -F "params=$params"
 expect_status 200
