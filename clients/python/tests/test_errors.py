@@ -1,0 +1,137 @@
+"""Bad input through the client: each problem+json answer of the real server arrives as one
+GraspdError with the README's status and code, the server's detail and the request id."""
+
+from __future__ import annotations
+
+import pickle
+from collections.abc import Callable
+from typing import Any
+
+import pytest
+from imaging import CAL, Scene, rectangle_png
+from support import SPOON_PNG, Server
+
+from graspd_client import Client, GraspdError
+
+SQUARE = [((-1.0, 0.0), (1.0, 0.0)), ((1.0, 0.0), (-1.0, 0.0)), ((0.0, 1.0), (0.0, -1.0))]
+
+
+@pytest.fixture(scope="module")
+def client(url: str) -> Client:
+    # retries=0: a 4xx is never retried anyway; this keeps each case one request.
+    return Client(url, timeout=30.0, retries=0)
+
+
+def refused(call: Callable[..., object], status: int, code: str, *args: Any, **kwargs: Any) -> GraspdError:
+    """``call(*args, **kwargs)`` raises GraspdError with this status and code, and a full problem."""
+    with pytest.raises(GraspdError) as info:
+        call(*args, **kwargs)
+    e = info.value
+    assert (e.status, e.code) == (status, code), repr(e)
+    assert e.title and e.detail
+    assert e.request_id is not None and e.problem["request_id"] == e.request_id
+    assert e.problem["type"] == f"https://graspd.dev/problems/{code}"
+    assert e.retry_after is None
+    return e
+
+
+def test_a_content_type_the_endpoint_does_not_take_is_415(client: Client) -> None:
+    e = refused(client.plan, 415, "unsupported_media_type", SPOON_PNG, content_type="text/plain")
+    assert "text/plain" in e.detail
+
+
+def test_png_bytes_declared_as_jpeg_are_415_content_type_mismatch(client: Client) -> None:
+    refused(client.plan, 415, "content_type_mismatch", SPOON_PNG, content_type="image/jpeg")
+
+
+def test_an_empty_image_is_400(client: Client) -> None:
+    refused(client.plan, 400, "empty_image", b"", content_type="image/png")
+
+
+def test_a_truncated_png_is_422_undecodable(client: Client) -> None:
+    data = SPOON_PNG.read_bytes()
+    refused(client.plan, 422, "undecodable_image", data[: len(data) // 2])
+
+
+def test_an_unknown_parameter_is_sent_and_refused_by_the_server_in_either_encoding(client: Client) -> None:
+    for multipart in (False, True):
+        e = refused(client.plan, 422, "unknown_parameter", SPOON_PNG, multipart=multipart, colour="red")
+        assert "colour" in e.detail and "friction" in e.detail  # the message lists the known names
+
+
+def test_out_of_range_and_nan_parameters_are_422_invalid_parameter(client: Client) -> None:
+    for multipart in (False, True):
+        for bad in ({"friction": -1}, {"friction": float("nan")}, {"best": 1.5}, {"segmentation": "magic"}):
+            e = refused(client.plan, 422, "invalid_parameter", SPOON_PNG, multipart=multipart, **bad)
+            assert next(iter(bad)) in e.detail
+
+
+def test_max_triplets_over_the_servers_ceiling_is_422(client: Client) -> None:
+    e = refused(client.plan, 422, "invalid_parameter", SPOON_PNG, max_triplets=100_000_000)
+    assert "max_triplets" in e.detail
+
+
+def test_a_mask_of_another_size_is_422(client: Client) -> None:
+    mask = rectangle_png(10, 10, (2, 2, 8, 8))
+    refused(client.plan, 422, "mask_size_mismatch", SPOON_PNG, mask=mask)
+
+
+def test_format_is_chosen_by_the_method_and_refused_as_a_keyword_locally(client: Client) -> None:
+    with pytest.raises(TypeError, match="format"):
+        client.plan(SPOON_PNG, format="png")
+
+
+def test_a_parameter_given_both_in_params_and_as_a_keyword_is_refused_locally(client: Client) -> None:
+    with pytest.raises(TypeError, match="friction"):
+        client.plan(SPOON_PNG, params={"friction": 0.3}, friction=0.4)
+
+
+def test_analyze_with_mu_out_of_range_is_422_invalid_contacts(client: Client) -> None:
+    # README and openapi.json say [0, 1000]; the server's check is [0, 1e6]: both refuse these.
+    for mu in (-0.5, 1e7):
+        refused(client.analyze, 422, "invalid_contacts", SQUARE, mu=mu, com=(0, 0), rho=1)
+
+
+def test_analyze_with_two_contacts_or_a_zero_normal_is_422(client: Client) -> None:
+    refused(client.analyze, 422, "invalid_contacts", SQUARE[:2], mu=0.5, com=(0, 0))
+    zero = [*SQUARE[:2], ((0.0, 1.0), (0.0, 0.0))]
+    refused(client.analyze, 422, "invalid_contacts", zero, mu=0.5, com=(0, 0))
+
+
+def test_analyze_with_an_unknown_field_is_400_malformed_json(client: Client) -> None:
+    refused(client.analyze, 400, "malformed_json", SQUARE, mu=0.5, com=(0, 0), weight=3)
+
+
+def test_stereo_pairs_of_different_sizes_are_422(client: Client) -> None:
+    left = Scene().render(0.0)
+    small = rectangle_png(100, 100, (10, 10, 50, 50))
+    refused(client.plan_stereo, 422, "stereo_size_mismatch", left, small, CAL)
+    refused(client.disparity, 422, "stereo_size_mismatch", left, small)
+
+
+def test_a_calibration_with_a_negative_baseline_or_an_unknown_field_is_422(client: Client) -> None:
+    left, right = Scene().render(0.0), Scene().render(0.1)
+    refused(client.plan_stereo, 422, "invalid_calibration", left, right, {**CAL, "baseline_m": -0.1})
+    refused(client.plan_stereo, 422, "invalid_calibration", left, right, {**CAL, "skew": 0})
+    refused(client.plan_stereo, 422, "invalid_calibration", left, right, "not a calibration")
+
+
+def test_disparity_takes_stereo_parameters_only(client: Client) -> None:
+    left, right = Scene().render(0.0), Scene().render(0.1)
+    e = refused(client.disparity, 422, "unknown_parameter", left, right, friction=0.5)
+    assert "num_disparities" in e.detail
+    refused(client.disparity, 422, "invalid_parameter", left, right, block_size=4)
+
+
+def test_the_error_carries_the_request_id_that_was_sent_and_pickles(client: Client) -> None:
+    e = refused(client.plan, 400, "empty_image", b"", content_type="image/png", request_id="bad-1")
+    assert e.request_id == "bad-1"
+    assert "empty_image" in str(e) and "bad-1" in str(e)
+    copy = pickle.loads(pickle.dumps(e))
+    assert (copy.status, copy.code, copy.detail, copy.request_id) == (400, "empty_image", e.detail, "bad-1")
+
+
+def test_a_body_over_max_body_bytes_is_413(limited_server: Server) -> None:
+    with Client(limited_server.url, retries=0) as client:
+        big = b"\x89PNG\r\n\x1a\n" + bytes(2 * 1024 * 1024)
+        refused(client.plan, 413, "body_too_large", big)

@@ -1,0 +1,189 @@
+"""/v1/plan through the client against the real server: real MPEG-7 silhouettes as PNG and JPEG, the
+raw body with query parameters and the multipart form with mask and params, the overlay picture."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import re
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+from imaging import rectangle_png
+from support import HAMMER_PNG, IMAGES, REPO, SPOON_JPG, SPOON_PNG
+
+from graspd_client import Client, Counts, Grasp, GraspDatabase, PlanParams, png_size
+
+
+@pytest.fixture(scope="module")
+def client(url: str) -> Client:
+    return Client(url, timeout=60.0)
+
+
+def check_database(db: GraspDatabase) -> None:
+    """The invariants the README promises of every database."""
+    assert db.api_version == "1"
+    assert db.counts.segments == len(db.segments)
+    assert db.counts.regions == len(db.regions)
+    assert db.counts.valid == len(db.grasps.valid)
+    assert db.counts.rejected_listed == len(db.grasps.rejected)
+    assert db.counts.triplets == db.counts.valid + db.counts.rejected
+    assert db.grasps.best == db.grasps.valid[: db.params.best]
+    assert len(db.contour.vertices) == len(db.contour.reflex) == len(db.segments)
+    scores = [g.quality.score for g in db.grasps.valid if g.quality is not None]
+    assert len(scores) == len(db.grasps.valid)
+    assert scores == sorted(scores, reverse=True)
+    lengths = {r.id: r.length_px for r in db.regions}
+    for grasp in db.grasps.valid:
+        assert grasp.force_closure and grasp.reason is None and grasp.focus is not None
+        assert len(grasp.contacts) == 3 and len(grasp.regions) == 3
+        for contact in grasp.contacts:
+            assert contact.independent_range_px is not None
+            lo, hi = contact.independent_range_px
+            # Ranges are measured along the region: within [0, length] (1e-9 px of rounding).
+            assert -1e-9 <= lo <= contact.beta_px + 1e-9
+            assert contact.beta_px - 1e-9 <= hi <= lengths[contact.region] + 1e-9
+            assert abs(contact.cone.half_angle_rad - math.atan(db.params.friction)) < 1e-12
+    for grasp in db.grasps.rejected:
+        assert not grasp.force_closure and grasp.reason is not None
+
+
+def test_a_png_silhouette_plans_into_a_typed_database_of_force_closure_grasps(client: Client) -> None:
+    db = client.plan(SPOON_PNG)
+    assert (db.image.width, db.image.height) == (256, 256)
+    assert db.object is not None and db.object.area_px > 1000
+    assert db.counts.valid > 0 and len(db.grasps.best) == 5
+    assert db.request_id is not None and re.fullmatch(r"[0-9a-f]{32}", db.request_id)
+    assert db.timings_ms.total >= db.timings_ms.planning >= 0.0
+    check_database(db)
+
+
+def test_the_same_silhouette_as_jpeg_gives_the_same_object_within_jpeg_noise(client: Client) -> None:
+    png = client.plan(SPOON_PNG)
+    jpeg = client.plan(SPOON_JPG)
+    assert (jpeg.image.width, jpeg.image.height) == (png.image.width, png.image.height)
+    assert png.object is not None and jpeg.object is not None
+    # Blur + Otsu absorb the compression noise: the area agrees to 2 %, the centroid to 1 px.
+    assert abs(jpeg.object.area_px - png.object.area_px) <= 0.02 * png.object.area_px
+    assert math.dist(jpeg.object.centroid, png.object.centroid) < 1.0
+    assert jpeg.counts.valid > 0
+    check_database(jpeg)
+
+
+def test_query_parameters_reach_the_planner_and_come_back_in_the_params_echo(client: Client) -> None:
+    db = client.plan(HAMMER_PNG, friction=0.4, best=3, rank_by="robustness", finger_radius_px=5)
+    assert db.params.friction == 0.4
+    assert db.params.best == 3 and len(db.grasps.best) == 3
+    assert db.params.rank_by == "robustness"
+    assert db.params.finger_radius_px == 5.0
+    for grasp in db.grasps.valid:
+        assert grasp.quality is not None
+        assert grasp.quality.score == grasp.quality.min_independent_range_px
+    check_database(db)
+
+
+def test_multipart_with_a_mask_plans_the_mask_not_the_image(client: Client) -> None:
+    # The mask (a 100 x 60 rectangle) replaces the segmentation of the spoon picture: the object
+    # is exactly the rectangle, and the params part is applied.
+    mask = rectangle_png(256, 256, (50, 80, 150, 140))
+    db = client.plan(SPOON_PNG, mask=mask, friction=0.3, best=2, max_rejected=0)
+    assert db.object is not None
+    assert db.object.area_px == 6000.0
+    assert db.object.bbox == (50, 80, 150, 140)
+    assert db.counts.segments == 4
+    assert db.params.friction == 0.3 and db.params.best == 2 and db.params.max_rejected == 0
+    assert db.grasps.rejected == () and db.counts.rejected_listed == 0
+    check_database(db)
+
+
+def test_multipart_without_a_mask_plans_exactly_as_the_raw_body(client: Client) -> None:
+    params = {"friction": 0.35, "best": 4, "roi": (0, 0, 200, 256), "max_rejected": 10}
+    raw = client.plan(SPOON_PNG, params=params)
+    form = client.plan(SPOON_PNG, multipart=True, params=params)
+    assert raw.params == form.params
+    assert raw.params.roi == (0, 0, 200, 256)
+    assert raw.grasps == form.grasps
+    assert raw.request_id != form.request_id
+
+
+def test_bytes_paths_and_file_objects_are_the_same_image(client: Client) -> None:
+    data = SPOON_PNG.read_bytes()
+    by_path = client.plan(SPOON_PNG, best=1)
+    by_str = client.plan(str(SPOON_PNG), best=1)
+    by_bytes = client.plan(data, best=1)
+    with SPOON_PNG.open("rb") as f:
+        by_file = client.plan(f, best=1)
+    by_buffer = client.plan(io.BytesIO(data), best=1, multipart=True)
+    for db in (by_str, by_bytes, by_file, by_buffer):
+        assert db.grasps == by_path.grasps
+        assert db.segments == by_path.segments
+
+
+def test_a_parameter_set_to_none_is_not_sent_and_keeps_the_servers_default(client: Client) -> None:
+    db = client.plan(SPOON_PNG, params={"max_hand_span_px": None, "friction": 0.45}, best=None)
+    assert db.params.max_hand_span_px is None
+    assert db.params.best == 5 and db.params.friction == 0.45
+
+
+def test_a_request_id_is_sent_and_comes_back_in_the_database(client: Client) -> None:
+    db = client.plan(SPOON_PNG, best=1, request_id="cell-7:frame-0042")
+    assert db.request_id == "cell-7:frame-0042"
+
+
+def test_an_image_without_an_object_is_an_empty_database_with_a_warning(client: Client) -> None:
+    black = rectangle_png(64, 64, (0, 0, 0, 0))
+    db = client.plan(black)
+    assert db.object is None
+    assert db.segments == () and db.regions == () and db.grasps.valid == ()
+    assert "no_object_found" in db.warning_codes
+
+
+def test_the_overlay_is_a_png_of_the_image_size(client: Client) -> None:
+    for path in (SPOON_PNG, HAMMER_PNG):
+        width, height = png_size(path.read_bytes())
+        overlay = client.plan_overlay(path, friction=0.4)
+        assert bytes(overlay[:8]) == b"\x89PNG\r\n\x1a\n"
+        assert png_size(overlay) == (width, height)
+        assert (overlay.width, overlay.height) == (width, height)
+        assert overlay.request_id is not None
+
+
+def test_the_overlay_of_a_masked_multipart_plan_is_a_png_of_the_image_size(client: Client) -> None:
+    mask = rectangle_png(256, 256, (30, 40, 200, 120))
+    overlay = client.plan_overlay(SPOON_PNG, mask=mask, best=1, request_id="overlay-1")
+    assert png_size(overlay) == (256, 256)
+    assert overlay.request_id == "overlay-1"
+
+
+def test_the_jpeg_overlay_has_the_jpeg_size(client: Client) -> None:
+    overlay = client.plan_overlay(SPOON_JPG)
+    assert (overlay.width, overlay.height) == (256, 256)
+
+
+@pytest.mark.parametrize(
+    "name", ["mpeg7_spoon-1", "mpeg7_cup-1", "mpeg7_horseshoe-1", "mpeg7_bell-1", "mpeg7_Glas-1"]
+)
+def test_the_typed_database_matches_the_repositorys_reviewed_golden_file(client: Client, name: str) -> None:
+    golden = json.loads((REPO / "tests" / "data" / "golden" / f"{name}.json").read_text())
+    db = client.plan(IMAGES / f"{name}.png")
+    assert db.counts == Counts.from_dict(golden["counts"])
+    assert db.params == PlanParams.from_dict(golden["params"])
+    assert db.warning_codes == tuple(w["code"] for w in golden["warnings"])
+    # Golden numbers hold to 1e-6 absolute (tests/pipeline/golden.rs).
+    expected = [Grasp.from_dict(g) for g in golden["grasps"]["best"]]
+    assert [g.id for g in db.grasps.best] == [g.id for g in expected]
+    for got, want in zip(db.grasps.best, expected, strict=True):
+        assert got.quality is not None and want.quality is not None
+        assert abs(got.quality.epsilon_l1 - want.quality.epsilon_l1) < 1e-6
+        for a, b in zip(got.contacts, want.contacts, strict=True):
+            assert a.region == b.region
+            assert math.dist(a.point, b.point) < 1e-6
+
+
+def test_one_client_shared_by_four_threads_gets_the_same_answers(client: Client) -> None:
+    expected = client.plan(HAMMER_PNG, best=2)
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        results = list(pool.map(lambda i: client.plan(HAMMER_PNG, best=2, request_id=f"t-{i}"), range(8)))
+    assert [db.request_id for db in results] == [f"t-{i}" for i in range(8)]
+    assert all(db.grasps == expected.grasps for db in results)
