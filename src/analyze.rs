@@ -5,6 +5,7 @@
 //! [`crate::closure::MAX_CONTACTS`]); with exactly three, the focus certificate says where the lines
 //! of action meet. A grasp that does not close says why, with the same reasons as rejected triplets.
 
+use crate::closure::min_friction::MIN_FRICTION_SEARCH_MAX;
 use crate::closure::{ClosureError, Contact, find_certificate, min_friction, wrench_hull_test};
 use crate::geometry::Point2;
 use crate::search::{Rejection, cones_can_balance};
@@ -24,8 +25,17 @@ pub struct Analysis {
     pub reason: Option<Rejection>,
 }
 
-/// Analyse `contacts` (at least three) at friction `mu`.
+/// Analyse `contacts` (at least three) at friction `mu`, 0 <= mu <= 1000.
+///
+/// The bound is `min_friction`'s search limit: a grasp analysed above it could close while its
+/// `min_friction` said it never does.
 pub fn analyze(contacts: &[Contact], mu: f64, com: Point2, rho: f64) -> Result<Analysis, ClosureError> {
+    if !(mu.is_finite() && (0.0..=MIN_FRICTION_SEARCH_MAX).contains(&mu)) {
+        return Err(ClosureError::InvalidFriction {
+            mu,
+            max: MIN_FRICTION_SEARCH_MAX,
+        });
+    }
     let test = wrench_hull_test(contacts, mu, com, rho)?;
     let focus = match <&[Contact; 3]>::try_from(contacts) {
         Ok(three) if test.force_closure => find_certificate(three, mu).map(|c| c.focus),

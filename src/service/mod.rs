@@ -157,6 +157,23 @@ fn finish_openapi(api: &mut utoipa::openapi::OpenApi) {
             .get_or_insert_with(Vec::new)
             .extend(plan::query_parameters().into_iter().map(Into::into));
     }
+    // The stereo endpoints take the same names in the query string as in their `params` part.
+    type Table = &'static [(&'static str, &'static str, &'static str)];
+    let stereo_tables: [(&str, &[Table]); 2] = [
+        (
+            "/v1/plan/stereo",
+            &[crate::params::PARAMETERS, crate::stereo::STEREO_PARAMETERS],
+        ),
+        ("/v1/disparity", &[crate::stereo::STEREO_PARAMETERS]),
+    ];
+    for (path, tables) in stereo_tables {
+        if let Some(op) = api.paths.paths.get_mut(path).and_then(|item| item.post.as_mut()) {
+            let parameters = op.parameters.get_or_insert_with(Vec::new);
+            for table in tables {
+                parameters.extend(plan::table_parameters(table).into_iter().map(Into::into));
+            }
+        }
+    }
     let components = api.components.get_or_insert_with(Default::default);
     components.add_security_scheme(
         "cell_key",
@@ -347,6 +364,10 @@ fn describe_metrics() {
         "Triplets of grasping regions searched"
     );
     metrics::describe_counter!("graspd_grasps_valid_total", "Force-closure grasps found");
+    metrics::describe_counter!(
+        "graspd_plans_cancelled_total",
+        "Plans stopped early, by reason: timeout (request_timeout_ms) or client_gone"
+    );
     metrics::describe_gauge!("graspd_plans_in_flight", "Plans running now");
     metrics::describe_gauge!("graspd_plans_queued", "Plans waiting for a slot now");
     metrics::describe_gauge!("graspd_plan_slots", "Plans that may run at once");

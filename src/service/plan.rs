@@ -248,7 +248,7 @@ pub fn media_type(headers: &HeaderMap) -> Option<String> {
 }
 
 /// `Accept` asks for a PNG and does not prefer JSON (`?format=` wins over it).
-fn prefers_png(headers: &HeaderMap) -> bool {
+pub(super) fn prefers_png(headers: &HeaderMap) -> bool {
     let Some(accept) = headers.get(header::ACCEPT).and_then(|v| v.to_str().ok()) else {
         return false;
     };
@@ -265,13 +265,12 @@ fn prefers_png(headers: &HeaderMap) -> bool {
     }
 }
 
-/// The parameter table as the OpenAPI query parameters of `/v1/plan` (one declaration for the CLI,
-/// the query string and the spec).
-pub fn query_parameters() -> Vec<utoipa::openapi::path::Parameter> {
+/// One optional string query parameter per row of a parameter table (name, expected, doc).
+pub fn table_parameters(table: &[(&str, &str, &str)]) -> Vec<utoipa::openapi::path::Parameter> {
     use utoipa::openapi::Required;
     use utoipa::openapi::path::{ParameterBuilder, ParameterIn};
     use utoipa::openapi::schema::{ObjectBuilder, Type};
-    let mut out: Vec<_> = PARAMETERS
+    table
         .iter()
         .map(|&(name, expected, doc)| {
             ParameterBuilder::new()
@@ -282,7 +281,16 @@ pub fn query_parameters() -> Vec<utoipa::openapi::path::Parameter> {
                 .schema(Some(ObjectBuilder::new().schema_type(Type::String)))
                 .build()
         })
-        .collect();
+        .collect()
+}
+
+/// The parameter table as the OpenAPI query parameters of `/v1/plan` (one declaration for the CLI,
+/// the query string and the spec).
+pub fn query_parameters() -> Vec<utoipa::openapi::path::Parameter> {
+    use utoipa::openapi::Required;
+    use utoipa::openapi::path::{ParameterBuilder, ParameterIn};
+    use utoipa::openapi::schema::{ObjectBuilder, Type};
+    let mut out = table_parameters(PARAMETERS);
     out.push(
         ParameterBuilder::new()
             .name("format")

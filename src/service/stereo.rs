@@ -5,7 +5,7 @@
 //! the `params` part go to the planar or the stereo table by name.
 
 use super::form::{Form, merge_params, names_parameter, query_and_format, within_body_deadline};
-use super::plan::media_type;
+use super::plan::{media_type, prefers_png};
 use super::problem::{ApiError, Problem};
 use super::work::{Encoded, run_admitted, to_json};
 use super::{AppState, PlanReport, RequestId};
@@ -31,8 +31,8 @@ pub struct StereoForm {
     /// The calibration: JSON `{fx, fy, cx, cy, baseline_m, doffs_px?}`, or `{left, right}` ROS
     /// CameraInfo objects (K and P), or the text of a Middlebury `calib.txt`.
     calibration: String,
-    /// Optional JSON object of parameters: the planar ones and `finger_radius_m`,
-    /// `num_disparities`, `min_disparity`, `block_size`.
+    /// Optional JSON object of parameters: the planar ones and every stereo one (`num_disparities`, `block_size`, `p1`, `p2`, ...: the query
+    /// parameters of this operation list them all).
     params: Option<serde_json::Value>,
 }
 
@@ -46,7 +46,8 @@ pub struct DisparityForm {
     /// The rectified right image, the same size.
     #[schema(content_media_type = "application/octet-stream")]
     right: Vec<u8>,
-    /// Optional JSON object of stereo parameters (`num_disparities`, `min_disparity`, `block_size`).
+    /// Optional JSON object of stereo parameters (`num_disparities`, `block_size`, `p1`, `p2`, ...:
+    /// the query parameters of this operation list them all).
     params: Option<serde_json::Value>,
 }
 
@@ -62,7 +63,7 @@ pub struct DisparityForm {
     path = "/v1/plan/stereo",
     tag = "planning",
     request_body(content = StereoForm, content_type = "multipart/form-data"),
-    params(("format" = Option<String>, Query, description = "`json` (default) or `png` (the overlay of the left image)")),
+    params(("format" = Option<String>, Query, description = "`json` (default) or `png` (the overlay of the left image); without it, `Accept: image/png` asks for the overlay")),
     responses(
         (status = 200, description = "The grasp database with 3-D fields, or the overlay picture",
             content((StereoDatabase = "application/json"), (Vec<u8> = "image/png"))),
@@ -80,7 +81,8 @@ pub async fn plan_stereo(State(state): State<Arc<AppState>>, request: Request) -
         .get::<RequestId>()
         .map_or_else(String::new, |id| id.0.clone());
     let (query, format) = query_and_format(request.uri().query(), &["json", "png"])?;
-    let overlay = format == Some("png");
+    // As on /v1/plan: `?format=` decides, else `Accept`.
+    let overlay = format.map_or_else(|| prefers_png(request.headers()), |f| f == "png");
     let mut form = read_form(&state, request, &["left", "right", "calibration", "params"]).await?;
     let left = form.required_image("left", "missing_part")?;
     let right = form.required_image("right", "missing_part")?;

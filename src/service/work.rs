@@ -31,8 +31,32 @@ impl Encoded {
     }
 }
 
+/// Raises the cancel flag if the request stops waiting before the job's answer is taken: the
+/// handler's future is dropped when the client closes its connection, and a plan nobody will read
+/// must give its slot back instead of running to the end.
+struct CancelOnDrop {
+    cancel: Cancel,
+    armed: bool,
+}
+
+impl CancelOnDrop {
+    fn fire(&mut self, reason: &'static str) {
+        if std::mem::take(&mut self.armed) {
+            self.cancel.cancel();
+            metrics::counter!("graspd_plans_cancelled_total", "reason" => reason).increment(1);
+        }
+    }
+}
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.fire("client_gone");
+    }
+}
+
 /// Run `job` in a plan slot on a blocking thread. The job returns `Ok(None)` only when it saw
-/// the cancel flag, which only this function raises (after answering 503 `plan_timeout`).
+/// the cancel flag, which only this function raises: after answering 503 `plan_timeout`, or when
+/// the request is dropped (the client went away).
 pub async fn run_admitted<F>(state: &Arc<AppState>, job: F) -> Result<Response, ApiError>
 where
     F: FnOnce(&Cancel) -> Result<Option<Encoded>, ApiError> + Send + 'static,
@@ -40,6 +64,10 @@ where
     let slot = state.admission.admit().await?;
     let cancel = Cancel::default();
     let worker_cancel = cancel.clone();
+    let mut guard = CancelOnDrop {
+        cancel: cancel.clone(),
+        armed: true,
+    };
     let task = tokio::task::spawn_blocking(move || {
         // The slot moves in: a plan that outlives its request still holds it until it stops.
         let _slot = slot;
@@ -47,9 +75,12 @@ where
     });
     let timeout = Duration::from_millis(state.settings.request_timeout_ms);
     let joined = match tokio::time::timeout(timeout, task).await {
-        Ok(joined) => joined,
+        Ok(joined) => {
+            guard.armed = false;
+            joined
+        }
         Err(_elapsed) => {
-            cancel.cancel();
+            guard.fire("timeout");
             return Err(ApiError::new(
                 "plan_timeout",
                 format!(

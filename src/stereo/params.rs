@@ -56,7 +56,7 @@ pub const STEREO_PARAMETERS: &[(&str, &str, &str)] = &[
     ),
     (
         "fill_invalid",
-        "one of 0, 1",
+        "one of 0, 1, false, true",
         "1: pixels left without a disparity take the farther bounding disparity of their row [default: 1]",
     ),
     (
@@ -109,6 +109,17 @@ impl StereoParams {
             ParamValue::Json(v) => v.to_string(),
         };
         let bad = || InputError::invalid(name, &shown, expected);
+        // The echo shows it as a JSON boolean, so a boolean (or its text) is taken back as well.
+        let flag = match &value {
+            ParamValue::Json(serde_json::Value::Bool(b)) => Some(*b),
+            ParamValue::Text(s) => boolean_text(s),
+            ParamValue::Json(serde_json::Value::String(s)) => boolean_text(s),
+            ParamValue::Json(_) => None,
+        };
+        if let (Some(flag), "fill_invalid") = (flag, name) {
+            self.disparity.fill_invalid = flag;
+            return Ok(());
+        }
         let x = match &value {
             ParamValue::Text(s) => s.trim().parse::<f64>().ok(),
             ParamValue::Json(serde_json::Value::Number(n)) => n.as_f64(),
@@ -153,6 +164,14 @@ impl StereoParams {
     }
 }
 
+fn boolean_text(s: &str) -> Option<bool> {
+    match s.trim() {
+        "true" => Some(true),
+        "false" => Some(false),
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -181,6 +200,26 @@ mod tests {
         assert!(!p.disparity.fill_invalid);
         p.validate().unwrap();
         assert!(!is_stereo_parameter("finger_radius_px"));
+    }
+
+    #[test]
+    fn fill_invalid_takes_back_the_boolean_it_is_echoed_as() {
+        let mut p = StereoParams::default();
+        let (yes, no) = (serde_json::Value::Bool(true), serde_json::Value::Bool(false));
+        for (value, want) in [
+            (ParamValue::Json(&no), false),
+            (ParamValue::Json(&yes), true),
+            (ParamValue::Text("false"), false),
+            (ParamValue::Text("1"), true),
+        ] {
+            p.set("fill_invalid", value).unwrap();
+            assert_eq!(p.disparity.fill_invalid, want);
+        }
+        assert!(p.set("fill_invalid", ParamValue::Text("yes")).is_err());
+        assert!(
+            p.set("num_disparities", ParamValue::Json(&yes)).is_err(),
+            "booleans only for the flag"
+        );
     }
 
     #[test]

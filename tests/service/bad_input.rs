@@ -361,6 +361,13 @@ fn cases() -> Vec<Case> {
             "invalid_contacts",
         ),
         case(
+            "analyze: mu over 1000 (min_friction's search limit)",
+            "/v1/analyze",
+            Body::Json(serde_json::json!({"contacts": square, "mu": 1000.5, "com": [0, 0]})),
+            422,
+            "invalid_contacts",
+        ),
+        case(
             "analyze: zero rho",
             "/v1/analyze",
             Body::Json(serde_json::json!({"contacts": square, "mu": 0.5, "com": [0, 0], "rho": 0.0})),

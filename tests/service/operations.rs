@@ -296,3 +296,49 @@ fn the_sample_settings_file_loads_and_sets_what_it_says() {
     assert_eq!(s.api_keys[0].cell, "cell-a");
     assert_ne!(s, Settings::default());
 }
+
+/// `graspd_plans_cancelled_total{reason="client_gone"}` as /metrics reports it (0 before the first).
+async fn cancelled_client_gone(t: &TestServer) -> u64 {
+    let text = t
+        .client
+        .get(t.url("/metrics"))
+        .send()
+        .await
+        .expect("metrics answers")
+        .text()
+        .await
+        .expect("text");
+    text.lines()
+        .find(|l| l.starts_with("graspd_plans_cancelled_total") && l.contains("reason=\"client_gone\""))
+        .and_then(|l| l.rsplit(' ').next())
+        .and_then(|v| v.parse::<f64>().ok())
+        .map_or(0, |v| v as u64)
+}
+
+#[tokio::test]
+async fn a_client_that_hangs_up_cancels_its_plan_and_frees_the_slot() {
+    use tokio::io::AsyncWriteExt;
+    let t = start(settings()).await;
+    let before = cancelled_client_gone(&t).await;
+    let body = slow_png();
+    let mut stream = tokio::net::TcpStream::connect(t.server.addr)
+        .await
+        .expect("connects");
+    let head = format!(
+        "POST {SLOW_PLAN} HTTP/1.1\r\nHost: test\r\nContent-Type: image/png\r\nContent-Length: {}\r\n\r\n",
+        body.len()
+    );
+    stream.write_all(head.as_bytes()).await.expect("head");
+    stream.write_all(&body).await.expect("body");
+    t.wait_for_running(1).await;
+    // Hang up mid-plan: the server notices the closed connection, drops the request and raises
+    // the plan's cancel flag (a plan left to run would end without counting as cancelled).
+    drop(stream);
+    t.wait_for_running(0).await;
+    // At least this one (tests run in parallel and share the process's metrics recorder).
+    assert!(
+        cancelled_client_gone(&t).await > before,
+        "no plan counted as cancelled"
+    );
+    t.shutdown().await;
+}

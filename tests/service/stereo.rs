@@ -306,3 +306,60 @@ async fn bad_pairs_and_calibrations_get_their_4xx() {
     expect_problem(bad_format, 422, "invalid_parameter").await;
     t.shutdown().await;
 }
+
+#[tokio::test]
+async fn the_stereo_overlay_comes_with_format_png_or_accept_image_png() {
+    let t = start(settings()).await;
+    let scene = Scene::new();
+    let rendered = scene.render(0.0);
+    let size = rendered.dimensions();
+    let (left, right) = (png(&rendered), png(&scene.render(CAL.baseline_m)));
+    let mut pictures = Vec::new();
+    for (path, accept) in [
+        ("/v1/plan/stereo?format=png", "*/*"),
+        ("/v1/plan/stereo", "image/png"),
+        ("/v1/plan/stereo", "image/png;q=0.9, application/json;q=0.8"),
+    ] {
+        let response = t
+            .client
+            .post(t.url(path))
+            .header("accept", accept)
+            .multipart(pair_form(&left, &right, &calibration_json()))
+            .send()
+            .await
+            .expect("answers");
+        assert_eq!(response.status(), 200, "{path} with Accept {accept}");
+        assert_eq!(
+            response.headers()["content-type"],
+            "image/png",
+            "{path} with Accept {accept}"
+        );
+        pictures.push(response.bytes().await.expect("body"));
+    }
+    let picture = image::load_from_memory(&pictures[0]).expect("the overlay decodes");
+    assert_eq!((picture.width(), picture.height()), size);
+    assert!(
+        pictures.iter().all(|p| *p == pictures[0]),
+        "the same picture however it is asked for"
+    );
+    // JSON when Accept prefers it, and ?format=json over an Accept for PNG.
+    for (path, accept) in [
+        ("/v1/plan/stereo", "application/json, image/png"),
+        ("/v1/plan/stereo?format=json", "image/png"),
+    ] {
+        let response = t
+            .client
+            .post(t.url(path))
+            .header("accept", accept)
+            .multipart(pair_form(&left, &right, &calibration_json()))
+            .send()
+            .await
+            .expect("answers");
+        assert_eq!(
+            response.headers()["content-type"],
+            "application/json",
+            "{path} with Accept {accept}"
+        );
+    }
+    t.shutdown().await;
+}
