@@ -157,6 +157,39 @@ pub fn point_in_polygon(p: Point2, polygon: &[Point2]) -> bool {
     inside
 }
 
+/// For each pixel row y in `rows`, the x where the polygon's edges cross the row's centre line
+/// v = y + 0.5, sorted: the even-odd rule of [`point_in_polygon`] for a whole row at once (a pixel
+/// centre u is inside iff an odd number of crossings lie strictly right of it). Each edge is
+/// visited once and crosses only the rows its y range covers, so a raster of the polygon costs
+/// O(edges + crossings + pixels) instead of O(edges x pixels). The crossing x is computed by the
+/// same expression as in [`point_in_polygon`], so both decide every pixel alike.
+pub fn row_crossings(polygon: &[Point2], rows: std::ops::Range<u32>) -> Vec<Vec<f64>> {
+    let mut out = vec![Vec::new(); rows.len()];
+    let n = polygon.len();
+    let mut j = n.wrapping_sub(1);
+    for i in 0..n {
+        let (a, b) = (polygon[i], polygon[j]);
+        j = i;
+        let (lo, hi) = (a.y.min(b.y), a.y.max(b.y));
+        if !(lo.is_finite() && hi.is_finite()) || hi < f64::from(rows.start) {
+            continue;
+        }
+        let first = (lo - 0.5).ceil().max(f64::from(rows.start));
+        let mut y = first as u32;
+        while y < rows.end && f64::from(y) + 0.5 <= hi {
+            let v = f64::from(y) + 0.5;
+            if (a.y > v) != (b.y > v) {
+                out[(y - rows.start) as usize].push(a.x + (v - a.y) * (b.x - a.x) / (b.y - a.y));
+            }
+            y += 1;
+        }
+    }
+    for row in &mut out {
+        row.sort_by(f64::total_cmp);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -181,5 +214,29 @@ mod tests {
         let (a, b) = (Vec2::new(0.0, 0.0), Vec2::new(10.0, 0.0));
         assert!((distance_to_segment(Vec2::new(5.0, 3.0), a, b) - 3.0).abs() < 1e-12);
         assert!((distance_to_segment(Vec2::new(13.0, 4.0), a, b) - 5.0).abs() < 1e-12);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn row_crossings_decide_every_pixel_as_point_in_polygon_does(
+            raw in proptest::collection::vec((0.0f64..20.0, 0.0f64..20.0), 3..12),
+            snap in proptest::bool::ANY,
+        ) {
+            // Random (often self-crossing) polygons; snapped ones put vertices on pixel corners
+            // and edges through pixel centres' rows, as traced contours do.
+            let polygon: Vec<Point2> = raw
+                .iter()
+                .map(|&(x, y)| if snap { Point2::new(x.round(), y.round()) } else { Point2::new(x, y) })
+                .collect();
+            let rows = row_crossings(&polygon, 2..18);
+            for y in 2..18u32 {
+                let crossings = &rows[(y - 2) as usize];
+                for x in 0..21u32 {
+                    let (u, v) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+                    let right = crossings.iter().filter(|&&c| u < c).count();
+                    proptest::prop_assert_eq!(right % 2 == 1, point_in_polygon(Point2::new(u, v), &polygon));
+                }
+            }
+        }
     }
 }

@@ -11,7 +11,7 @@
 use super::Vec3;
 use super::calibration::Calibration;
 use super::disparity::DisparityMap;
-use crate::geometry::{Point2, Vec2, point_in_polygon};
+use crate::geometry::{Point2, Vec2, row_crossings};
 use crate::grasps::{Grasp, GraspLists};
 use serde::Serialize;
 
@@ -48,10 +48,18 @@ pub fn object_points(
     let mut points = Vec::new();
     let mut inside = 0usize;
     let [x0, y0, x1, y1] = bbox;
-    for y in y0..y1.min(map.height) {
+    let rows = y0..y1.min(map.height).max(y0);
+    // The outline is the pixel contour (thousands of vertices): one pass per row, not per pixel.
+    let crossings = row_crossings(outline, rows.clone());
+    for (y, row) in rows.zip(&crossings) {
+        // Crossings at or left of the pixel centre so far; inside iff an odd number lie right of it.
+        let mut passed = 0;
         for x in x0..x1.min(map.width) {
             let (u, v) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
-            if !point_in_polygon(Point2::new(u, v), outline) {
+            while passed < row.len() && row[passed] <= u {
+                passed += 1;
+            }
+            if (row.len() - passed) % 2 == 0 {
                 continue;
             }
             inside += 1;
