@@ -80,7 +80,10 @@ pub struct Counts {
     pub contour_points: usize,
     /// Triplets of distinct regions searched (all of them unless `max_triplets` bit).
     pub triplets: usize,
+    /// Every valid triplet, listed or not.
     pub valid: usize,
+    /// How many of them `grasps.valid` lists (all, unless `max_valid` is set).
+    pub valid_listed: usize,
     /// Every rejected triplet, listed or not.
     pub rejected: usize,
     /// How many of them `grasps.rejected` lists (at most `max_rejected`).

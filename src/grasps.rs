@@ -4,7 +4,8 @@
 //! Triplets are enumerated as i < j < k over region ids, searched in parallel (rayon) with one
 //! [`Searcher`] workspace per thread, and collected in enumeration order, so the output does not
 //! depend on the thread count. `valid` holds every force-closure triplet sorted by score
-//! (descending; ties by region ids); `best` is its top k; `rejected` lists the first
+//! (descending; ties by region ids), or only its first `max_valid` when that is set (a cell that
+//! reads only `best` need not receive thousands of grasps); `best` is its top k; `rejected` lists the first
 //! `max_rejected` failures in enumeration order with their reason and the contacts at the region
 //! midpoints, while the counts always cover all of them. When there are more triplets than
 //! `max_triplets`, only the longest regions (ties by id) take part, with a warning.
@@ -84,6 +85,8 @@ pub struct GraspLists {
 pub struct GraspPlan {
     pub grasps: GraspLists,
     pub triplets: usize,
+    /// Every valid triplet, listed or not (`max_valid`).
+    pub valid_total: usize,
     pub rejected_total: usize,
     pub rejected_by_reason: BTreeMap<Rejection, usize>,
     pub warnings: Vec<Warning>,
@@ -217,6 +220,10 @@ pub fn plan_grasps_until(
         score(b).total_cmp(&score(a)).then(a.regions.cmp(&b.regions))
     });
     plan.grasps.best = valid.iter().take(params.best).cloned().collect();
+    plan.valid_total = valid.len();
+    if let Some(listed) = params.max_valid {
+        valid.truncate(listed);
+    }
     plan.grasps.valid = valid;
     Some(plan)
 }

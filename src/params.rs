@@ -81,6 +81,9 @@ pub struct PlanParams {
     pub cone_length_px: Option<f64>,
     /// How many rejected triplets are listed (their total is always counted). Default 200.
     pub max_rejected: usize,
+    /// How many valid grasps are listed, best first (their total is always counted; `best` is
+    /// unaffected). Default: all of them, as the grasp database's contract has it.
+    pub max_valid: Option<usize>,
     pub rank_by: RankBy,
     /// Most triplets searched; beyond it only the longest regions take part. Default 1,000,000.
     pub max_triplets: usize,
@@ -102,6 +105,7 @@ impl Default for PlanParams {
             max_hand_span_px: None,
             cone_length_px: None,
             max_rejected: 200,
+            max_valid: None,
             rank_by: RankBy::Epsilon,
             max_triplets: 1_000_000,
         }
@@ -192,6 +196,11 @@ pub const PARAMETERS: &[(&str, &str, &str)] = &[
         "how many rejected triplets to list [default: 200]",
     ),
     (
+        "max_valid",
+        "integer in [0, 100000000]",
+        "how many valid grasps to list, best first (all are counted; best is unaffected) [default: all]",
+    ),
+    (
         "rank_by",
         "one of epsilon, robustness",
         "what valid grasps are sorted by [default: epsilon]",
@@ -259,6 +268,7 @@ impl PlanParams {
                 self.cone_length_px = Some(number(&value, |x| x > 0.0 && x <= 1e6).ok_or_else(bad)?)
             }
             "max_rejected" => self.max_rejected = integer(&value, 0, 10_000_000).ok_or_else(bad)?,
+            "max_valid" => self.max_valid = Some(integer(&value, 0, 100_000_000).ok_or_else(bad)?),
             "max_triplets" => self.max_triplets = integer(&value, 1, 100_000_000).ok_or_else(bad)?,
             "rank_by" => {
                 self.rank_by = match text(&value).as_deref() {

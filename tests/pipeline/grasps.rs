@@ -114,6 +114,25 @@ fn rejected_triplets_are_listed_up_to_max_rejected_and_always_counted() {
 }
 
 #[test]
+fn valid_grasps_are_listed_up_to_max_valid_best_first_and_always_counted() {
+    let all = plan_file("mpeg7_spoon-1.png", &[]);
+    assert!(all.counts.valid > 3, "the spoon has more than three valid grasps");
+    assert_eq!(all.counts.valid_listed, all.counts.valid);
+    assert_eq!(all.grasps.valid.len(), all.counts.valid);
+    for (listed, name) in [(3, "three"), (0, "none")] {
+        let some = plan_file("mpeg7_spoon-1.png", &[("max_valid", &listed.to_string())]);
+        assert_eq!(
+            some.counts.valid, all.counts.valid,
+            "{name}: every valid grasp still counted"
+        );
+        assert_eq!(some.counts.valid_listed, listed, "{name}");
+        // The listed ones are the first of the full list (same order, same grasps), and best is whole.
+        assert_eq!(some.grasps.valid[..], all.grasps.valid[..listed], "{name}");
+        assert_eq!(some.grasps.best, all.grasps.best, "{name}");
+    }
+}
+
+#[test]
 fn the_triplet_guard_keeps_the_longest_regions_and_warns() {
     let db = plan_file("mpeg7_horseshoe-1.png", &[("max_triplets", "1000")]);
     assert!(db.counts.triplets <= 1000 && db.counts.triplets > 0);

@@ -26,10 +26,14 @@ def check_database(db: GraspDatabase) -> None:
     assert db.api_version == "1"
     assert db.counts.segments == len(db.segments)
     assert db.counts.regions == len(db.regions)
-    assert db.counts.valid == len(db.grasps.valid)
+    assert db.counts.valid_listed == len(db.grasps.valid) <= db.counts.valid
+    if db.params.max_valid is None:
+        assert db.counts.valid_listed == db.counts.valid
     assert db.counts.rejected_listed == len(db.grasps.rejected)
     assert db.counts.triplets == db.counts.valid + db.counts.rejected
-    assert db.grasps.best == db.grasps.valid[: db.params.best]
+    shared = min(len(db.grasps.valid), db.params.best)
+    assert db.grasps.best[:shared] == db.grasps.valid[:shared]
+    assert len(db.grasps.best) == min(db.params.best, db.counts.valid)
     assert len(db.contour.vertices) == len(db.contour.reflex) == len(db.segments)
     scores = [g.quality.score for g in db.grasps.valid if g.quality is not None]
     assert len(scores) == len(db.grasps.valid)
@@ -187,3 +191,13 @@ def test_one_client_shared_by_four_threads_gets_the_same_answers(client: Client)
         results = list(pool.map(lambda i: client.plan(HAMMER_PNG, best=2, request_id=f"t-{i}"), range(8)))
     assert [db.request_id for db in results] == [f"t-{i}" for i in range(8)]
     assert all(db.grasps == expected.grasps for db in results)
+
+
+def test_max_valid_lists_the_first_valid_grasps_and_counts_them_all(client: Client) -> None:
+    full = client.plan(SPOON_PNG)
+    few = client.plan(SPOON_PNG, max_valid=2)
+    assert few.params.max_valid == 2 and full.params.max_valid is None
+    assert few.counts.valid == full.counts.valid and few.counts.valid_listed == 2
+    assert few.grasps.valid == full.grasps.valid[:2]
+    assert few.grasps.best == full.grasps.best
+    check_database(few)

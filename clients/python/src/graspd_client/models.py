@@ -264,6 +264,8 @@ class PlanParams:
     roi: tuple[int, int, int, int] | None = None
     max_hand_span_px: float | None = None
     cone_length_px: float | None = None
+    #: How many valid grasps are listed; ``None``: all of them.
+    max_valid: int | None = None
     extra: Mapping[str, Any] = _extra_field()
 
     @classmethod
@@ -290,6 +292,7 @@ class PlanParams:
             roi=roi,
             max_hand_span_px=_opt_f(d, "max_hand_span_px", path),
             cone_length_px=_opt_f(d, "cone_length_px", path),
+            max_valid=_opt_i(d, "max_valid", path),
             extra=_extra(d, cls),
         )
 
@@ -589,7 +592,10 @@ class Counts:
     contour_points: int
     #: Triplets of distinct regions searched.
     triplets: int
+    #: Every valid triplet, listed or not.
     valid: int
+    #: How many of them ``grasps.valid`` lists (all unless ``max_valid`` is set).
+    valid_listed: int
     #: Every rejected triplet, listed or not.
     rejected: int
     #: How many of them ``grasps.rejected`` lists.
@@ -610,6 +616,7 @@ class Counts:
             contour_points=_i(d, "contour_points", path),
             triplets=_i(d, "triplets", path),
             valid=_i(d, "valid", path),
+            valid_listed=_i(d, "valid_listed", path),
             rejected=_i(d, "rejected", path),
             rejected_listed=_i(d, "rejected_listed", path),
             rejected_by_reason={k: _as_int(v, f"{rp}.{k}") for k, v in by_reason.items()},
