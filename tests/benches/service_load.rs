@@ -10,6 +10,8 @@
 //! logs cost. The load generator shares the machine's cores with the server, so that figure
 //! includes the clients' own work (on 2 cores, not small); the CPU figure does not: the server's
 //! CPU seconds per answered request (from /proc) against the library's CPU seconds per plan.
+//! Both answer forms run: the full database, and `max_valid=0` (what a cell reading only `best`
+//! asks for).
 
 mod images;
 
@@ -43,8 +45,7 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// Plans per second from `threads` threads calling the library, each for `per_thread` plans.
-fn library_throughput(png: &[u8], threads: usize, per_thread: usize) -> (f64, Vec<f64>) {
-    let params = PlanParams::default();
+fn library_throughput(png: &[u8], params: &PlanParams, threads: usize, per_thread: usize) -> (f64, Vec<f64>) {
     let limits = DecodeLimits::default();
     let started = Instant::now();
     let latencies: Vec<f64> = std::thread::scope(|s| {
@@ -54,7 +55,7 @@ fn library_throughput(png: &[u8], threads: usize, per_thread: usize) -> (f64, Ve
                     (0..per_thread)
                         .map(|_| {
                             let t = Instant::now();
-                            let plan = plan_bytes(png, None, &params, &limits).expect("the input plans");
+                            let plan = plan_bytes(png, None, params, &limits).expect("the input plans");
                             std::hint::black_box(plan.database.counts.valid);
                             t.elapsed().as_secs_f64() * 1e3
                         })
@@ -177,110 +178,138 @@ async fn run_level(url: Arc<String>, png: Arc<Vec<u8>>, clients: usize) -> Level
     level
 }
 
+/// One answer form under test: the query it adds and the parameters the library gets for it.
+struct Form {
+    label: &'static str,
+    query: &'static str,
+    params: PlanParams,
+}
+
 fn main() {
     // `cargo bench` passes --bench; this harness takes no options.
     let hammer = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/images/mpeg7_hammer-1.png");
     let png = images::png(&images::silhouette_on_canvas(&hammer, 640, 480));
     let slots = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let probe = plan_bytes(&png, None, &PlanParams::default(), &DecodeLimits::default()).expect("plans");
-    let json_bytes = serde_json::to_vec(&probe.database).map_or(0, |v| v.len());
-    let t = Instant::now();
-    for _ in 0..20 {
-        std::hint::black_box(serde_json::to_vec(&probe.database).map(|v| v.len()).unwrap_or(0));
-    }
-    let json_ms = t.elapsed().as_secs_f64() * 1e3 / 20.0;
-    println!(
-        "input: MPEG-7 hammer on a 640x480 canvas, PNG {} bytes; {} regions, {} triplets, {} valid; JSON {} bytes, serialised in {json_ms:.2} ms",
-        png.len(),
-        probe.database.counts.regions,
-        probe.database.counts.triplets,
-        probe.database.counts.valid,
-        json_bytes
-    );
-
-    // Warm up, then the library baselines: one thread (latency) and `slots` threads (throughput).
-    library_throughput(&png, 1, 3);
-    let (lib_one, mut lib_latencies) = library_throughput(&png, 1, 30);
-    lib_latencies.sort_by(f64::total_cmp);
-    let cpu_before = cpu_seconds("self");
-    let (lib_all, _) = library_throughput(&png, slots, 30);
-    let lib_cpu_per_plan = cpu_seconds("self")
-        .zip(cpu_before)
-        .map(|(a, b)| (a - b) / (slots * 30) as f64);
-    println!(
-        "library: 1 thread {lib_one:.1} plans/s (p50 {:.2} ms); {slots} threads {lib_all:.1} plans/s",
-        percentile(&lib_latencies, 50.0)
-    );
-
+    // The contract's full database (every valid grasp), and the compact answer of a cell that
+    // reads only `best` (`max_valid=0`): the same plan, a body a hundred times smaller.
+    let forms = [
+        Form {
+            label: "full database",
+            query: "",
+            params: PlanParams::default(),
+        },
+        Form {
+            label: "max_valid=0",
+            query: "?max_valid=0",
+            params: PlanParams {
+                max_valid: Some(0),
+                ..PlanParams::default()
+            },
+        },
+    ];
     let (mut server, addr) = start_server();
-    let url = Arc::new(format!("http://{addr}/v1/plan"));
+    let pid = server.id().to_string();
     let png = Arc::new(png);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
         .expect("runtime");
-    // Warm-up requests (connections, allocator).
-    runtime.block_on(async {
-        let client = reqwest::Client::new();
-        for _ in 0..3 {
-            let _ = client
-                .post(url.as_str())
-                .header("content-type", "image/png")
-                .body(png.as_ref().clone())
-                .send()
-                .await
-                .and_then(|r| r.error_for_status());
+    for form in &forms {
+        let probe = plan_bytes(&png, None, &form.params, &DecodeLimits::default()).expect("plans");
+        let json_bytes = serde_json::to_vec(&probe.database).map_or(0, |v| v.len());
+        let t = Instant::now();
+        for _ in 0..20 {
+            std::hint::black_box(serde_json::to_vec(&probe.database).map(|v| v.len()).unwrap_or(0));
         }
-    });
-    let pid = server.id().to_string();
-    let levels: Vec<(Level, Option<f64>)> = CLIENTS
-        .iter()
-        .map(|&clients| {
-            let before = cpu_seconds(&pid);
-            let level = runtime.block_on(run_level(url.clone(), png.clone(), clients));
-            let per_request = cpu_seconds(&pid)
-                .zip(before)
-                .map(|(a, b)| (a - b) / level.answered.max(1) as f64);
-            (level, per_request)
-        })
-        .collect();
+        let json_ms = t.elapsed().as_secs_f64() * 1e3 / 20.0;
+        println!(
+            "\n## {}\ninput: MPEG-7 hammer on a 640x480 canvas, PNG {} bytes; {} regions, {} triplets, {} valid ({} listed); JSON {} bytes, serialised in {json_ms:.2} ms",
+            form.label,
+            png.len(),
+            probe.database.counts.regions,
+            probe.database.counts.triplets,
+            probe.database.counts.valid,
+            probe.database.counts.valid_listed,
+            json_bytes
+        );
+
+        // Warm up, then the library baselines: one thread (latency) and `slots` threads (throughput).
+        library_throughput(&png, &form.params, 1, 3);
+        let (lib_one, mut lib_latencies) = library_throughput(&png, &form.params, 1, 30);
+        lib_latencies.sort_by(f64::total_cmp);
+        let cpu_before = cpu_seconds("self");
+        let (lib_all, _) = library_throughput(&png, &form.params, slots, 30);
+        let lib_cpu_per_plan = cpu_seconds("self")
+            .zip(cpu_before)
+            .map(|(a, b)| (a - b) / (slots * 30) as f64);
+        println!(
+            "library: 1 thread {lib_one:.1} plans/s (p50 {:.2} ms); {slots} threads {lib_all:.1} plans/s",
+            percentile(&lib_latencies, 50.0)
+        );
+
+        let url = Arc::new(format!("http://{addr}/v1/plan{}", form.query));
+        // Warm-up requests (connections, allocator).
+        runtime.block_on(async {
+            let client = reqwest::Client::new();
+            for _ in 0..3 {
+                let _ = client
+                    .post(url.as_str())
+                    .header("content-type", "image/png")
+                    .body(png.as_ref().clone())
+                    .send()
+                    .await
+                    .and_then(|r| r.error_for_status());
+            }
+        });
+        let levels: Vec<(Level, Option<f64>)> = CLIENTS
+            .iter()
+            .map(|&clients| {
+                let before = cpu_seconds(&pid);
+                let level = runtime.block_on(run_level(url.clone(), png.clone(), clients));
+                let per_request = cpu_seconds(&pid)
+                    .zip(before)
+                    .map(|(a, b)| (a - b) / level.answered.max(1) as f64);
+                (level, per_request)
+            })
+            .collect();
+
+        if let Some(cpu) = lib_cpu_per_plan {
+            println!("library CPU per plan: {:.2} ms", cpu * 1e3);
+        }
+        println!(
+            "\n| clients | requests | errors | plans/s | p50 ms | p95 ms | p99 ms | throughput overhead | server CPU/request ms | CPU overhead |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|---|");
+        for (l, server_cpu) in &levels {
+            let throughput = l.answered as f64 / l.seconds;
+            // One client is compared with one library thread; more with all plan slots busy.
+            let baseline = if l.clients == 1 { lib_one } else { lib_all };
+            let (cpu_ms, cpu_overhead) = match (server_cpu, lib_cpu_per_plan) {
+                (Some(s), Some(l)) => (
+                    format!("{:.2}", s * 1e3),
+                    format!("{:+.1} %", (s / l - 1.0) * 100.0),
+                ),
+                _ => ("-".into(), "-".into()),
+            };
+            println!(
+                "| {} | {} | {} | {:.1} | {:.2} | {:.2} | {:.2} | {:+.1} % | {cpu_ms} | {cpu_overhead} |",
+                l.clients,
+                l.answered,
+                l.errors,
+                throughput,
+                percentile(&l.latencies_ms, 50.0),
+                percentile(&l.latencies_ms, 95.0),
+                percentile(&l.latencies_ms, 99.0),
+                (baseline / throughput - 1.0) * 100.0
+            );
+        }
+    }
     let rss = peak_rss_mib(server.id());
     let _ = Command::new("kill")
         .args(["-TERM", &server.id().to_string()])
         .status();
     let _ = server.wait();
-
-    if let Some(cpu) = lib_cpu_per_plan {
-        println!("library CPU per plan: {:.2} ms", cpu * 1e3);
-    }
-    println!(
-        "\n| clients | requests | errors | plans/s | p50 ms | p95 ms | p99 ms | throughput overhead | server CPU/request ms | CPU overhead |"
-    );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
-    for (l, server_cpu) in &levels {
-        let throughput = l.answered as f64 / l.seconds;
-        // One client is compared with one library thread; more with all plan slots busy.
-        let baseline = if l.clients == 1 { lib_one } else { lib_all };
-        let (cpu_ms, cpu_overhead) = match (server_cpu, lib_cpu_per_plan) {
-            (Some(s), Some(l)) => (
-                format!("{:.2}", s * 1e3),
-                format!("{:+.1} %", (s / l - 1.0) * 100.0),
-            ),
-            _ => ("-".into(), "-".into()),
-        };
-        println!(
-            "| {} | {} | {} | {:.1} | {:.2} | {:.2} | {:.2} | {:+.1} % | {cpu_ms} | {cpu_overhead} |",
-            l.clients,
-            l.answered,
-            l.errors,
-            throughput,
-            percentile(&l.latencies_ms, 50.0),
-            percentile(&l.latencies_ms, 95.0),
-            percentile(&l.latencies_ms, 99.0),
-            (baseline / throughput - 1.0) * 100.0
-        );
-    }
     match rss {
         Some(mib) => println!("\nserver peak RSS (VmHWM): {mib:.1} MiB"),
         None => println!("\nserver peak RSS: not available (no /proc)"),
