@@ -215,10 +215,16 @@ pub fn plan_grasps_until(
             }
         }
     }
-    valid.sort_by(|a, b| {
-        let score = |g: &Grasp| g.quality.map_or(f64::NEG_INFINITY, |q| q.score);
-        score(b).total_cmp(&score(a)).then(a.regions.cmp(&b.regions))
-    });
+    // Sort a permutation, not the entries: a Grasp is several hundred bytes, and a stable sort
+    // of thousands of them spends its time moving them. Stable on the same keys, so the same order.
+    let keys: Vec<(f64, [usize; 3])> = valid
+        .iter()
+        .map(|g| (g.quality.map_or(f64::NEG_INFINITY, |q| q.score), g.regions))
+        .collect();
+    let mut order: Vec<usize> = (0..valid.len()).collect();
+    order.sort_by(|&a, &b| keys[b].0.total_cmp(&keys[a].0).then(keys[a].1.cmp(&keys[b].1)));
+    let mut slots: Vec<Option<Grasp>> = valid.into_iter().map(Some).collect();
+    let mut valid: Vec<Grasp> = order.iter().filter_map(|&i| slots[i].take()).collect();
     plan.grasps.best = valid.iter().take(params.best).cloned().collect();
     plan.valid_total = valid.len();
     if let Some(listed) = params.max_valid {
