@@ -29,13 +29,16 @@ pub struct AnalyzeContact {
 #[serde(deny_unknown_fields)]
 pub struct AnalyzeRequest {
     /// Three or more contacts (at most 64).
+    #[schema(min_items = 3, max_items = 64)]
     pub contacts: Vec<AnalyzeContact>,
-    /// Coulomb friction coefficient, in [0, 1000].
+    /// Coulomb friction coefficient, in [0, 1e6].
+    #[schema(minimum = 0, maximum = 1000000)]
     pub mu: f64,
     /// The object's centre of mass, px.
     pub com: Point2,
     /// Torque scale, px (> 0); by default the largest distance from `com` to a contact.
     #[serde(default)]
+    #[schema(exclusive_minimum = 0)]
     pub rho: Option<f64>,
 }
 

@@ -107,15 +107,20 @@ impl Form {
         let Some(part) = self.parts.remove("params") else {
             return Ok(None);
         };
-        let value: serde_json::Value = serde_json::from_slice(&part.data)
-            .map_err(|e| ApiError::new("malformed_params", format!("part `params` is not JSON: {e}")))?;
-        match value {
-            serde_json::Value::Object(map) => Ok(Some(map)),
-            other => Err(ApiError::new(
-                "malformed_params",
-                format!("part `params` must be a JSON object, not {other}"),
-            )),
-        }
+        params_object(&part.data).map(Some)
+    }
+}
+
+/// The bytes of a `params` part: a JSON object of parameters.
+pub fn params_object(bytes: &[u8]) -> Result<serde_json::Map<String, serde_json::Value>, ApiError> {
+    let value: serde_json::Value = serde_json::from_slice(bytes)
+        .map_err(|e| ApiError::new("malformed_params", format!("part `params` is not JSON: {e}")))?;
+    match value {
+        serde_json::Value::Object(map) => Ok(map),
+        other => Err(ApiError::new(
+            "malformed_params",
+            format!("part `params` must be a JSON object, not {other}"),
+        )),
     }
 }
 

@@ -157,6 +157,24 @@ fn finish_openapi(api: &mut utoipa::openapi::OpenApi) {
             .get_or_insert_with(Vec::new)
             .extend(plan::query_parameters().into_iter().map(Into::into));
     }
+    for (path, formats, description) in [
+        (
+            "/v1/plan/stereo",
+            plan::FORMATS,
+            "`json` (default) or `png` (the overlay of the left image)",
+        ),
+        (
+            "/v1/disparity",
+            stereo::DISPARITY_FORMATS,
+            "`png16` (default) or `color`",
+        ),
+    ] {
+        if let Some(op) = api.paths.paths.get_mut(path).and_then(|item| item.post.as_mut()) {
+            op.parameters
+                .get_or_insert_with(Vec::new)
+                .push(plan::format_parameter(formats, description).into());
+        }
+    }
     let components = api.components.get_or_insert_with(Default::default);
     components.add_security_scheme(
         "cell_key",

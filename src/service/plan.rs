@@ -10,6 +10,7 @@ use super::form::{
     within_body_deadline,
 };
 use super::problem::{ApiError, Problem};
+use super::schema::Binary;
 use super::work::{Encoded, run_admitted, to_json};
 use super::{AppState, PlanReport, RequestId};
 use crate::database::{GraspDatabase, Timings};
@@ -42,10 +43,10 @@ struct PlanInput {
 #[allow(dead_code)]
 pub struct PlanForm {
     /// The image (PNG, JPEG, BMP, TIFF or PNM).
-    #[schema(content_media_type = "application/octet-stream")]
+    #[schema(value_type = Binary)]
     image: Vec<u8>,
     /// Optional client segmentation of the same size: non-zero = object.
-    #[schema(content_media_type = "application/octet-stream")]
+    #[schema(value_type = Option<Binary>)]
     mask: Option<Vec<u8>>,
     /// Optional JSON object of planning parameters (same names as the query parameters).
     params: Option<serde_json::Value>,
@@ -65,18 +66,18 @@ pub struct PlanForm {
     request_body(
         description = "The image: a raw body in one of the image media types, or a multipart form.",
         content(
-            (Vec<u8> = "image/png"),
-            (Vec<u8> = "image/jpeg"),
-            (Vec<u8> = "image/bmp"),
-            (Vec<u8> = "image/tiff"),
-            (Vec<u8> = "image/x-portable-anymap"),
-            (Vec<u8> = "application/octet-stream"),
+            (Binary = "image/png"),
+            (Binary = "image/jpeg"),
+            (Binary = "image/bmp"),
+            (Binary = "image/tiff"),
+            (Binary = "image/x-portable-anymap"),
+            (Binary = "application/octet-stream"),
             (PlanForm = "multipart/form-data"),
         )
     ),
     responses(
         (status = 200, description = "The grasp database, or the overlay picture",
-            content((GraspDatabase = "application/json"), (Vec<u8> = "image/png"))),
+            content((GraspDatabase = "application/json"), (Binary = "image/png"))),
         (status = 400, description = "Malformed request: empty body, bad multipart, missing or unknown part, params not a JSON object", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "API keys are configured and the request has no valid bearer key", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over `max_body_bytes`, or image over `max_pixels` / `max_side_px`", body = Problem, content_type = "application/problem+json"),
@@ -98,7 +99,7 @@ async fn plan_inner(state: Arc<AppState>, request: Request) -> Result<Response, 
         .get::<RequestId>()
         .map_or_else(String::new, |id| id.0.clone());
     let content_type = media_type(request.headers());
-    let (query_pairs, format) = query_and_format(request.uri().query(), &["json", "png"])?;
+    let (query_pairs, format) = query_and_format(request.uri().query(), FORMATS)?;
     let format = match format {
         Some("png") => Format::Png,
         Some(_) => Format::Json,
@@ -132,13 +133,10 @@ async fn read_input(
                 .and_then(|(_, f)| *f);
             let image = read_body(request.into_body(), state.settings.max_body_bytes).await?;
             check_format(&image, declared, t, "body")?;
-            let mut params = PlanParams::default();
-            merge_params(query_pairs, None, |name, value| params.set(name, value))?;
-            let params = state.ceiling(params, names_parameter(query_pairs, None, "max_triplets"))?;
             PlanInput {
                 image,
                 mask: None,
-                params,
+                params: plan_params(&state, query_pairs, None)?,
                 format,
             }
         }
@@ -209,15 +207,25 @@ async fn read_multipart(
     let image = form.required_image("image", "missing_image")?;
     let mask = form.image("mask")?;
     let json = form.params()?;
-    let mut params = PlanParams::default();
-    merge_params(query_pairs, json.as_ref(), |name, value| params.set(name, value))?;
-    let explicit_triplets = names_parameter(query_pairs, json.as_ref(), "max_triplets");
     Ok(PlanInput {
         image,
         mask,
-        params: state.ceiling(params, explicit_triplets)?,
+        params: plan_params(state, query_pairs, json.as_ref())?,
         format,
     })
+}
+
+/// The planning parameters of a request: the query string's and the `params` object's (a name in
+/// one place only), under this server's `max_triplets` ceiling. The fuzz target
+/// `fuzz/fuzz_targets/params.rs` calls this too.
+pub fn plan_params(
+    state: &AppState,
+    query_pairs: &[(String, String)],
+    json: Option<&serde_json::Map<String, serde_json::Value>>,
+) -> Result<PlanParams, ApiError> {
+    let mut params = PlanParams::default();
+    merge_params(query_pairs, json, |name, value| params.set(name, value))?;
+    state.ceiling(params, names_parameter(query_pairs, json, "max_triplets"))
 }
 
 /// Read a raw body up to `limit` bytes (the front door has already refused a larger
@@ -283,22 +291,33 @@ pub fn query_parameters() -> Vec<utoipa::openapi::path::Parameter> {
                 .build()
         })
         .collect();
-    out.push(
-        ParameterBuilder::new()
-            .name("format")
-            .parameter_in(ParameterIn::Query)
-            .required(Required::False)
-            .description(Some(
-                "`json` (default) or `png` (the overlay picture); wins over `Accept`",
-            ))
-            .schema(Some(
-                ObjectBuilder::new()
-                    .schema_type(Type::String)
-                    .enum_values(Some(["json", "png"])),
-            ))
-            .build(),
-    );
+    out.push(format_parameter(
+        FORMATS,
+        "`json` (default) or `png` (the overlay picture); wins over `Accept`",
+    ));
     out
+}
+
+/// The answers `/v1/plan` and `/v1/plan/stereo` give by `?format=`: the database (default) or the
+/// overlay.
+pub const FORMATS: &[&str] = &["json", "png"];
+
+/// The `format` query parameter, one of `formats` (the handlers read it with the same list).
+pub fn format_parameter(formats: &[&str], description: &str) -> utoipa::openapi::path::Parameter {
+    use utoipa::openapi::Required;
+    use utoipa::openapi::path::{ParameterBuilder, ParameterIn};
+    use utoipa::openapi::schema::{ObjectBuilder, Type};
+    ParameterBuilder::new()
+        .name("format")
+        .parameter_in(ParameterIn::Query)
+        .required(Required::False)
+        .description(Some(description))
+        .schema(Some(
+            ObjectBuilder::new()
+                .schema_type(Type::String)
+                .enum_values(Some(formats.iter().copied())),
+        ))
+        .build()
 }
 
 /// The stage timings by name, in the order the log line and the metrics give them.

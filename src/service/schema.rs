@@ -1,5 +1,6 @@
 //! OpenAPI schemas for the wire types whose serde form is not their Rust shape: points and vectors
-//! are `[x, y]`, a region of interest is `[x0, y0, x1, y1]`.
+//! are `[x, y]`, a region of interest is `[x0, y0, x1, y1]`, and bytes (image bodies and parts, PNG
+//! answers) are a binary string, not the array of integers a `Vec<u8>` would be documented as.
 
 use crate::geometry::Vec2;
 use crate::params::Roi;
@@ -49,3 +50,18 @@ impl PartialSchema for Roi {
 }
 
 impl ToSchema for Roi {}
+
+/// Raw bytes on the wire: an image body or part, a PNG answer.
+pub struct Binary;
+
+impl PartialSchema for Binary {
+    fn schema() -> RefOr<Schema> {
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .format(Some(SchemaFormat::KnownFormat(KnownFormat::Binary)))
+            .description(Some("Raw bytes (an image file, or the PNG answer)"))
+            .into()
+    }
+}
+
+impl ToSchema for Binary {}

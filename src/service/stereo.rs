@@ -5,8 +5,9 @@
 //! the `params` part go to the planar or the stereo table by name.
 
 use super::form::{Form, merge_params, names_parameter, query_and_format, within_body_deadline};
-use super::plan::media_type;
+use super::plan::{FORMATS, media_type};
 use super::problem::{ApiError, Problem};
+use super::schema::Binary;
 use super::work::{Encoded, run_admitted, to_json};
 use super::{AppState, PlanReport, RequestId};
 use crate::params::{ParamValue, PlanParams};
@@ -23,10 +24,10 @@ use std::sync::Arc;
 #[allow(dead_code)]
 pub struct StereoForm {
     /// The rectified left image (PNG, JPEG, BMP, TIFF or PNM); grasps are planned in it.
-    #[schema(content_media_type = "application/octet-stream")]
+    #[schema(value_type = Binary)]
     left: Vec<u8>,
     /// The rectified right image, the same size.
-    #[schema(content_media_type = "application/octet-stream")]
+    #[schema(value_type = Binary)]
     right: Vec<u8>,
     /// The calibration: JSON `{fx, fy, cx, cy, baseline_m, doffs_px?}`, or `{left, right}` ROS
     /// CameraInfo objects (K and P), or the text of a Middlebury `calib.txt`.
@@ -41,14 +42,17 @@ pub struct StereoForm {
 #[allow(dead_code)]
 pub struct DisparityForm {
     /// The rectified left image; the disparity is the left image's.
-    #[schema(content_media_type = "application/octet-stream")]
+    #[schema(value_type = Binary)]
     left: Vec<u8>,
     /// The rectified right image, the same size.
-    #[schema(content_media_type = "application/octet-stream")]
+    #[schema(value_type = Binary)]
     right: Vec<u8>,
     /// Optional JSON object of stereo parameters (`num_disparities`, `min_disparity`, `block_size`).
     params: Option<serde_json::Value>,
 }
+
+/// The answers of `/v1/disparity` by `?format=`: the 16-bit map (default) or a false-colour picture.
+pub const DISPARITY_FORMATS: &[&str] = &["png16", "color"];
 
 /// Plan grasps in 3-D from a rectified stereo pair.
 ///
@@ -62,10 +66,9 @@ pub struct DisparityForm {
     path = "/v1/plan/stereo",
     tag = "planning",
     request_body(content = StereoForm, content_type = "multipart/form-data"),
-    params(("format" = Option<String>, Query, description = "`json` (default) or `png` (the overlay of the left image)")),
     responses(
         (status = 200, description = "The grasp database with 3-D fields, or the overlay picture",
-            content((StereoDatabase = "application/json"), (Vec<u8> = "image/png"))),
+            content((StereoDatabase = "application/json"), (Binary = "image/png"))),
         (status = 400, description = "Malformed multipart, missing or unknown part, params not a JSON object", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "API keys are configured and the request has no valid bearer key", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over `max_body_bytes`, or an image over the pixel limits", body = Problem, content_type = "application/problem+json"),
@@ -79,7 +82,7 @@ pub async fn plan_stereo(State(state): State<Arc<AppState>>, request: Request) -
         .extensions()
         .get::<RequestId>()
         .map_or_else(String::new, |id| id.0.clone());
-    let (query, format) = query_and_format(request.uri().query(), &["json", "png"])?;
+    let (query, format) = query_and_format(request.uri().query(), FORMATS)?;
     let overlay = format == Some("png");
     let mut form = read_form(&state, request, &["left", "right", "calibration", "params"]).await?;
     let left = form.required_image("left", "missing_part")?;
@@ -137,9 +140,8 @@ pub async fn plan_stereo(State(state): State<Arc<AppState>>, request: Request) -
     path = "/v1/disparity",
     tag = "planning",
     request_body(content = DisparityForm, content_type = "multipart/form-data"),
-    params(("format" = Option<String>, Query, description = "`png16` (default) or `color`")),
     responses(
-        (status = 200, description = "The disparity map", content_type = "image/png", body = Vec<u8>),
+        (status = 200, description = "The disparity map", content_type = "image/png", body = Binary),
         (status = 400, description = "Malformed multipart, missing or unknown part, params not a JSON object", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "API keys are configured and the request has no valid bearer key", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over `max_body_bytes`, or an image over the pixel limits", body = Problem, content_type = "application/problem+json"),
@@ -149,7 +151,7 @@ pub async fn plan_stereo(State(state): State<Arc<AppState>>, request: Request) -
     )
 )]
 pub async fn disparity(State(state): State<Arc<AppState>>, request: Request) -> Result<Response, ApiError> {
-    let (query, format) = query_and_format(request.uri().query(), &["png16", "color"])?;
+    let (query, format) = query_and_format(request.uri().query(), DISPARITY_FORMATS)?;
     let color = format == Some("color");
     let mut form = read_form(&state, request, &["left", "right", "params"]).await?;
     let left = form.required_image("left", "missing_part")?;

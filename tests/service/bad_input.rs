@@ -316,6 +316,22 @@ fn cases() -> Vec<Case> {
             422,
             "invalid_parameter",
         ),
+        // Issue 7 (schemathesis): the `format` values the document lists for the stereo endpoints
+        // are the only ones taken.
+        case(
+            "stereo: format outside the documented enum",
+            "/v1/plan/stereo?format=gif",
+            Body::Form(Form::new().text("calibration", "{}")),
+            422,
+            "invalid_parameter",
+        ),
+        case(
+            "disparity: the plan's format value",
+            "/v1/disparity?format=json",
+            Body::Form(Form::new().text("params", "{}")),
+            422,
+            "invalid_parameter",
+        ),
         case(
             "analyze: not json",
             "/v1/analyze",
@@ -357,6 +373,13 @@ fn cases() -> Vec<Case> {
             "analyze: negative mu",
             "/v1/analyze",
             Body::Json(serde_json::json!({"contacts": square, "mu": -0.5, "com": [0, 0]})),
+            422,
+            "invalid_contacts",
+        ),
+        case(
+            "analyze: mu over the documented maximum",
+            "/v1/analyze",
+            Body::Json(serde_json::json!({"contacts": square, "mu": 1.5e6, "com": [0, 0]})),
             422,
             "invalid_contacts",
         ),

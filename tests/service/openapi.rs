@@ -208,6 +208,159 @@ async fn real_responses_conform_to_their_schemas() {
     t.shutdown().await;
 }
 
+/// Issue 7 (schemathesis): bytes were documented as arrays of integers (what utoipa makes of a
+/// `Vec<u8>`), so generated clients and schemathesis sent JSON-like lists as images and left out
+/// empty parts. Every image body, image part and PNG answer is a binary string.
+#[test]
+fn image_bodies_parts_and_png_answers_are_documented_as_binary_strings() {
+    let doc = generated();
+    let is_binary = |schema: &Value| {
+        let schema = resolve(&doc, schema);
+        schema["type"] == "string" && schema["format"] == "binary"
+    };
+    let mut wrong = Vec::new();
+    for (path, item) in doc["paths"].as_object().expect("paths") {
+        let Some(op) = item["post"].as_object() else {
+            continue;
+        };
+        let bodies = op["requestBody"]["content"]
+            .as_object()
+            .cloned()
+            .unwrap_or_default();
+        for (media, content) in &bodies {
+            if (media.starts_with("image/") || media == "application/octet-stream")
+                && !is_binary(&content["schema"])
+            {
+                wrong.push(format!("{path} request body {media}"));
+            }
+        }
+        for (status, response) in op["responses"].as_object().expect("responses") {
+            if let Some(png) = response["content"].get("image/png")
+                && !is_binary(&png["schema"])
+            {
+                wrong.push(format!("{path} {status} image/png answer"));
+            }
+        }
+    }
+    for (form, parts) in [
+        ("PlanForm", &["image", "mask"][..]),
+        ("StereoForm", &["left", "right"][..]),
+        ("DisparityForm", &["left", "right"][..]),
+    ] {
+        for part in parts {
+            let schema = &doc["components"]["schemas"][form]["properties"][part];
+            // An optional part is `oneOf: [binary, null]`.
+            let fits = is_binary(schema)
+                || schema["oneOf"]
+                    .as_array()
+                    .is_some_and(|options| options.iter().any(is_binary));
+            if !fits {
+                wrong.push(format!("{form}.{part}: {schema}"));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "not binary strings: {wrong:#?}");
+}
+
+/// Issue 7 (schemathesis): `/v1/plan/stereo` and `/v1/disparity` documented `format` as any string.
+/// Each endpoint's `format` enum is what the server takes: every listed value gets past the query
+/// check (the empty form is refused for its parts instead), and nothing else does.
+#[tokio::test]
+async fn every_format_parameter_lists_exactly_the_values_the_server_takes() {
+    let t = start(settings()).await;
+    let doc = generated();
+    let mut checked = 0;
+    for path in ["/v1/plan", "/v1/plan/stereo", "/v1/disparity"] {
+        let parameters = doc["paths"][path]["post"]["parameters"]
+            .as_array()
+            .expect("parameters");
+        let format = parameters
+            .iter()
+            .find(|p| p["name"] == "format")
+            .unwrap_or_else(|| panic!("{path} documents no format parameter"));
+        let values: Vec<&str> = format["schema"]["enum"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{path}: format has no enum"))
+            .iter()
+            .filter_map(Value::as_str)
+            .collect();
+        assert!(values.len() >= 2, "{path}: {values:?}");
+        for value in values.iter().copied().chain(["gif", ""]) {
+            let response = t
+                .client
+                .post(t.url(&format!("{path}?format={value}")))
+                .multipart(reqwest::multipart::Form::new().text("params", "{}"))
+                .send()
+                .await
+                .expect("answers");
+            let status = response.status().as_u16();
+            let body: Value = response.json().await.expect("a problem body");
+            let refused_for_format =
+                status == 422 && body["detail"].as_str().is_some_and(|d| d.contains("format"));
+            assert_eq!(
+                refused_for_format,
+                !values.contains(&value),
+                "{path}?format={value}: {status} {body}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 12);
+    t.shutdown().await;
+}
+
+/// Issue 7 (schemathesis): `/v1/analyze` documented mu in [0, 1000] and said nothing of the contact
+/// count, while the server takes mu up to `MAX_FRICTION` and 3 to `MAX_CONTACTS` contacts. The
+/// schema's bounds are the enforced ones, at both ends.
+#[tokio::test]
+async fn analyze_bounds_in_the_document_are_the_ones_the_server_enforces() {
+    use graspd::closure::{MAX_CONTACTS, MAX_FRICTION};
+    let doc = generated();
+    let request = &doc["components"]["schemas"]["AnalyzeRequest"]["properties"];
+    assert_eq!(request["mu"]["minimum"].as_f64(), Some(0.0));
+    assert_eq!(request["mu"]["maximum"].as_f64(), Some(MAX_FRICTION));
+    assert_eq!(request["contacts"]["minItems"].as_u64(), Some(3));
+    assert_eq!(
+        request["contacts"]["maxItems"].as_u64(),
+        Some(MAX_CONTACTS as u64)
+    );
+    assert_eq!(request["rho"]["exclusiveMinimum"].as_f64(), Some(0.0));
+
+    let t = start(settings()).await;
+    // Fingers on a regular polygon about the origin, pointing at it.
+    let ring = |n: usize| -> Vec<Value> {
+        (0..n)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                serde_json::json!({"point": [a.cos(), a.sin()], "inward_normal": [-a.cos(), -a.sin()]})
+            })
+            .collect()
+    };
+    for (contacts, mu, status) in [
+        (3, MAX_FRICTION, 200),
+        (3, MAX_FRICTION * 1.000_001, 422),
+        (3, 0.0, 200),
+        (MAX_CONTACTS, 0.5, 200),
+        (MAX_CONTACTS + 1, 0.5, 422),
+        (2, 0.5, 422),
+    ] {
+        let response = t
+            .client
+            .post(t.url("/v1/analyze"))
+            .json(&serde_json::json!({"contacts": ring(contacts), "mu": mu, "com": [0.0, 0.0]}))
+            .send()
+            .await
+            .expect("answers");
+        assert_eq!(
+            response.status().as_u16(),
+            status,
+            "{contacts} contacts at mu = {mu}: {}",
+            response.text().await.unwrap_or_default()
+        );
+    }
+    t.shutdown().await;
+}
+
 fn schema_ref(name: &str) -> Value {
     serde_json::json!({ "$ref": format!("#/components/schemas/{name}") })
 }
