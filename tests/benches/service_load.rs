@@ -12,13 +12,13 @@
 //! CPU seconds per answered request (from /proc) against the library's CPU seconds per plan.
 
 mod images;
+mod server;
 
 use graspd::decode::DecodeLimits;
 use graspd::params::PlanParams;
 use graspd::pipeline::plan_bytes;
-use std::io::{BufRead, BufReader};
+use server::{cpu_seconds, peak_rss_mib, percentile, start_server, stop_server};
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -32,14 +32,6 @@ struct Level {
     errors: usize,
     seconds: f64,
     latencies_ms: Vec<f64>,
-}
-
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let rank = ((p / 100.0) * (sorted.len() - 1) as f64).round() as usize;
-    sorted[rank.min(sorted.len() - 1)]
 }
 
 /// Plans per second from `threads` threads calling the library, each for `per_thread` plans.
@@ -69,57 +61,6 @@ fn library_throughput(png: &[u8], threads: usize, per_thread: usize) -> (f64, Ve
     });
     let seconds = started.elapsed().as_secs_f64();
     ((threads * per_thread) as f64 / seconds, latencies)
-}
-
-fn start_server() -> (std::process::Child, String) {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_graspd"));
-    command.args(["serve", "--bind", "127.0.0.1:0", "--log-format", "json"]);
-    for (name, _) in std::env::vars().filter(|(n, _)| n.starts_with("GRASPD_")) {
-        command.env_remove(name);
-    }
-    // Room for every client in the queue: the test measures throughput, not shedding.
-    command.env("GRASPD_MAX_QUEUED_PLANS", "64");
-    command.env("GRASPD_QUEUE_TIMEOUT_MS", "60000");
-    let mut child = command
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("graspd serve starts");
-    let stderr = child.stderr.take().expect("stderr");
-    let mut lines = BufReader::new(stderr).lines();
-    let addr = loop {
-        let line = lines.next().expect("the server logs").expect("utf-8");
-        let entry: serde_json::Value = serde_json::from_str(&line).expect("JSON log");
-        if let Some(a) = entry["addr"].as_str() {
-            break a.to_string();
-        }
-    };
-    // One log line per request keeps coming; drain it so the server never blocks on the pipe.
-    std::thread::spawn(move || for _ in lines.map_while(Result::ok) {});
-    (child, addr)
-}
-
-/// User + system CPU seconds of a process so far (`/proc/<pid>/stat`, fields 14 and 15).
-fn cpu_seconds(pid: &str) -> Option<f64> {
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-    // The command name (field 2) may hold spaces; count fields after its closing parenthesis.
-    let rest = &stat[stat.rfind(')')? + 2..];
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
-    // USER_HZ is 100 on Linux for every architecture this runs on.
-    Some(ticks / 100.0)
-}
-
-fn peak_rss_mib(pid: u32) -> Option<f64> {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
-    let kb: f64 = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))?
-        .trim()
-        .trim_end_matches("kB")
-        .trim()
-        .parse()
-        .ok()?;
-    Some(kb / 1024.0)
 }
 
 async fn run_level(url: Arc<String>, png: Arc<Vec<u8>>, clients: usize) -> Level {
@@ -212,7 +153,7 @@ fn main() {
         percentile(&lib_latencies, 50.0)
     );
 
-    let (mut server, addr) = start_server();
+    let (server, addr) = start_server();
     let url = Arc::new(format!("http://{addr}/v1/plan"));
     let png = Arc::new(png);
     let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -246,10 +187,7 @@ fn main() {
         })
         .collect();
     let rss = peak_rss_mib(server.id());
-    let _ = Command::new("kill")
-        .args(["-TERM", &server.id().to_string()])
-        .status();
-    let _ = server.wait();
+    stop_server(server);
 
     if let Some(cpu) = lib_cpu_per_plan {
         println!("library CPU per plan: {:.2} ms", cpu * 1e3);
