@@ -185,6 +185,8 @@ fn openapi_json() -> String {
 
 fn run_serve(m: &ArgMatches) -> Result<(), String> {
     use graspd::service::settings::{LogFormat, Settings};
+    // Before any thread exists: the allocator's heaps are made per thread.
+    let tuning = graspd::service::memory::tune_allocator();
     let flags: Vec<(&str, String)> = ["bind", "log_format", "log_filter"]
         .into_iter()
         .filter_map(|k| m.get_one::<String>(k).map(|v| (k, v.clone())))
@@ -214,6 +216,8 @@ fn run_serve(m: &ArgMatches) -> Result<(), String> {
             plan_slots = settings.concurrent_plans(),
             max_queued_plans = settings.max_queued_plans,
             api_keys = settings.api_keys.len(),
+            malloc_arena_max = tuning.arena_max,
+            malloc_mmap_threshold_bytes = tuning.mmap_threshold_bytes,
             "listening on http://{addr} (docs at http://{addr}/docs)"
         );
         graspd::service::serve_until(listener, settings, graspd::service::shutdown_signal())

@@ -8,6 +8,7 @@
 pub mod admission;
 pub mod analyze;
 pub mod form;
+pub mod memory;
 pub mod plan;
 pub mod problem;
 mod schema;
@@ -262,6 +263,10 @@ pub async fn serve_until(
 ) -> std::io::Result<()> {
     let grace = Duration::from_millis(settings.shutdown_grace_ms);
     let state = Arc::new(AppState::new(settings));
+    let upkeep = state
+        .metrics
+        .clone()
+        .map(|handle| tokio::spawn(metrics_upkeep(handle)));
     let draining = Arc::new(tokio::sync::Notify::new());
     let on_signal = {
         let state = state.clone();
@@ -282,7 +287,7 @@ pub async fn serve_until(
         draining.notified().await;
         tokio::time::sleep(grace).await;
     };
-    tokio::select! {
+    let result = tokio::select! {
         result = server.into_future() => {
             tracing::info!("stopped: every in-flight request was answered");
             result
@@ -291,6 +296,24 @@ pub async fn serve_until(
             tracing::warn!(grace_ms = grace.as_millis() as u64, "shutdown grace expired with requests still in flight");
             Ok(())
         }
+    };
+    if let Some(task) = upkeep {
+        task.abort();
+    }
+    result
+}
+
+/// How often histogram samples are folded into their buckets when nobody scrapes `/metrics`.
+pub const METRICS_UPKEEP: Duration = Duration::from_secs(5);
+
+/// The Prometheus exporter keeps every histogram sample (24 bytes, eight per plan) until it is
+/// drained, which only a scrape of `/metrics` or this upkeep does: without it a server that nobody
+/// scrapes grows by about 200 bytes per plan for as long as it runs (found by the soak, issue 7).
+async fn metrics_upkeep(handle: PrometheusHandle) {
+    let mut tick = tokio::time::interval(METRICS_UPKEEP);
+    loop {
+        tick.tick().await;
+        handle.run_upkeep();
     }
 }
 
