@@ -27,10 +27,16 @@ fi
 
 work="$(mktemp -d)"
 log="$work/server.log"
-# The server's own settings only: no GRASPD_* from the caller's environment.
-env $(env | sed -n 's/^\(GRASPD_[A-Za-z0-9_]*\)=.*/-u \1/p') \
-  "$BIN" serve --bind 127.0.0.1:0 --log-format json 2>"$log" &
+# The server's own settings only: no GRASPD_* from the caller's environment. The subshell execs
+# the server, so $! is the server's pid.
+(
+  for name in $(compgen -e); do
+    case "$name" in GRASPD_*) unset "$name" ;; esac
+  done
+  exec "$BIN" serve --bind 127.0.0.1:0 --log-format json
+) 2>"$log" &
 pid=$!
+# shellcheck disable=SC2317  # called by the EXIT trap
 stop_server() {
   kill -TERM "$pid" 2>/dev/null || true
   wait "$pid" 2>/dev/null || true
