@@ -80,14 +80,18 @@ seed_option=(--seed "$SEED")
 # Every check but positive_data_acceptance: a request can fit the schema and still be refused for
 # what a schema cannot say (bytes that are not an image, a mask of another size, a calibration that
 # is not rectified, a query parameter's range), and those refusals are the point of the 4xx table.
+# schemathesis keeps a cache in its working directory: give it one under target/.
+root="$(pwd)"
+schemathesis_bin="$(cd "$VENV/bin" && pwd)/schemathesis"
+mkdir -p target/schemathesis
 status=0
-SCHEMATHESIS_HOOKS=hooks PYTHONPATH="tests/schemathesis${PYTHONPATH:+:$PYTHONPATH}" \
-  "$VENV/bin/schemathesis" run "http://$addr/openapi.json" \
+(cd target/schemathesis && SCHEMATHESIS_HOOKS=hooks PYTHONPATH="$root/tests/schemathesis${PYTHONPATH:+:$PYTHONPATH}" \
+  "$schemathesis_bin" run "http://$addr/openapi.json" \
   --checks all --exclude-checks positive_data_acceptance \
   --max-examples "$MAX_EXAMPLES" "${seed_option[@]}" \
   --workers 2 --request-timeout 60 --max-failures 20 --generation-database none \
   --suppress-health-check too_slow,filter_too_much \
-  --report junit --report-dir "target/schemathesis-report" || status=$?
+  --report junit --report-dir report) || status=$?
 
 # What the server answered, by route and status, from its one log line per request.
 python3 - "$log" <<'PY'
