@@ -25,15 +25,18 @@ pub struct Analysis {
     pub reason: Option<Rejection>,
 }
 
-/// Analyse `contacts` (at least three) at friction `mu`, 0 <= mu <= 1000.
+/// The largest friction coefficient analysed: `min_friction`'s search limit, 1000.
+pub const MAX_ANALYZE_FRICTION: f64 = MIN_FRICTION_SEARCH_MAX;
+
+/// Analyse `contacts` (at least three) at friction `mu`, 0 <= mu <= [`MAX_ANALYZE_FRICTION`].
 ///
 /// The bound is `min_friction`'s search limit: a grasp analysed above it could close while its
 /// `min_friction` said it never does.
 pub fn analyze(contacts: &[Contact], mu: f64, com: Point2, rho: f64) -> Result<Analysis, ClosureError> {
-    if !(mu.is_finite() && (0.0..=MIN_FRICTION_SEARCH_MAX).contains(&mu)) {
+    if !(mu.is_finite() && (0.0..=MAX_ANALYZE_FRICTION).contains(&mu)) {
         return Err(ClosureError::InvalidFriction {
             mu,
-            max: MIN_FRICTION_SEARCH_MAX,
+            max: MAX_ANALYZE_FRICTION,
         });
     }
     let test = wrench_hull_test(contacts, mu, com, rho)?;

@@ -316,6 +316,22 @@ fn cases() -> Vec<Case> {
             422,
             "invalid_parameter",
         ),
+        // Issue 7 (schemathesis): the `format` values the document lists for the stereo endpoints
+        // are the only ones taken.
+        case(
+            "stereo: format outside the documented enum",
+            "/v1/plan/stereo?format=gif",
+            Body::Form(Form::new().text("calibration", "{}")),
+            422,
+            "invalid_parameter",
+        ),
+        case(
+            "disparity: the plan's format value",
+            "/v1/disparity?format=json",
+            Body::Form(Form::new().text("params", "{}")),
+            422,
+            "invalid_parameter",
+        ),
         case(
             "analyze: not json",
             "/v1/analyze",
