@@ -582,28 +582,7 @@ impl DenseSolver {
     }
 
     /// Gauss-Jordan pivot on (row, column): `column` becomes basic in `row`.
-    ///
-    /// With AVX2 the same code runs four entries at a time. Rust never fuses a multiply and a
-    /// subtract, so both versions round every entry identically: the answer does not depend on
-    /// the machine.
     fn pivot(&mut self, row: usize, column: usize) {
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked just above.
-            unsafe { self.pivot_avx2(row, column) };
-            return;
-        }
-        self.pivot_portable(row, column);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn pivot_avx2(&mut self, row: usize, column: usize) {
-        self.pivot_portable(row, column);
-    }
-
-    #[inline(always)]
-    fn pivot_portable(&mut self, row: usize, column: usize) {
         let stride = self.stride;
         let start = row * stride;
         let inverse = 1.0 / self.tableau[start + column];
