@@ -5,12 +5,15 @@
 //! buffers and JSON bodies of that size come from its heaps, and it keeps up to eight heaps per
 //! core; blocks freed in the middle of a heap are never returned. Under the soak test's mix (issue
 //! 7) the server's RSS climbed from about 100 to 146 MiB in five minutes with nothing leaked; with a
-//! fixed 128 KiB threshold (every large buffer mapped and unmapped on its own) and at most two
-//! heaps it stayed at 24-25 MiB, at the same throughput. `MALLOC_ARENA_MAX` or
-//! `MALLOC_MMAP_THRESHOLD_` in the environment is the operator's choice and is left alone.
+//! fixed threshold and at most two heaps it stays flat. The threshold is 4 MiB rather than 128 KiB:
+//! at 128 KiB every image buffer and every database's JSON (1.4 MB for a 640x480 plan) would be
+//! mapped, faulted in and unmapped on every request, while at 4 MiB only the rare huge buffers are,
+//! and a 150 s soak still ended within 0.1 % of its RSS after 30 s (BENCHMARKS.md, "Soak").
+//! `MALLOC_ARENA_MAX` or `MALLOC_MMAP_THRESHOLD_` in the environment is the operator's choice and
+//! is left alone.
 
 /// Large blocks from this size up are mapped on their own and unmapped when freed, bytes.
-pub const MMAP_THRESHOLD_BYTES: i32 = 128 * 1024;
+pub const MMAP_THRESHOLD_BYTES: i32 = 4 * 1024 * 1024;
 
 /// Most malloc heaps (arenas) the process keeps.
 pub const ARENA_MAX: i32 = 2;
