@@ -100,11 +100,10 @@ async fn plan_inner(state: Arc<AppState>, request: Request) -> Result<Response, 
         .map_or_else(String::new, |id| id.0.clone());
     let content_type = media_type(request.headers());
     let (query_pairs, format) = query_and_format(request.uri().query(), FORMATS)?;
-    let format = match format {
-        Some("png") => Format::Png,
-        Some(_) => Format::Json,
-        None if prefers_png(request.headers()) => Format::Png,
-        None => Format::Json,
+    let format = if wants_png(format, request.headers()) {
+        Format::Png
+    } else {
+        Format::Json
     };
     let read = read_input(&state, request, content_type.as_deref(), &query_pairs, format);
     let input = within_body_deadline(&state, read).await?;
@@ -255,8 +254,14 @@ pub fn media_type(headers: &HeaderMap) -> Option<String> {
     Some(value.split(';').next().unwrap_or("").trim().to_ascii_lowercase())
 }
 
-/// `Accept` asks for a PNG and does not prefer JSON (`?format=` wins over it).
-pub(super) fn prefers_png(headers: &HeaderMap) -> bool {
+/// Whether a plan is answered with its overlay: `?format=` decides, else `Accept`
+/// (`/v1/plan` and `/v1/plan/stereo` alike).
+pub(super) fn wants_png(format: Option<&str>, headers: &HeaderMap) -> bool {
+    format.map_or_else(|| prefers_png(headers), |f| f == "png")
+}
+
+/// `Accept` asks for a PNG and does not prefer JSON.
+fn prefers_png(headers: &HeaderMap) -> bool {
     let Some(accept) = headers.get(header::ACCEPT).and_then(|v| v.to_str().ok()) else {
         return false;
     };

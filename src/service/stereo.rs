@@ -5,7 +5,7 @@
 //! the `params` part go to the planar or the stereo table by name.
 
 use super::form::{Form, merge_params, names_parameter, query_and_format, within_body_deadline};
-use super::plan::{FORMATS, media_type, prefers_png};
+use super::plan::{FORMATS, media_type, wants_png};
 use super::problem::{ApiError, Problem};
 use super::schema::Binary;
 use super::work::{Encoded, run_admitted, to_json};
@@ -84,8 +84,7 @@ pub async fn plan_stereo(State(state): State<Arc<AppState>>, request: Request) -
         .get::<RequestId>()
         .map_or_else(String::new, |id| id.0.clone());
     let (query, format) = query_and_format(request.uri().query(), FORMATS)?;
-    // As on /v1/plan: `?format=` decides, else `Accept`.
-    let overlay = format.map_or_else(|| prefers_png(request.headers()), |f| f == "png");
+    let overlay = wants_png(format, request.headers());
     let mut form = read_form(&state, request, &["left", "right", "calibration", "params"]).await?;
     let left = form.required_image("left", "missing_part")?;
     let right = form.required_image("right", "missing_part")?;

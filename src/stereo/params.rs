@@ -109,14 +109,16 @@ impl StereoParams {
             ParamValue::Json(v) => v.to_string(),
         };
         let bad = || InputError::invalid(name, &shown, expected);
-        // The echo shows it as a JSON boolean, so a boolean (or its text) is taken back as well.
-        let flag = match &value {
-            ParamValue::Json(serde_json::Value::Bool(b)) => Some(*b),
-            ParamValue::Text(s) => boolean_text(s),
-            ParamValue::Json(serde_json::Value::String(s)) => boolean_text(s),
-            ParamValue::Json(_) => None,
-        };
-        if let (Some(flag), "fill_invalid") = (flag, name) {
+        // The echo shows `fill_invalid` as a JSON boolean, so a boolean (or its text) is taken
+        // back as well as 0 / 1.
+        if name == "fill_invalid"
+            && let Some(flag) = match &value {
+                ParamValue::Json(serde_json::Value::Bool(b)) => Some(*b),
+                ParamValue::Text(s) => boolean_text(s),
+                ParamValue::Json(serde_json::Value::String(s)) => boolean_text(s),
+                ParamValue::Json(_) => None,
+            }
+        {
             self.disparity.fill_invalid = flag;
             return Ok(());
         }

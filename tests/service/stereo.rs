@@ -314,20 +314,20 @@ async fn the_stereo_overlay_comes_with_format_png_or_accept_image_png() {
     let rendered = scene.render(0.0);
     let size = rendered.dimensions();
     let (left, right) = (png(&rendered), png(&scene.render(CAL.baseline_m)));
+    let post = |path: &'static str, accept: &'static str| {
+        t.client
+            .post(t.url(path))
+            .header("accept", accept)
+            .multipart(pair_form(&left, &right, &calibration_json()))
+            .send()
+    };
     let mut pictures = Vec::new();
     for (path, accept) in [
         ("/v1/plan/stereo?format=png", "*/*"),
         ("/v1/plan/stereo", "image/png"),
         ("/v1/plan/stereo", "image/png;q=0.9, application/json;q=0.8"),
     ] {
-        let response = t
-            .client
-            .post(t.url(path))
-            .header("accept", accept)
-            .multipart(pair_form(&left, &right, &calibration_json()))
-            .send()
-            .await
-            .expect("answers");
+        let response = post(path, accept).await.expect("answers");
         assert_eq!(response.status(), 200, "{path} with Accept {accept}");
         assert_eq!(
             response.headers()["content-type"],
@@ -347,14 +347,7 @@ async fn the_stereo_overlay_comes_with_format_png_or_accept_image_png() {
         ("/v1/plan/stereo", "application/json, image/png"),
         ("/v1/plan/stereo?format=json", "image/png"),
     ] {
-        let response = t
-            .client
-            .post(t.url(path))
-            .header("accept", accept)
-            .multipart(pair_form(&left, &right, &calibration_json()))
-            .send()
-            .await
-            .expect("answers");
+        let response = post(path, accept).await.expect("answers");
         assert_eq!(
             response.headers()["content-type"],
             "application/json",
