@@ -309,9 +309,14 @@ proptest! {
     }
 }
 
-/// Agreement of two box-LP optima (relative to 1 + |objective|): clarabel's interior point stops
-/// within about 1e-8 of the optimum, the dense simplex within rounding.
-const BOX_LP_TOL: f64 = 1e-6;
+/// Agreement of two exact (dense simplex) box-LP optima, relative to 1 + |objective|: both sit on a
+/// vertex, so they differ by rounding only.
+const BOX_LP_EXACT_TOL: f64 = 1e-9;
+
+/// Agreement of a clarabel optimum with an exact one, relative to 1 + |objective|: clarabel reports
+/// AlmostSolved (which counts as optimal) at its reduced accuracy, gap and residuals about 5e-5, and
+/// such a stop was seen 6e-6 off the vertex (CI stop 10, kept in proptest-regressions).
+const BOX_LP_CLARABEL_TOL: f64 = 1e-4;
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 12, .. ProptestConfig::default() })]
@@ -344,18 +349,24 @@ proptest! {
             for (signs, anchor) in cases {
                 box_lp(&mut lp, triplet, &s, signs, anchor, &limits, ConeRows::BothEnds);
                 let full = solve_clarabel(&lp).map(|o| o.status());
+                let full_exact = dense.solve(&lp);
                 box_lp(&mut lp, triplet, &s, signs, anchor, &limits, ConeRows::BindingEnd);
                 let reduced = solve_clarabel(&lp).map(|o| o.status());
                 let hot = dense.solve(&lp);
                 match (full, reduced) {
                     (Ok(LpStatus::Optimal { objective: a }), Ok(LpStatus::Optimal { objective: b })) => {
-                        prop_assert!((a - b).abs() <= BOX_LP_TOL * (1.0 + a.abs()), "both ends {a}, binding end {b}");
+                        let close = |x: f64, y: f64, tol: f64| (x - y).abs() <= tol * (1.0 + x.abs());
+                        prop_assert!(close(a, b, BOX_LP_CLARABEL_TOL), "clarabel: both ends {a}, binding end {b}");
                         // A dense breakdown (Err) goes to clarabel in the search, so only a verdict can disagree.
                         if let Ok(status) = hot {
                             let LpStatus::Optimal { objective: c } = status else {
                                 return Err(TestCaseError::fail(format!("dense {status:?}, clarabel optimum {a}")));
                             };
-                            prop_assert!((a - c).abs() <= BOX_LP_TOL * (1.0 + a.abs()), "clarabel {a}, dense {c}");
+                            prop_assert!(close(a, c, BOX_LP_CLARABEL_TOL), "clarabel {a}, dense {c}");
+                            // The exact claim: both forms share their optimal vertex.
+                            if let Ok(LpStatus::Optimal { objective: d }) = full_exact {
+                                prop_assert!(close(d, c, BOX_LP_EXACT_TOL), "dense: both ends {d}, binding end {c}");
+                            }
                         }
                         compared += 1;
                     }
