@@ -179,6 +179,59 @@ pub fn hull_test_of_wrenches(w: &[Wrench]) -> HullTest {
     scan(w)
 }
 
+/// True only when [`wrench_hull_test`] on three contacts at `mu` calls them open, decided from the
+/// plane through the primitive wrenches `triple` alone (wrench 2i is contact i's edge n + mu t,
+/// 2i + 1 its edge n - mu t): one plane instead of twenty, for [`super::min_friction`], which knows
+/// the triple that should support the hull just below the threshold.
+///
+/// The scan meets that triple and builds the same plane from the same wrenches, bit for bit; if no
+/// wrench is strictly on both sides of it and the origin is no more than the band inside it, the
+/// scan returns open there (a flat hull) or counts the plane as a facet whose margin bounds its
+/// minimum from above. False says nothing: the full test decides then.
+pub(crate) fn open_by_plane_of(
+    contacts: &[Contact; 3],
+    mu: f64,
+    com: Point2,
+    rho: f64,
+    triple: [usize; 3],
+) -> Result<bool, ClosureError> {
+    super::validate_inputs(contacts.len(), mu, com, rho)?;
+    let mut w = [Wrench::ZERO; 6];
+    fill_wrenches(contacts, mu, com, rho, &mut w)?;
+    let mut triple = triple;
+    triple.sort_unstable();
+    let [i, j, k] = triple;
+    if i == j || j == k || k >= w.len() {
+        return Ok(false);
+    }
+    let scale = w.iter().fold(0.0f64, |m, x| m.max(x.norm()));
+    if !(scale > 0.0 && scale.is_finite()) {
+        return Ok(false);
+    }
+    let base_tol = BOUNDARY_TOL * scale;
+    let Some(plane) = Plane::through(w[i], w[j], w[k], base_tol, scale) else {
+        return Ok(false);
+    };
+    let (mut above, mut below) = (false, false);
+    for (l, &x) in w.iter().enumerate() {
+        if l == i || l == j || l == k {
+            continue;
+        }
+        let d = plane.normal.dot(x - plane.base);
+        above |= d > plane.tol;
+        below |= d < -plane.tol;
+    }
+    if above && below {
+        return Ok(false);
+    }
+    if !above && !below {
+        return Ok(true);
+    }
+    let origin_side = plane.normal.dot(plane.base) / plane.len;
+    let margin = if above { -origin_side } else { origin_side };
+    Ok(margin <= base_tol)
+}
+
 fn scan(w: &[Wrench]) -> HullTest {
     let scale = w.iter().fold(0.0f64, |m, x| m.max(x.norm()));
     let not_closed = |margin_l1, rank| HullTest {
@@ -663,6 +716,32 @@ mod tests {
             let other = test(&grasp, mu, com + Vec2::new(dx, dy), rho * k);
             prop_assert!(other.force_closure == base.force_closure
                 || base.margin_l1.abs() < 1e-9 || other.margin_l1.abs() < 1e-9, "{base:?} vs {other:?}");
+        }
+
+        #[test]
+        fn a_plane_witness_of_openness_is_never_contradicted_by_the_full_test(
+            seed in any::<u64>(), mu in 0.0f64..1.5,
+        ) {
+            // Every one of the 20 triples asked: a `true` must mean the scan says open too, and an
+            // open grasp has at least one witness among them (its separating facet, unless flat
+            // or rank-deficient).
+            let mut rng = Rng::new(seed);
+            let (grasp, com, rho) = random_grasp(&mut rng, 3);
+            let grasp: [Contact; 3] = [grasp[0], grasp[1], grasp[2]];
+            let full = test(&grasp, mu, com, rho);
+            let mut witnesses = 0;
+            for i in 0..6 {
+                for j in i + 1..6 {
+                    for k in j + 1..6 {
+                        // Any order of the triple: the plane is built from the sorted one.
+                        if open_by_plane_of(&grasp, mu, com, rho, [k, i, j]) == Ok(true) {
+                            witnesses += 1;
+                        }
+                    }
+                }
+            }
+            prop_assert!(witnesses == 0 || !full.force_closure, "{witnesses} witnesses, {full:?}");
+            prop_assert!(full.force_closure || full.rank < 3 || witnesses > 0, "open without witness: {full:?}");
         }
 
         #[test]

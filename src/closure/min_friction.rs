@@ -23,6 +23,7 @@
 //! hull test confirms it: open just below, closed just above, within the tolerance.
 
 use super::wrench::{Wrench, primitive_wrench};
+use super::hull::open_by_plane_of;
 use super::{ClosureError, Contact, wrench_hull_test};
 use crate::cones::unit_normal;
 use crate::geometry::{Point2, Vec2};
@@ -64,7 +65,8 @@ pub fn min_friction(contacts: &[Contact], com: Point2, rho: f64) -> Result<Optio
 /// whichever is larger.
 ///
 /// Three contacts: the closed-form candidate of the module doc, accepted when the hull test says
-/// open at 0.4 tolerance below it and closed at 0.4 tolerance above it (two hull tests; the
+/// open at 0.4 tolerance below it and closed at 0.4 tolerance above it (one hull test above, and
+/// below usually just the plane of the candidate's triple, which proves openness on its own; the
 /// bracket is then already narrow enough), or, within the hull test's rounding band, open and
 /// closed at two successive offsets above it that double from there. Otherwise, and for other contact counts, the bracket
 /// (narrowed by whatever those two tests showed) goes to [`regula_falsi`].
@@ -82,7 +84,7 @@ pub fn min_friction_below(
         closed: closed_mu,
         m_closed: closed_margin,
     };
-    if let Some(candidate) = three_contact_threshold(contacts, com, rho, closed_mu) {
+    if let Some((candidate, triple)) = three_contact_threshold(contacts, com, rho, closed_mu) {
         let tolerance = MIN_FRICTION_TOL.max(MIN_FRICTION_REL_TOL * candidate);
         // Above the candidate until the hull test calls the grasp closed: within the test's
         // rounding band a grasp with a tiny positive margin still counts as open (mu* near 0, where
@@ -100,11 +102,22 @@ pub fn min_friction_below(
             }
             offset *= 2.0;
         }
-        // Below, unless a test above has already found the grasp open.
+        // Below, unless a test above has already found the grasp open. The candidate's own
+        // triple usually supports the hull there, which proves it open without the other 19
+        // planes; its margin is then measured only if regula falsi needs it.
         let below = candidate - 0.4 * tolerance;
         if bracket.m_open.is_none() && below > 0.0 && below < bracket.closed {
-            let (closes, m) = margin(below)?;
-            bracket.narrow(below, closes, m);
+            let three: Option<&[Contact; 3]> = contacts.try_into().ok();
+            if three.is_some_and(|c| open_by_plane_of(c, below, com, rho, triple).unwrap_or(false)) {
+                bracket.open = below;
+            } else {
+                let (closes, m) = margin(below)?;
+                bracket.narrow(below, closes, m);
+            }
+        }
+        // What regula falsi would return at once.
+        if bracket.closed - bracket.open <= MIN_FRICTION_TOL.max(MIN_FRICTION_REL_TOL * bracket.closed) {
+            return Ok(bracket.closed);
         }
     }
     let m_open = match bracket.m_open {
@@ -208,7 +221,12 @@ const SUPPORT_TOL: f64 = 1e-9;
 /// The closed-form threshold of three contacts (module doc): the largest root in (0, `max_mu`) of a
 /// triple's wrench determinant at which a plane through the origin supports all six wrenches.
 /// None for other contact counts, degenerate normals, or when no root qualifies.
-fn three_contact_threshold(contacts: &[Contact], com: Point2, rho: f64, max_mu: f64) -> Option<f64> {
+fn three_contact_threshold(
+    contacts: &[Contact],
+    com: Point2,
+    rho: f64,
+    max_mu: f64,
+) -> Option<(f64, [usize; 3])> {
     let [c0, c1, c2] = contacts else {
         return None;
     };
@@ -287,7 +305,7 @@ fn three_contact_threshold(contacts: &[Contact], com: Point2, rho: f64, max_mu: 
     roots
         .iter()
         .find(|(root, triple)| supported(*root, *triple))
-        .map(|r| r.0)
+        .copied()
 }
 
 fn add(u: Wrench, v: Wrench) -> Wrench {
@@ -427,7 +445,7 @@ mod tests {
                 "closed form {fast} vs regula falsi {slow}: {grasp:?}"
             );
             let candidate = three_contact_threshold(&grasp, com, 80.0, closed_mu);
-            if candidate.is_some_and(|c| agree(c, slow)) {
+            if candidate.is_some_and(|(c, _)| agree(c, slow)) {
                 direct += 1;
             }
         }
