@@ -22,8 +22,8 @@
 //! supported root. Rounding near ties can spoil that choice, so the answer is only taken when the
 //! hull test confirms it: open just below, closed just above, within the tolerance.
 
-use super::wrench::{Wrench, primitive_wrench};
 use super::hull::open_by_plane_of;
+use super::wrench::{Wrench, primitive_wrench};
 use super::{ClosureError, Contact, wrench_hull_test};
 use crate::cones::unit_normal;
 use crate::geometry::{Point2, Vec2};
