@@ -65,11 +65,15 @@ pub fn min_friction(contacts: &[Contact], com: Point2, rho: f64) -> Result<Optio
 /// whichever is larger.
 ///
 /// Three contacts: the closed-form candidate of the module doc, accepted when the hull test says
-/// open at 0.4 tolerance below it and closed at 0.4 tolerance above it (one hull test above, and
+/// open at 0.1 tolerance below it and closed at 0.9 tolerance above it (one hull test above, and
 /// below usually just the plane of the candidate's triple, which proves openness on its own; the
 /// bracket is then already narrow enough), or, within the hull test's rounding band, open and
-/// closed at two successive offsets above it that double from there. Otherwise, and for other contact counts, the bracket
-/// (narrowed by whatever those two tests showed) goes to [`regula_falsi`].
+/// closed at two successive offsets above it that double from there. Otherwise, and for other
+/// contact counts, the bracket (narrowed by whatever those tests showed) goes to [`regula_falsi`].
+/// The offsets lean upwards because the hull test's band puts its switch point a little above the
+/// exact threshold: where the margin grows slowly (mu* near 0, e.g. every triplet of a regular
+/// polygon, whose normals all meet at the centre) 0.4 tolerance above was still open for 38 % of
+/// the 40-gon's grasps, 0.9 for none.
 pub fn min_friction_below(
     contacts: &[Contact],
     com: Point2,
@@ -89,7 +93,7 @@ pub fn min_friction_below(
         // Above the candidate until the hull test calls the grasp closed: within the test's
         // rounding band a grasp with a tiny positive margin still counts as open (mu* near 0, where
         // the margin grows slowly), so the offset doubles, a few times at most.
-        let mut offset = 0.4 * tolerance;
+        let mut offset = 0.9 * tolerance;
         for _ in 0..CANDIDATE_STEPS {
             let mu = candidate + offset;
             if mu >= bracket.closed {
@@ -105,7 +109,7 @@ pub fn min_friction_below(
         // Below, unless a test above has already found the grasp open. The candidate's own
         // triple usually supports the hull there, which proves it open without the other 19
         // planes; its margin is then measured only if regula falsi needs it.
-        let below = candidate - 0.4 * tolerance;
+        let below = candidate - 0.1 * tolerance;
         if bracket.m_open.is_none() && below > 0.0 && below < bracket.closed {
             let three: Option<&[Contact; 3]> = contacts.try_into().ok();
             if three.is_some_and(|c| open_by_plane_of(c, below, com, rho, triple).unwrap_or(false)) {
@@ -127,7 +131,7 @@ pub fn min_friction_below(
     regula_falsi(&margin, bracket.open, m_open, bracket.closed, bracket.m_closed)
 }
 
-/// Tests above the closed-form candidate, at offsets doubling from 0.4 tolerance, before the rest is
+/// Tests above the closed-form candidate, at offsets doubling from 0.9 tolerance, before the rest is
 /// left to regula falsi.
 const CANDIDATE_STEPS: usize = 6;
 
