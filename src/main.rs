@@ -168,7 +168,8 @@ fn run_plan(m: &ArgMatches) -> Result<(), String> {
         std::fs::write(out, png).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     }
     let json = if m.get_flag("compact") {
-        serde_json::to_string(&plan.database)
+        graspd::database::database_json(&plan.database, &[])
+            .map(|bytes| String::from_utf8_lossy(&bytes).into_owned())
     } else {
         serde_json::to_string_pretty(&plan.database)
     }

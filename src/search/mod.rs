@@ -131,6 +131,28 @@ pub enum Rejection {
     HandSpanExceeded,
 }
 
+impl Rejection {
+    /// Every reason, in declaration order.
+    pub const ALL: [Rejection; 5] = [
+        Rejection::Degenerate,
+        Rejection::NormalsCannotBalance,
+        Rejection::NoForceClosure,
+        Rejection::FingersTooClose,
+        Rejection::HandSpanExceeded,
+    ];
+
+    /// The wire name, as serde writes it (a test in `database::json` holds the two together).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Rejection::Degenerate => "degenerate",
+            Rejection::NormalsCannotBalance => "normals_cannot_balance",
+            Rejection::NoForceClosure => "no_force_closure",
+            Rejection::FingersTooClose => "fingers_too_close",
+            Rejection::HandSpanExceeded => "hand_span_exceeded",
+        }
+    }
+}
+
 /// A force-closure placement and how far each finger may miss it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Placement {

@@ -11,7 +11,7 @@ use super::form::{
 };
 use super::problem::{ApiError, Problem};
 use super::schema::Binary;
-use super::work::{Encoded, run_admitted, to_json};
+use super::work::{Encoded, database_to_json, run_admitted};
 use super::{AppState, PlanReport, RequestId};
 use crate::database::{GraspDatabase, Timings};
 use crate::params::{PARAMETERS, PlanParams};
@@ -182,7 +182,7 @@ async fn run_plan(state: Arc<AppState>, input: PlanInput, request_id: String) ->
         });
         Ok(Some(match input.format {
             Format::Json => Encoded {
-                body: to_json(&plan.database)?,
+                body: database_to_json(&plan.database, &[])?,
                 content_type: "application/json",
                 report,
             },

@@ -8,7 +8,7 @@ use super::form::{Form, merge_params, names_parameter, query_and_format, within_
 use super::plan::{FORMATS, media_type, wants_png};
 use super::problem::{ApiError, Problem};
 use super::schema::Binary;
-use super::work::{Encoded, run_admitted, to_json};
+use super::work::{Encoded, database_to_json, run_admitted};
 use super::{AppState, PlanReport, RequestId};
 use crate::params::{ParamValue, PlanParams};
 use crate::pipeline::{disparity_bytes, plan_stereo_bytes};
@@ -123,7 +123,7 @@ pub async fn plan_stereo(State(state): State<Arc<AppState>>, request: Request) -
             }
         } else {
             Encoded {
-                body: to_json(&plan.database)?,
+                body: database_to_json(&plan.database.database, &[("stereo", &plan.database.stereo)])?,
                 content_type: "application/json",
                 report,
             }

@@ -99,7 +99,13 @@ where
     }
 }
 
-/// Serialise a response body (plain data into memory: a failure is a bug, reported as one).
-pub fn to_json(value: &impl serde::Serialize) -> Result<Vec<u8>, ApiError> {
-    serde_json::to_vec(value).map_err(|e| ApiError::internal(format!("serialising the response: {e}")))
+/// A grasp database as its response body, through the fast writer of [`crate::database::json`]
+/// (the bytes of `serde_json::to_vec`), with `extra` fields after the database's own. Plain data
+/// into memory: a failure is a bug, reported as one.
+pub fn database_to_json(
+    db: &crate::database::GraspDatabase,
+    extra: &[(&str, &dyn crate::database::json::ErasedField)],
+) -> Result<Vec<u8>, ApiError> {
+    crate::database::database_json(db, extra)
+        .map_err(|e| ApiError::internal(format!("serialising the response: {e}")))
 }

@@ -218,3 +218,20 @@ fn assert_valid_grasps_close_everywhere_in_their_boxes(name: &str, db: &graspd::
         }
     }
 }
+
+#[test]
+fn the_fast_database_writer_gives_serde_json_bytes_on_real_silhouettes() {
+    // The service answers through `database_json`; the contract is serde_json's output.
+    for name in GOLDEN {
+        let mut db = plan_file(&data_dir().join("images").join(format!("{name}.png")));
+        db.request_id = Some("golden-check".to_string());
+        let fast = graspd::database::database_json(&db, &[]).unwrap();
+        let serde = serde_json::to_vec(&db).unwrap();
+        assert!(
+            fast == serde,
+            "{name}: the fast writer's {} bytes differ from serde_json's {}",
+            fast.len(),
+            serde.len()
+        );
+    }
+}

@@ -19,6 +19,12 @@ fn a_tilted_textured_rectangle_is_lifted_to_its_true_plane_depth_and_contacts() 
         .expect("not cancelled");
     let info = &db.stereo;
     assert!(map.valid_count() > 0);
+    // The service writes this database with the fast writer: serde_json's bytes, stereo fields included.
+    let fast = graspd::database::database_json(&db.database, &[("stereo", &db.stereo)]).unwrap();
+    assert!(
+        fast == serde_json::to_vec(&db).unwrap(),
+        "fast writer differs from serde_json"
+    );
     let plane = info.plane.expect("plane fitted");
     let angle_deg = plane
         .normal

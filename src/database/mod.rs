@@ -4,6 +4,10 @@
 //! segment order, excluded segments by segment id. The same image and parameters give the same
 //! bytes, apart from `request_id` and `timings_ms`.
 
+pub mod json;
+
+pub use json::database_json;
+
 use crate::contour::ObjectFeatures;
 use crate::geometry::Point2;
 use crate::grasps::GraspLists;

@@ -1,0 +1,369 @@
+//! The grasp database as compact JSON, byte for byte what `serde_json::to_vec` writes, with the
+//! grasp lists written by hand: they are nearly all of the bytes (the 640 x 480 hammer: 1.39 MB,
+//! about 77,000 numbers), and serde's per-field machinery (key escaping, the compound state, one
+//! write call per token) cost more than formatting the numbers themselves.
+//!
+//! Every other field goes through serde_json as before, in the derive's order, so the only
+//! hand-written part is [`write_grasps`]. Numbers use the crates serde_json uses: zmij's
+//! shortest round-trip form for finite f64 (`null` otherwise, as serde_json does) and itoa for
+//! integers. Tests compare the bytes with serde_json's on the golden databases, a stereo database,
+//! an empty one and random grasps with non-finite numbers, so a field added to a type without
+//! adding it here fails them.
+
+use super::GraspDatabase;
+use crate::geometry::Vec2;
+use crate::grasps::{Grasp, GraspContact, GraspLists, Quality};
+use crate::stereo::Vec3;
+use serde::Serialize;
+
+/// `db` as serde_json would write it, followed (inside the same object) by `extra` fields in
+/// order, as `#[serde(flatten)]` of the database followed by those fields would.
+pub fn database_json(db: &GraspDatabase, extra: &[(&str, &dyn ErasedField)]) -> serde_json::Result<Vec<u8>> {
+    // A grasp with its three contacts and cones is about 550 bytes; the rest is small.
+    let grasps = db.grasps.valid.len() + db.grasps.best.len() + db.grasps.rejected.len();
+    let mut out = Vec::with_capacity(16384 + 600 * grasps);
+    out.push(b'{');
+    field(&mut out, "api_version", &db.api_version, true)?;
+    if let Some(id) = &db.request_id {
+        field(&mut out, "request_id", id, false)?;
+    }
+    field(&mut out, "image", &db.image, false)?;
+    field(&mut out, "params", &db.params, false)?;
+    field(&mut out, "object", &db.object, false)?;
+    field(&mut out, "contour", &db.contour, false)?;
+    field(&mut out, "segments", &db.segments, false)?;
+    field(&mut out, "regions", &db.regions, false)?;
+    field(&mut out, "excluded_segments", &db.excluded_segments, false)?;
+    key(&mut out, "grasps", false);
+    write_grasps(&mut out, &db.grasps);
+    field(&mut out, "counts", &db.counts, false)?;
+    field(&mut out, "timings_ms", &db.timings_ms, false)?;
+    field(&mut out, "warnings", &db.warnings, false)?;
+    for (name, value) in extra {
+        key(&mut out, name, false);
+        value.write_json(&mut out)?;
+    }
+    out.push(b'}');
+    Ok(out)
+}
+
+/// A value serde_json can append to a buffer (so that `extra` fields of different types fit one slice).
+pub trait ErasedField {
+    fn write_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()>;
+}
+
+impl<T: Serialize> ErasedField for T {
+    fn write_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
+        serde_json::to_writer(out, self)
+    }
+}
+
+fn field(out: &mut Vec<u8>, name: &str, value: &impl Serialize, first: bool) -> serde_json::Result<()> {
+    key(out, name, first);
+    serde_json::to_writer(&mut *out, value)
+}
+
+/// `"name":` after a comma unless first. Field names are plain ASCII identifiers: nothing to escape.
+fn key(out: &mut Vec<u8>, name: &str, first: bool) {
+    if !first {
+        out.push(b',');
+    }
+    out.push(b'"');
+    out.extend_from_slice(name.as_bytes());
+    out.extend_from_slice(b"\":");
+}
+
+/// `{"valid":[...],"best":[...],"rejected":[...]}`.
+pub fn write_grasps(out: &mut Vec<u8>, lists: &GraspLists) {
+    out.extend_from_slice(b"{\"valid\":");
+    list(out, &lists.valid);
+    out.extend_from_slice(b",\"best\":");
+    list(out, &lists.best);
+    out.extend_from_slice(b",\"rejected\":");
+    list(out, &lists.rejected);
+    out.push(b'}');
+}
+
+fn list(out: &mut Vec<u8>, grasps: &[Grasp]) {
+    out.push(b'[');
+    for (i, g) in grasps.iter().enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        grasp(out, g);
+    }
+    out.push(b']');
+}
+
+fn grasp(out: &mut Vec<u8>, g: &Grasp) {
+    out.extend_from_slice(b"{\"id\":");
+    int(out, g.id);
+    out.extend_from_slice(b",\"regions\":[");
+    for (i, r) in g.regions.iter().enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        int(out, *r);
+    }
+    out.extend_from_slice(if g.force_closure {
+        b"],\"force_closure\":true,\"contacts\":["
+    } else {
+        b"],\"force_closure\":false,\"contacts\":["
+    });
+    for (i, c) in g.contacts.iter().enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        contact(out, c);
+    }
+    out.extend_from_slice(b"],\"focus\":");
+    match g.focus {
+        Some(p) => vec2(out, p),
+        None => out.extend_from_slice(b"null"),
+    }
+    out.extend_from_slice(b",\"quality\":");
+    match &g.quality {
+        Some(q) => quality(out, q),
+        None => out.extend_from_slice(b"null"),
+    }
+    out.extend_from_slice(b",\"reason\":");
+    match g.reason {
+        Some(reason) => {
+            out.push(b'"');
+            out.extend_from_slice(reason.as_str().as_bytes());
+            out.push(b'"');
+        }
+        None => out.extend_from_slice(b"null"),
+    }
+    if let Some(a) = g.approach {
+        out.extend_from_slice(b",\"approach\":");
+        vec3(out, a);
+    }
+    out.push(b'}');
+}
+
+fn contact(out: &mut Vec<u8>, c: &GraspContact) {
+    out.extend_from_slice(b"{\"region\":");
+    int(out, c.region);
+    out.extend_from_slice(b",\"point\":");
+    vec2(out, c.point);
+    out.extend_from_slice(b",\"inward_normal\":");
+    vec2(out, c.inward_normal);
+    out.extend_from_slice(b",\"beta_px\":");
+    float(out, c.beta_px);
+    out.extend_from_slice(b",\"independent_range_px\":");
+    match c.independent_range_px {
+        Some([lo, hi]) => {
+            out.push(b'[');
+            float(out, lo);
+            out.push(b',');
+            float(out, hi);
+            out.push(b']');
+        }
+        None => out.extend_from_slice(b"null"),
+    }
+    out.extend_from_slice(b",\"cone\":{\"apex\":");
+    vec2(out, c.cone.apex);
+    out.extend_from_slice(b",\"left\":");
+    vec2(out, c.cone.left);
+    out.extend_from_slice(b",\"right\":");
+    vec2(out, c.cone.right);
+    out.extend_from_slice(b",\"half_angle_rad\":");
+    float(out, c.cone.half_angle_rad);
+    out.push(b'}');
+    if let Some(p) = c.point_m {
+        out.extend_from_slice(b",\"point_m\":");
+        vec3(out, p);
+    }
+    if let Some(n) = c.normal {
+        out.extend_from_slice(b",\"normal\":");
+        vec3(out, n);
+    }
+    out.push(b'}');
+}
+
+fn quality(out: &mut Vec<u8>, q: &Quality) {
+    out.extend_from_slice(b"{\"epsilon_l1\":");
+    float(out, q.epsilon_l1);
+    out.extend_from_slice(b",\"min_independent_range_px\":");
+    float(out, q.min_independent_range_px);
+    out.extend_from_slice(b",\"min_friction\":");
+    match q.min_friction {
+        Some(mu) => float(out, mu),
+        None => out.extend_from_slice(b"null"),
+    }
+    out.extend_from_slice(b",\"score\":");
+    float(out, q.score);
+    out.push(b'}');
+}
+
+fn vec2(out: &mut Vec<u8>, v: Vec2) {
+    out.push(b'[');
+    float(out, v.x);
+    out.push(b',');
+    float(out, v.y);
+    out.push(b']');
+}
+
+fn vec3(out: &mut Vec<u8>, v: Vec3) {
+    out.push(b'[');
+    for (i, x) in v.0.iter().enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        float(out, *x);
+    }
+    out.push(b']');
+}
+
+fn float(out: &mut Vec<u8>, x: f64) {
+    if x.is_finite() {
+        out.extend_from_slice(zmij::Buffer::new().format_finite(x).as_bytes());
+    } else {
+        out.extend_from_slice(b"null");
+    }
+}
+
+fn int(out: &mut Vec<u8>, n: usize) {
+    out.extend_from_slice(itoa::Buffer::new().format(n).as_bytes());
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cones::FrictionCone;
+    use crate::database::{ImageInfo, Warning};
+    use crate::params::PlanParams;
+    use crate::search::Rejection;
+    use proptest::prelude::*;
+
+    fn contact(region: usize, x: f64, stereo: bool) -> GraspContact {
+        GraspContact {
+            region,
+            point: Vec2::new(x, -x * 0.5),
+            inward_normal: Vec2::new(0.6, -0.8),
+            beta_px: x.abs(),
+            independent_range_px: region.is_multiple_of(2).then_some([x - 1.0, x + 1.0]),
+            cone: FrictionCone {
+                apex: Vec2::new(x, 1e-300),
+                left: Vec2::new(-0.0, 1e21),
+                right: Vec2::new(123456789.125, 5e-324),
+                half_angle_rad: 0.4636476090008061,
+            },
+            point_m: stereo.then_some(Vec3([0.1, -0.2, 1.5])),
+            normal: (stereo && region == 1).then_some(Vec3([0.0, 0.0, -1.0])),
+        }
+    }
+
+    fn grasp(id: usize, x: f64, valid: bool, stereo: bool) -> Grasp {
+        Grasp {
+            id,
+            regions: [id, id + 1, id + 20],
+            force_closure: valid,
+            contacts: (0..3).map(|r| contact(r, x + r as f64, stereo)).collect(),
+            focus: valid.then_some(Vec2::new(x * 3.0, 7.0)),
+            quality: valid.then_some(Quality {
+                epsilon_l1: x / 7.0,
+                min_independent_range_px: 2.5,
+                min_friction: (!id.is_multiple_of(3)).then_some(1e-10),
+                score: x / 7.0,
+            }),
+            reason: (!valid).then_some(Rejection::ALL[id % Rejection::ALL.len()]),
+            approach: stereo.then_some(Vec3([0.0, 0.1, -0.99])),
+        }
+    }
+
+    fn database(xs: &[f64], stereo: bool) -> GraspDatabase {
+        let mut db = GraspDatabase::empty(
+            ImageInfo {
+                width: 640,
+                height: 480,
+            },
+            PlanParams::default(),
+            vec![Warning::new("test_warning", "a \"quoted\" message\n")],
+        );
+        for (i, &x) in xs.iter().enumerate() {
+            let g = grasp(i, x, i % 4 != 3, stereo);
+            if g.force_closure {
+                db.grasps.valid.push(g);
+            } else {
+                db.grasps.rejected.push(g);
+            }
+        }
+        db.grasps.best = db.grasps.valid.iter().take(2).cloned().collect();
+        db
+    }
+
+    fn same_bytes(db: &GraspDatabase) -> Result<(), TestCaseError> {
+        let fast = database_json(db, &[]).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let serde = serde_json::to_vec(db).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert_eq!(String::from_utf8_lossy(&fast), String::from_utf8_lossy(&serde));
+        Ok(())
+    }
+
+    #[test]
+    fn rejection_names_are_the_serde_names() {
+        for reason in Rejection::ALL {
+            assert_eq!(
+                serde_json::to_string(&reason).unwrap(),
+                format!("\"{}\"", reason.as_str())
+            );
+        }
+    }
+
+    #[test]
+    fn an_empty_database_and_one_with_a_request_id_are_written_as_serde_writes_them() {
+        let mut db = database(&[], false);
+        same_bytes(&db).unwrap();
+        db.request_id = Some("req-\u{e9}\"1\"".to_string());
+        same_bytes(&db).unwrap();
+    }
+
+    #[test]
+    fn non_finite_numbers_are_null_as_in_serde_json() {
+        let db = database(
+            &[f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0, 1.0, 0.1],
+            false,
+        );
+        same_bytes(&db).unwrap();
+        let text = String::from_utf8(database_json(&db, &[]).unwrap()).unwrap();
+        assert!(text.contains("\"beta_px\":null"), "NaN and inf as null");
+    }
+
+    #[test]
+    fn stereo_fields_and_extra_fields_follow_the_flattened_serde_layout() {
+        #[derive(Serialize)]
+        struct WithExtra<'a> {
+            #[serde(flatten)]
+            database: &'a GraspDatabase,
+            stereo: [f64; 2],
+            note: &'a str,
+        }
+        let db = database(&[3.5, -2.25, 1e-7], true);
+        let extra = WithExtra {
+            database: &db,
+            stereo: [0.5, f64::NAN],
+            note: "x",
+        };
+        let fast = database_json(&db, &[("stereo", &extra.stereo), ("note", &extra.note)]).unwrap();
+        assert_eq!(
+            String::from_utf8(fast).unwrap(),
+            serde_json::to_string(&extra).unwrap()
+        );
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, .. ProptestConfig::default() })]
+
+        #[test]
+        fn random_grasp_lists_are_written_byte_for_byte_as_serde_writes_them(
+            xs in prop::collection::vec(
+                prop_oneof![any::<f64>(), -1e6f64..1e6, Just(0.0), Just(f64::MIN_POSITIVE)],
+                0..40,
+            ),
+            stereo in any::<bool>(),
+        ) {
+            same_bytes(&database(&xs, stereo))?;
+        }
+    }
+}
