@@ -506,19 +506,22 @@ impl DenseSolver {
         };
         let mut best: Option<(usize, f64)> = None;
         let mut best_gain = 0.0;
-        let columns = cost
-            .iter()
-            .zip(&self.row_of)
-            .zip(self.lower.iter().zip(&self.upper))
-            .zip(&self.value);
-        for (j, (((&reduced_cost, &row), (&lower, &upper)), &value)) in columns.enumerate() {
+        let n = cost.len();
+        let (row_of, lower, upper, value) = (
+            &self.row_of[..n],
+            &self.lower[..n],
+            &self.upper[..n],
+            &self.value[..n],
+        );
+        for j in 0..n {
+            let reduced_cost = cost[j];
             // Basic and fixed columns never enter (fixed ones fail lower < upper).
-            if row != NOT_BASIC || reduced_cost.abs() <= OPTIMALITY_TOLERANCE {
+            if reduced_cost.abs() <= OPTIMALITY_TOLERANCE || row_of[j] != NOT_BASIC {
                 continue;
             }
-            let direction = if reduced_cost > 0.0 && value < upper {
+            let direction = if reduced_cost > 0.0 && value[j] < upper[j] {
                 1.0
-            } else if reduced_cost < 0.0 && value > lower {
+            } else if reduced_cost < 0.0 && value[j] > lower[j] {
                 -1.0
             } else {
                 continue;
@@ -544,11 +547,14 @@ impl DenseSolver {
             self.value[entering] - self.lower[entering]
         };
         let mut smallest = f64::INFINITY;
-        self.limits.clear();
-        for i in 0..self.n_rows {
+        let n_rows = self.n_rows;
+        if self.limits.len() < n_rows {
+            self.limits.resize(n_rows, (f64::INFINITY, 0.0));
+        }
+        for i in 0..n_rows {
             let limit = self.row_limit(i, entering, direction);
             smallest = smallest.min(limit.0);
-            self.limits.push(limit);
+            self.limits[i] = limit;
         }
         // Neither is NaN: flip is +inf when a side is open, and limits are >= 0 or +inf.
         if smallest >= flip {
@@ -557,7 +563,7 @@ impl DenseSolver {
         let window = smallest + TIE_TOLERANCE * (1.0 + smallest);
         let smallest_index_ties = bland || !self.rules.breaks_ties_by_pivot_size();
         let mut chosen: Option<(usize, f64, f64)> = None;
-        for (i, &(limit, bound)) in self.limits.iter().enumerate() {
+        for (i, &(limit, bound)) in self.limits[..n_rows].iter().enumerate() {
             if limit > window {
                 continue;
             }
