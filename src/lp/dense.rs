@@ -348,23 +348,15 @@ impl DenseSolver {
         self.stride = self.n_columns + 1;
         let n_all = self.n_columns + n_rows;
 
-        self.tableau.clear();
-        self.tableau.resize(n_rows * self.stride, 0.0);
-        self.pivot_row.clear();
-        self.pivot_row.resize(self.stride, 0.0);
-        for buffer in [&mut self.lower, &mut self.upper, &mut self.value] {
-            buffer.clear();
-            buffer.resize(n_all, 0.0);
-        }
-        self.upper[n_vars..].fill(f64::INFINITY);
-        self.row_of.clear();
-        self.row_of.resize(n_all, NOT_BASIC);
-        self.basis.clear();
-        self.basis.resize(n_rows, NOT_BASIC);
-        self.phase1_cost.clear();
-        self.phase1_cost.resize(self.n_columns, 0.0);
-        self.phase2_cost.clear();
-        self.phase2_cost.resize(self.n_columns, 0.0);
+        refill(&mut self.tableau, n_rows * self.stride, 0.0);
+        refill(&mut self.pivot_row, self.stride, 0.0);
+        refill(&mut self.lower, n_all, 0.0);
+        refill(&mut self.upper, n_all, f64::INFINITY);
+        refill(&mut self.value, n_all, 0.0);
+        refill(&mut self.row_of, n_all, NOT_BASIC);
+        refill(&mut self.basis, n_rows, NOT_BASIC);
+        refill(&mut self.phase1_cost, self.n_columns, 0.0);
+        refill(&mut self.phase2_cost, self.n_columns, 0.0);
         self.phase1_active = false;
 
         for j in 0..n_vars {
@@ -389,18 +381,17 @@ impl DenseSolver {
         let mut residual_scale = 1.0_f64;
         let mut next_slack = n_vars;
         for (i, row) in lp.rows().enumerate() {
-            let largest = max_abs(row.coefficients);
+            // One pass for the row's largest |a_j| and its activity a.x at the starting point.
+            let (mut largest, mut activity) = (0.0_f64, 0.0_f64);
+            for (a, v) in row.coefficients.iter().zip(&self.value[..n_vars]) {
+                largest = largest.max(a.abs());
+                activity += a * v;
+            }
             let row_scale = if largest > 0.0 && self.rules.scales_rows() {
                 1.0 / largest
             } else {
                 1.0
             };
-            let activity: f64 = row
-                .coefficients
-                .iter()
-                .zip(&self.value[..n_vars])
-                .map(|(a, v)| a * v)
-                .sum();
             let residual = row_scale * (row.rhs - activity);
             residual_scale = residual_scale
                 .max(1.0 + residual.abs())
@@ -717,6 +708,14 @@ fn eliminate(cost: &mut [f64], pivot_row: &[f64], column: usize) {
         }
         cost[column] = 0.0;
     }
+}
+
+/// `buffer` becomes `len` copies of `value`, keeping its allocation: existing entries are
+/// overwritten by `fill` (a plain store loop), and the slower `resize` only runs when it grows.
+fn refill<T: Copy>(buffer: &mut Vec<T>, len: usize, value: T) {
+    buffer.truncate(len);
+    buffer.fill(value);
+    buffer.resize(len, value);
 }
 
 fn max_abs(values: &[f64]) -> f64 {
