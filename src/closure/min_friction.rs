@@ -278,15 +278,29 @@ fn three_contact_threshold(
             n_roots += 1;
         }
     };
-    // One edge of each contact: det(A_0 + s_0 mu B_0, ...) expanded in powers of mu.
+    // One edge of each contact: det(A_0 + s_0 mu B_0, ...) expanded in powers of mu. The terms are
+    // the eight determinants below times signs (negating a column negates a determinant exactly),
+    // so they are computed once for all eight edge choices.
+    let d_aaa = det(a[0], a[1], a[2]);
+    let [d_baa, d_aba, d_aab] = [
+        det(b[0], a[1], a[2]),
+        det(a[0], b[1], a[2]),
+        det(a[0], a[1], b[2]),
+    ];
+    let [d_abb, d_bab, d_bba] = [
+        det(a[0], b[1], b[2]),
+        det(b[0], a[1], b[2]),
+        det(b[0], b[1], a[2]),
+    ];
+    let d_bbb = det(b[0], b[1], b[2]);
     for edges in 0..8usize {
         let e = [edges & 1, (edges >> 1) & 1, (edges >> 2) & 1];
-        let y: [Wrench; 3] = std::array::from_fn(|i| b[i].scale(if e[i] == 0 { 1.0 } else { -1.0 }));
+        let [s0, s1, s2] = e.map(|e| if e == 0 { 1.0 } else { -1.0 });
         let cubic = [
-            det(a[0], a[1], a[2]),
-            det(y[0], a[1], a[2]) + det(a[0], y[1], a[2]) + det(a[0], a[1], y[2]),
-            det(a[0], y[1], y[2]) + det(y[0], a[1], y[2]) + det(y[0], y[1], a[2]),
-            det(y[0], y[1], y[2]),
+            d_aaa,
+            s0 * d_baa + s1 * d_aba + s2 * d_aab,
+            s1 * s2 * d_abb + s0 * s2 * d_bab + s0 * s1 * d_bba,
+            s0 * s1 * s2 * d_bbb,
         ];
         let (roots, count) = cubic_roots_in(cubic, max_mu);
         for &root in &roots[..count] {
