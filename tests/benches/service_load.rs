@@ -65,6 +65,10 @@ fn library_throughput(png: &[u8], params: &PlanParams, threads: usize, per_threa
 }
 
 async fn run_level(url: Arc<String>, png: Arc<Vec<u8>>, clients: usize) -> Level {
+    run_requests(url, png, clients, REQUESTS_PER_CLIENT).await
+}
+
+async fn run_requests(url: Arc<String>, png: Arc<Vec<u8>>, clients: usize, per_client: usize) -> Level {
     let client = reqwest::Client::builder()
         .pool_max_idle_per_host(clients)
         .timeout(Duration::from_secs(60))
@@ -78,7 +82,7 @@ async fn run_level(url: Arc<String>, png: Arc<Vec<u8>>, clients: usize) -> Level
             tokio::spawn(async move {
                 let mut latencies = Vec::new();
                 let mut errors = 0;
-                for _ in 0..REQUESTS_PER_CLIENT {
+                for _ in 0..per_client {
                     if Instant::now() > deadline {
                         break;
                     }
@@ -117,6 +121,33 @@ async fn run_level(url: Arc<String>, png: Arc<Vec<u8>>, clients: usize) -> Level
     level.seconds = started.elapsed().as_secs_f64();
     level.latencies_ms.sort_by(f64::total_cmp);
     level
+}
+
+/// Rounds of the paired CPU measurement at 16 clients: each round measures the library (all plan
+/// slots busy, `PAIRED_PLANS` plans per thread) and then the server (16 clients,
+/// `PAIRED_REQUESTS` requests each) back to back, so that both see the same machine. This
+/// machine's speed drifts by 10-30 % over tens of seconds, which a single baseline measured before
+/// a 20 s load run cannot cancel; the median of the rounds' ratios can.
+const PAIRED_ROUNDS: usize = 7;
+const PAIRED_PLANS: usize = 12;
+const PAIRED_REQUESTS: usize = 3;
+
+/// One paired round: library CPU per plan and server CPU per answered request, seconds.
+fn paired_round(
+    runtime: &tokio::runtime::Runtime,
+    url: &Arc<String>,
+    png: &Arc<Vec<u8>>,
+    form: &Form,
+    slots: usize,
+    pid: &str,
+) -> Option<(f64, f64)> {
+    let before = cpu_seconds("self")?;
+    library_throughput(png, &form.params, slots, PAIRED_PLANS);
+    let library = (cpu_seconds("self")? - before) / (slots * PAIRED_PLANS) as f64;
+    let before = cpu_seconds(pid)?;
+    let level = runtime.block_on(run_requests(url.clone(), png.clone(), 16, PAIRED_REQUESTS));
+    let server = (cpu_seconds(pid)? - before) / level.answered.max(1) as f64;
+    Some((library, server))
 }
 
 /// One answer form under test: the query it adds and the parameters the library gets for it.
@@ -159,13 +190,19 @@ fn main() {
     for form in &forms {
         let probe = plan_bytes(&png, None, &form.params, &DecodeLimits::default()).expect("plans");
         let json_bytes = serde_json::to_vec(&probe.database).map_or(0, |v| v.len());
-        let t = Instant::now();
-        for _ in 0..20 {
-            std::hint::black_box(serde_json::to_vec(&probe.database).map(|v| v.len()).unwrap_or(0));
-        }
-        let json_ms = t.elapsed().as_secs_f64() * 1e3 / 20.0;
+        let time_ms = |f: &dyn Fn() -> usize| {
+            let t = Instant::now();
+            for _ in 0..20 {
+                std::hint::black_box(f());
+            }
+            t.elapsed().as_secs_f64() * 1e3 / 20.0
+        };
+        // The service writes databases with `database_json` (serde_json's bytes, faster).
+        let json_ms =
+            time_ms(&|| graspd::database::database_json(&probe.database, &[]).map_or(0, |v| v.len()));
+        let serde_ms = time_ms(&|| serde_json::to_vec(&probe.database).map_or(0, |v| v.len()));
         println!(
-            "\n## {}\ninput: MPEG-7 hammer on a 640x480 canvas, PNG {} bytes; {} regions, {} triplets, {} valid ({} listed); JSON {} bytes, serialised in {json_ms:.2} ms",
+            "\n## {}\ninput: MPEG-7 hammer on a 640x480 canvas, PNG {} bytes; {} regions, {} triplets, {} valid ({} listed); JSON {} bytes, written in {json_ms:.2} ms (serde_json::to_vec {serde_ms:.2} ms)",
             form.label,
             png.len(),
             probe.database.counts.regions,
@@ -215,6 +252,31 @@ fn main() {
             })
             .collect();
 
+        // Paired rounds at 16 clients (see PAIRED_ROUNDS).
+        let mut ratios = Vec::new();
+        println!("\npaired rounds at 16 clients (library CPU/plan ms, server CPU/request ms, overhead):");
+        for round in 0..PAIRED_ROUNDS {
+            if let Some((library, server)) = paired_round(&runtime, &url, &png, form, slots, &pid) {
+                println!(
+                    "  round {}: {:.2} ms, {:.2} ms, {:+.1} %",
+                    round + 1,
+                    library * 1e3,
+                    server * 1e3,
+                    (server / library - 1.0) * 100.0
+                );
+                ratios.push(server / library);
+            }
+        }
+        if !ratios.is_empty() {
+            ratios.sort_by(f64::total_cmp);
+            println!(
+                "paired CPU overhead at 16 clients: median {:+.1} % (range {:+.1} % to {:+.1} %, {} rounds)",
+                (ratios[ratios.len() / 2] - 1.0) * 100.0,
+                (ratios[0] - 1.0) * 100.0,
+                (ratios[ratios.len() - 1] - 1.0) * 100.0,
+                ratios.len()
+            );
+        }
         if let Some(cpu) = lib_cpu_per_plan {
             println!("library CPU per plan: {:.2} ms", cpu * 1e3);
         }
