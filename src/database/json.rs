@@ -75,125 +75,182 @@ fn key(out: &mut Vec<u8>, name: &str, first: bool) {
 
 /// `{"valid":[...],"best":[...],"rejected":[...]}`.
 pub fn write_grasps(out: &mut Vec<u8>, lists: &GraspLists) {
-    out.extend_from_slice(b"{\"valid\":");
-    list(out, &lists.valid);
-    out.extend_from_slice(b",\"best\":");
-    list(out, &lists.best);
-    out.extend_from_slice(b",\"rejected\":");
-    list(out, &lists.rejected);
-    out.push(b'}');
+    let mut w = Writer {
+        out,
+        normals: Vec::new(),
+        half_angle: None,
+    };
+    w.out.extend_from_slice(b"{\"valid\":");
+    w.list(&lists.valid);
+    w.out.extend_from_slice(b",\"best\":");
+    w.list(&lists.best);
+    w.out.extend_from_slice(b",\"rejected\":");
+    w.list(&lists.rejected);
+    w.out.push(b'}');
 }
 
-fn list(out: &mut Vec<u8>, grasps: &[Grasp]) {
-    out.push(b'[');
-    for (i, g) in grasps.iter().enumerate() {
-        if i > 0 {
-            out.push(b',');
-        }
-        grasp(out, g);
-    }
-    out.push(b']');
+/// Where the text of some numbers already sits in the output, keyed by their bits: formatting is a
+/// pure function of the bits, so equal bits may copy those bytes instead of formatting again.
+#[derive(Clone, Copy)]
+struct Memo {
+    bits: [u64; 2],
+    start: usize,
+    end: usize,
 }
 
-fn grasp(out: &mut Vec<u8>, g: &Grasp) {
-    out.extend_from_slice(b"{\"id\":");
-    int(out, g.id);
-    out.extend_from_slice(b",\"regions\":[");
-    for (i, r) in g.regions.iter().enumerate() {
-        if i > 0 {
-            out.push(b',');
-        }
-        int(out, *r);
-    }
-    out.extend_from_slice(if g.force_closure {
-        b"],\"force_closure\":true,\"contacts\":["
-    } else {
-        b"],\"force_closure\":false,\"contacts\":["
-    });
-    for (i, c) in g.contacts.iter().enumerate() {
-        if i > 0 {
-            out.push(b',');
-        }
-        contact(out, c);
-    }
-    out.extend_from_slice(b"],\"focus\":");
-    match g.focus {
-        Some(p) => vec2(out, p),
-        None => out.extend_from_slice(b"null"),
-    }
-    out.extend_from_slice(b",\"quality\":");
-    match &g.quality {
-        Some(q) => quality(out, q),
-        None => out.extend_from_slice(b"null"),
-    }
-    out.extend_from_slice(b",\"reason\":");
-    match g.reason {
-        Some(reason) => {
-            out.push(b'"');
-            out.extend_from_slice(reason.as_str().as_bytes());
-            out.push(b'"');
-        }
-        None => out.extend_from_slice(b"null"),
-    }
-    if let Some(a) = g.approach {
-        out.extend_from_slice(b",\"approach\":");
-        vec3(out, a);
-    }
-    out.push(b'}');
+/// The grasp-list writer and its memos: the normal of each region (the same for every contact on
+/// it), the cones' half-angle (atan(mu), the same everywhere), and within a contact its point,
+/// which is also its cone's apex. A fifth of a contact's numbers are copies then.
+struct Writer<'a> {
+    out: &'a mut Vec<u8>,
+    normals: Vec<Option<Memo>>,
+    half_angle: Option<Memo>,
 }
 
-fn contact(out: &mut Vec<u8>, c: &GraspContact) {
-    out.extend_from_slice(b"{\"region\":");
-    int(out, c.region);
-    out.extend_from_slice(b",\"point\":");
-    vec2(out, c.point);
-    out.extend_from_slice(b",\"inward_normal\":");
-    vec2(out, c.inward_normal);
-    out.extend_from_slice(b",\"beta_px\":");
-    float(out, c.beta_px);
-    out.extend_from_slice(b",\"independent_range_px\":");
-    match c.independent_range_px {
-        Some([lo, hi]) => {
-            out.push(b'[');
-            float(out, lo);
-            out.push(b',');
-            float(out, hi);
-            out.push(b']');
+impl Writer<'_> {
+    fn list(&mut self, grasps: &[Grasp]) {
+        self.out.push(b'[');
+        for (i, g) in grasps.iter().enumerate() {
+            if i > 0 {
+                self.out.push(b',');
+            }
+            self.grasp(g);
         }
-        None => out.extend_from_slice(b"null"),
+        self.out.push(b']');
     }
-    out.extend_from_slice(b",\"cone\":{\"apex\":");
-    vec2(out, c.cone.apex);
-    out.extend_from_slice(b",\"left\":");
-    vec2(out, c.cone.left);
-    out.extend_from_slice(b",\"right\":");
-    vec2(out, c.cone.right);
-    out.extend_from_slice(b",\"half_angle_rad\":");
-    float(out, c.cone.half_angle_rad);
-    out.push(b'}');
-    if let Some(p) = c.point_m {
-        out.extend_from_slice(b",\"point_m\":");
-        vec3(out, p);
+
+    fn grasp(&mut self, g: &Grasp) {
+        let out = &mut *self.out;
+        out.extend_from_slice(b"{\"id\":");
+        int(out, g.id);
+        out.extend_from_slice(b",\"regions\":[");
+        for (i, r) in g.regions.iter().enumerate() {
+            if i > 0 {
+                out.push(b',');
+            }
+            int(out, *r);
+        }
+        out.extend_from_slice(if g.force_closure {
+            b"],\"force_closure\":true,\"contacts\":["
+        } else {
+            b"],\"force_closure\":false,\"contacts\":["
+        });
+        for (i, c) in g.contacts.iter().enumerate() {
+            if i > 0 {
+                self.out.push(b',');
+            }
+            self.contact(c);
+        }
+        let out = &mut *self.out;
+        out.extend_from_slice(b"],\"focus\":");
+        match g.focus {
+            Some(p) => vec2(out, p),
+            None => out.extend_from_slice(b"null"),
+        }
+        out.extend_from_slice(b",\"quality\":");
+        match &g.quality {
+            Some(q) => quality(out, q),
+            None => out.extend_from_slice(b"null"),
+        }
+        out.extend_from_slice(b",\"reason\":");
+        match g.reason {
+            Some(reason) => {
+                out.push(b'"');
+                out.extend_from_slice(reason.as_str().as_bytes());
+                out.push(b'"');
+            }
+            None => out.extend_from_slice(b"null"),
+        }
+        if let Some(a) = g.approach {
+            out.extend_from_slice(b",\"approach\":");
+            vec3(out, a);
+        }
+        out.push(b'}');
     }
-    if let Some(n) = c.normal {
-        out.extend_from_slice(b",\"normal\":");
-        vec3(out, n);
+
+    fn contact(&mut self, c: &GraspContact) {
+        let out = &mut *self.out;
+        out.extend_from_slice(b"{\"region\":");
+        int(out, c.region);
+        out.extend_from_slice(b",\"point\":");
+        let point = memo_vec2(out, c.point, None);
+        out.extend_from_slice(b",\"inward_normal\":");
+        if self.normals.len() <= c.region {
+            self.normals.resize(c.region + 1, None);
+        }
+        self.normals[c.region] = Some(memo_vec2(out, c.inward_normal, self.normals[c.region]));
+        out.extend_from_slice(b",\"beta_px\":");
+        float(out, c.beta_px);
+        out.extend_from_slice(b",\"independent_range_px\":");
+        match c.independent_range_px {
+            Some([lo, hi]) => {
+                out.push(b'[');
+                float(out, lo);
+                out.push(b',');
+                float(out, hi);
+                out.push(b']');
+            }
+            None => out.extend_from_slice(b"null"),
+        }
+        out.extend_from_slice(b",\"cone\":{\"apex\":");
+        memo_vec2(out, c.cone.apex, Some(point));
+        out.extend_from_slice(b",\"left\":");
+        vec2(out, c.cone.left);
+        out.extend_from_slice(b",\"right\":");
+        vec2(out, c.cone.right);
+        out.extend_from_slice(b",\"half_angle_rad\":");
+        self.half_angle = Some(memo_float(out, c.cone.half_angle_rad, self.half_angle));
+        out.push(b'}');
+        if let Some(p) = c.point_m {
+            out.extend_from_slice(b",\"point_m\":");
+            vec3(out, p);
+        }
+        if let Some(n) = c.normal {
+            out.extend_from_slice(b",\"normal\":");
+            vec3(out, n);
+        }
+        out.push(b'}');
     }
-    out.push(b'}');
+}
+
+/// `v` as `[x,y]`, copied from `memo` when its bits match; returns where the text now is.
+fn memo_vec2(out: &mut Vec<u8>, v: Vec2, memo: Option<Memo>) -> Memo {
+    memoised(out, [v.x.to_bits(), v.y.to_bits()], memo, |out| vec2(out, v))
+}
+
+/// `x`, copied from `memo` when its bits match; returns where the text now is.
+fn memo_float(out: &mut Vec<u8>, x: f64, memo: Option<Memo>) -> Memo {
+    memoised(out, [x.to_bits(), 0], memo, |out| float(out, x))
+}
+
+fn memoised(out: &mut Vec<u8>, bits: [u64; 2], memo: Option<Memo>, write: impl FnOnce(&mut Vec<u8>)) -> Memo {
+    let start = out.len();
+    match memo {
+        Some(m) if m.bits == bits => out.extend_from_within(m.start..m.end),
+        _ => write(out),
+    }
+    Memo {
+        bits,
+        start,
+        end: out.len(),
+    }
 }
 
 fn quality(out: &mut Vec<u8>, q: &Quality) {
     out.extend_from_slice(b"{\"epsilon_l1\":");
-    float(out, q.epsilon_l1);
+    let epsilon = memo_float(out, q.epsilon_l1, None);
     out.extend_from_slice(b",\"min_independent_range_px\":");
-    float(out, q.min_independent_range_px);
+    let range = memo_float(out, q.min_independent_range_px, None);
     out.extend_from_slice(b",\"min_friction\":");
     match q.min_friction {
         Some(mu) => float(out, mu),
         None => out.extend_from_slice(b"null"),
     }
+    // The score is one of the two (per `rank_by`).
     out.extend_from_slice(b",\"score\":");
-    float(out, q.score);
+    let bits = [q.score.to_bits(), 0];
+    let same = [epsilon, range].into_iter().find(|m| m.bits == bits);
+    memo_float(out, q.score, same);
     out.push(b'}');
 }
 
@@ -245,7 +302,12 @@ mod tests {
             beta_px: x.abs(),
             independent_range_px: region.is_multiple_of(2).then_some([x - 1.0, x + 1.0]),
             cone: FrictionCone {
-                apex: Vec2::new(x, 1e-300),
+                // The planner's apex is the contact point (the memo path); other contacts differ.
+                apex: if region == 0 {
+                    Vec2::new(x, -x * 0.5)
+                } else {
+                    Vec2::new(x, 1e-300)
+                },
                 left: Vec2::new(-0.0, 1e21),
                 right: Vec2::new(123456789.125, 5e-324),
                 half_angle_rad: 0.4636476090008061,
