@@ -219,6 +219,7 @@ fn run_serve(m: &ArgMatches) -> Result<(), String> {
             api_keys = settings.api_keys.len(),
             malloc_arena_max = tuning.arena_max,
             malloc_mmap_threshold_bytes = tuning.mmap_threshold_bytes,
+            malloc_trim_threshold_bytes = tuning.trim_threshold_bytes,
             "listening on http://{addr} (docs at http://{addr}/docs)"
         );
         graspd::service::serve_until(listener, settings, graspd::service::shutdown_signal())

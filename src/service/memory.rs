@@ -9,8 +9,13 @@
 //! at 128 KiB every image buffer and every database's JSON (1.4 MB for a 640x480 plan) would be
 //! mapped, faulted in and unmapped on every request, while at 4 MiB only the rare huge buffers are,
 //! and a 150 s soak still ended within 0.1 % of its RSS after 30 s (BENCHMARKS.md, "Soak").
-//! `MALLOC_ARENA_MAX` or `MALLOC_MMAP_THRESHOLD_` in the environment is the operator's choice and
-//! is left alone.
+//! A fixed mmap threshold also freezes glibc's trim threshold at 128 KiB, so every request's freed
+//! buffers at the top of a heap went back to the system and were faulted in again by the next
+//! request: 1.0 to 2.7 ms of kernel time per plan request (sequential, the 640x480 hammer). The trim
+//! threshold is therefore set to 4 MiB (0 to 0.8 ms), which bounds what a heap keeps unused at its
+//! top; 16 MiB saved no more and let the soak's RSS wander between 42 and 64 MiB.
+//! `MALLOC_ARENA_MAX`, `MALLOC_MMAP_THRESHOLD_` or `MALLOC_TRIM_THRESHOLD_` in the environment is
+//! the operator's choice and is left alone.
 
 /// Large blocks from this size up are mapped on their own and unmapped when freed, bytes.
 pub const MMAP_THRESHOLD_BYTES: i32 = 4 * 1024 * 1024;
@@ -18,14 +23,19 @@ pub const MMAP_THRESHOLD_BYTES: i32 = 4 * 1024 * 1024;
 /// Most malloc heaps (arenas) the process keeps.
 pub const ARENA_MAX: i32 = 2;
 
+/// Free memory at the top of a heap beyond this is returned to the system, bytes.
+pub const TRIM_THRESHOLD_BYTES: i32 = 4 * 1024 * 1024;
+
 /// What [`tune_allocator`] set: each `None` was left to the environment or is not glibc.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct AllocatorTuning {
     pub arena_max: Option<i32>,
     pub mmap_threshold_bytes: Option<i32>,
+    pub trim_threshold_bytes: Option<i32>,
 }
 
-/// Apply [`ARENA_MAX`] and [`MMAP_THRESHOLD_BYTES`] (glibc only; process-wide, so the binary calls
+/// Apply [`ARENA_MAX`], [`MMAP_THRESHOLD_BYTES`] and [`TRIM_THRESHOLD_BYTES`] (glibc only;
+/// process-wide, so the binary calls
 /// it once, before its runtime starts threads).
 pub fn tune_allocator() -> AllocatorTuning {
     let mut tuning = AllocatorTuning::default();
@@ -41,6 +51,11 @@ pub fn tune_allocator() -> AllocatorTuning {
             "MALLOC_MMAP_THRESHOLD_",
             libc::M_MMAP_THRESHOLD,
             MMAP_THRESHOLD_BYTES,
+        );
+        tuning.trim_threshold_bytes = set(
+            "MALLOC_TRIM_THRESHOLD_",
+            libc::M_TRIM_THRESHOLD,
+            TRIM_THRESHOLD_BYTES,
         );
     }
     tuning
@@ -59,6 +74,10 @@ mod tests {
         assert_eq!(
             tuning.mmap_threshold_bytes,
             expect("MALLOC_MMAP_THRESHOLD_", MMAP_THRESHOLD_BYTES)
+        );
+        assert_eq!(
+            tuning.trim_threshold_bytes,
+            expect("MALLOC_TRIM_THRESHOLD_", TRIM_THRESHOLD_BYTES)
         );
     }
 }
