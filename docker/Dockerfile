@@ -6,8 +6,8 @@
 #   docker build -f docker/Dockerfile -t graspd:0.1.0 .
 #   docker run --rm -p 8080:8080 -e GRASPD_API_KEYS="cell-a:$(openssl rand -hex 16)" graspd:0.1.0
 #
-# docker/graspd.toml becomes /etc/graspd/graspd.toml. Its [[api_keys]] are samples: always set
-# GRASPD_API_KEYS (it replaces the file's keys; GRASPD_API_KEYS="" means no keys at all).
+# docker/graspd.toml becomes /etc/graspd/graspd.toml. It holds no keys and sets require_api_keys:
+# without GRASPD_API_KEYS the container exits at once (GRASPD_REQUIRE_API_KEYS=false serves openly).
 
 ARG RUST_VERSION=1.95
 ARG DEBIAN_RELEASE=bookworm

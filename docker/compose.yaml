@@ -6,8 +6,8 @@
 #   clients/curl/run-all.sh http://127.0.0.1:8080     (with GRASPD_API_KEY=one of the keys)
 #
 # Settings: docker/graspd.toml, mounted read-only (edit, then `docker compose restart graspd`).
-# API keys: GRASPD_API_KEYS from the shell or docker/.env; compose refuses to start without it, so
-# the sample keys in graspd.toml are never what a deployment runs with.
+# API keys: GRASPD_API_KEYS from the shell or docker/.env; compose refuses to start without it (and
+# graspd.toml's require_api_keys stops a replica that has none).
 # HAProxy's status page: http://127.0.0.1:8404/ (loopback only).
 name: graspd
 

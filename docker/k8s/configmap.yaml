@@ -1,6 +1,6 @@
 # graspd's settings file, mounted at /etc/graspd/graspd.toml. The same values as docker/graspd.toml
-# (docker/tests/test_deploy.py checks it), without the sample [[api_keys]]: the keys come from the
-# graspd-api-keys Secret as GRASPD_API_KEYS.
+# (docker/tests/test_deploy.py checks it): the keys come from the graspd-api-keys Secret as
+# GRASPD_API_KEYS, and require_api_keys stops a pod that somehow has none.
 apiVersion: v1
 kind: ConfigMap
 metadata:
@@ -27,3 +27,5 @@ data:
     shutdown_grace_ms = 30000
     log_format = "json"
     log_filter = "info"
+
+    require_api_keys = true

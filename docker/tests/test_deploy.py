@@ -593,9 +593,14 @@ def test_deployment_mounts_the_configmap_where_its_config_flag_points():
     assert cmd == args, (cmd, args)
 
 
-def test_configmap_settings_equal_graspd_toml_without_the_sample_keys():
-    expected = {k: v for k, v in settings().items() if k != "api_keys"}
-    assert configmap_toml() == expected
+def test_configmap_settings_equal_graspd_toml():
+    assert configmap_toml() == settings()
+
+
+def test_settings_files_bake_in_no_keys_and_require_some():
+    for where, values in [("docker/graspd.toml", settings()), ("ConfigMap", configmap_toml())]:
+        assert "api_keys" not in values, f"{where}: keys baked into the image or the ConfigMap"
+        assert values.get("require_api_keys") is True, f"{where}: would serve without keys"
 
 
 def test_settings_files_use_only_keys_the_server_knows():
@@ -617,7 +622,6 @@ def test_deployment_reads_api_keys_from_the_secret_the_example_defines():
 
 def test_sample_keys_are_placeholders_the_server_would_accept():
     samples: dict[str, list[str]] = {
-        "docker/graspd.toml": [k["key"] for k in settings()["api_keys"]],
         "secret.example.yaml": [
             pair.split(":", 1)[1] for pair in example_secret()["stringData"]["GRASPD_API_KEYS"].split(",")
         ],
@@ -817,13 +821,12 @@ def test_healthcheck_script_finds_a_live_server_healthy_and_a_closed_port_unheal
 @pytest.mark.parametrize("source", ["docker/graspd.toml", "ConfigMap graspd-config"])
 def test_the_server_starts_with_each_settings_file_and_enforces_its_keys(source, tmp_path):
     if source == "docker/graspd.toml":
-        path, key = DOCKER / "graspd.toml", settings()["api_keys"][0]["key"]
-        env = server_environment()
+        path = DOCKER / "graspd.toml"
     else:
         path = tmp_path / "graspd.toml"
         path.write_text(k8s_one("ConfigMap")["data"]["graspd.toml"], encoding="utf-8")
-        key = "cm-test-" + os.urandom(8).hex()
-        env = server_environment(GRASPD_API_KEYS=f"cell-a:{key}")
+    key = "deploy-test-" + os.urandom(8).hex()
+    env = server_environment(GRASPD_API_KEYS=f"cell-a:{key}")
     server = Server("--config", str(path), env=env)
     try:
         assert http(server.url + "/readyz")[0] == 200
@@ -834,6 +837,22 @@ def test_the_server_starts_with_each_settings_file_and_enforces_its_keys(source,
     finally:
         server.stop()
     assert server.process.returncode == 0, "graspd did not exit 0 on SIGTERM"
+
+
+@pytest.mark.parametrize("keys", [None, ""])
+def test_the_image_settings_refuse_to_start_without_keys(keys, tmp_path):
+    # What `docker run graspd` without -e GRASPD_API_KEYS (or with an empty one) would do.
+    extra = {} if keys is None else {"GRASPD_API_KEYS": keys}
+    done = subprocess.run(
+        [graspd_binary(), "serve", "--config", str(DOCKER / "graspd.toml"), "--bind", "127.0.0.1:0"],
+        env=server_environment(**extra),
+        capture_output=True,
+        timeout=10,
+    )
+    assert done.returncode != 0, done
+    message = done.stderr.decode().strip()
+    assert len(message.splitlines()) == 1 and "require_api_keys" in message and "GRASPD_API_KEYS" in message, message
+    assert b"listening" not in done.stdout + done.stderr
 
 
 def haproxy_config_for(backends: list[int], front_port: int, stats_port: int) -> str:

@@ -62,6 +62,9 @@ pub struct Settings {
     pub log_filter: String,
     /// API keys, one per cell. None (the default) means no authentication.
     pub api_keys: Vec<ApiKey>,
+    /// Refuse to start without at least one API key. Default `false`; the container's settings
+    /// file sets it, so an image started without `GRASPD_API_KEYS` stops instead of serving openly.
+    pub require_api_keys: bool,
 }
 
 impl Default for Settings {
@@ -81,6 +84,7 @@ impl Default for Settings {
             log_format: LogFormat::Text,
             log_filter: "info".to_string(),
             api_keys: Vec::new(),
+            require_api_keys: false,
         }
     }
 }
@@ -101,6 +105,7 @@ pub const KEYS: &[&str] = &[
     "log_format",
     "log_filter",
     "api_keys",
+    "require_api_keys",
 ];
 
 #[derive(Debug, Error, PartialEq)]
@@ -111,6 +116,11 @@ pub enum SettingsError {
     File { path: String, detail: String },
     #[error("unknown environment variable {name} (known: {known})")]
     UnknownEnv { name: String, known: String },
+    #[error(
+        "GRASPD_API_KEY is the clients' key (curl scripts, Python tests); the server reads \
+         GRASPD_API_KEYS=\"cell-a:KEY,cell-b:KEY\": unset GRASPD_API_KEY before starting it"
+    )]
+    ClientKey,
     #[error("environment variable {name} = {value:?}: {detail}")]
     Env {
         name: String,
@@ -149,12 +159,15 @@ impl Settings {
         }
         let mut env: Vec<(String, String)> = env
             .into_iter()
-            // GRASPD_AGENT_* belong to the on-robot agent, which may share a machine with the server.
-            .filter(|(name, _)| name.starts_with("GRASPD_") && !name.starts_with("GRASPD_AGENT_"))
+            .filter(|(name, _)| name.starts_with("GRASPD_") && !is_others(name))
             .collect();
         env.sort();
         for (name, value) in env {
             let key = name["GRASPD_".len()..].to_ascii_lowercase();
+            if name == "GRASPD_API_KEY" {
+                // One letter from the server's key list: ignoring it could serve openly.
+                return Err(SettingsError::ClientKey);
+            }
             if !KEYS.contains(&key.as_str()) {
                 return Err(SettingsError::UnknownEnv {
                     name,
@@ -211,6 +224,14 @@ impl Settings {
                 return Err(invalid(key, "0".into(), "must be at least 1"));
             }
         }
+        if self.require_api_keys && self.api_keys.is_empty() {
+            return Err(invalid(
+                "require_api_keys",
+                "true".into(),
+                "no api_keys are configured: set GRASPD_API_KEYS=\"cell-a:KEY,cell-b:KEY\" \
+                 (or require_api_keys = false to serve without keys)",
+            ));
+        }
         let mut cells = std::collections::BTreeSet::new();
         let mut keys = std::collections::BTreeSet::new();
         for k in &self.api_keys {
@@ -253,7 +274,14 @@ impl Settings {
     }
 }
 
-/// A value from the environment or a flag, typed by its key: `api_keys` is `cell:key,cell:key`.
+/// `GRASPD_*` variables that belong to others: the on-robot agent's (`GRASPD_AGENT_*`, it may share
+/// a machine with the server) and the test scripts' (the binary under test, the stereo data).
+fn is_others(name: &str) -> bool {
+    name.starts_with("GRASPD_AGENT_") || name == "GRASPD_BIN" || name == "GRASPD_STEREO_DATA"
+}
+
+/// A value from the environment or a flag, typed by its key: `api_keys` is `cell:key,cell:key`,
+/// `require_api_keys` is `true`/`false` (or `1`/`0`), the limits are whole numbers.
 fn parse_value(key: &str, text: &str) -> Result<toml::Value, String> {
     match key {
         "bind" | "log_format" | "log_filter" => Ok(toml::Value::String(text.to_string())),
@@ -270,6 +298,11 @@ fn parse_value(key: &str, text: &str) -> Result<toml::Value, String> {
             }
             Ok(toml::Value::Array(list))
         }
+        "require_api_keys" => match text.trim() {
+            "true" | "1" => Ok(toml::Value::Boolean(true)),
+            "false" | "0" => Ok(toml::Value::Boolean(false)),
+            _ => Err("expected true or false".to_string()),
+        },
         _ => text
             .trim()
             .parse::<i64>()
@@ -339,8 +372,18 @@ mod tests {
         assert!(e.to_string().contains("max_body_byte"), "{e}");
         let e = Settings::load(None, env(&[("GRASPD_MAX_BODY", "3")]), &[]).expect_err("unknown env");
         assert!(matches!(e, SettingsError::UnknownEnv { .. }), "{e}");
-        // The agent's variables are not the server's business.
-        Settings::load(None, env(&[("GRASPD_AGENT_LOG", "debug")]), &[]).expect("agent variables ignored");
+        // The agent's and the test scripts' variables are not the server's business.
+        let others = [
+            ("GRASPD_AGENT_LOG", "debug"),
+            ("GRASPD_BIN", "target/release/graspd"),
+            ("GRASPD_STEREO_DATA", "/data"),
+        ];
+        Settings::load(None, env(&others), &[]).expect("others' variables ignored");
+        // The clients' key is one letter from the server's list: refused, and the message says why.
+        let e = Settings::load(None, env(&[("GRASPD_API_KEY", "0123456789abcdef")]), &[])
+            .expect_err("the clients' key");
+        assert!(matches!(e, SettingsError::ClientKey), "{e}");
+        assert!(e.to_string().contains("GRASPD_API_KEYS="), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 
@@ -376,5 +419,33 @@ mod tests {
         assert!(e.is_err());
         let e = Settings::load(None, env(&[("GRASPD_LOG_FORMAT", "xml")]), &[]);
         assert!(e.is_err());
+    }
+
+    #[test]
+    fn required_keys_refuse_to_start_without_any_and_accept_some() {
+        let keys = ("GRASPD_API_KEYS", "cell-a:0123456789abcdef");
+        let e = Settings::load(None, env(&[("GRASPD_REQUIRE_API_KEYS", "true")]), &[])
+            .expect_err("required keys but none");
+        let text = e.to_string();
+        assert!(
+            text.contains("require_api_keys") && text.contains("GRASPD_API_KEYS"),
+            "{text}"
+        );
+        assert!(!text.contains('\n'), "one line: {text}");
+        // An empty list is no keys too.
+        let empty = [("GRASPD_REQUIRE_API_KEYS", "1"), ("GRASPD_API_KEYS", "")];
+        assert!(Settings::load(None, env(&empty), &[]).is_err());
+        let s = Settings::load(None, env(&[("GRASPD_REQUIRE_API_KEYS", "true"), keys]), &[])
+            .expect("required keys given");
+        assert!(s.require_api_keys && s.api_keys.len() == 1);
+        let s =
+            Settings::load(None, env(&[("GRASPD_REQUIRE_API_KEYS", "false")]), &[]).expect("not required");
+        assert!(!s.require_api_keys && s.api_keys.is_empty());
+        let e = Settings::load(None, env(&[("GRASPD_REQUIRE_API_KEYS", "yes")]), &[]);
+        assert!(
+            e.expect_err("not a boolean")
+                .to_string()
+                .contains("true or false")
+        );
     }
 }

@@ -290,8 +290,16 @@ fn sigterm_to_the_binary_drains_in_flight_plans_and_exits_zero() {
 #[test]
 fn the_sample_settings_file_loads_and_sets_what_it_says() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docker/graspd.toml");
-    let s = Settings::load(Some(&path), Vec::new(), &[]).expect("docker/graspd.toml loads");
+    // The container's file bakes in no keys and requires some: alone it refuses to start.
+    let e = Settings::load(Some(&path), Vec::new(), &[]).expect_err("no keys, keys required");
+    assert!(e.to_string().contains("GRASPD_API_KEYS"), "{e}");
+    let keys = vec![(
+        "GRASPD_API_KEYS".to_string(),
+        "cell-a:0123456789abcdef,cell-b:fedcba9876543210".to_string(),
+    )];
+    let s = Settings::load(Some(&path), keys, &[]).expect("docker/graspd.toml loads with keys");
     assert_eq!(s.bind.to_string(), "0.0.0.0:8080");
+    assert!(s.require_api_keys);
     assert_eq!(s.api_keys.len(), 2);
     assert_eq!(s.api_keys[0].cell, "cell-a");
     assert_ne!(s, Settings::default());
