@@ -87,9 +87,11 @@ def test_a_parameter_given_both_in_params_and_as_a_keyword_is_refused_locally(cl
 
 
 def test_analyze_with_mu_out_of_range_is_422_invalid_contacts(client: Client) -> None:
-    # README and openapi.json say [0, 1000]; the server's check is [0, 1e6]: both refuse these.
-    for mu in (-0.5, 1e7):
+    # README and openapi.json say [0, 1000] (min_friction's search limit), and so does the server.
+    for mu in (-0.5, 1000.5, 1e7):
         refused(client.analyze, 422, "invalid_contacts", SQUARE, mu=mu, com=(0, 0), rho=1)
+    for mu in (0.0, 1000.0):
+        assert client.analyze(SQUARE, mu=mu, com=(0, 0), rho=1).force_closure is (mu > 0)
 
 
 def test_analyze_with_two_contacts_or_a_zero_normal_is_422(client: Client) -> None:
