@@ -171,6 +171,19 @@ pub fn find_certificate(contacts: &[Contact; 3], mu: f64) -> Option<Certificate>
 /// of finger positions: the cone conditions are linear in c_i, the orientation ones bilinear in
 /// (c_i, c_j), so checking corners decides a whole box.
 pub fn certificate_holds(cert: &Certificate, contacts: &[Contact; 3], mu: f64) -> bool {
+    let cones = contacts.map(|c| cone_edges(c.inward_normal, mu));
+    certificate_holds_with_cones(cert, &contacts.map(|c| c.point), &cones, mu)
+}
+
+/// [`certificate_holds`] with each contact's cone edges `[g+, g-]` = `cone_edges(normal, mu)`
+/// given, for callers that check one certificate at many positions of the same three normals
+/// (the corners of a box of finger positions): the same arithmetic, so the same answer bit for bit.
+pub fn certificate_holds_with_cones(
+    cert: &Certificate,
+    points: &[Point2; 3],
+    cones: &[[Vec2; 2]; 3],
+    mu: f64,
+) -> bool {
     let valid_sign = |s: i8| s == 1 || s == -1;
     if !cert.signs.iter().all(|&s| valid_sign(s)) || !valid_sign(cert.orientation) {
         return false;
@@ -179,16 +192,15 @@ pub fn certificate_holds(cert: &Certificate, contacts: &[Contact; 3], mu: f64) -
         return false;
     }
     let p = cert.focus;
-    for (contact, &s) in contacts.iter().zip(&cert.signs) {
-        let [g_plus, g_minus] = cone_edges(contact.inward_normal, mu);
-        let d = (p - contact.point) * f64::from(s);
+    for ((&point, &[g_plus, g_minus]), &s) in points.iter().zip(cones).zip(&cert.signs) {
+        let d = (p - point) * f64::from(s);
         if !(g_minus.cross(d) > 0.0 && d.cross(g_plus) > 0.0) {
             return false;
         }
     }
     let o = f64::from(cert.orientation);
     for (i, j) in PAIRS {
-        let (ci, cj) = (contacts[i].point, contacts[j].point);
+        let (ci, cj) = (points[i], points[j]);
         let sign = o * f64::from(cert.signs[i]) * f64::from(cert.signs[j]);
         let positively_spanning = sign * (cj - ci).cross(p - ci) > 0.0;
         if !positively_spanning {

@@ -37,7 +37,7 @@ mod test_shapes;
 #[cfg(test)]
 mod cross_check;
 
-pub use certificate::{Certificate, certificate_holds, find_certificate};
+pub use certificate::{Certificate, certificate_holds, certificate_holds_with_cones, find_certificate};
 pub use hull::{Contact, HullTest, hull_test_of_wrenches, wrench_hull_test};
 pub use min_friction::{min_friction, min_friction_below};
 pub use wrench::{Wrench, contact_wrenches, primitive_wrench};

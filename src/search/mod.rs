@@ -56,7 +56,9 @@
 //! Coordinates inside the LPs are relative to the centre of mass and divided by rho, so every
 //! coefficient is of order one whatever the image size.
 
-use crate::closure::{Certificate, Contact, certificate_holds, find_certificate, wrench_hull_test};
+use crate::closure::{
+    Certificate, Contact, certificate_holds, certificate_holds_with_cones, find_certificate, wrench_hull_test,
+};
 use crate::cones::cone_edges;
 use crate::geometry::{Point2, Vec2};
 use crate::lp::{DenseSolver, Lp, LpOutcome, LpStatus, solve_clarabel};
@@ -433,7 +435,8 @@ impl Searcher {
                 slack: 0.0,
             },
         };
-        if box_certified(regions, &full, mu) {
+        let mut check = BoxCheck::new(regions, mu);
+        if check.certified(&full) {
             return Some(full);
         }
         let shrunk = |f: f64| BoxCert {
@@ -446,14 +449,14 @@ impl Searcher {
         let (mut good, mut bad) = (0.0, 1.0);
         for _ in 0..SHRINK_BISECTIONS {
             let mid = 0.5 * (good + bad);
-            if box_certified(regions, &shrunk(mid), mu) {
+            if check.certified(&shrunk(mid)) {
                 good = mid;
             } else {
                 bad = mid;
             }
         }
         let boxed = shrunk(good);
-        box_certified(regions, &boxed, mu).then_some(boxed)
+        check.certified(&boxed).then_some(boxed)
     }
 
     /// Solve the LP in `self.lp` with `solver`: the optimum's objective, with x in `self.x`;
@@ -679,13 +682,41 @@ fn orientation_at(focus: Point2, signs: [i8; 3], contacts: &[Contact; 3]) -> Opt
     }
 }
 
-/// The certificate holds at all eight corners of the box, hence on all of it: its cone conditions
-/// are linear in each c_i and its orientation conditions bilinear in (c_i, c_j).
-fn box_certified(regions: &[RegionLine; 3], boxed: &BoxCert, mu: f64) -> bool {
-    (0..8).all(|corner| {
-        let beta = std::array::from_fn(|i| boxed.range[i][(corner >> i) & 1]);
-        certificate_holds(&boxed.cert, &regions_at(regions, beta), mu)
-    })
+/// Checks boxes of finger positions on three regions against their certificates.
+struct BoxCheck<'a> {
+    regions: &'a [RegionLine; 3],
+    /// Each region's cone edges: its normal is fixed, so they are the same at every corner.
+    cones: [[Vec2; 2]; 3],
+    mu: f64,
+    /// The corner that failed last: the bisection's failing boxes mostly fail there again, so it
+    /// is checked first (all eight still decide a box that holds).
+    first: usize,
+}
+
+impl<'a> BoxCheck<'a> {
+    fn new(regions: &'a [RegionLine; 3], mu: f64) -> Self {
+        Self {
+            regions,
+            cones: regions.each_ref().map(|r| cone_edges(r.normal, mu)),
+            mu,
+            first: 0,
+        }
+    }
+
+    /// The certificate holds at all eight corners of the box, hence on all of it: its cone
+    /// conditions are linear in each c_i and its orientation conditions bilinear in (c_i, c_j).
+    fn certified(&mut self, boxed: &BoxCert) -> bool {
+        let ends: [[Point2; 2]; 3] = std::array::from_fn(|i| boxed.range[i].map(|b| self.regions[i].at(b)));
+        for k in 0..8 {
+            let corner = (self.first + k) % 8;
+            let points = std::array::from_fn(|i| ends[i][(corner >> i) & 1]);
+            if !certificate_holds_with_cones(&boxed.cert, &points, &self.cones, self.mu) {
+                self.first = corner;
+                return false;
+            }
+        }
+        true
+    }
 }
 
 /// Step 4: contacts at the box centre, accepted only if the exact hull test says force-closure.
