@@ -168,8 +168,11 @@ fn run_plan(m: &ArgMatches) -> Result<(), String> {
         std::fs::write(out, png).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     }
     let json = if m.get_flag("compact") {
-        graspd::database::database_json(&plan.database, &[])
-            .map(|bytes| String::from_utf8_lossy(&bytes).into_owned())
+        // The writer emits UTF-8, so this takes the buffer as it is (no copy); the lossy path
+        // only exists so that a writer bug cannot panic the CLI.
+        graspd::database::database_json(&plan.database, &[]).map(|bytes| {
+            String::from_utf8(bytes).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
+        })
     } else {
         serde_json::to_string_pretty(&plan.database)
     }
