@@ -86,7 +86,8 @@ async fn requests_counted(server: SocketAddr, labels: &[(&str, &str)]) -> f64 {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_real_service_down_at_start_is_retried_until_it_comes_up() {
-    let dir = temp_dir("real-down");
+    let guard = temp_dir("real-down");
+    let dir = guard.path();
     let service_addr = free_port();
     let hand = sim_hand().await;
     let rate_hz = 10.0;
@@ -94,7 +95,7 @@ async fn the_real_service_down_at_start_is_retried_until_it_comes_up() {
         rate_hz,
         ..Knobs::default()
     };
-    let cfg = config_with(&dir, service_addr, hand.addr(), &knobs);
+    let cfg = config_with(dir, service_addr, hand.addr(), &knobs);
     let journal = cfg.journal.path.clone();
     let agent = graspd_agent::run::start(&cfg)
         .await
@@ -168,7 +169,8 @@ async fn the_real_service_down_at_start_is_retried_until_it_comes_up() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_real_service_being_slow_builds_no_backlog() {
-    let dir = temp_dir("real-slow");
+    let guard = temp_dir("real-slow");
+    let dir = guard.path();
     // The metrics recorder is process-wide, shared with the other tests' servers: a cell key of
     // this test's own labels the requests it counts.
     let cell = "slow-cell";
@@ -193,7 +195,7 @@ async fn the_real_service_being_slow_builds_no_backlog() {
         api_key: Some("slow-cell-key".to_string()),
         ..Knobs::default()
     };
-    let cfg = config_with(&dir, server.addr, hand.addr(), &knobs);
+    let cfg = config_with(dir, server.addr, hand.addr(), &knobs);
     let journal = cfg.journal.path.clone();
     let started = Instant::now();
     let agent = graspd_agent::run::start(&cfg).await.expect("agent");
@@ -265,7 +267,8 @@ async fn the_real_service_being_slow_builds_no_backlog() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_real_plan_older_than_max_plan_age_is_refused_and_journaled_with_its_age() {
-    let dir = temp_dir("real-stale");
+    let guard = temp_dir("real-stale");
+    let dir = guard.path();
     let server = server_with(random_port_settings()).await;
     let hand = sim_hand().await;
     // A real stereo plan takes milliseconds at the very least: 1 ms makes every plan stale.
@@ -273,7 +276,7 @@ async fn a_real_plan_older_than_max_plan_age_is_refused_and_journaled_with_its_a
         max_plan_age_ms: 1,
         ..Knobs::default()
     };
-    let cfg = config_with(&dir, server.addr, hand.addr(), &knobs);
+    let cfg = config_with(dir, server.addr, hand.addr(), &knobs);
     let journal = cfg.journal.path.clone();
     let agent = graspd_agent::run::start(&cfg).await.expect("agent");
     let decided = wait_until(Duration::from_secs(60), || {
@@ -305,7 +308,8 @@ async fn a_real_plan_older_than_max_plan_age_is_refused_and_journaled_with_its_a
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn real_grasps_outside_the_workspace_box_are_refused_and_journaled_naming_the_contact() {
-    let dir = temp_dir("real-workspace");
+    let guard = temp_dir("real-workspace");
+    let dir = guard.path();
     let server = server_with(random_port_settings()).await;
     let hand = sim_hand().await;
     // The plate's top is 0.10 m above the base (camera at 0.60 m, plate 0.50 m in front of it): a
@@ -314,7 +318,7 @@ async fn real_grasps_outside_the_workspace_box_are_refused_and_journaled_naming_
         workspace_max_m: [0.70, 0.30, 0.05],
         ..Knobs::default()
     };
-    let cfg = config_with(&dir, server.addr, hand.addr(), &knobs);
+    let cfg = config_with(dir, server.addr, hand.addr(), &knobs);
     let journal = cfg.journal.path.clone();
     let agent = graspd_agent::run::start(&cfg).await.expect("agent");
     let decided = wait_until(Duration::from_secs(60), || {

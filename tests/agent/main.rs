@@ -89,11 +89,12 @@ fn write_frames(dir: &Path) -> PathBuf {
     frames
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("graspd-agent-e2e-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
+fn temp_dir(name: &str) -> tempfile::TempDir {
+    // Removed when the test's guard drops, so test runs do not pile folders up in /tmp.
+    tempfile::Builder::new()
+        .prefix(&format!("graspd-agent-e2e-{name}-"))
+        .tempdir()
+        .expect("temp dir")
 }
 
 /// What a test varies in the agent's config; `Knobs::default()` is the healthy end-to-end setup.
@@ -214,12 +215,13 @@ fn distance_from_plate_rim_m(p: &Point3<f64>) -> f64 {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn hand_receives_the_best_checked_grasp_within_2_mm_of_the_plate_rim_in_the_base_frame() {
-    let dir = temp_dir("plate");
+    let guard = temp_dir("plate");
+    let dir = guard.path();
     let server = server().await;
     let hand = SimController::spawn("127.0.0.1:0".parse().expect("addr"), Behaviour::default())
         .await
         .expect("sim-hand");
-    let cfg = config(&dir, server.addr, hand.addr());
+    let cfg = config(dir, server.addr, hand.addr());
     let agent = graspd_agent::run::start(&cfg).await.expect("agent");
     let start = Instant::now();
     while hand.grasps().is_empty() && start.elapsed() < Duration::from_secs(60) {
@@ -268,12 +270,13 @@ async fn hand_receives_the_best_checked_grasp_within_2_mm_of_the_plate_rim_in_th
 /// journaled as a decision (no failures, no retries against a healthy server).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn check_passes_and_every_plan_of_the_real_server_is_journaled_as_a_decision() {
-    let dir = temp_dir("contract");
+    let guard = temp_dir("contract");
+    let dir = guard.path();
     let server = server().await;
     let hand = SimController::spawn("127.0.0.1:0".parse().expect("addr"), Behaviour::default())
         .await
         .expect("sim-hand");
-    let cfg = config(&dir, server.addr, hand.addr());
+    let cfg = config(dir, server.addr, hand.addr());
     let report = graspd_agent::check::check(&cfg).await;
     assert!(report.iter().all(|p| p.passed()), "{report:?}");
 

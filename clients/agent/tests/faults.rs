@@ -16,10 +16,11 @@ async fn controller(behaviour: Behaviour) -> SimController {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn checked_grasp_reaches_the_hand_in_the_base_frame() {
-    let dir = temp_dir("happy");
+    let guard = temp_dir("happy");
+    let dir = guard.path();
     let service = fixture_service("127.0.0.1:0".parse().expect("addr"), ok_service()).await;
     let hand = controller(Behaviour::default()).await;
-    let cfg = TestConfig::new(&dir, service.addr, hand.addr());
+    let cfg = TestConfig::new(dir, service.addr, hand.addr());
     let agent = run::start(&cfg.config()).await.expect("start");
     assert!(
         wait_until(Duration::from_secs(10), || !hand.grasps().is_empty()).await,
@@ -53,10 +54,11 @@ async fn checked_grasp_reaches_the_hand_in_the_base_frame() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn service_down_at_start_is_retried_until_it_comes_up() {
-    let dir = temp_dir("down");
+    let guard = temp_dir("down");
+    let dir = guard.path();
     let service_addr = free_port();
     let hand = controller(Behaviour::default()).await;
-    let cfg = TestConfig::new(&dir, service_addr, hand.addr());
+    let cfg = TestConfig::new(dir, service_addr, hand.addr());
     let agent = run::start(&cfg.config()).await.expect("start without a service");
     tokio::time::sleep(Duration::from_millis(1200)).await;
     let failures = events(&cfg.journal, "plan_failed");
@@ -98,12 +100,13 @@ async fn service_down_at_start_is_retried_until_it_comes_up() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn slow_service_builds_no_backlog_and_plans_the_newest_frame() {
-    let dir = temp_dir("slow");
+    let guard = temp_dir("slow");
+    let dir = guard.path();
     let mut behaviour = ok_service();
     behaviour.delay = Duration::from_millis(400);
     let service = fixture_service("127.0.0.1:0".parse().expect("addr"), behaviour).await;
     let hand = controller(Behaviour::default()).await;
-    let mut cfg = TestConfig::new(&dir, service.addr, hand.addr());
+    let mut cfg = TestConfig::new(dir, service.addr, hand.addr());
     cfg.rate_hz = 50.0;
     let agent = run::start(&cfg.config()).await.expect("start");
     tokio::time::sleep(Duration::from_millis(2500)).await;
@@ -131,10 +134,11 @@ async fn slow_service_builds_no_backlog_and_plans_the_newest_frame() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn hand_that_stops_acking_is_opened_and_gets_nothing_until_it_recovers() {
-    let dir = temp_dir("silent");
+    let guard = temp_dir("silent");
+    let dir = guard.path();
     let service = fixture_service("127.0.0.1:0".parse().expect("addr"), ok_service()).await;
     let hand = controller(Behaviour::default()).await;
-    let mut cfg = TestConfig::new(&dir, service.addr, hand.addr());
+    let mut cfg = TestConfig::new(dir, service.addr, hand.addr());
     cfg.rate_hz = 10.0;
     let agent = run::start(&cfg.config()).await.expect("start");
     assert!(wait_until(Duration::from_secs(5), || !hand.grasps().is_empty()).await);
@@ -180,12 +184,13 @@ async fn hand_that_stops_acking_is_opened_and_gets_nothing_until_it_recovers() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn stale_plan_is_refused_and_the_reason_journaled() {
-    let dir = temp_dir("stale");
+    let guard = temp_dir("stale");
+    let dir = guard.path();
     let mut behaviour = ok_service();
     behaviour.delay = Duration::from_millis(300);
     let service = fixture_service("127.0.0.1:0".parse().expect("addr"), behaviour).await;
     let hand = controller(Behaviour::default()).await;
-    let mut cfg = TestConfig::new(&dir, service.addr, hand.addr());
+    let mut cfg = TestConfig::new(dir, service.addr, hand.addr());
     cfg.max_plan_age_ms = 100;
     let agent = run::start(&cfg.config()).await.expect("start");
     assert!(
@@ -212,10 +217,11 @@ async fn stale_plan_is_refused_and_the_reason_journaled() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn grasp_outside_the_workspace_is_refused_and_the_reason_journaled() {
-    let dir = temp_dir("workspace");
+    let guard = temp_dir("workspace");
+    let dir = guard.path();
     let service = fixture_service("127.0.0.1:0".parse().expect("addr"), ok_service()).await;
     let hand = controller(Behaviour::default()).await;
-    let mut cfg = TestConfig::new(&dir, service.addr, hand.addr());
+    let mut cfg = TestConfig::new(dir, service.addr, hand.addr());
     // The contacts are at base z = 0.05 m: a box topping out at 0.04 m excludes them.
     cfg.workspace_max_m = [0.70, 0.30, 0.04];
     let agent = run::start(&cfg.config()).await.expect("start");
@@ -245,10 +251,11 @@ async fn grasp_outside_the_workspace_is_refused_and_the_reason_journaled() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn every_frame_is_executed_at_most_once() {
-    let dir = temp_dir("once");
+    let guard = temp_dir("once");
+    let dir = guard.path();
     let service = fixture_service("127.0.0.1:0".parse().expect("addr"), ok_service()).await;
     let hand = controller(Behaviour::default()).await;
-    let cfg = TestConfig::new(&dir, service.addr, hand.addr());
+    let cfg = TestConfig::new(dir, service.addr, hand.addr());
     let agent = run::start(&cfg.config()).await.expect("start");
     assert!(wait_until(Duration::from_secs(10), || hand.grasps().len() >= 5).await);
     agent.stop().await.expect("stop");

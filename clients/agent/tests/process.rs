@@ -37,7 +37,8 @@ async fn wait_exit(child: &mut std::process::Child, limit: Duration) -> Option<s
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sigterm_mid_grasp_opens_the_hand_finishes_the_journal_and_exits_zero() {
-    let dir = temp_dir("sigterm");
+    let guard = temp_dir("sigterm");
+    let dir = guard.path();
     let service = fixture_service("127.0.0.1:0".parse().expect("addr"), ok_service()).await;
     // A 10 s motion: the signal arrives while the grasp is executing.
     let hand = SimController::spawn(
@@ -49,9 +50,9 @@ async fn sigterm_mid_grasp_opens_the_hand_finishes_the_journal_and_exits_zero() 
     )
     .await
     .expect("sim-hand");
-    let mut cfg = TestConfig::new(&dir, service.addr, hand.addr());
+    let mut cfg = TestConfig::new(dir, service.addr, hand.addr());
     cfg.ack_timeout_ms = 20_000;
-    let config = cfg.write(&dir);
+    let config = cfg.write(dir);
     let mut child = Command::new(BIN)
         .args(["run", "--config"])
         .arg(&config)
@@ -93,13 +94,14 @@ async fn sigterm_mid_grasp_opens_the_hand_finishes_the_journal_and_exits_zero() 
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sigint_when_idle_exits_zero() {
-    let dir = temp_dir("sigint");
+    let guard = temp_dir("sigint");
+    let dir = guard.path();
     let service = fixture_service("127.0.0.1:0".parse().expect("addr"), ok_service()).await;
     let hand = SimController::spawn("127.0.0.1:0".parse().expect("addr"), Behaviour::default())
         .await
         .expect("sim-hand");
-    let cfg = TestConfig::new(&dir, service.addr, hand.addr());
-    let config = cfg.write(&dir);
+    let cfg = TestConfig::new(dir, service.addr, hand.addr());
+    let config = cfg.write(dir);
     let mut child = Command::new(BIN)
         .args(["run", "--config"])
         .arg(&config)
@@ -116,13 +118,14 @@ async fn sigint_when_idle_exits_zero() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_killed_agent_leaves_every_sent_command_in_the_journal() {
-    let dir = temp_dir("crash");
+    let guard = temp_dir("crash");
+    let dir = guard.path();
     let service = fixture_service("127.0.0.1:0".parse().expect("addr"), ok_service()).await;
     let hand = SimController::spawn("127.0.0.1:0".parse().expect("addr"), Behaviour::default())
         .await
         .expect("sim-hand");
-    let cfg = TestConfig::new(&dir, service.addr, hand.addr());
-    let config = cfg.write(&dir);
+    let cfg = TestConfig::new(dir, service.addr, hand.addr());
+    let config = cfg.write(dir);
     let mut child = Command::new(BIN)
         .args(["run", "--config"])
         .arg(&config)
@@ -149,13 +152,14 @@ async fn a_killed_agent_leaves_every_sent_command_in_the_journal() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn check_reports_each_piece_and_fails_when_the_hand_is_missing() {
-    let dir = temp_dir("check");
+    let guard = temp_dir("check");
+    let dir = guard.path();
     let service = fixture_service("127.0.0.1:0".parse().expect("addr"), ok_service()).await;
     let hand = SimController::spawn("127.0.0.1:0".parse().expect("addr"), Behaviour::default())
         .await
         .expect("sim-hand");
-    let cfg = TestConfig::new(&dir, service.addr, hand.addr());
-    let config = cfg.write(&dir);
+    let cfg = TestConfig::new(dir, service.addr, hand.addr());
+    let config = cfg.write(dir);
     let out = tokio::task::spawn_blocking(move || {
         Command::new(BIN)
             .args(["check", "--config"])
@@ -174,9 +178,9 @@ async fn check_reports_each_piece_and_fails_when_the_hand_is_missing() {
         );
     }
 
-    let mut cfg = TestConfig::new(&dir, service.addr, free_port());
+    let mut cfg = TestConfig::new(dir, service.addr, free_port());
     cfg.journal = dir.join("journal2.jsonl");
-    let config = cfg.write(&dir);
+    let config = cfg.write(dir);
     let out = tokio::task::spawn_blocking(move || {
         Command::new(BIN)
             .args(["check", "--config"])
@@ -196,8 +200,9 @@ async fn check_reports_each_piece_and_fails_when_the_hand_is_missing() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn config_with_an_unknown_key_is_refused_by_run() {
-    let dir = temp_dir("badkey");
-    let cfg = TestConfig::new(&dir, free_port(), free_port());
+    let guard = temp_dir("badkey");
+    let dir = guard.path();
+    let cfg = TestConfig::new(dir, free_port(), free_port());
     let path = dir.join("bad.toml");
     std::fs::write(&path, format!("{}\n[camera_extra]\nx = 1\n", cfg.toml())).expect("write");
     let out = Command::new(BIN)

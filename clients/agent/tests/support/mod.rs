@@ -138,11 +138,12 @@ pub fn ok_service() -> ServiceBehaviour {
     }
 }
 
-pub fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("agent-it-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
+pub fn temp_dir(name: &str) -> tempfile::TempDir {
+    // Removed when the test's guard drops, so test runs do not pile folders up in /tmp.
+    tempfile::Builder::new()
+        .prefix(&format!("agent-it-{name}-"))
+        .tempdir()
+        .expect("temp dir")
 }
 
 /// A replay folder with one small pair.
