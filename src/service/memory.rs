@@ -35,8 +35,7 @@ pub struct AllocatorTuning {
 }
 
 /// Apply [`ARENA_MAX`], [`MMAP_THRESHOLD_BYTES`] and [`TRIM_THRESHOLD_BYTES`] (glibc only;
-/// process-wide, so the binary calls
-/// it once, before its runtime starts threads).
+/// process-wide, so the binary calls it once, before its runtime starts threads).
 pub fn tune_allocator() -> AllocatorTuning {
     let mut tuning = AllocatorTuning::default();
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
