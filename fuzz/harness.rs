@@ -194,7 +194,7 @@ pub fn params_case(data: &[u8]) {
 }
 
 /// Accepted parameters are inside their documented ranges (an independent restatement of the table
-/// in `src/params.rs`), and printing them as a query string parses back to the same values.
+/// in `src/params/mod.rs`), and printing them as a query string parses back to the same values.
 pub fn check_params(p: &PlanParams) {
     let within = |name: &str, x: f64, ok: bool| assert!(x.is_finite() && ok, "{name} = {x}");
     within(

@@ -55,13 +55,13 @@ fn cli() -> Command {
                 .value_parser(clap::value_parser!(u32).range(1..))
                 .help("refuse images wider or taller than this [default: 8192]"),
         );
-    for &(name, expected, doc) in PARAMETERS {
+    for spec in PARAMETERS {
         plan = plan.arg(
-            Arg::new(name)
-                .long(name.replace('_', "-"))
+            Arg::new(spec.name)
+                .long(spec.flag())
                 .value_name("VALUE")
                 .allow_negative_numbers(true)
-                .help(format!("{doc}; {expected}")),
+                .help(spec.help()),
         );
     }
     let serve = Command::new("serve")
@@ -146,7 +146,7 @@ fn main() -> ExitCode {
 fn run_plan(m: &ArgMatches) -> Result<(), String> {
     let pairs: Vec<(&str, &str)> = PARAMETERS
         .iter()
-        .filter_map(|&(name, _, _)| m.get_one::<String>(name).map(|v| (name, v.as_str())))
+        .filter_map(|spec| m.get_one::<String>(spec.name).map(|v| (spec.name, v.as_str())))
         .collect();
     let params = PlanParams::from_pairs(pairs).map_err(|e| e.to_string())?;
     let mut limits = DecodeLimits::default();

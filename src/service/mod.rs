@@ -159,7 +159,7 @@ fn finish_openapi(api: &mut utoipa::openapi::OpenApi) {
             .extend(plan::query_parameters().into_iter().map(Into::into));
     }
     // The stereo endpoints take the same names in the query string as in their `params` part.
-    type Table = &'static [(&'static str, &'static str, &'static str)];
+    type Table = &'static [crate::params::Spec];
     let stereo_tables: [(&str, &[Table]); 2] = [
         (
             "/v1/plan/stereo",

@@ -14,7 +14,7 @@ use super::schema::Binary;
 use super::work::{Encoded, database_to_json, run_admitted};
 use super::{AppState, PlanReport, RequestId};
 use crate::database::{GraspDatabase, Timings};
-use crate::params::{PARAMETERS, PlanParams};
+use crate::params::{PARAMETERS, PlanParams, Spec};
 use crate::pipeline::plan_bytes_cancellable;
 use axum::body::{Body, Bytes};
 use axum::extract::{FromRequest, Multipart, Request, State};
@@ -278,19 +278,19 @@ fn prefers_png(headers: &HeaderMap) -> bool {
     }
 }
 
-/// One optional string query parameter per row of a parameter table (name, expected, doc).
-pub fn table_parameters(table: &[(&str, &str, &str)]) -> Vec<utoipa::openapi::path::Parameter> {
+/// One optional string query parameter per declared parameter, described by its help line.
+pub fn table_parameters(table: &[Spec]) -> Vec<utoipa::openapi::path::Parameter> {
     use utoipa::openapi::Required;
     use utoipa::openapi::path::{ParameterBuilder, ParameterIn};
     use utoipa::openapi::schema::{ObjectBuilder, Type};
     table
         .iter()
-        .map(|&(name, expected, doc)| {
+        .map(|spec| {
             ParameterBuilder::new()
-                .name(name)
+                .name(spec.name)
                 .parameter_in(ParameterIn::Query)
                 .required(Required::False)
-                .description(Some(format!("{doc}; {expected}")))
+                .description(Some(spec.help()))
                 .schema(Some(ObjectBuilder::new().schema_type(Type::String)))
                 .build()
         })

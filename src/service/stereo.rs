@@ -159,20 +159,8 @@ pub async fn disparity(State(state): State<Arc<AppState>>, request: Request) -> 
     let right = form.required_image("right", "missing_part")?;
     let json = form.params()?;
     let mut stereo = StereoParams::default();
-    merge_params(&query, json.as_ref(), |name, value| {
-        if is_stereo_parameter(name) {
-            stereo.set(name, value)
-        } else {
-            Err(crate::error::InputError::UnknownParameter {
-                name: name.to_string(),
-                known: crate::stereo::STEREO_PARAMETERS
-                    .iter()
-                    .map(|p| p.0)
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })
-        }
-    })?;
+    // Planar names are unknown here: the stereo table's `set` refuses them with its own names.
+    merge_params(&query, json.as_ref(), |name, value| stereo.set(name, value))?;
     let limits = state.decode_limits();
     run_admitted(&state, move |_cancel| {
         let map = disparity_bytes(&left, &right, &stereo, &limits)?;

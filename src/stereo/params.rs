@@ -1,75 +1,13 @@
-//! Stereo parameters: a table like [`crate::params::PARAMETERS`], parsed through the same
-//! [`ParamValue`], so a request's names can be routed with [`is_stereo_parameter`] to either
-//! [`StereoParams`] or [`crate::params::PlanParams`].
+//! Stereo parameters: each declared once (name, type, place, allowed values, doc line) like
+//! [`crate::params::PARAMETERS`] and parsed through the same [`ParamValue`], so a request's names can
+//! be routed with [`is_stereo_parameter`] to either [`StereoParams`] or
+//! [`crate::params::PlanParams`]. The matcher's settings live in [`DisparityParams`], whose
+//! `Default` is these parameters' defaults.
 
 use super::disparity::DisparityParams;
 use crate::error::InputError;
-use crate::params::ParamValue;
+use crate::params::declare::declare_params;
 use serde::Serialize;
-
-/// Name, what it accepts, doc line.
-pub const STEREO_PARAMETERS: &[(&str, &str, &str)] = &[
-    (
-        "finger_radius_m",
-        "number in (0, 10]",
-        "fingertip radius in metres, converted to pixels at the object's depth [default: use finger_radius_px]",
-    ),
-    (
-        "min_disparity",
-        "integer in [0, 2048]",
-        "smallest disparity searched, px [default: 0]",
-    ),
-    (
-        "num_disparities",
-        "integer in [1, 2048]",
-        "how many disparities are searched [default: 64]",
-    ),
-    (
-        "block_size",
-        "one of 3, 5, 7",
-        "census window side, px [default: 7]",
-    ),
-    (
-        "p1",
-        "integer in [1, 4000]",
-        "SGM penalty for a one-pixel disparity change [default: 10]",
-    ),
-    (
-        "p2",
-        "integer in [p1, 4000]",
-        "SGM penalty for a larger disparity jump [default: 60]",
-    ),
-    (
-        "uniqueness_pct",
-        "integer in [0, 99]",
-        "winner margin over the runner-up, percent [default: 0]",
-    ),
-    (
-        "lr_max_diff",
-        "integer in [0, 2048]",
-        "left-right check tolerance, px [default: 2]",
-    ),
-    (
-        "speckle_window_px",
-        "integer in [0, 1000000]",
-        "smallest kept region of similar disparity, px [default: 60]",
-    ),
-    (
-        "fill_invalid",
-        "one of 0, 1, false, true",
-        "1: pixels left without a disparity take the farther bounding disparity of their row [default: 1]",
-    ),
-    (
-        "roi_margin_px",
-        "integer in [0, 10000]",
-        "margin around the object's box for the disparity, px [default: 24]",
-    ),
-];
-
-/// Whether `name` belongs to [`STEREO_PARAMETERS`].
-pub fn is_stereo_parameter(name: &str) -> bool {
-    STEREO_PARAMETERS.iter().any(|p| p.0 == name)
-}
 
 /// Validated stereo parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
@@ -90,93 +28,49 @@ impl Default for StereoParams {
     }
 }
 
-impl StereoParams {
-    /// Set one stereo parameter. Names outside the table are refused (`unknown_parameter`); route
-    /// with [`is_stereo_parameter`] first.
-    pub fn set(&mut self, name: &str, value: ParamValue<'_>) -> Result<(), InputError> {
-        let Some(&(_, expected, _)) = STEREO_PARAMETERS.iter().find(|p| p.0 == name) else {
-            return Err(InputError::UnknownParameter {
-                name: name.to_string(),
-                known: STEREO_PARAMETERS
-                    .iter()
-                    .map(|p| p.0)
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            });
-        };
-        let shown = match &value {
-            ParamValue::Text(s) => s.to_string(),
-            ParamValue::Json(v) => v.to_string(),
-        };
-        let bad = || InputError::invalid(name, &shown, expected);
-        // The echo shows `fill_invalid` as a JSON boolean, so a boolean (or its text) is taken
-        // back as well as 0 / 1.
-        if name == "fill_invalid"
-            && let Some(flag) = match &value {
-                ParamValue::Json(serde_json::Value::Bool(b)) => Some(*b),
-                ParamValue::Text(s) => boolean_text(s),
-                ParamValue::Json(serde_json::Value::String(s)) => boolean_text(s),
-                ParamValue::Json(_) => None,
-            }
-        {
-            self.disparity.fill_invalid = flag;
-            return Ok(());
-        }
-        let x = match &value {
-            ParamValue::Text(s) => s.trim().parse::<f64>().ok(),
-            ParamValue::Json(serde_json::Value::Number(n)) => n.as_f64(),
-            ParamValue::Json(serde_json::Value::String(s)) => s.trim().parse::<f64>().ok(),
-            ParamValue::Json(_) => None,
-        }
-        .filter(|x| x.is_finite())
-        .ok_or_else(bad)?;
-        let int = |lo: f64, hi: f64| -> Result<u32, InputError> {
-            (x.fract() == 0.0 && x >= lo && x <= hi)
-                .then_some(x as u32)
-                .ok_or_else(bad)
-        };
-        let d = &mut self.disparity;
-        match name {
-            "finger_radius_m" => {
-                self.finger_radius_m = Some((x > 0.0 && x <= 10.0).then_some(x).ok_or_else(bad)?)
-            }
-            "min_disparity" => d.min_disparity = int(0.0, 2048.0)?,
-            "num_disparities" => d.num_disparities = int(1.0, 2048.0)?,
-            "block_size" => {
-                d.block_size = int(3.0, 7.0)?;
-                if d.block_size.is_multiple_of(2) {
-                    return Err(bad());
-                }
-            }
-            "p1" => d.p1 = int(1.0, 4000.0)? as u16,
-            "p2" => d.p2 = int(1.0, 4000.0)? as u16,
-            "uniqueness_pct" => d.uniqueness_pct = int(0.0, 99.0)?,
-            "lr_max_diff" => d.lr_max_diff = Some(int(0.0, 2048.0)?),
-            "speckle_window_px" => d.speckle_window_px = int(0.0, 1e6)?,
-            "fill_invalid" => d.fill_invalid = int(0.0, 1.0)? == 1,
-            "roi_margin_px" => self.roi_margin_px = int(0.0, 1e4)?,
-            _ => return Err(bad()),
-        }
-        Ok(())
+declare_params! {
+    impl StereoParams, table STEREO_PARAMETERS {
+        /// fingertip radius in metres, converted to pixels at the object's depth
+        finger_radius_m: Option<f64> => finger_radius_m, number(0 < x <= 10), none = "use finger_radius_px";
+        /// smallest disparity searched, px
+        min_disparity: u32 => disparity.min_disparity, integer(0 <= n <= 2048);
+        /// how many disparities are searched
+        num_disparities: u32 => disparity.num_disparities, integer(1 <= n <= 2048);
+        /// census window side, px
+        block_size: u32 => disparity.block_size, one_of(3, 5, 7);
+        /// SGM penalty for a one-pixel disparity change
+        p1: u16 => disparity.p1, integer(1 <= n <= 4000);
+        /// SGM penalty for a larger disparity jump
+        p2: u16 => disparity.p2, integer(1 <= n <= 4000), expected = "integer in [p1, 4000]";
+        /// winner margin over the runner-up, percent
+        uniqueness_pct: u32 => disparity.uniqueness_pct, integer(0 <= n <= 99);
+        /// left-right check tolerance, px
+        lr_max_diff: Option<u32> => disparity.lr_max_diff, integer(0 <= n <= 2048);
+        /// smaller regions of similar disparity are invalidated, px
+        speckle_window_px: u32 => disparity.speckle_window_px, integer(0 <= n <= 1000000);
+        /// pixels left without a disparity take the farther disparity bounding them in their row (false: only measured pixels)
+        fill_invalid: bool => disparity.fill_invalid, flag;
+        /// margin around the object's box for the disparity, px
+        roi_margin_px: u32 => roi_margin_px, integer(0 <= n <= 10000);
     }
+}
 
+/// Whether `name` belongs to [`STEREO_PARAMETERS`].
+pub fn is_stereo_parameter(name: &str) -> bool {
+    STEREO_PARAMETERS.iter().any(|p| p.name == name)
+}
+
+impl StereoParams {
     /// Check the combination (p2 >= p1 and the rest), after all `set` calls.
     pub fn validate(&self) -> Result<(), InputError> {
         self.disparity.validate()
     }
 }
 
-fn boolean_text(s: &str) -> Option<bool> {
-    match s.trim() {
-        "true" => Some(true),
-        "false" => Some(false),
-        _ => None,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::ParamValue;
 
     #[test]
     fn every_stereo_parameter_parses_and_routes() {
@@ -202,6 +96,29 @@ mod tests {
         assert!(!p.disparity.fill_invalid);
         p.validate().unwrap();
         assert!(!is_stereo_parameter("finger_radius_px"));
+    }
+
+    #[test]
+    fn every_declared_default_as_shown_parses_back_to_the_default() {
+        let mut checked = 0;
+        for spec in STEREO_PARAMETERS {
+            let Some(shown) = (spec.shown_default)() else {
+                continue;
+            };
+            let mut p = StereoParams::default();
+            p.set(spec.name, ParamValue::Text(&shown))
+                .unwrap_or_else(|e| panic!("{}: {e}", spec.name));
+            assert_eq!(p, StereoParams::default(), "{} = {shown}", spec.name);
+            checked += 1;
+        }
+        assert_eq!(checked, STEREO_PARAMETERS.len() - 1, "all but finger_radius_m");
+        let p2 = StereoParams::default()
+            .set("p2", ParamValue::Text("4001"))
+            .unwrap_err();
+        assert_eq!(
+            p2.to_string(),
+            "parameter `p2` = \"4001\" is invalid: expected integer in [p1, 4000]"
+        );
     }
 
     #[test]

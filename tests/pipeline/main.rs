@@ -7,4 +7,5 @@ mod grasps;
 mod helpers;
 mod oracle;
 mod properties;
+mod readme_tables;
 mod shapes;

@@ -56,7 +56,8 @@ fn the_document_is_openapi_3_1_and_documents_every_route_and_error() {
         .iter()
         .filter_map(|p| p["name"].as_str())
         .collect();
-    for &(name, _, _) in graspd::params::PARAMETERS {
+    for spec in graspd::params::PARAMETERS {
+        let name = spec.name;
         assert!(names.contains(&name), "query parameter {name} is not documented");
     }
     assert!(names.contains(&"format"));

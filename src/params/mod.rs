@@ -1,0 +1,347 @@
+//! Planning parameters: each declared once (name, type, default, allowed values, doc line), parsed
+//! once at the boundary.
+//!
+//! Every source (a query string, a `params` JSON object, CLI flags `--finger-radius-px 8`) goes
+//! through [`PlanParams::set`], so the names, ranges and error messages are the same everywhere. After
+//! parsing, stages take `&PlanParams` and trust it. The effective parameters (defaults filled in)
+//! are echoed in every database, in declaration order. [`declare`] says how a declaration reads
+//! and what is made from it.
+
+pub mod declare;
+
+pub use declare::{Kind, ParamType, Spec, known_names, markdown_table};
+
+use crate::error::InputError;
+use declare::{declare_choices, declare_params};
+use serde::Serialize;
+
+declare_choices! {
+    /// How the object is separated from the background.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+    pub enum Segmentation {
+        /// Gaussian low-pass, then Otsu's global threshold (default; robust on back-lit or high-contrast scenes).
+        Otsu = "otsu",
+        /// The paper's route: Gaussian low-pass, Sobel gradients, Canny edges, then the region they enclose.
+        Canny = "canny",
+    }
+}
+
+declare_choices! {
+    /// Which side of the threshold the object is on.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+    pub enum Polarity {
+        /// The background is the class holding the majority of the border pixels.
+        Auto = "auto",
+        DarkObject = "dark_object",
+        LightObject = "light_object",
+    }
+}
+
+declare_choices! {
+    /// What `valid` grasps are sorted by.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+    pub enum RankBy {
+        /// Ferrari-Canny epsilon (L1) at the reported contacts: resistance to the worst disturbance.
+        Epsilon = "epsilon",
+        /// The narrowest independent contact range: how far the least tolerant finger may miss.
+        Robustness = "robustness",
+    }
+}
+
+/// A rectangle of pixels `[x0, x1) x [y0, y1)` in image coordinates; pixels outside it are background.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(into = "[u32; 4]")]
+pub struct Roi {
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+}
+
+impl From<Roi> for [u32; 4] {
+    fn from(r: Roi) -> Self {
+        [r.x0, r.y0, r.x1, r.y1]
+    }
+}
+
+impl ParamType for Roi {
+    const EXPECTED: &'static str = "x0,y0,x1,y1 with x0 < x1 and y0 < y1 (non-negative integers)";
+
+    /// `x0,y0,x1,y1` as text or a JSON string, or a JSON array of four integers.
+    fn parse(value: &ParamValue<'_>, kind: &Kind) -> Option<Self> {
+        if !matches!(kind, Kind::Parsed(_)) {
+            return None;
+        }
+        let [x0, y0, x1, y1] = declare::integers::<4>(value)?;
+        (x0 < x1 && y0 < y1).then_some(Roi { x0, y0, x1, y1 })
+    }
+
+    fn show(&self) -> Option<String> {
+        Some(format!("{},{},{},{}", self.x0, self.y0, self.x1, self.y1))
+    }
+}
+
+declare_params! {
+    /// Validated planning parameters. Construct with [`PlanParams::default`] and [`PlanParams::set`].
+    #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+    pub struct PlanParams, table PARAMETERS {
+        /// fingertip radius fr, px
+        finger_radius_px: f64 = 6.0, number(0 < x <= 10000);
+        /// standard deviation of the Gaussian low-pass, px (0 = none)
+        blur_sigma: f64 = 1.4, number(0 <= x <= 50);
+        /// object/background separation: Otsu's threshold, or the paper's Canny edges and the region they enclose
+        segmentation: Segmentation = Segmentation::Otsu, choice;
+        /// which side of the threshold is the object (`auto`: the class of most border pixels is the background)
+        polarity: Polarity = Polarity::Auto, choice;
+        /// largest distance of a boundary point from its segment's least-squares line, px
+        fit_tolerance_px: f64 = 2.0, number(0.1 <= x <= 1000);
+        /// neighbouring segments may merge when their directions differ by less than this, degrees
+        merge_angle_deg: f64 = 5.0, number(0 <= x < 90);
+        /// smallest object, px^2: a largest component below it means "no object"
+        min_area_px: f64 = 64.0, number(1 <= x <= 1e12);
+        /// region of interest: only pixels in [x0, x1) x [y0, y1) can be object (clipped to the image)
+        roi: Option<Roi> = None, parsed, none = "whole image";
+        /// Coulomb friction coefficient mu at the fingertips (cone half-angle atan(mu))
+        friction: f64 = 0.5, number(0 < x <= 100);
+        /// how many of the valid grasps are listed again as `best`
+        best: usize = 5, integer(0 <= n <= 10000);
+        /// no two contacts farther apart than this, px (`hand_span_exceeded` otherwise)
+        max_hand_span_px: Option<f64> = None, number(0 < x <= 1e6);
+        /// length of the drawn friction-cone edges, px
+        cone_length_px: Option<f64> = None, number(0 < x <= 1e6), none = "major axis / 5";
+        /// how many rejected triplets are listed (all are counted)
+        max_rejected: usize = 200, integer(0 <= n <= 10000000);
+        /// how many valid grasps are listed, best first (all are counted, `best` is unaffected; `max_valid=0` keeps a database to kilobytes)
+        max_valid: Option<usize> = None, integer(0 <= n <= 100000000), none = "all";
+        /// what `valid` grasps are sorted by: Ferrari-Canny epsilon, or the narrowest independent range
+        rank_by: RankBy = RankBy::Epsilon, choice;
+        /// most triplets searched; beyond it only the longest regions take part, with a warning
+        max_triplets: usize = 1_000_000, integer(1 <= n <= 100000000);
+    }
+}
+
+/// One value as it arrives from a source: text (query string, CLI) or JSON.
+#[derive(Clone, Debug)]
+pub enum ParamValue<'a> {
+    Text(&'a str),
+    Json(&'a serde_json::Value),
+}
+
+impl ParamValue<'_> {
+    /// The value as the error message quotes it.
+    pub(crate) fn display(&self) -> String {
+        match self {
+            Self::Text(s) => s.to_string(),
+            Self::Json(v) => v.to_string(),
+        }
+    }
+}
+
+impl PlanParams {
+    /// Names of all parameters, comma separated (for error messages).
+    pub fn known_names() -> String {
+        known_names(PARAMETERS)
+    }
+
+    /// Parse `name=value` pairs (a query string's, or CLI flags with dashes already turned into
+    /// underscores). A name given twice is an error rather than a silent override.
+    pub fn from_pairs<'a>(pairs: impl IntoIterator<Item = (&'a str, &'a str)>) -> Result<Self, InputError> {
+        let mut params = Self::default();
+        let mut seen: Vec<&str> = Vec::new();
+        for (name, value) in pairs {
+            if seen.contains(&name) {
+                return Err(InputError::invalid(name, value, "the parameter only once"));
+            }
+            seen.push(name);
+            params.set(name, ParamValue::Text(value))?;
+        }
+        Ok(params)
+    }
+
+    /// Apply a JSON object of parameters on top of `self`.
+    pub fn apply_json(mut self, json: &serde_json::Value) -> Result<Self, InputError> {
+        let object = json
+            .as_object()
+            .ok_or_else(|| InputError::invalid("params", json, "a JSON object of parameters"))?;
+        for (name, value) in object {
+            self.set(name, ParamValue::Json(value))?;
+        }
+        Ok(self)
+    }
+
+    /// The merge angle in radians (converted once, here).
+    pub fn merge_angle_rad(&self) -> f64 {
+        self.merge_angle_deg.to_radians()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_parameter_in_the_table_parses_its_own_default_like_value() {
+        let p = PlanParams::from_pairs([
+            ("finger_radius_px", "8"),
+            ("blur_sigma", "0"),
+            ("segmentation", "canny"),
+            ("polarity", "dark_object"),
+            ("fit_tolerance_px", "1.5"),
+            ("merge_angle_deg", "3"),
+            ("min_area_px", "10"),
+            ("roi", "1,2,30,40"),
+            ("friction", "0.3"),
+            ("best", "3"),
+            ("max_hand_span_px", "120"),
+            ("cone_length_px", "15"),
+            ("max_rejected", "0"),
+            ("rank_by", "robustness"),
+            ("max_triplets", "1000"),
+        ])
+        .unwrap();
+        assert_eq!(p.finger_radius_px, 8.0);
+        assert_eq!(p.segmentation, Segmentation::Canny);
+        assert_eq!(
+            p.roi,
+            Some(Roi {
+                x0: 1,
+                y0: 2,
+                x1: 30,
+                y1: 40
+            })
+        );
+    }
+
+    #[test]
+    fn nan_negative_zero_and_absurd_values_name_the_parameter_and_its_range() {
+        for (name, value) in [
+            ("finger_radius_px", "NaN"),
+            ("finger_radius_px", "-1"),
+            ("finger_radius_px", "0"),
+            ("finger_radius_px", "1e300"),
+            ("blur_sigma", "inf"),
+            ("merge_angle_deg", "90"),
+            ("fit_tolerance_px", "abc"),
+            ("roi", "5,5,5,9"),
+            ("roi", "1,2,3"),
+            ("polarity", "purple"),
+            ("friction", "0"),
+            ("best", "2.5"),
+            ("max_rejected", "-1"),
+            ("rank_by", "luck"),
+            ("max_triplets", "0"),
+        ] {
+            let err = PlanParams::from_pairs([(name, value)]).unwrap_err();
+            let message = err.to_string();
+            assert_eq!(err.code(), "invalid_parameter", "{name}={value}");
+            assert!(
+                message.contains(name) && message.contains("expected"),
+                "{message}"
+            );
+        }
+    }
+
+    #[test]
+    fn every_declared_default_as_shown_parses_back_to_the_default() {
+        // Also proves each row's kind fits its Rust type: a mismatch parses nothing.
+        let mut checked = 0;
+        for spec in PARAMETERS {
+            let Some(shown) = (spec.shown_default)() else {
+                continue;
+            };
+            let mut p = PlanParams::default();
+            p.set(spec.name, ParamValue::Text(&shown))
+                .unwrap_or_else(|e| panic!("{}: {e}", spec.name));
+            assert_eq!(p, PlanParams::default(), "{} = {shown}", spec.name);
+            checked += 1;
+        }
+        assert_eq!(checked, 12, "every parameter but the four unset options");
+    }
+
+    #[test]
+    fn messages_quote_the_value_and_say_what_is_allowed() {
+        for (name, value, message) in [
+            (
+                "finger_radius_px",
+                "0",
+                "parameter `finger_radius_px` = \"0\" is invalid: expected number in (0, 10000]",
+            ),
+            (
+                "merge_angle_deg",
+                "90",
+                "parameter `merge_angle_deg` = \"90\" is invalid: expected number in [0, 90)",
+            ),
+            (
+                "roi",
+                "1,2,3",
+                "parameter `roi` = \"1,2,3\" is invalid: expected x0,y0,x1,y1 with x0 < x1 and y0 < y1 (non-negative integers)",
+            ),
+            (
+                "max_triplets",
+                "0",
+                "parameter `max_triplets` = \"0\" is invalid: expected integer in [1, 100000000]",
+            ),
+            (
+                "rank_by",
+                "abc",
+                "parameter `rank_by` = \"abc\" is invalid: expected one of epsilon, robustness",
+            ),
+        ] {
+            let err = PlanParams::from_pairs([(name, value)]).unwrap_err();
+            assert_eq!(err.to_string(), message);
+        }
+        let unknown = PlanParams::from_pairs([("nope", "1")]).unwrap_err().to_string();
+        assert_eq!(
+            unknown,
+            format!("unknown parameter `nope` (known: {})", PlanParams::known_names())
+        );
+        assert!(unknown.contains("(known: finger_radius_px, blur_sigma, segmentation, polarity,"));
+    }
+
+    #[test]
+    fn the_help_line_is_meaning_default_and_allowed_values() {
+        let spec = PARAMETERS.iter().find(|s| s.name == "max_valid").unwrap();
+        assert!(
+            spec.help().ends_with("[default: all]; integer in [0, 100000000]"),
+            "{}",
+            spec.help()
+        );
+        let spec = PARAMETERS.iter().find(|s| s.name == "segmentation").unwrap();
+        assert!(
+            spec.help().ends_with("[default: otsu]; one of otsu, canny"),
+            "{}",
+            spec.help()
+        );
+        assert_eq!(spec.flag(), "segmentation");
+        assert_eq!(PARAMETERS[0].flag(), "finger-radius-px");
+    }
+
+    #[test]
+    fn unknown_and_repeated_parameters_are_refused() {
+        assert_eq!(
+            PlanParams::from_pairs([("fingers", "3")]).unwrap_err().code(),
+            "unknown_parameter"
+        );
+        let err = PlanParams::from_pairs([("blur_sigma", "1"), ("blur_sigma", "2")]).unwrap_err();
+        assert_eq!(err.code(), "invalid_parameter");
+    }
+
+    #[test]
+    fn json_params_accept_numbers_strings_and_an_roi_array() {
+        let json: serde_json::Value =
+            serde_json::from_str(r#"{"finger_radius_px": 4, "blur_sigma": "2.5", "roi": [0, 0, 10, 10]}"#)
+                .unwrap();
+        let p = PlanParams::default().apply_json(&json).unwrap();
+        assert_eq!((p.finger_radius_px, p.blur_sigma), (4.0, 2.5));
+        assert!(
+            PlanParams::default()
+                .apply_json(&serde_json::json!([1, 2]))
+                .is_err()
+        );
+        assert!(
+            PlanParams::default()
+                .apply_json(&serde_json::json!({"polarity": 3}))
+                .is_err()
+        );
+    }
+}
