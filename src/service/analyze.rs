@@ -1,10 +1,10 @@
 //! `POST /v1/analyze`: force closure of contacts given directly (points with inward normals, mu,
 //! centre of mass, torque scale), answered by [`crate::analyze::analyze`].
 
-use super::AppState;
 use super::form::within_body_deadline;
 use super::plan::{media_type, read_body};
 use super::problem::{ApiError, Problem};
+use super::state::AppState;
 use crate::analyze::{Analysis, analyze};
 use crate::closure::{Contact, MAX_CONTACTS};
 use crate::geometry::{Point2, Vec2};

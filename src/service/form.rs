@@ -2,8 +2,8 @@
 //! parts refused), image parts checked against their declared type, the `params` part, and the
 //! parameters of the query string and `params` merged with one rule (a name may come from one place).
 
-use super::AppState;
 use super::problem::ApiError;
+use super::state::AppState;
 use crate::error::InputError;
 use crate::params::ParamValue;
 use axum::body::Bytes;

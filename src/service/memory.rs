@@ -3,17 +3,14 @@
 //!
 //! By default glibc raises its mmap threshold each time a large block is freed, so later image
 //! buffers and JSON bodies of that size come from its heaps, and it keeps up to eight heaps per
-//! core; blocks freed in the middle of a heap are never returned. Under the soak test's mix (issue
-//! 7) the server's RSS climbed from about 100 to 146 MiB in five minutes with nothing leaked; with a
-//! fixed threshold and at most two heaps it stays flat. The threshold is 4 MiB rather than 128 KiB:
-//! at 128 KiB every image buffer and every database's JSON (1.4 MB for a 640x480 plan) would be
-//! mapped, faulted in and unmapped on every request, while at 4 MiB only the rare huge buffers are,
-//! and a 150 s soak still ended within 0.1 % of its RSS after 30 s (BENCHMARKS.md, "Soak").
-//! A fixed mmap threshold also freezes glibc's trim threshold at 128 KiB, so every request's freed
-//! buffers at the top of a heap went back to the system and were faulted in again by the next
-//! request: 1.0 to 2.7 ms of kernel time per plan request (sequential, the 640x480 hammer). The trim
-//! threshold is therefore set to 4 MiB (0 to 0.8 ms), which bounds what a heap keeps unused at its
-//! top; 16 MiB saved no more and let the soak's RSS wander between 42 and 64 MiB.
+//! core; blocks freed in the middle of a heap are never returned, and a server's resident set
+//! climbs under a steady mix of requests with nothing leaked. With a fixed threshold and at most two
+//! heaps it stays flat (BENCHMARKS.md, "Soak"). The threshold is 4 MiB rather than glibc's initial
+//! 128 KiB, so that image buffers and a plan's JSON come from the heaps instead of being mapped,
+//! faulted in and unmapped on every request; only the rare huge buffers are mapped. A fixed mmap
+//! threshold also freezes glibc's trim threshold at 128 KiB, which would hand each request's freed
+//! buffers at the top of a heap back to the system for the next request to fault in again, so the
+//! trim threshold is 4 MiB too: it bounds what a heap keeps unused at its top.
 //! `MALLOC_ARENA_MAX`, `MALLOC_MMAP_THRESHOLD_` or `MALLOC_TRIM_THRESHOLD_` in the environment is
 //! the operator's choice and is left alone.
 

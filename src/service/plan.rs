@@ -11,8 +11,8 @@ use super::form::{
 };
 use super::problem::{ApiError, Problem};
 use super::schema::Binary;
+use super::state::{AppState, PlanReport, request_id};
 use super::work::{Encoded, database_to_json, run_admitted};
-use super::{AppState, PlanReport, RequestId};
 use crate::database::{GraspDatabase, Timings};
 use crate::params::{PARAMETERS, PlanParams};
 use crate::pipeline::plan_bytes_cancellable;
@@ -94,10 +94,7 @@ pub async fn plan(State(state): State<Arc<AppState>>, request: Request) -> Respo
 }
 
 async fn plan_inner(state: Arc<AppState>, request: Request) -> Result<Response, ApiError> {
-    let request_id = request
-        .extensions()
-        .get::<RequestId>()
-        .map_or_else(String::new, |id| id.0.clone());
+    let request_id = request_id(&request);
     let content_type = media_type(request.headers());
     let (query_pairs, format) = query_and_format(request.uri().query(), FORMATS)?;
     let format = if wants_png(format, request.headers()) {

@@ -8,8 +8,8 @@ use super::form::{Form, merge_params, names_parameter, query_and_format, within_
 use super::plan::{FORMATS, media_type, wants_png};
 use super::problem::{ApiError, Problem};
 use super::schema::Binary;
+use super::state::{AppState, PlanReport, request_id};
 use super::work::{Encoded, database_to_json, run_admitted};
-use super::{AppState, PlanReport, RequestId};
 use crate::params::{ParamValue, PlanParams};
 use crate::pipeline::{disparity_bytes, plan_stereo_bytes};
 use crate::stereo::lift::StereoDatabase;
@@ -79,10 +79,7 @@ pub const DISPARITY_FORMATS: &[&str] = &["png16", "color"];
     )
 )]
 pub async fn plan_stereo(State(state): State<Arc<AppState>>, request: Request) -> Result<Response, ApiError> {
-    let request_id = request
-        .extensions()
-        .get::<RequestId>()
-        .map_or_else(String::new, |id| id.0.clone());
+    let request_id = request_id(&request);
     let (query, format) = query_and_format(request.uri().query(), FORMATS)?;
     let overlay = wants_png(format, request.headers());
     let mut form = read_form(&state, request, &["left", "right", "calibration", "params"]).await?;

@@ -1,9 +1,8 @@
 //! Heavy work of one request: admitted to a plan slot, run on a blocking thread, bounded by
 //! `request_timeout_ms`, and cancelled (through [`Cancel`]) when the request stops waiting for it.
 
-use super::AppState;
-use super::PlanReport;
 use super::problem::ApiError;
+use super::state::{AppState, PlanReport};
 use crate::cancel::Cancel;
 use axum::http::{HeaderValue, header};
 use axum::response::{IntoResponse, Response};

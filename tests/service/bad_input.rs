@@ -481,6 +481,65 @@ async fn problem_bodies_carry_the_request_id_and_the_numbers() {
     t.shutdown().await;
 }
 
+/// `X-Request-Id`: a sane one (1 to 128 characters of A-Z a-z 0-9 - _ . :) comes back as sent; an
+/// empty, long, spaced, punctuated or non-ASCII one, or none, is replaced by a new id of 32 hex
+/// digits, on answers and problems alike.
+#[tokio::test]
+async fn sane_request_ids_come_back_and_others_are_replaced() {
+    let t = start(settings()).await;
+    let get = |path: &'static str, id: Option<reqwest::header::HeaderValue>| {
+        let mut request = t.client.get(t.url(path));
+        if let Some(id) = id {
+            request = request.header("x-request-id", id);
+        }
+        request.send()
+    };
+    let longest = "a".repeat(128);
+    let sane = [longest.as_str(), "cell-7:frame_0042.png", "Z"];
+    let too_long = "a".repeat(129);
+    let insane: [&[u8]; 5] = [b"", too_long.as_bytes(), b"two words", b"semi;colon", b"caf\xe9"];
+    let mut new_ids = std::collections::HashSet::new();
+    for path in ["/healthz", "/v1/nope"] {
+        let answer = |response: reqwest::Response| async move {
+            let header = response.headers()["x-request-id"]
+                .to_str()
+                .expect("ascii")
+                .to_string();
+            if response.status() == 404 {
+                let body = expect_problem(response, 404, "not_found").await;
+                assert_eq!(body["request_id"], header.as_str());
+            } else {
+                assert_eq!(response.status(), 200);
+            }
+            header
+        };
+        for id in sane {
+            let response = get(path, Some(id.parse().expect("a header value")))
+                .await
+                .expect("answers");
+            assert_eq!(answer(response).await, id, "{path}");
+        }
+        let mut sent = insane
+            .iter()
+            .map(|id| Some(reqwest::header::HeaderValue::from_bytes(id).expect("a header value")))
+            .collect::<Vec<_>>();
+        sent.push(None);
+        for id in sent {
+            let response = get(path, id.clone()).await.expect("answers");
+            let new = answer(response).await;
+            assert!(
+                new.len() == 32
+                    && new
+                        .bytes()
+                        .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b)),
+                "{path}: {id:?} answered with id {new}"
+            );
+            assert!(new_ids.insert(new), "{path}: a new id repeats");
+        }
+    }
+    t.shutdown().await;
+}
+
 /// A chunked body (no Content-Length) that grows past the limit is cut off with 413, over a raw
 /// socket because an HTTP client library would send the length.
 #[test]
