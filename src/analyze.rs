@@ -77,7 +77,7 @@ mod tests {
 
     #[test]
     fn the_square_left_right_bottom_grasp_closes_with_epsilon_one_third_and_a_focus() {
-        // PAPER.md section 5: square of side 2, mu = 0.5, rho = 1 (tolerance 1e-6).
+        // docs/method.md section 5: square of side 2, mu = 0.5, rho = 1 (tolerance 1e-6).
         let grasp = [
             c(-1.0, 0.0, 1.0, 0.0),
             c(1.0, 0.0, -1.0, 0.0),

@@ -1,4 +1,4 @@
-//! Friction cones of point contacts with friction (hard finger, PAPER.md section 3): the exact planar
+//! Friction cones of point contacts with friction (hard finger, docs/method.md section 3): the exact planar
 //! cone of half-angle atan(mu), given by its two edges.
 //!
 //! A finger touching the object at `c` with unit inward normal `n` can push with any force

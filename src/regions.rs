@@ -1,4 +1,4 @@
-//! Grasping regions (paper, section 2 of PAPER.md): the part of every segment that a fingertip disc
+//! Grasping regions (paper, docs/method.md section 2): the part of every segment that a fingertip disc
 //! of radius fr can touch without cutting into the object, with a margin of fr at both segment ends.
 //!
 //! # The condition

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# POST /v1/analyze: force closure of given contacts. PAPER.md's square with contacts at the left,
-# right and bottom midpoints, mu 0.5, rho 1: force-closure with epsilon 1/3 (README's example).
+# POST /v1/analyze: force closure of given contacts. The square of docs/method.md section 5 with
+# contacts at the left, right and bottom midpoints, mu 0.5, rho 1: force-closure with epsilon 1/3
+# (README's example).
 source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
 
 call POST /v1/analyze -H 'Content-Type: application/json' -d '{

@@ -1,4 +1,4 @@
-//! Force closure of three contacts as linear constraints on one point (PAPER.md section 4): the
+//! Force closure of three contacts as linear constraints on one point (docs/method.md section 4): the
 //! focus p where the three lines of action meet, and a certificate (signs, orientation, p) that can
 //! be re-checked exactly at other contact positions.
 //!

@@ -1,4 +1,4 @@
-//! The exact force-closure test at fixed contacts (PAPER.md section 4, ground truth): is the origin
+//! The exact force-closure test at fixed contacts (docs/method.md section 4, ground truth): is the origin
 //! strictly inside the convex hull of the 2N primitive wrenches, and how far inside (Ferrari-Canny
 //! epsilon, L1 version)?
 //!

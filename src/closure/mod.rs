@@ -1,4 +1,4 @@
-//! Force closure of planar grasps (PAPER.md section 4): the exact test at fixed contacts, its
+//! Force closure of planar grasps (docs/method.md section 4): the exact test at fixed contacts, its
 //! quality, and a certificate that can be checked for whole boxes of contact positions.
 //!
 //! A grasp by N point contacts with friction (coefficient mu) is **force-closure** when the contact

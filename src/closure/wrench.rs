@@ -1,4 +1,4 @@
-//! Primitive contact wrenches (PAPER.md section 4): w = (g.x, g.y, ((c - com) x g) / rho) for each
+//! Primitive contact wrenches (docs/method.md section 4): w = (g.x, g.y, ((c - com) x g) / rho) for each
 //! friction-cone edge g of a contact at c.
 //!
 //! The torque is taken about the centre of mass in raw image coordinates (`Vec2::cross`, positive

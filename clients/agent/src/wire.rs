@@ -1,4 +1,4 @@
-//! The agent's own, tolerant view of the service's grasp database (DESIGN.md section 4, plus the 3-D
+//! The agent's own, tolerant view of the service's grasp database (docs/api.md, plus the 3-D
 //! fields of `/v1/plan/stereo`): only the fields the agent acts on, unknown fields ignored, everything
 //! the planar endpoint does not send optional, so the service can grow without breaking robots.
 

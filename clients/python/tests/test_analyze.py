@@ -1,4 +1,4 @@
-"""/v1/analyze against PAPER.md section 5's known answers (closed forms), through the client."""
+"""/v1/analyze against docs/method.md section 5's known answers (closed forms), through the client."""
 
 from __future__ import annotations
 
