@@ -66,10 +66,9 @@
 //! [0, L] x [-2 fr, 0] (along t, along n), the only place where a point can come within fr of q(s)
 //! for s in [fr, L - fr]; and in segment i's frame the candidate must meet that rectangle and must
 //! not lie in the inner half-plane (both ends with n-coordinate >= 0), which is never within fr of
-//! q(s). With 400 segments a call took 30 to 360 microseconds (dev profile, busy 2-core machine;
-//! a circle, a comb, and 400-spike stars, the spikiest star with fr = 20 px being the slowest). If
-//! long diagonal segments would list more than 64 grid entries per segment, the grid collapses to a
-//! single cell and the cost is the plain O(m^2) pass.
+//! q(s). If long diagonal segments would list more than 64 grid entries per segment, the grid
+//! collapses to a single cell and the cost is the plain O(m^2) pass. Measured times are in
+//! BENCHMARKS.md (the pipeline table's `regions` column).
 //!
 //! The result is deterministic: regions in segment order and along each segment, excluded segments in
 //! segment order. Input is assumed NaN-free; nothing here panics or indexes out of range, whatever

@@ -105,7 +105,7 @@ pub struct Certificate {
 /// [`FOCUS_RANGE`]). Also `None` for mu <= 0 and for input it cannot judge (mu not finite or above
 /// [`super::MAX_FRICTION`], non-finite points, normals with no direction, coincident contacts).
 /// Ties between cases go to the first in the order s = (+,+,+), (+,+,-), ..., (-,-,-), o = +1, -1.
-/// Allocation free; about 2 us per call in a release build (4 us for a closed grasp).
+/// Allocation free (its cost per call is in BENCHMARKS.md, "Figures moved from code comments").
 ///
 /// ```
 /// use graspd::closure::{Contact, certificate_holds, find_certificate};

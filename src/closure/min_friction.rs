@@ -412,7 +412,8 @@ mod tests {
     use crate::closure::test_shapes::{Rng, contacts_on_polygon, regular_polygon, torque_scale};
     use proptest::prelude::*;
 
-    /// The threshold by regula falsi alone from [0, closed_mu]: the method the closed form replaced.
+    /// The threshold by regula falsi alone from [0, closed_mu]: the independent reference the
+    /// closed form is checked against.
     fn by_regula_falsi(contacts: &[Contact], com: Point2, rho: f64, closed_mu: f64) -> f64 {
         let margin =
             |mu: f64| wrench_hull_test(contacts, mu, com, rho).map(|t| (t.force_closure, t.margin_l1));

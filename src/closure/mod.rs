@@ -17,7 +17,9 @@
 //!    re-checked exactly at others ([`certificate_holds`]), which is what makes independent contact
 //!    regions computable.
 //! 3. [`min_friction`](mod@min_friction): closure is monotone in mu (cones only grow), so the
-//!    smallest closing mu is found by bisection on the exact test.
+//!    closing mu form an interval; its lower end is a root of a wrench determinant for three
+//!    contacts (confirmed by the exact test on both sides), else found by regula falsi on the
+//!    exact test.
 //!
 //! Conventions: image frame (x right, y down), `Vec2::cross` in raw coordinates, inward normals.
 //! Whether a grasp closes does not depend on com or rho (changing them maps the wrenches by an
@@ -45,9 +47,9 @@ pub use wrench::{Wrench, contact_wrenches, primitive_wrench};
 use crate::geometry::Point2;
 use thiserror::Error;
 
-/// Largest number of contacts the hull test accepts. Brute-force facet enumeration over C(2N, 3)
-/// triples costs about 0.5 us for N = 3, 30 us for N = 8, 1.6 ms for N = 32 and 13 to 30 ms for
-/// N = 64 (341,376 triples; the slow end when many wrenches share facets). Release build, one core.
+/// Largest number of contacts the hull test accepts. Brute-force facet enumeration scans C(2N, 3)
+/// triples, 341,376 at N = 64, which keeps one test in milliseconds (figures in BENCHMARKS.md,
+/// "Figures moved from code comments").
 pub const MAX_CONTACTS: usize = 64;
 
 /// Largest friction coefficient accepted (half-angle 89.99994 degrees); beyond it the wrench

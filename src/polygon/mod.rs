@@ -69,9 +69,8 @@
 //!
 //! Cost: splitting is O(n log n) for the usual shapes (Douglas-Peucker's O(n^2) worst case needs a
 //! spiral), merging O(m log m) heap operations each scanning the merged run once, vertex placement
-//! and each repair or refinement pass O(n + m). Measured (release build, one core): a 1280 x 960
-//! silhouette with a 3,600 to 4,500 point contour takes 0.1 to 0.15 ms at the default 2 px tolerance
-//! and 0.6 to 0.9 ms at 0.5 px.
+//! and each repair or refinement pass O(n + m). Measured times are in BENCHMARKS.md (the pipeline
+//! table's `polygon` column, and "Figures moved from code comments").
 
 use crate::contour::Contour;
 use crate::geometry::line_fit::{Line, PrefixMoments};
