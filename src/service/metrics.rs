@@ -2,7 +2,7 @@
 //! the service records, and the upkeep that folds histogram samples into their buckets.
 //!
 //! The `metrics` facade is global, so there is one recorder per process, installed by the first
-//! [`super::state::AppState::new`]; the front door and the operations handlers record into it.
+//! `AppState::new`; the front door and the operations handlers record into it.
 
 use metrics_exporter_prometheus::{Matcher, PrometheusBuilder, PrometheusHandle};
 use std::sync::OnceLock;

@@ -1,7 +1,7 @@
 //! The OpenAPI document's frame and finish: its info, tags and shared schemas ([`ApiDoc`]), and what
 //! the route declarations cannot say ([`finish`]): the parameter tables as query parameters, the
 //! `format` parameters, the bearer scheme on `/v1/`, the version. The routes fill in the rest
-//! ([`super::router`]).
+//! (router.rs).
 
 use super::plan;
 use super::problem::Problem;

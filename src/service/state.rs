@@ -81,7 +81,7 @@ impl AppState {
     }
 }
 
-/// The request id of this request, as [`super::request_id`] settled it (the client's sane
+/// The request id of this request, as the request-id layers settled it (the client's sane
 /// `X-Request-Id` or a new one); empty for a request that did not come through the router.
 pub fn request_id(request: &Request) -> String {
     request
