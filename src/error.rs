@@ -1,10 +1,31 @@
-//! What makes a request unplannable: typed input errors, each carrying the numbers that explain it.
+//! What the caller is told besides the result: typed input errors that make a request unplannable,
+//! each carrying the numbers that explain it, and the warnings of a plan that went ahead.
 //!
 //! Outcomes (no object in the image, a segment too short for a finger) are data in the database;
-//! these errors are only for input that cannot be planned at all. The service maps each variant to
+//! the errors are only for input that cannot be planned at all. [`Warning`] lives here, at the
+//! bottom layer, because every stage (`mask`, `grasps`, `pipeline`) adds to it and the database
+//! only carries it. The service maps each variant to
 //! an HTTP status and a stable `code` in one place; the CLI prints the message on one line.
 
+use serde::Serialize;
 use thiserror::Error;
+
+/// Something the caller should know that did not stop the plan (an empty image, a clipped ROI...).
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct Warning {
+    /// Stable machine-readable code, e.g. `no_object_found`.
+    pub code: &'static str,
+    pub message: String,
+}
+
+impl Warning {
+    pub fn new(code: &'static str, message: impl Into<String>) -> Self {
+        Self {
+            code,
+            message: message.into(),
+        }
+    }
+}
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum InputError {

@@ -13,7 +13,7 @@
 use crate::cancel::Cancel;
 use crate::closure::{Contact, min_friction_below};
 use crate::cones::{FrictionCone, friction_cone};
-use crate::database::Warning;
+use crate::error::Warning;
 use crate::geometry::{Point2, Vec2};
 use crate::params::{PlanParams, RankBy};
 use crate::regions::Region;

@@ -7,6 +7,8 @@
 pub mod json;
 
 pub use json::database_json;
+/// The warnings are declared with the errors (every stage adds to them); the database carries them.
+pub use crate::error::Warning;
 
 use crate::contour::ObjectFeatures;
 use crate::geometry::Point2;
@@ -20,23 +22,6 @@ use std::collections::BTreeMap;
 
 /// Version of the JSON contract.
 pub const API_VERSION: &str = "1";
-
-/// Something the caller should know that did not stop the plan (an empty image, a clipped ROI...).
-#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
-pub struct Warning {
-    /// Stable machine-readable code, e.g. `no_object_found`.
-    pub code: &'static str,
-    pub message: String,
-}
-
-impl Warning {
-    pub fn new(code: &'static str, message: impl Into<String>) -> Self {
-        Self {
-            code,
-            message: message.into(),
-        }
-    }
-}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 pub struct ImageInfo {

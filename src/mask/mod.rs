@@ -29,8 +29,7 @@ pub mod otsu;
 
 pub use bitmap::Mask;
 
-use crate::database::Warning;
-use crate::error::InputError;
+use crate::error::{InputError, Warning};
 use crate::params::{PlanParams, Polarity, Roi, Segmentation};
 use image::GrayImage;
 use std::borrow::Cow;
