@@ -9,15 +9,15 @@
 //! 4. [`polygon`]: curve fitting (split) and least-squares merging into straight segments;
 //! 5. [`regions`]: grasping regions that keep a fingertip of radius fr off corners and out of notches;
 //! 6. [`cones`]: friction cones of point contacts; [`closure`]: the exact force-closure test, its
-//!    epsilon and the focus certificate; [`search`]: the placement search for one triplet of regions,
-//!    on the small LPs of [`lp`]; [`grasps`]: every triplet, split into valid, best and rejected;
-//!    [`analyze`]: the same analysis for contacts given directly;
+//!    epsilon and the focus certificate (on [`lp`]'s fixed-size simplex); [`search`]: the placement
+//!    search for one triplet of regions, on the small LPs of [`lp`]; [`grasps`]: every triplet,
+//!    split into valid, best and rejected; [`analyze`]: the same analysis for contacts given directly;
 //! 7. [`database`]: the result as data, and [`overlay`] as a picture.
 //!
 //! [`pipeline`] runs the stages in order and times them (a [`cancel::Cancel`] flag stops it early);
 //! [`params`] parses every parameter once; [`error`] holds the input errors that make an image
-//! unplannable. [`geometry`] is shared by all. [`service`] puts the pipeline on HTTP: it is the only
-//! module that knows HTTP or axum.
+//! unplannable and the warnings of a plan that went ahead. [`geometry`] is shared by all.
+//! [`service`] puts the pipeline on HTTP: it is the only module that knows HTTP or axum.
 
 pub mod geometry;
 
@@ -31,8 +31,8 @@ pub mod contour;
 pub mod polygon;
 pub mod regions;
 pub mod cones;
-pub mod closure;
 pub mod lp;
+pub mod closure;
 pub mod search;
 pub mod grasps;
 pub mod analyze;

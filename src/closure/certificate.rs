@@ -59,7 +59,7 @@
 //! corners and midpoints and mu = 1 against 45-degree sides; 2 x 10^6 of the latter in an offline
 //! run): no disagreement outside the band |margin_l1| < 1e-9 of the boundary.
 
-use super::lp::{LpOutcome, MAX_ROWS, MAX_VARS, SmallLp};
+use crate::lp::small::{MAX_ROWS, MAX_VARS, SmallLp, SmallLpOutcome};
 use super::{Contact, MAX_FRICTION};
 use crate::cones::{cone_edges, unit_normal};
 use crate::geometry::{Point2, Vec2};
@@ -335,7 +335,7 @@ impl Frame {
         let t0 = rows
             .iter()
             .fold(f64::INFINITY, |m, r| m.min(r.a.dot(u0) + r.b * w0));
-        let LpOutcome::Optimal { x, .. } = lp.maximise_from(&[u0.x, u0.y, w0, t0]) else {
+        let SmallLpOutcome::Optimal { x, .. } = lp.maximise_from(&[u0.x, u0.y, w0, t0]) else {
             return None;
         };
         let cert = self.certificate_at(rows, &x, signs, orientation)?;
@@ -357,7 +357,7 @@ impl Frame {
             lp.rhs[k] = -target;
         }
         lp.objective = [0.0, 0.0, 1.0, 0.0];
-        let LpOutcome::Optimal { x, .. } = lp.maximise_from(best) else {
+        let SmallLpOutcome::Optimal { x, .. } = lp.maximise_from(best) else {
             return None;
         };
         self.certificate_at(rows, &x, cert.signs, cert.orientation)

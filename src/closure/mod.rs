@@ -30,7 +30,6 @@ pub mod wrench;
 pub mod hull;
 pub mod certificate;
 pub mod min_friction;
-mod lp;
 
 #[cfg(test)]
 mod test_shapes;

@@ -30,7 +30,7 @@ pub(crate) struct SmallLp {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum LpOutcome {
+pub(crate) enum SmallLpOutcome {
     Optimal {
         x: [f64; MAX_VARS],
         value: f64,
@@ -42,10 +42,10 @@ pub(crate) enum LpOutcome {
 
 impl SmallLp {
     /// Solves from `start`, which must satisfy every row (violations from rounding are ignored).
-    pub fn maximise_from(&self, start: &[f64; MAX_VARS]) -> LpOutcome {
+    pub fn maximise_from(&self, start: &[f64; MAX_VARS]) -> SmallLpOutcome {
         let (m, n) = (self.row_count, self.var_count);
         if m > MAX_ROWS || n > MAX_VARS {
-            return LpOutcome::Failed;
+            return SmallLpOutcome::Failed;
         }
         let rhs_col = n + m;
         let mut t = [[0.0f64; COLS]; MAX_ROWS + 1];
@@ -91,7 +91,7 @@ impl SmallLp {
                     }
                 }
                 let value = (0..n).map(|j| self.objective[j] * x[j]).sum();
-                return LpOutcome::Optimal { x, value };
+                return SmallLpOutcome::Optimal { x, value };
             };
             let mut leave: Option<(usize, f64)> = None;
             for i in 0..m {
@@ -108,7 +108,7 @@ impl SmallLp {
                 }
             }
             let Some((pivot_row, _)) = leave else {
-                return LpOutcome::Unbounded;
+                return SmallLpOutcome::Unbounded;
             };
             pivot(&mut t, m, rhs_col, pivot_row, enter);
             basis[pivot_row] = enter;
@@ -116,7 +116,7 @@ impl SmallLp {
                 is_basic[enter] = true;
             }
         }
-        LpOutcome::Failed
+        SmallLpOutcome::Failed
     }
 }
 
@@ -175,7 +175,7 @@ mod tests {
             [1.0, 1.0],
         );
         match p.maximise_from(&[0.5, 0.5, 0.0, 0.0]) {
-            LpOutcome::Optimal { x, value } => {
+            SmallLpOutcome::Optimal { x, value } => {
                 assert!((x[0] - 1.6).abs() < 1e-12 && (x[1] - 1.2).abs() < 1e-12, "{x:?}");
                 assert!((value - 2.8).abs() < 1e-12);
             }
@@ -192,7 +192,7 @@ mod tests {
             [-1.0, -3.0],
         );
         match p.maximise_from(&[0.0, 0.0, 0.0, 0.0]) {
-            LpOutcome::Optimal { x, value } => {
+            SmallLpOutcome::Optimal { x, value } => {
                 assert!((x[0] + 2.0).abs() < 1e-12 && (x[1] + 1.0).abs() < 1e-12, "{x:?}");
                 assert!((value - 5.0).abs() < 1e-12);
             }
@@ -203,6 +203,6 @@ mod tests {
     #[test]
     fn an_open_direction_is_reported_unbounded() {
         let p = lp(&[[-1.0, 0.0], [0.0, -1.0]], &[0.0, 0.0], [1.0, 0.0]);
-        assert_eq!(p.maximise_from(&[1.0, 1.0, 0.0, 0.0]), LpOutcome::Unbounded);
+        assert_eq!(p.maximise_from(&[1.0, 1.0, 0.0, 0.0]), SmallLpOutcome::Unbounded);
     }
 }
