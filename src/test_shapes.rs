@@ -8,7 +8,7 @@
 //! approaches its true area as the scale grows.
 //!
 //! Model shapes are built around the origin with an extent of about 1 (or in the units given), all
-//! counter-clockwise as displayed; a [`Placement`] scales, rotates and shifts them into an image,
+//! counter-clockwise as displayed; a [`ShapePose`] scales, rotates and shifts them into an image,
 //! and [`rasterize_with_margin`] sizes an image around the result.
 
 use crate::geometry::{Point2, Vec2, point_in_polygon, signed_area_displayed};
@@ -22,13 +22,13 @@ use std::ops::RangeInclusive;
 /// Positive `rotation_rad` turns counter-clockwise AS DISPLAYED (y down): (1, 0) rotated by 90
 /// degrees becomes (0, -1).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Placement {
+pub(crate) struct ShapePose {
     pub scale: f64,
     pub rotation_rad: f64,
     pub offset: Vec2,
 }
 
-impl Placement {
+impl ShapePose {
     pub fn apply(&self, p: Point2) -> Point2 {
         let (s, c) = self.rotation_rad.sin_cos();
         let q = p * self.scale;
@@ -233,8 +233,8 @@ pub(crate) fn segments_touch(a: Point2, b: Point2, c: Point2, d: Point2) -> bool
 }
 
 /// Placements with a scale in `scale`, any rotation and any sub-pixel offset in [0, 1)^2.
-pub(crate) fn arb_placement(scale: RangeInclusive<f64>) -> impl Strategy<Value = Placement> {
-    (scale, 0.0..TAU, 0.0..1.0f64, 0.0..1.0f64).prop_map(|(scale, rotation_rad, ox, oy)| Placement {
+pub(crate) fn arb_shape_pose(scale: RangeInclusive<f64>) -> impl Strategy<Value = ShapePose> {
+    (scale, 0.0..TAU, 0.0..1.0f64, 0.0..1.0f64).prop_map(|(scale, rotation_rad, ox, oy)| ShapePose {
         scale,
         rotation_rad,
         offset: Vec2::new(ox, oy),
@@ -275,7 +275,7 @@ pub(crate) fn arb_unit_shape() -> impl Strategy<Value = Vec<Point2>> {
 
 /// A model shape from [`arb_unit_shape`] placed at a scale in `scale`.
 pub(crate) fn arb_placed_shape(scale: RangeInclusive<f64>) -> impl Strategy<Value = Vec<Point2>> {
-    (arb_unit_shape(), arb_placement(scale)).prop_map(|(shape, placement)| placement.place(&shape))
+    (arb_unit_shape(), arb_shape_pose(scale)).prop_map(|(shape, placement)| placement.place(&shape))
 }
 
 #[cfg(test)]
@@ -284,7 +284,7 @@ mod tests {
 
     #[test]
     fn a_rectangle_with_integer_corners_covers_exactly_its_area_in_pixels() {
-        let placement = Placement {
+        let placement = ShapePose {
             scale: 1.0,
             rotation_rad: 0.0,
             offset: Vec2::new(60.0, 50.0),
@@ -297,7 +297,7 @@ mod tests {
 
     #[test]
     fn rotation_is_counter_clockwise_as_displayed() {
-        let p = Placement {
+        let p = ShapePose {
             scale: 2.0,
             rotation_rad: PI / 2.0,
             offset: Vec2::new(1.0, 1.0),

@@ -209,7 +209,7 @@ pub(crate) fn open_by_plane_of(
         return Ok(false);
     }
     let base_tol = BOUNDARY_TOL * scale;
-    let Some(plane) = Plane::through(w[i], w[j], w[k], base_tol, scale) else {
+    let Some(plane) = WrenchPlane::through(w[i], w[j], w[k], base_tol, scale) else {
         return Ok(false);
     };
     let (mut above, mut below) = (false, false);
@@ -252,7 +252,7 @@ fn scan(w: &[Wrench]) -> HullTest {
     for i in 0..n {
         for j in i + 1..n {
             for k in j + 1..n {
-                let Some(plane) = Plane::through(w[i], w[j], w[k], base_tol, scale) else {
+                let Some(plane) = WrenchPlane::through(w[i], w[j], w[k], base_tol, scale) else {
                     continue;
                 };
                 let (mut above, mut below) = (false, false);
@@ -303,14 +303,14 @@ fn scan(w: &[Wrench]) -> HullTest {
 
 /// A plane through three wrenches: a point on it, a normal (not unit, sign arbitrary) and its
 /// length, and the tolerance for raw distances `normal . (x - base)` (= length x distance).
-struct Plane {
+struct WrenchPlane {
     base: Wrench,
     normal: Wrench,
     len: f64,
     tol: f64,
 }
 
-impl Plane {
+impl WrenchPlane {
     /// The plane through `a`, `b`, `c`, or `None` when they are collinear within
     /// [`COLLINEAR_SIN_TOL`]. The normal is the cross product of the two edges at the triangle's
     /// largest angle (opposite the longest edge), the best-conditioned choice: its direction is

@@ -203,7 +203,7 @@ mod tests {
     use crate::contour::trace_outer_boundary;
     use crate::geometry::{distance_to_segment, point_in_polygon, signed_area_displayed};
     use crate::mask::Mask;
-    use crate::test_shapes::{self, Placement};
+    use crate::test_shapes::{self, ShapePose};
     use proptest::prelude::*;
     use std::f64::consts::PI;
 
@@ -375,7 +375,7 @@ mod tests {
 
     #[test]
     fn an_axis_aligned_100_by_80_rectangle_has_four_convex_corners_and_exact_sides() {
-        let truth = Placement {
+        let truth = ShapePose {
             scale: 1.0,
             rotation_rad: 0.0,
             offset: Vec2::new(70.0, 60.0),
@@ -396,7 +396,7 @@ mod tests {
 
     #[test]
     fn a_rectangle_rotated_30_degrees_keeps_four_sides_within_one_and_a_half_pixels() {
-        let truth = Placement {
+        let truth = ShapePose {
             scale: 1.0,
             rotation_rad: 30f64.to_radians(),
             offset: Vec2::new(80.3, 75.6),
@@ -416,7 +416,7 @@ mod tests {
     fn rectangles_at_every_rotation_and_phase_keep_four_sides_and_their_corners() {
         for step in 0..24 {
             let angle_deg = 7.5 * step as f64 + 1.3;
-            let truth = Placement {
+            let truth = ShapePose {
                 scale: 1.0,
                 rotation_rad: angle_deg.to_radians(),
                 offset: Vec2::new(80.0 + 0.17 * step as f64, 80.0 + 0.41 * (step % 5) as f64),
@@ -462,7 +462,7 @@ mod tests {
     #[test]
     fn an_l_shape_has_exactly_one_reflex_vertex_at_its_inner_corner() {
         for angle_deg in [0.0, 20.0, 135.0] {
-            let truth = Placement {
+            let truth = ShapePose {
                 scale: 1.0,
                 rotation_rad: f64::to_radians(angle_deg),
                 offset: Vec2::new(100.4, 100.7),
@@ -621,7 +621,7 @@ mod tests {
     fn another_start_point_gives_the_same_polygon_when_no_distances_tie() {
         // The same outline read from another start point gives the same polygon up to the
         // starting vertex (the split starts from the far-apart pair, not from index 0).
-        let truth = Placement {
+        let truth = ShapePose {
             scale: 1.0,
             rotation_rad: 0.4,
             offset: Vec2::new(70.2, 60.9),
