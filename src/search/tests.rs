@@ -1,4 +1,8 @@
+use super::box_lp::{ConeRows, box_lp};
 use super::*;
+use crate::closure::{certificate_holds, wrench_hull_test};
+use crate::cones::cone_edges;
+use crate::lp::{LpStatus, solve_clarabel};
 use proptest::prelude::*;
 
 /// Regions on the sides of a ccw-as-displayed polygon, keeping `margin` px off each corner.
