@@ -119,14 +119,14 @@ pub fn check_plan(plan: &Plan, params: &PlanParams) {
     assert_eq!(grasps.best[..], grasps.valid[..top], "best is the top of valid");
     let mut previous = f64::INFINITY;
     for g in &grasps.valid {
-        assert!(g.force_closure, "valid grasp {} is not force closure", g.id);
+        assert!(g.is_valid(), "valid grasp {} is not force closure", g.id);
         assert_eq!(g.contacts.len(), 3, "grasp {} has three contacts", g.id);
         assert!(
             g.regions.iter().all(|&r| r < db.regions.len()),
             "grasp {} names a region that does not exist",
             g.id
         );
-        let quality = g.quality.expect("a valid grasp has a quality");
+        let quality = g.quality().expect("a valid grasp has a quality");
         assert!(
             quality.score.is_finite() && quality.epsilon_l1.is_finite(),
             "grasp {} quality {quality:?}",
@@ -144,7 +144,7 @@ pub fn check_plan(plan: &Plan, params: &PlanParams) {
         }
     }
     for g in &grasps.rejected {
-        assert!(!g.force_closure && g.reason.is_some(), "rejected grasp {}", g.id);
+        assert!(!g.is_valid() && g.reason().is_some(), "rejected grasp {}", g.id);
     }
     let json = serde_json::to_vec(db).expect("the database serialises");
     assert!(!json.is_empty());

@@ -22,8 +22,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// One finger of a grasp.
-#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+/// One finger of a grasp. Its independent range belongs to the verdict ([`Verdict::Valid`]): only a
+/// valid grasp has one.
+#[derive(Clone, Debug, PartialEq)]
 pub struct GraspContact {
     /// Region id.
     pub region: usize,
@@ -31,15 +32,10 @@ pub struct GraspContact {
     pub inward_normal: Vec2,
     /// Distance of `point` from the region's start along the region, px.
     pub beta_px: f64,
-    /// `[lo, hi]` in the same measure: the finger may sit anywhere in it (independently of the
-    /// others within theirs) and the grasp stays force-closure. `null` for rejected grasps.
-    pub independent_range_px: Option<[f64; 2]>,
     pub cone: FrictionCone,
     /// The contact in the rectified left camera frame, m (stereo plans only).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub point_m: Option<crate::stereo::Vec3>,
     /// The inward normal lifted into the object's top plane, unit, camera frame (stereo plans only).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub normal: Option<crate::stereo::Vec3>,
 }
 
@@ -56,22 +52,77 @@ pub struct Quality {
     pub score: f64,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+/// What the search concluded for a triplet, each case with exactly what it owns.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Verdict {
+    /// Force-closure at the contacts, and anywhere in the box of independent ranges.
+    Valid {
+        /// Where the three lines of action meet (the certificate).
+        focus: Point2,
+        quality: Quality,
+        /// Per finger, `[lo, hi]` along its region, px: each finger may sit anywhere in its range
+        /// (independently of the others within theirs) and the grasp stays force-closure.
+        independent_range_px: [[f64; 2]; 3],
+    },
+    /// No force-closure placement, for this reason; the contacts are the regions' midpoints.
+    Rejected(Rejection),
+}
+
+/// One triplet's grasp. On the wire (`database::wire`) it is the flat object of the JSON contract:
+/// `force_closure`, then `focus`, `quality`, `reason` and each contact's `independent_range_px`,
+/// `null` where the verdict has none.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Grasp {
     /// Position of the triplet in enumeration order (i < j < k over region ids): the same grasp
     /// has the same id in `valid` and `best`.
     pub id: usize,
     pub regions: [usize; 3],
-    pub force_closure: bool,
-    pub contacts: Vec<GraspContact>,
-    /// Where the three lines of action meet (the certificate); `null` for rejected grasps.
-    pub focus: Option<Point2>,
-    pub quality: Option<Quality>,
-    pub reason: Option<Rejection>,
+    /// The fingers on `regions[0]`, `regions[1]`, `regions[2]`.
+    pub contacts: [GraspContact; 3],
+    pub verdict: Verdict,
     /// Unit approach direction of the hand, camera frame: minus the top plane's normal, i.e. from
     /// the camera into the surface (stereo plans only).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub approach: Option<crate::stereo::Vec3>,
+}
+
+impl Grasp {
+    pub fn is_valid(&self) -> bool {
+        matches!(self.verdict, Verdict::Valid { .. })
+    }
+
+    /// The certificate's focus of a valid grasp.
+    pub fn focus(&self) -> Option<Point2> {
+        match self.verdict {
+            Verdict::Valid { focus, .. } => Some(focus),
+            Verdict::Rejected(_) => None,
+        }
+    }
+
+    pub fn quality(&self) -> Option<&Quality> {
+        match &self.verdict {
+            Verdict::Valid { quality, .. } => Some(quality),
+            Verdict::Rejected(_) => None,
+        }
+    }
+
+    /// Why a rejected grasp is not force-closure.
+    pub fn reason(&self) -> Option<Rejection> {
+        match self.verdict {
+            Verdict::Valid { .. } => None,
+            Verdict::Rejected(reason) => Some(reason),
+        }
+    }
+
+    /// Finger `finger`'s independent range `[lo, hi]`, px, of a valid grasp.
+    pub fn independent_range_px(&self, finger: usize) -> Option<[f64; 2]> {
+        match &self.verdict {
+            Verdict::Valid {
+                independent_range_px,
+                ..
+            } => independent_range_px.get(finger).copied(),
+            Verdict::Rejected(_) => None,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema, Default)]
@@ -219,7 +270,7 @@ pub fn plan_grasps_until(
     // of thousands of them spends its time moving them. Stable on the same keys, so the same order.
     let keys: Vec<(f64, [usize; 3])> = valid
         .iter()
-        .map(|g| (g.quality.map_or(f64::NEG_INFINITY, |q| q.score), g.regions))
+        .map(|g| (g.quality().map_or(f64::NEG_INFINITY, |q| q.score), g.regions))
         .collect();
     let mut order: Vec<usize> = (0..valid.len()).collect();
     order.sort_by(|&a, &b| keys[b].0.total_cmp(&keys[a].0).then(keys[a].1.cmp(&keys[b].1)));
@@ -238,7 +289,6 @@ fn contact_entry(
     region_id: usize,
     region: &Region,
     beta_px: f64,
-    range: Option<[f64; 2]>,
     frame: ObjectFrame,
     mu: f64,
 ) -> GraspContact {
@@ -249,7 +299,6 @@ fn contact_entry(
         point,
         inward_normal: region.inward_normal,
         beta_px,
-        independent_range_px: range,
         cone: friction_cone(point, region.inward_normal, mu, frame.cone_length_px),
         point_m: None,
         normal: None,
@@ -264,18 +313,9 @@ fn valid_grasp(
     frame: ObjectFrame,
     params: &PlanParams,
 ) -> Grasp {
-    let contacts: Vec<GraspContact> = (0..3)
-        .map(|i| {
-            contact_entry(
-                t[i],
-                &regions[t[i]],
-                p.beta_px[i],
-                Some(p.independent_range_px[i]),
-                frame,
-                params.friction,
-            )
-        })
-        .collect();
+    let contacts: [GraspContact; 3] = std::array::from_fn(|i| {
+        contact_entry(t[i], &regions[t[i]], p.beta_px[i], frame, params.friction)
+    });
     let exact: Vec<Contact> = contacts
         .iter()
         .map(|c| Contact {
@@ -294,16 +334,17 @@ fn valid_grasp(
     Grasp {
         id,
         regions: t,
-        force_closure: true,
         contacts,
-        focus: Some(p.focus),
-        quality: Some(Quality {
-            epsilon_l1: p.epsilon_l1,
-            min_independent_range_px: min_range,
-            min_friction,
-            score,
-        }),
-        reason: None,
+        verdict: Verdict::Valid {
+            focus: p.focus,
+            quality: Quality {
+                epsilon_l1: p.epsilon_l1,
+                min_independent_range_px: min_range,
+                min_friction,
+                score,
+            },
+            independent_range_px: p.independent_range_px,
+        },
         approach: None,
     }
 }
@@ -319,22 +360,16 @@ fn rejected_grasp(
     Grasp {
         id,
         regions: t,
-        force_closure: false,
-        contacts: (0..3)
-            .map(|i| {
-                contact_entry(
-                    t[i],
-                    &regions[t[i]],
-                    0.5 * regions[t[i]].length_px,
-                    None,
-                    frame,
-                    params.friction,
-                )
-            })
-            .collect(),
-        focus: None,
-        quality: None,
-        reason: Some(reason),
+        contacts: std::array::from_fn(|i| {
+            contact_entry(
+                t[i],
+                &regions[t[i]],
+                0.5 * regions[t[i]].length_px,
+                frame,
+                params.friction,
+            )
+        }),
+        verdict: Verdict::Rejected(reason),
         approach: None,
     }
 }

@@ -3,7 +3,7 @@
 //! about 77,000 numbers), and serde's per-field machinery (key escaping, the compound state, one
 //! write call per token) cost more than formatting the numbers themselves.
 //!
-//! Every other field goes through serde_json as before, in the derive's order, so the only
+//! Every other field goes through serde_json, in the derive's order, so the only
 //! hand-written part is [`write_grasps`]. Numbers use the crates serde_json uses: zmij's
 //! shortest round-trip form for finite f64 (`null` otherwise, as serde_json does) and itoa for
 //! integers. Tests compare the bytes with serde_json's on the golden databases, a stereo database,
@@ -130,7 +130,7 @@ impl Writer<'_> {
             }
             int(out, *r);
         }
-        out.extend_from_slice(if g.force_closure {
+        out.extend_from_slice(if g.is_valid() {
             b"],\"force_closure\":true,\"contacts\":["
         } else {
             b"],\"force_closure\":false,\"contacts\":["
@@ -139,21 +139,21 @@ impl Writer<'_> {
             if i > 0 {
                 self.out.push(b',');
             }
-            self.contact(c);
+            self.contact(c, g.independent_range_px(i));
         }
         let out = &mut *self.out;
         out.extend_from_slice(b"],\"focus\":");
-        match g.focus {
+        match g.focus() {
             Some(p) => vec2(out, p),
             None => out.extend_from_slice(b"null"),
         }
         out.extend_from_slice(b",\"quality\":");
-        match &g.quality {
+        match g.quality() {
             Some(q) => quality(out, q),
             None => out.extend_from_slice(b"null"),
         }
         out.extend_from_slice(b",\"reason\":");
-        match g.reason {
+        match g.reason() {
             Some(reason) => {
                 out.push(b'"');
                 out.extend_from_slice(reason.as_str().as_bytes());
@@ -168,7 +168,7 @@ impl Writer<'_> {
         out.push(b'}');
     }
 
-    fn contact(&mut self, c: &GraspContact) {
+    fn contact(&mut self, c: &GraspContact, independent_range_px: Option<[f64; 2]>) {
         let out = &mut *self.out;
         out.extend_from_slice(b"{\"region\":");
         int(out, c.region);
@@ -182,7 +182,7 @@ impl Writer<'_> {
         out.extend_from_slice(b",\"beta_px\":");
         float(out, c.beta_px);
         out.extend_from_slice(b",\"independent_range_px\":");
-        match c.independent_range_px {
+        match independent_range_px {
             Some([lo, hi]) => {
                 out.push(b'[');
                 float(out, lo);
@@ -290,6 +290,7 @@ mod tests {
     use super::*;
     use crate::cones::FrictionCone;
     use crate::database::{ImageInfo, Warning};
+    use crate::grasps::Verdict;
     use crate::params::PlanParams;
     use crate::search::Rejection;
     use proptest::prelude::*;
@@ -300,7 +301,6 @@ mod tests {
             point: Vec2::new(x, -x * 0.5),
             inward_normal: Vec2::new(0.6, -0.8),
             beta_px: x.abs(),
-            independent_range_px: region.is_multiple_of(2).then_some([x - 1.0, x + 1.0]),
             cone: FrictionCone {
                 // The planner's apex is the contact point (the memo path); other contacts differ.
                 apex: if region == 0 {
@@ -318,19 +318,28 @@ mod tests {
     }
 
     fn grasp(id: usize, x: f64, valid: bool, stereo: bool) -> Grasp {
+        let verdict = if valid {
+            Verdict::Valid {
+                focus: Vec2::new(x * 3.0, 7.0),
+                quality: Quality {
+                    epsilon_l1: x / 7.0,
+                    min_independent_range_px: 2.5,
+                    min_friction: (!id.is_multiple_of(3)).then_some(1e-10),
+                    score: x / 7.0,
+                },
+                independent_range_px: std::array::from_fn(|r| {
+                    let x = x + r as f64;
+                    [x - 1.0, x + 1.0]
+                }),
+            }
+        } else {
+            Verdict::Rejected(Rejection::ALL[id % Rejection::ALL.len()])
+        };
         Grasp {
             id,
             regions: [id, id + 1, id + 20],
-            force_closure: valid,
-            contacts: (0..3).map(|r| contact(r, x + r as f64, stereo)).collect(),
-            focus: valid.then_some(Vec2::new(x * 3.0, 7.0)),
-            quality: valid.then_some(Quality {
-                epsilon_l1: x / 7.0,
-                min_independent_range_px: 2.5,
-                min_friction: (!id.is_multiple_of(3)).then_some(1e-10),
-                score: x / 7.0,
-            }),
-            reason: (!valid).then_some(Rejection::ALL[id % Rejection::ALL.len()]),
+            contacts: std::array::from_fn(|r| contact(r, x + r as f64, stereo)),
+            verdict,
             approach: stereo.then_some(Vec3([0.0, 0.1, -0.99])),
         }
     }
@@ -346,7 +355,7 @@ mod tests {
         );
         for (i, &x) in xs.iter().enumerate() {
             let g = grasp(i, x, i % 4 != 3, stereo);
-            if g.force_closure {
+            if g.is_valid() {
                 db.grasps.valid.push(g);
             } else {
                 db.grasps.rejected.push(g);

@@ -5,6 +5,7 @@
 //! bytes, apart from `request_id` and `timings_ms`.
 
 pub mod json;
+pub mod wire;
 
 pub use json::database_json;
 /// The warnings are declared with the errors (every stage adds to them); the database carries them.

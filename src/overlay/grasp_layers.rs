@@ -55,10 +55,11 @@ fn region_with_id(db: &GraspDatabase, id: usize) -> Option<&Region> {
     }
 }
 
-/// The ends of a contact's independent range on its region: start + beta (end - start) / length.
-pub fn range_ends(db: &GraspDatabase, contact: &GraspContact) -> Option<(Point2, Point2)> {
-    let region = region_with_id(db, contact.region)?;
-    let [lo, hi] = contact.independent_range_px?;
+/// The ends of finger `finger`'s independent range on its region (valid grasps only):
+/// start + beta (end - start) / length.
+pub fn range_ends(db: &GraspDatabase, grasp: &Grasp, finger: usize) -> Option<(Point2, Point2)> {
+    let region = region_with_id(db, grasp.contacts.get(finger)?.region)?;
+    let [lo, hi] = grasp.independent_range_px(finger)?;
     // A NaN length fails this too.
     if region.length_px.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return None;
@@ -98,7 +99,7 @@ pub fn draw_focus(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>) -> u
     let line_px = canvas.style.line_width_px;
     let mut drawn = 0;
     for (rank, grasp) in ranked_bottom_up(db) {
-        let Some(focus) = grasp.focus else {
+        let Some(focus) = grasp.focus() else {
             continue;
         };
         // Lines towards a focus off the picture would cross it without meeting anything there:
@@ -200,8 +201,8 @@ pub fn draw_best_grasps(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>
         let top = rank == 1;
         let finger = if top { colour } else { finger_colour(rank) };
         let weight = if top { TOP_RANGE_WEIGHT } else { OTHER_RANGE_WEIGHT };
-        for contact in &grasp.contacts {
-            if let Some((lo, hi)) = range_ends(db, contact) {
+        for k in 0..grasp.contacts.len() {
+            if let Some((lo, hi)) = range_ends(db, grasp, k) {
                 canvas.stroke_haloed(lo, hi, style.stroke_px(weight), finger);
             }
         }

@@ -187,11 +187,12 @@ fn place(canvas: &Canvas, gray: &GrayImage, db: &GraspDatabase, width: i64, heig
     let top_grasp_points: Vec<Point2> = db.grasps.best.first().map_or_else(Vec::new, |g| {
         g.contacts
             .iter()
-            .flat_map(|c| {
-                let ends = range_ends(db, c).map_or_else(Vec::new, |(lo, hi)| vec![lo, hi]);
+            .enumerate()
+            .flat_map(|(finger, c)| {
+                let ends = range_ends(db, g, finger).map_or_else(Vec::new, |(lo, hi)| vec![lo, hi]);
                 std::iter::once(c.point).chain(ends)
             })
-            .chain(g.focus)
+            .chain(g.focus())
             .collect()
     });
     // More than the ink and object terms of any box in the picture can add up to.

@@ -471,7 +471,7 @@ mod tests {
         );
         let Some(top) = top else { return };
         let at = |q: Point2| picture[(q.x.floor() as u32, q.y.floor() as u32)];
-        for c in &top.contacts {
+        for (finger, c) in top.contacts.iter().enumerate() {
             // The fill mixes 35 % blue into the dimmed grey: blue exceeds red by 0.35 (178 - 0),
             // about 62, minus rounding; a faint outline or line on top keeps it bluish.
             let centroid = (c.cone.apex + c.cone.left + c.cone.right) / 3.0;
@@ -481,7 +481,7 @@ mod tests {
                 "cone at {centroid:?}: {:?}",
                 at(centroid)
             );
-            let ends = grasp_layers::range_ends(&db, c);
+            let ends = grasp_layers::range_ends(&db, top, finger);
             assert!(ends.is_some(), "contact on region {} has a range", c.region);
             let Some((lo, hi)) = ends else { continue };
             // Along the bar, away from the contact's dot (radius 4 px with its ring here): the
@@ -496,7 +496,7 @@ mod tests {
             }
             assert!(checked > 0, "range of region {} is longer than the dot", c.region);
         }
-        let focus = top.focus.unwrap_or_default();
+        let focus = top.focus().unwrap_or_default();
         assert!(
             focus.x > 0.0 && focus.y > 0.0 && focus.x < 320.0 && focus.y < 240.0,
             "{focus:?}"
@@ -542,7 +542,7 @@ mod tests {
     #[test]
     fn a_plan_without_valid_grasps_renders_without_grasp_marks() {
         let mut db = rectangle_plan();
-        let focus = db.grasps.best.first().and_then(|g| g.focus).unwrap_or_default();
+        let focus = db.grasps.best.first().and_then(|g| g.focus()).unwrap_or_default();
         db.grasps.best.clear();
         db.grasps.valid.clear();
         let gray = rectangle_image();

@@ -207,7 +207,7 @@ fn assert_valid_grasps_close_everywhere_in_their_boxes(name: &str, db: &graspd::
         );
         for _ in 0..4 {
             let beta: [f64; 3] = std::array::from_fn(|i| {
-                let [lo, hi] = g.contacts[i].independent_range_px.expect("a range");
+                let [lo, hi] = g.independent_range_px(i).expect("a range");
                 lo + (hi - lo) * uniform()
             });
             assert!(

@@ -36,12 +36,12 @@ fn every_triplet_of_a_rectangle_closes_and_each_grasp_carries_its_cones() {
     );
     let mu: f64 = 0.5;
     for g in &db.grasps.valid {
-        assert!(g.force_closure && g.reason.is_none() && g.focus.is_some());
-        let q = g.quality.expect("valid grasps have a quality");
+        assert!(g.is_valid() && g.reason().is_none() && g.focus().is_some());
+        let q = g.quality().expect("valid grasps have a quality");
         assert!(q.epsilon_l1 > 0.0 && q.score == q.epsilon_l1);
         assert!(q.min_friction.is_some_and(|m| m <= mu));
         let cone_length = db.object.as_ref().unwrap().features.major_axis_px / 5.0;
-        for c in &g.contacts {
+        for (finger, c) in g.contacts.iter().enumerate() {
             assert!((c.cone.half_angle_rad - mu.atan()).abs() < 1e-12);
             assert_eq!(c.cone.apex, c.point);
             for edge in [c.cone.left, c.cone.right] {
@@ -52,7 +52,7 @@ fn every_triplet_of_a_rectangle_closes_and_each_grasp_carries_its_cones() {
                     .acos();
                 assert!((angle - mu.atan()).abs() < 1e-9);
             }
-            let [lo, hi] = c.independent_range_px.expect("valid contacts have a range");
+            let [lo, hi] = g.independent_range_px(finger).expect("valid contacts have a range");
             assert!(lo <= c.beta_px && c.beta_px <= hi);
         }
     }
@@ -61,7 +61,7 @@ fn every_triplet_of_a_rectangle_closes_and_each_grasp_carries_its_cones() {
 #[test]
 fn valid_is_sorted_by_score_and_best_is_its_head() {
     let db = plan_file("mpeg7_spoon-1.png", &[("best", "7")]);
-    let scores: Vec<f64> = db.grasps.valid.iter().map(|g| g.quality.unwrap().score).collect();
+    let scores: Vec<f64> = db.grasps.valid.iter().map(|g| g.quality().unwrap().score).collect();
     assert!(scores.windows(2).all(|w| w[0] >= w[1]), "sorted descending");
     assert_eq!(db.grasps.best.len(), 7);
     assert_eq!(db.grasps.best[..], db.grasps.valid[..7]);
@@ -88,7 +88,7 @@ fn valid_is_sorted_by_score_and_best_is_its_head() {
         .grasps
         .valid
         .iter()
-        .map(|g| g.quality.unwrap().min_independent_range_px)
+        .map(|g| g.quality().unwrap().min_independent_range_px)
         .collect();
     assert!(
         ranges.windows(2).all(|w| w[0] >= w[1]),
@@ -104,7 +104,7 @@ fn rejected_triplets_are_listed_up_to_max_rejected_and_always_counted() {
     assert!(none.grasps.rejected.is_empty() && none.counts.rejected_listed == 0);
     assert_eq!(none.counts.rejected, all.counts.rejected);
     for g in &all.grasps.rejected {
-        assert!(!g.force_closure && g.reason.is_some() && g.quality.is_none() && g.focus.is_none());
+        assert!(!g.is_valid() && g.reason().is_some() && g.quality().is_none() && g.focus().is_none());
         // Contacts of rejected triplets sit at their regions' midpoints.
         for c in &g.contacts {
             let length = all.regions[c.region].item.length_px;

@@ -70,7 +70,7 @@ fn check_rejections(db: &GraspDatabase) -> Result<usize, TestCaseError> {
         .grasps
         .rejected
         .iter()
-        .filter(|g| g.reason == Some(Rejection::NoForceClosure))
+        .filter(|g| g.reason() == Some(Rejection::NoForceClosure))
     {
         let best = best_epsilon_on_grid(db, g);
         prop_assert!(
