@@ -117,8 +117,7 @@ impl Grasp {
     pub fn independent_range_px(&self, finger: usize) -> Option<[f64; 2]> {
         match &self.verdict {
             Verdict::Valid {
-                independent_range_px,
-                ..
+                independent_range_px, ..
             } => independent_range_px.get(finger).copied(),
             Verdict::Rejected(_) => None,
         }
@@ -313,9 +312,8 @@ fn valid_grasp(
     frame: ObjectFrame,
     params: &PlanParams,
 ) -> Grasp {
-    let contacts: [GraspContact; 3] = std::array::from_fn(|i| {
-        contact_entry(t[i], &regions[t[i]], p.beta_px[i], frame, params.friction)
-    });
+    let contacts: [GraspContact; 3] =
+        std::array::from_fn(|i| contact_entry(t[i], &regions[t[i]], p.beta_px[i], frame, params.friction));
     let exact: Vec<Contact> = contacts
         .iter()
         .map(|c| Contact {

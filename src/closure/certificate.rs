@@ -59,10 +59,10 @@
 //! corners and midpoints and mu = 1 against 45-degree sides; 2 x 10^6 of the latter in an offline
 //! run): no disagreement outside the band |margin_l1| < 1e-9 of the boundary.
 
-use crate::lp::small::{MAX_ROWS, MAX_VARS, SmallLp, SmallLpOutcome};
 use super::{Contact, MAX_FRICTION};
 use crate::cones::{cone_edges, unit_normal};
 use crate::geometry::{Point2, Vec2};
+use crate::lp::small::{MAX_ROWS, MAX_VARS, SmallLp, SmallLpOutcome};
 use serde::Serialize;
 
 /// The focus is searched within `|p - m|_inf <= FOCUS_RANGE * L` (m the contacts' centroid, L their

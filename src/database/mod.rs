@@ -7,9 +7,9 @@
 pub mod json;
 pub mod wire;
 
-pub use json::database_json;
 /// The warnings are declared with the errors (every stage adds to them); the database carries them.
 pub use crate::error::Warning;
+pub use json::database_json;
 
 use crate::contour::ObjectFeatures;
 use crate::geometry::Point2;

@@ -180,31 +180,29 @@ fn feasible_spec() -> impl Strategy<Value = (Spec, Vec<f64>)> {
 /// A feasible spec plus one row that contradicts a non-negative combination of its `<=` rows and
 /// any combination of its `=` rows (a Farkas certificate by construction), by a clear margin.
 fn infeasible_spec() -> impl Strategy<Value = Spec> {
-    (feasible_spec(), vec(-2.0..2.0_f64, 40), 0.05..1.0_f64).prop_map(
-        |((mut spec, _), weights, margin)| {
-            let n = spec.objective.len();
-            let mut combined = vec![0.0; n];
-            let mut combined_rhs = 0.0;
-            for ((coefficients, kind, rhs), &weight) in spec.rows.iter().zip(&weights).take(6) {
-                let weight = match kind {
-                    RowKind::LessEqual => weight.abs(),
-                    RowKind::Equal => weight,
-                };
-                for (c, a) in combined.iter_mut().zip(coefficients) {
-                    *c += weight * a;
-                }
-                combined_rhs += weight * rhs;
+    (feasible_spec(), vec(-2.0..2.0_f64, 40), 0.05..1.0_f64).prop_map(|((mut spec, _), weights, margin)| {
+        let n = spec.objective.len();
+        let mut combined = vec![0.0; n];
+        let mut combined_rhs = 0.0;
+        for ((coefficients, kind, rhs), &weight) in spec.rows.iter().zip(&weights).take(6) {
+            let weight = match kind {
+                RowKind::LessEqual => weight.abs(),
+                RowKind::Equal => weight,
+            };
+            for (c, a) in combined.iter_mut().zip(coefficients) {
+                *c += weight * a;
             }
-            // Every feasible x has combined.x <= combined_rhs; demand combined.x >= combined_rhs + margin.
-            let margin = margin * (1.0 + combined_rhs.abs());
-            spec.rows.push((
-                combined.iter().map(|c| -c).collect(),
-                RowKind::LessEqual,
-                -combined_rhs - margin,
-            ));
-            spec
-        },
-    )
+            combined_rhs += weight * rhs;
+        }
+        // Every feasible x has combined.x <= combined_rhs; demand combined.x >= combined_rhs + margin.
+        let margin = margin * (1.0 + combined_rhs.abs());
+        spec.rows.push((
+            combined.iter().map(|c| -c).collect(),
+            RowKind::LessEqual,
+            -combined_rhs - margin,
+        ));
+        spec
+    })
 }
 
 /// A feasible spec plus a column u >= 0 that only relaxes `<=` rows (coefficient <= 0), misses
@@ -401,8 +399,7 @@ fn check_agreement_of(lp: &Lp, dense: LpOutcome) -> Result<LpStatus, TestCaseErr
                 "dense {objective} vs clarabel {reference_objective}"
             );
         }
-        (LpOutcome::Infeasible, LpOutcome::Infeasible) | (LpOutcome::Unbounded, LpOutcome::Unbounded) => {
-        }
+        (LpOutcome::Infeasible, LpOutcome::Infeasible) | (LpOutcome::Unbounded, LpOutcome::Unbounded) => {}
         _ => prop_assert!(false, "dense {dense:?} vs clarabel {reference:?}"),
     }
     Ok(dense.status())

@@ -22,7 +22,12 @@ impl Searcher {
         settings: &SearchSettings,
         first: &Feasible,
     ) -> Existence {
-        let Feasible { t, x: first, edges, k } = *first;
+        let Feasible {
+            t,
+            x: first,
+            edges,
+            k,
+        } = *first;
         // The first optimum sits at a vertex, typically with the torque at one end of its range
         // (fingers at region ends). Keeping half of its margin, a second pass centres the torque
         // in its range, so that the placement, and the box grown around it, has room on all sides.

@@ -31,7 +31,11 @@ impl Searcher {
     /// 0 <= Z_i <= N_i iff -tau lies in [sum_i min(0, k_i) N_i, sum_i max(0, k_i) N_i]. With
     /// a_i = t + alpha_2i, b_i = t + alpha_2i+1 the LP is 7 variables, 3 equalities and 2
     /// inequalities instead of 13 variables and 19 rows.
-    pub(super) fn feasibility(&mut self, regions: &[RegionLine; 3], settings: &SearchSettings) -> Option<Feasible> {
+    pub(super) fn feasibility(
+        &mut self,
+        regions: &[RegionLine; 3],
+        settings: &SearchSettings,
+    ) -> Option<Feasible> {
         // Variables: alpha_k = 0..6 (edge multipliers above t), t = 6, m = 7 (torque room).
         let lp = &mut self.lp;
         lp.reset(8);

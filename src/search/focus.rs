@@ -10,7 +10,11 @@ use crate::geometry::{Point2, Vec2};
 /// their lines of action meet at the focus p, s_i says whether p lies ahead of c_i along f_i, and
 /// o is the sign of cross(d_1, d_2). None when the lines are too near parallel to intersect
 /// accurately or the strict checks of `certificate_holds` fail in rounding.
-pub(super) fn certificate_of_forces(contacts: &[Contact; 3], forces: &[Vec2; 3], mu: f64) -> Option<Certificate> {
+pub(super) fn certificate_of_forces(
+    contacts: &[Contact; 3],
+    forces: &[Vec2; 3],
+    mu: f64,
+) -> Option<Certificate> {
     // Intersect the pair of lines that meet at the widest angle.
     let sine = |i: usize, j: usize| {
         let (fi, fj) = (forces[i], forces[j]);

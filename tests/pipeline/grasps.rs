@@ -52,7 +52,9 @@ fn every_triplet_of_a_rectangle_closes_and_each_grasp_carries_its_cones() {
                     .acos();
                 assert!((angle - mu.atan()).abs() < 1e-9);
             }
-            let [lo, hi] = g.independent_range_px(finger).expect("valid contacts have a range");
+            let [lo, hi] = g
+                .independent_range_px(finger)
+                .expect("valid contacts have a range");
             assert!(lo <= c.beta_px && c.beta_px <= hi);
         }
     }
@@ -61,7 +63,12 @@ fn every_triplet_of_a_rectangle_closes_and_each_grasp_carries_its_cones() {
 #[test]
 fn valid_is_sorted_by_score_and_best_is_its_head() {
     let db = plan_file("mpeg7_spoon-1.png", &[("best", "7")]);
-    let scores: Vec<f64> = db.grasps.valid.iter().map(|g| g.quality().unwrap().score).collect();
+    let scores: Vec<f64> = db
+        .grasps
+        .valid
+        .iter()
+        .map(|g| g.quality().unwrap().score)
+        .collect();
     assert!(scores.windows(2).all(|w| w[0] >= w[1]), "sorted descending");
     assert_eq!(db.grasps.best.len(), 7);
     assert_eq!(db.grasps.best[..], db.grasps.valid[..7]);
