@@ -8,7 +8,7 @@
 //! 3. [`safety::select`] walks `grasps.best` in order, lifts each grasp into the robot base frame
 //!    ([`geometry`]), and returns the first one that passes every check as a [`safety::CheckedGrasp`]
 //!    (the only type a [`hand::Hand`] accepts), journaling every refusal with its reason;
-//! 4. the hand driver, wrapped in a [`safety::watchdog::Watchdog`], executes it and acknowledges;
+//! 4. the hand driver, wrapped in a [`hand::watchdog::Watchdog`], executes it and acknowledges;
 //!    a missing heartbeat or ack opens the hand and pauses the loop until the hand answers again;
 //! 5. on SIGINT or SIGTERM the hand is opened, the [`journal`] is closed, and the process exits 0.
 //!

@@ -8,12 +8,12 @@
 
 use crate::camera::{self, FrameSource, StereoFrame};
 use crate::config::{AgentConfig, ConfigError};
+use crate::hand::once::OncePerFrame;
 use crate::hand::protocol::GraspCommand;
+use crate::hand::watchdog::{Watchdog, WatchdogConfig};
 use crate::hand::{self, Hand, HandError};
 use crate::journal::{Journal, unix_ms};
 use crate::planner::{Backoff, GraspdClient, PlanError};
-use crate::safety::once::OncePerFrame;
-use crate::safety::watchdog::{Watchdog, WatchdogConfig};
 use crate::safety::{self, SafetyLimits};
 use crate::status::{Snapshot, Status};
 use serde_json::json;

@@ -2,7 +2,7 @@
 //! for tests and demos. It records every command it receives (dropped ones too), acknowledges
 //! `grasp` after a simulated motion time, and can be told to refuse grasps or drop commands.
 
-use super::link::{Lines, lines_of};
+use super::lines::{Lines, lines_of};
 use super::protocol::{self, Command, Reply, ReplyStatus, Request};
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};

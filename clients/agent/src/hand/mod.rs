@@ -2,13 +2,18 @@
 //! [`CheckedGrasp`] can be commanded; opening and heartbeats need nothing.
 //!
 //! Drivers: [`sim::SimHand`] (in process, records commands), [`link::LineHand`] over TCP or (feature
-//! `serial`) a serial port, speaking the line protocol of [`protocol`]. [`controller`] is the other
-//! end of that protocol, played by `graspd-agent sim-hand`.
+//! `serial`) a serial port, speaking the line protocol of [`protocol`] over [`lines`]. [`controller`]
+//! is the other end of that protocol, played by `graspd-agent sim-hand`. Guards wrap any driver and
+//! are hands themselves: [`watchdog::Watchdog`] (heartbeats, ack timeouts) and
+//! [`once::OncePerFrame`].
 
 pub mod protocol;
+pub mod lines;
 pub mod link;
 pub mod sim;
 pub mod controller;
+pub mod once;
+pub mod watchdog;
 #[cfg(feature = "serial")]
 pub mod serial;
 

@@ -2,8 +2,8 @@
 //! grasp from frame n or later was sent before. The frame is claimed before sending, so a failed or
 //! interrupted attempt is not retried either (a stale motion is never replayed).
 
-use crate::BoxFuture;
 use super::{Ack, Hand, HandError};
+use crate::BoxFuture;
 use crate::safety::CheckedGrasp;
 use std::sync::Mutex;
 

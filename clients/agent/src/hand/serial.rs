@@ -1,7 +1,7 @@
 //! The serial transport of the line protocol: a blocking serial port bridged to line channels by two
 //! threads (serialport has no async API). Same protocol, ids and timeouts as TCP.
 
-use super::link::Lines;
+use super::lines::Lines;
 use super::protocol::MAX_LINE_BYTES;
 use std::io::{Read, Write};
 use tokio::sync::mpsc;

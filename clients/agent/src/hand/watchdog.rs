@@ -4,8 +4,8 @@
 //! until `recover_after` consecutive heartbeats are answered again and an `open` is acknowledged.
 //! Heartbeats keep going while paused (they are how recovery is seen); nothing else is sent.
 
-use crate::BoxFuture;
 use super::{Ack, Hand, HandError};
+use crate::BoxFuture;
 use crate::journal::Journal;
 use crate::safety::CheckedGrasp;
 use serde_json::json;

@@ -9,11 +9,10 @@
 //! - `workspace`: every contact and the pre-grasp position inside the base-frame box;
 //! - `hand_span`: the largest contact distance <= the hand's aperture.
 //!
-//! The wrappers beside this file ([`watchdog::Watchdog`], [`once::OncePerFrame`]) implement the hand
-//! trait themselves, so the driver stack is built like `OncePerFrame::new(Watchdog::start(tcp, ..))`.
-
-pub mod once;
-pub mod watchdog;
+//! The guards that wrap a hand ([`crate::hand::watchdog::Watchdog`],
+//! [`crate::hand::once::OncePerFrame`]) implement the hand trait themselves and live with the
+//! drivers, above this module: the driver stack is built like
+//! `OncePerFrame::new(Watchdog::start(tcp, ..))`.
 
 use crate::config::{AgentConfig, ConfigError};
 use crate::geometry::{GraspGeometry, place_grasp};
