@@ -260,13 +260,7 @@ fn add_nonzero_to_histogram(values: &[u16], histogram: &mut [u64]) {
 /// Binary dilation by a (2 radius + 1) square of the pixels where `is_set(src[i])`: the result is
 /// 1 where any pixel within Chebyshev distance `radius` is set. Separable (a running OR along
 /// rows, then across a ring of 2 radius + 1 of those rows), linear in the pixels.
-pub(crate) fn dilate_square(
-    src: &[u8],
-    w: usize,
-    h: usize,
-    radius: usize,
-    is_set: impl Fn(u8) -> bool,
-) -> Vec<u8> {
+pub fn dilate_square(src: &[u8], w: usize, h: usize, radius: usize, is_set: impl Fn(u8) -> bool) -> Vec<u8> {
     let mut out = vec![0u8; w * h];
     if w == 0 || h == 0 {
         return out;

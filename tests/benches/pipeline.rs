@@ -8,6 +8,7 @@
 //! photo (Middlebury Adirondack, ../shared/data) resized to the same sizes when that folder exists.
 
 mod common;
+mod imageproc_vs_ours;
 mod images;
 
 use common::{manifest, median_ms};
@@ -109,7 +110,26 @@ fn bench(c: &mut Criterion, inputs: &[Input]) {
     }
 }
 
+/// The "imageproc vs ours" group (tests/benches/imageproc_vs_ours.rs): runs unless a filter is
+/// given that does not name it (`cargo bench --bench pipeline -- imageproc` runs it alone).
+fn imageproc_vs_ours_group() {
+    let filters: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    if !filters.is_empty() && !filters.iter().any(|f| f.contains("imageproc")) {
+        return;
+    }
+    let photo = manifest().join("../shared/data/stereo_middeval3_q/Adirondack/im0.png");
+    let inputs = imageproc_vs_ours::inputs(SIZES, &photo);
+    let rows = imageproc_vs_ours::run(&inputs);
+    if !imageproc_vs_ours::is_callgrind_child() {
+        imageproc_vs_ours::print(&rows);
+    }
+}
+
 fn main() {
+    if imageproc_vs_ours::is_callgrind_child() {
+        imageproc_vs_ours_group();
+        return;
+    }
     let inputs = inputs();
     let mut c = Criterion::default().configure_from_args();
     bench(&mut c, &inputs);
@@ -139,4 +159,5 @@ fn main() {
             ratio
         );
     }
+    imageproc_vs_ours_group();
 }
