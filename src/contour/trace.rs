@@ -13,6 +13,10 @@
 //! inwards otherwise. It stops when it is about to leave the start corner in the first direction
 //! again (a corner may be passed twice where the region is one pixel wide, so the position alone
 //! is not enough). Holes are never visited: only the outer boundary is followed.
+//!
+//! Kept over imageproc 0.27's `contours::find_contours` (Suzuki-Abe through pixel centres, not
+//! cracks: the same border pixels, but a polygon one pixel short of the area; 16x slower at 640x480,
+//! 24x at 1280x960, as it follows every border in the image).
 
 use super::super::geometry::{Point2, Vec2};
 use crate::mask::Mask;

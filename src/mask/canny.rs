@@ -23,6 +23,11 @@
 //! between the object's and the background's mean grey; deeper band pixels (edges inside the
 //! object) are object. On a blurred step that midpoint crosses at the true edge, so the outline
 //! is not biased by the pixel non-maximum suppression happened to keep.
+//!
+//! Kept over imageproc 0.27's `edges::canny` (13x slower at 640x480, 20x at 1280x960; its blur is
+//! fixed at sigma 1.4, its thresholds are fixed numbers, the image's outer ring is never an edge and
+//! its hysteresis follows six of the eight neighbours) and `morphology::dilate` (the same band,
+//! 22x slower at 640x480, 37x at 1280x960).
 
 use super::Mask;
 use super::component::{Connectivity, find_byte, flood_fill, for_each_border_pixel};

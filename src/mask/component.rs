@@ -8,6 +8,9 @@
 //! the background 4-connected (the usual dual pair, which is also what the contour follower
 //! assumes), so holes are the background pixels a 4-connected fill started outside the image does
 //! not reach; that fill is confined to the winner's bounding box plus a one-pixel frame.
+//!
+//! Kept over imageproc 0.27's `connected_components` + `drawing::flood_fill_mut`: the same mask,
+//! 27x slower at 640x480 and 59x at 1280x960 (they label every component and fill the whole image).
 
 use super::Mask;
 

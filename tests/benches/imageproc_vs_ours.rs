@@ -229,7 +229,7 @@ fn compare_pixels(ours: &[u8], theirs: &[u8]) -> String {
         .sum::<f64>()
         / ours.len() as f64;
     format!(
-        "{differing} px differ ({:.1} %), max |d| {max}, mean imageproc - ours {mean:+.2}",
+        "{differing} px differ ({:.1} %), max diff {max}, mean imageproc - ours {mean:+.2}",
         100.0 * differing as f64 / ours.len() as f64
     )
 }
@@ -413,8 +413,8 @@ fn rows_for(input: &Input, counting: bool) -> Vec<Row> {
             || find_contours::<i32>(&object_image),
         ),
         format!(
-            "other convention: ours {} pixel corners (cracks), imageproc {} pixel centres in {} \
-             borders; border pixels {}",
+            "other convention: ours {} pixel corners (cracks), imageproc {} pixel centres ({} \
+             borders found); border pixels {}",
             ours_contour.len(),
             outer.map_or(0, |c| c.points.len()),
             their_contours.len(),
