@@ -7,9 +7,9 @@
 //! ones), the middle of that run of levels is taken, so a two-level image is cut halfway between
 //! its levels rather than just above the lower one.
 //!
-//! Kept over imageproc 0.27's `otsu_level`: the same level on the bench images but 1.7x slower at
-//! 640x480 and 1.8x at 1280x960, and it only returns the level of a u8 image (no class means, no
-//! histogram of Sobel magnitudes, and a split just above the lower level across empty bins).
+//! Kept over imageproc 0.27's `otsu_level`: the same level and instruction count on the bench
+//! images but 1.7x the time at 640x480, 1.8x at 1280x960 (one histogram where ours keeps four), and
+//! it only returns the level of a u8 image (no class means, no Sobel-magnitude histogram).
 
 use image::GrayImage;
 
