@@ -23,6 +23,11 @@
 //! between the object's and the background's mean grey; deeper band pixels (edges inside the
 //! object) are object. On a blurred step that midpoint crosses at the true edge, so the outline
 //! is not biased by the pixel non-maximum suppression happened to keep.
+//!
+//! Kept over imageproc 0.27's `edges::canny` (13x slower at 640x480, 20x at 1280x960; its blur is
+//! fixed at sigma 1.4, its thresholds are fixed numbers, the image's outer ring is never an edge and
+//! its hysteresis follows six of the eight neighbours) and `morphology::dilate` (the same band,
+//! 22x slower at 640x480, 37x at 1280x960).
 
 use super::Mask;
 use super::component::{Connectivity, find_byte, flood_fill, for_each_border_pixel};
@@ -260,13 +265,7 @@ fn add_nonzero_to_histogram(values: &[u16], histogram: &mut [u64]) {
 /// Binary dilation by a (2 radius + 1) square of the pixels where `is_set(src[i])`: the result is
 /// 1 where any pixel within Chebyshev distance `radius` is set. Separable (a running OR along
 /// rows, then across a ring of 2 radius + 1 of those rows), linear in the pixels.
-pub(crate) fn dilate_square(
-    src: &[u8],
-    w: usize,
-    h: usize,
-    radius: usize,
-    is_set: impl Fn(u8) -> bool,
-) -> Vec<u8> {
+pub fn dilate_square(src: &[u8], w: usize, h: usize, radius: usize, is_set: impl Fn(u8) -> bool) -> Vec<u8> {
     let mut out = vec![0u8; w * h];
     if w == 0 || h == 0 {
         return out;

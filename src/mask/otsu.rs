@@ -6,6 +6,10 @@
 //! O(pixels) histogram. Where several levels give the same split (empty bins between two occupied
 //! ones), the middle of that run of levels is taken, so a two-level image is cut halfway between
 //! its levels rather than just above the lower one.
+//!
+//! Kept over imageproc 0.27's `otsu_level`: the same level and instruction count on the bench
+//! images but 1.7x the time at 640x480, 1.8x at 1280x960 (one histogram where ours keeps four), and
+//! it only returns the level of a u8 image (no class means, no Sobel-magnitude histogram).
 
 use image::GrayImage;
 
