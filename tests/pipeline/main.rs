@@ -8,3 +8,4 @@ mod helpers;
 mod oracle;
 mod properties;
 mod shapes;
+mod test_images;
