@@ -1,19 +1,18 @@
 //! Calibration parsing on the shared Middlebury calib.txt files, in all three shapes, and the
 //! stereo refusals.
 
-use crate::middlebury::{PAIRS, data_dir};
+use crate::middlebury::{PAIRS, pair_dir};
 use graspd::decode::DecodeLimits;
 use graspd::pipeline::disparity_bytes;
 use graspd::stereo::{Calibration, StereoParams};
 use serde_json::json;
 
 #[test]
+#[cfg_attr(shared_data_missing, ignore = "needs ../shared/data/stereo_middeval3_q (absent at build time; after adding it, touch build.rs)")]
 fn the_three_calibration_shapes_agree_on_the_shared_pairs() {
     for name in PAIRS {
-        let Ok(text) = std::fs::read_to_string(data_dir().join(name).join("calib.txt")) else {
-            println!("skipped: {name} is absent");
-            continue;
-        };
+        let path = pair_dir(name).join("calib.txt");
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let mb = Calibration::from_middlebury(&text).unwrap();
         let ours = Calibration::from_json(&json!({
             "fx": mb.fx, "fy": mb.fy, "cx": mb.cx, "cy": mb.cy,

@@ -1,5 +1,7 @@
 //! The four shared Middlebury 2014 quarter-size pairs: bad-2.0 on non-occluded pixels with known
-//! ground truth (a pixel without a disparity counts as bad) held under committed thresholds.
+//! ground truth (a pixel without a disparity counts as bad) held under committed thresholds. Read
+//! from ../shared/data when present (never copied); ignored when it was absent at build time
+//! (build.rs), and failing when it is absent under CI=true.
 
 use graspd::stereo::{DisparityMap, DisparityParams, disparity_map};
 use image::GrayImage;
@@ -24,11 +26,20 @@ pub struct Pair {
     pub ndisp: u32,
 }
 
-pub fn load(name: &str) -> Option<Pair> {
+/// The pair's folder; panics, naming it, when it is absent (the tests that call this are ignored
+/// when the data was absent at build time, except under CI=true, where they must run).
+pub fn pair_dir(name: &str) -> PathBuf {
     let dir = data_dir().join(name);
-    if !dir.exists() {
-        return None;
-    }
+    assert!(
+        dir.is_dir(),
+        "{} is absent (with CI=true the real-image tests run and fail instead of being ignored)",
+        dir.display()
+    );
+    dir
+}
+
+pub fn load(name: &str) -> Pair {
+    let dir = pair_dir(name);
     let grey = |f: &str| image::open(dir.join(f)).expect("image decodes").to_luma8();
     let gt16 = image::open(dir.join("disp0GT_x256.png"))
         .expect("gt decodes")
@@ -44,13 +55,13 @@ pub fn load(name: &str) -> Option<Pair> {
             calib_txt[i + 6..].split_whitespace().next()?.parse().ok()
         })
         .expect("ndisp in calib.txt");
-    Some(Pair {
+    Pair {
         left: grey("im0.png"),
         right: grey("im1.png"),
         gt: gt16.as_raw().iter().map(|&v| f32::from(v) / 256.0).collect(),
         nonocc: mask.as_raw().iter().map(|&v| v == 255).collect(),
         ndisp,
-    })
+    }
 }
 
 /// (bad-2.0 %, density % of valid pixels over the evaluated ones).
@@ -83,12 +94,10 @@ pub fn params_for(pair: &Pair) -> DisparityParams {
 }
 
 #[test]
+#[cfg_attr(shared_data_missing, ignore = "needs ../shared/data/stereo_middeval3_q (absent at build time; after adding it, touch build.rs)")]
 fn middlebury_bad_2_stays_under_its_committed_threshold() {
     for (name, &threshold) in PAIRS.iter().zip(BAD2_THRESHOLD_PCT) {
-        let Some(pair) = load(name) else {
-            println!("skipped: {} is absent", data_dir().join(name).display());
-            continue;
-        };
+        let pair = load(name);
         let started = Instant::now();
         let map = disparity_map(&pair.left, &pair.right, &params_for(&pair)).expect("pair matches");
         let ms = started.elapsed().as_secs_f64() * 1e3;
