@@ -12,7 +12,7 @@ fn graspd(args: &[&str]) -> Output {
 
 fn spoon() -> String {
     data_dir()
-        .join("images/mpeg7_spoon-1.png")
+        .join("images/spoon.png")
         .to_string_lossy()
         .into_owned()
 }

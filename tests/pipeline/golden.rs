@@ -1,4 +1,7 @@
-//! Real silhouettes: golden databases for a few, and every shared silhouette planned without error.
+//! Golden databases of the project's own test images (`tests/data/images`, drawn by
+//! `examples/test_images`), and every test image and every real MPEG-7 silhouette of
+//! `../shared/data/silhouettes_mpeg7` (read when present, never copied) planned into a consistent
+//! database.
 //!
 //! `UPDATE_GOLDEN=1 cargo test --test pipeline golden` rewrites tests/data/golden/*.json; review the
 //! diff before committing it.
@@ -12,13 +15,7 @@ use graspd::pipeline::plan_bytes;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-const GOLDEN: &[&str] = &[
-    "mpeg7_spoon-1",
-    "mpeg7_bell-1",
-    "mpeg7_horseshoe-1",
-    "mpeg7_cup-1",
-    "mpeg7_Glas-1",
-];
+const GOLDEN: &[&str] = &["hammer", "spoon", "wrench", "bracket_notch", "ring", "l_bracket"];
 
 /// Absolute tolerance on every number of a golden file.
 const GOLDEN_TOLERANCE: f64 = 1e-6;
@@ -78,7 +75,7 @@ fn first_difference(path: &str, a: &Value, b: &Value) -> Option<String> {
 }
 
 #[test]
-fn golden_databases_of_real_silhouettes_are_unchanged() {
+fn golden_databases_of_the_test_images_are_unchanged() {
     let update = std::env::var_os("UPDATE_GOLDEN").is_some();
     for name in GOLDEN {
         let db = plan_file(&data_dir().join("images").join(format!("{name}.png")));
@@ -98,16 +95,10 @@ fn golden_databases_of_real_silhouettes_are_unchanged() {
     }
 }
 
-/// The shared silhouettes when ../shared/data is present, else the copies in tests/data.
-fn every_silhouette() -> Vec<PathBuf> {
-    let shared = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/silhouettes_mpeg7");
-    let dir = if shared.is_dir() {
-        shared
-    } else {
-        data_dir().join("images")
-    };
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
+/// The PNG files of `dir`, sorted by name.
+fn png_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "png"))
         .collect();
@@ -116,51 +107,77 @@ fn every_silhouette() -> Vec<PathBuf> {
 }
 
 #[test]
+fn every_test_image_plans_into_a_consistent_database() {
+    let files = png_files(&data_dir().join("images"));
+    assert_eq!(files.len(), GOLDEN.len(), "{files:?}");
+    for path in files {
+        assert_consistent_plan(&path);
+    }
+}
+
+#[test]
+#[cfg_attr(
+    shared_data_missing,
+    ignore = "needs ../shared/data/silhouettes_mpeg7 (absent at build time; after adding it, touch build.rs)"
+)]
 fn every_shared_silhouette_plans_into_a_consistent_database() {
-    let files = every_silhouette();
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/silhouettes_mpeg7");
+    assert!(
+        dir.is_dir(),
+        "{} is absent (with CI=true the real-image tests run and fail instead of being ignored)",
+        dir.display()
+    );
+    let files = png_files(&dir);
     assert!(files.len() >= 15, "found {} silhouettes", files.len());
     for path in files {
-        let name = path.file_name().unwrap().to_string_lossy().to_string();
-        let db = plan_file(&path);
-        assert!(db.object.is_some(), "{name}: no object");
-        let m = db.segments.len();
-        assert!(m >= 3, "{name}: {m} segments");
-        assert_eq!(db.contour.vertices.len(), m, "{name}");
-        assert_eq!(db.contour.reflex.len(), m, "{name}");
-        assert!(!db.regions.is_empty(), "{name}: no grasping region");
-        // Each segment joins consecutive vertices; each region lies on its segment (tolerance 1e-6 px).
-        for s in &db.segments {
-            assert!(s.item.start.distance(db.contour.vertices[s.id]) < 1e-9, "{name}");
+        assert_consistent_plan(&path);
+    }
+}
+
+/// The plan of one image: an object, a closed polygon whose segments join its vertices, regions on
+/// their segments, every segment with a region or a reason, and valid grasps that close everywhere
+/// in their boxes.
+fn assert_consistent_plan(path: &Path) {
+    let name = path.file_name().unwrap().to_string_lossy().to_string();
+    let db = plan_file(path);
+    assert!(db.object.is_some(), "{name}: no object");
+    let m = db.segments.len();
+    assert!(m >= 3, "{name}: {m} segments");
+    assert_eq!(db.contour.vertices.len(), m, "{name}");
+    assert_eq!(db.contour.reflex.len(), m, "{name}");
+    assert!(!db.regions.is_empty(), "{name}: no grasping region");
+    // Each segment joins consecutive vertices; each region lies on its segment (tolerance 1e-6 px).
+    for s in &db.segments {
+        assert!(s.item.start.distance(db.contour.vertices[s.id]) < 1e-9, "{name}");
+        assert!(
+            s.item.end.distance(db.contour.vertices[(s.id + 1) % m]) < 1e-9,
+            "{name}"
+        );
+        assert!((s.item.inward_normal.norm() - 1.0).abs() < 1e-9, "{name}");
+    }
+    for r in &db.regions {
+        let seg = &db.segments[r.item.segment].item;
+        for end in [r.item.start, r.item.end] {
             assert!(
-                s.item.end.distance(db.contour.vertices[(s.id + 1) % m]) < 1e-9,
-                "{name}"
-            );
-            assert!((s.item.inward_normal.norm() - 1.0).abs() < 1e-9, "{name}");
-        }
-        for r in &db.regions {
-            let seg = &db.segments[r.item.segment].item;
-            for end in [r.item.start, r.item.end] {
-                assert!(
-                    distance_to_segment(end, seg.start, seg.end) < 1e-6,
-                    "{name}: region {} off its segment",
-                    r.id
-                );
-            }
-            assert!(
-                r.item.length_px > 0.0 && r.item.length_px <= seg.length_px - 2.0 * 6.0 + 1e-9,
-                "{name}"
+                distance_to_segment(end, seg.start, seg.end) < 1e-6,
+                "{name}: region {} off its segment",
+                r.id
             );
         }
-        assert_valid_grasps_close_everywhere_in_their_boxes(&name, &db);
-        let excluded_or_with_region = db.excluded_segments.len()
-            + (0..m)
-                .filter(|i| db.regions.iter().any(|r| r.item.segment == *i))
-                .count();
-        assert_eq!(
-            excluded_or_with_region, m,
-            "{name}: every segment has a region or a reason"
+        assert!(
+            r.item.length_px > 0.0 && r.item.length_px <= seg.length_px - 2.0 * 6.0 + 1e-9,
+            "{name}"
         );
     }
+    assert_valid_grasps_close_everywhere_in_their_boxes(&name, &db);
+    let excluded_or_with_region = db.excluded_segments.len()
+        + (0..m)
+            .filter(|i| db.regions.iter().any(|r| r.item.segment == *i))
+            .count();
+    assert_eq!(
+        excluded_or_with_region, m,
+        "{name}: every segment has a region or a reason"
+    );
 }
 
 /// Every valid grasp is force-closure by the exact wrench-hull test at its reported contacts and at
@@ -220,7 +237,7 @@ fn assert_valid_grasps_close_everywhere_in_their_boxes(name: &str, db: &graspd::
 }
 
 #[test]
-fn the_fast_database_writer_gives_serde_json_bytes_on_real_silhouettes() {
+fn the_fast_database_writer_gives_serde_json_bytes_on_the_test_images() {
     // The service answers through `database_json`; the contract is serde_json's output.
     for name in GOLDEN {
         let mut db = plan_file(&data_dir().join("images").join(format!("{name}.png")));

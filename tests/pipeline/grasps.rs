@@ -60,7 +60,7 @@ fn every_triplet_of_a_rectangle_closes_and_each_grasp_carries_its_cones() {
 
 #[test]
 fn valid_is_sorted_by_score_and_best_is_its_head() {
-    let db = plan_file("mpeg7_spoon-1.png", &[("best", "7")]);
+    let db = plan_file("spoon.png", &[("best", "7")]);
     let scores: Vec<f64> = db.grasps.valid.iter().map(|g| g.quality.unwrap().score).collect();
     assert!(scores.windows(2).all(|w| w[0] >= w[1]), "sorted descending");
     assert_eq!(db.grasps.best.len(), 7);
@@ -83,7 +83,7 @@ fn valid_is_sorted_by_score_and_best_is_its_head() {
         "ids are unique"
     );
 
-    let robust = plan_file("mpeg7_spoon-1.png", &[("rank_by", "robustness")]);
+    let robust = plan_file("spoon.png", &[("rank_by", "robustness")]);
     let ranges: Vec<f64> = robust
         .grasps
         .valid
@@ -98,8 +98,8 @@ fn valid_is_sorted_by_score_and_best_is_its_head() {
 
 #[test]
 fn rejected_triplets_are_listed_up_to_max_rejected_and_always_counted() {
-    let all = plan_file("mpeg7_spoon-1.png", &[]);
-    let none = plan_file("mpeg7_spoon-1.png", &[("max_rejected", "0")]);
+    let all = plan_file("spoon.png", &[]);
+    let none = plan_file("spoon.png", &[("max_rejected", "0")]);
     assert!(all.counts.rejected > 0);
     assert!(none.grasps.rejected.is_empty() && none.counts.rejected_listed == 0);
     assert_eq!(none.counts.rejected, all.counts.rejected);
@@ -115,12 +115,12 @@ fn rejected_triplets_are_listed_up_to_max_rejected_and_always_counted() {
 
 #[test]
 fn valid_grasps_are_listed_up_to_max_valid_best_first_and_always_counted() {
-    let all = plan_file("mpeg7_spoon-1.png", &[]);
+    let all = plan_file("spoon.png", &[]);
     assert!(all.counts.valid > 3, "the spoon has more than three valid grasps");
     assert_eq!(all.counts.valid_listed, all.counts.valid);
     assert_eq!(all.grasps.valid.len(), all.counts.valid);
     for (listed, name) in [(3, "three"), (0, "none")] {
-        let some = plan_file("mpeg7_spoon-1.png", &[("max_valid", &listed.to_string())]);
+        let some = plan_file("spoon.png", &[("max_valid", &listed.to_string())]);
         assert_eq!(
             some.counts.valid, all.counts.valid,
             "{name}: every valid grasp still counted"
@@ -134,7 +134,7 @@ fn valid_grasps_are_listed_up_to_max_valid_best_first_and_always_counted() {
 
 #[test]
 fn the_triplet_guard_keeps_the_longest_regions_and_warns() {
-    let db = plan_file("mpeg7_horseshoe-1.png", &[("max_triplets", "1000")]);
+    let db = plan_file("wrench.png", &[("max_triplets", "1000")]);
     assert!(db.counts.triplets <= 1000 && db.counts.triplets > 0);
     assert!(
         db.warnings.iter().any(|w| w.code == "max_triplets_reached"),
@@ -195,7 +195,7 @@ fn more_friction_never_loses_a_valid_triplet() {
 
 #[test]
 fn the_database_does_not_depend_on_the_thread_count() {
-    let bytes = std::fs::read(data_dir().join("images/mpeg7_bell-1.png")).unwrap();
+    let bytes = std::fs::read(data_dir().join("images/wrench.png")).unwrap();
     let plan_with = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

@@ -87,7 +87,7 @@ fn check_rejections(db: &GraspDatabase) -> Result<usize, TestCaseError> {
 #[test]
 fn rejected_triplets_of_real_silhouettes_hide_no_placement_with_epsilon_of_a_hundredth() {
     let mut checked = 0;
-    for name in ["mpeg7_spoon-1.png", "mpeg7_pencil-1.png"] {
+    for name in ["spoon.png", "wrench.png"] {
         let bytes = std::fs::read(data_dir().join("images").join(name)).unwrap();
         let params = PlanParams::from_pairs([("max_rejected", "1000000")]).unwrap();
         let db = plan_bytes(&bytes, None, &params, &DecodeLimits::default())
