@@ -75,8 +75,8 @@ async fn raw_jpeg_body_plans() {
 #[tokio::test]
 async fn multipart_with_params_and_mask_uses_both() {
     let t = start(settings()).await;
-    let png = spoon_png();
-    // The silhouette is its own mask (non-zero = object); a flat grey image would plan nothing
+    let png = spoon_mask_png();
+    // The spoon's mask (non-zero = object) is the segmentation; a flat grey image would plan nothing
     // without it.
     let flat = encode(
         image::DynamicImage::ImageLuma8(image::GrayImage::from_pixel(256, 256, image::Luma([128]))),
@@ -247,8 +247,8 @@ async fn health_readiness_and_metrics_after_traffic() {
         .and_then(|v| v.trim().parse().ok())
         .expect("a triplet count");
     assert!(
-        triplets >= 455.0,
-        "the spoon alone has 455 triplets, counted {triplets}"
+        triplets >= 220.0,
+        "the spoon alone has 220 triplets, counted {triplets}"
     );
     t.shutdown().await;
 }

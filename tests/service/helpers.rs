@@ -84,7 +84,12 @@ pub fn data_dir() -> PathBuf {
 }
 
 pub fn spoon_png() -> Vec<u8> {
-    std::fs::read(data_dir().join("images/mpeg7_spoon-1.png")).expect("the spoon silhouette is in tests/data")
+    std::fs::read(data_dir().join("images/spoon.png")).expect("the spoon test image is in tests/data")
+}
+
+/// The spoon's ideal segmentation (0 or 255, drawn with it by `examples/test_images`).
+pub fn spoon_mask_png() -> Vec<u8> {
+    std::fs::read(data_dir().join("masks/spoon.png")).expect("the spoon's mask is in tests/data")
 }
 
 pub fn encode(image: DynamicImage, format: ImageFormat) -> Vec<u8> {
