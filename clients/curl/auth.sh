@@ -8,7 +8,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
 key_header=("${AUTH[@]}")
 
 AUTH=()
-call POST /v1/plan -H 'Content-Type: image/png' --data-binary "@$IMAGES/mpeg7_spoon-1.png"
+call POST /v1/plan -H 'Content-Type: image/png' --data-binary "@$IMAGES/spoon.png"
 expect_status 401
 expect_type application/problem+json
 expect_request_id
@@ -25,7 +25,7 @@ expect_type application/problem+json
 expect_json 'code' 'd["code"] == "unauthorized"'
 
 AUTH=("${key_header[@]}")
-call POST /v1/plan -H 'Content-Type: image/png' --data-binary "@$IMAGES/mpeg7_spoon-1.png"
+call POST /v1/plan -H 'Content-Type: image/png' --data-binary "@$IMAGES/spoon.png"
 expect_status 200
 expect_type application/json
 ok "POST /v1/plan, /v1/analyze: 401 unauthorized without a key and with a wrong one, 200 with the key"

@@ -4,14 +4,14 @@
 source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
 
 call POST /v1/plan -H 'Content-Type: image/png' -H 'Accept: image/png' \
-  --data-binary "@$IMAGES/mpeg7_spoon-1.png"
+  --data-binary "@$IMAGES/spoon.png"
 expect_status 200
 expect_type image/png
 expect_request_id
 expect_png
 accept_bytes="$(wc -c <"$BODY")"
 
-call POST '/v1/plan?format=png' -F "image=@$IMAGES/mpeg7_spoon-1.png"
+call POST '/v1/plan?format=png' -F "image=@$IMAGES/spoon.png"
 expect_status 200
 expect_type image/png
 expect_png

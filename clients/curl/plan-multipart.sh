@@ -3,11 +3,11 @@
 # params part in JSON (README: "Multipart: image, optional mask, optional params").
 source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
 
-# The silhouette is already binary, so it serves as its own mask: the plan must take the mask's
-# object (the same pixel area) rather than segmenting the image.
+# The hammer with its ideal mask (tests/data/masks, drawn with it by examples/test_images): the plan
+# takes the mask's object rather than segmenting the image.
 call POST /v1/plan \
-  -F "image=@$IMAGES/mpeg7_hammer-1.png" \
-  -F "mask=@$IMAGES/mpeg7_hammer-1.png" \
+  -F "image=@$IMAGES/hammer.png" \
+  -F "mask=@$IMAGES/../masks/hammer.png" \
   -F 'params={"friction": 0.3, "finger_radius_px": 5, "rank_by": "robustness"}'
 expect_status 200
 expect_type application/json

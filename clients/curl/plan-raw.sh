@@ -3,7 +3,7 @@
 source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
 
 call POST '/v1/plan?friction=0.4&best=3' \
-  -H 'Content-Type: image/png' --data-binary "@$IMAGES/mpeg7_spoon-1.png"
+  -H 'Content-Type: image/png' --data-binary "@$IMAGES/spoon.png"
 expect_status 200
 expect_type application/json
 expect_request_id

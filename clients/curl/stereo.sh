@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # POST /v1/plan/stereo: a rectified pair, its calibration and params (README: "Stereo").
 #
-# By default the pair is one silhouette from tests/data as both views, with a JSON calibration: it
-# exercises the route, the parts and the response shape, but has no texture to match (coverage 0,
-# a `no_top_plane` warning). With STEREO_DIR set to a Middlebury folder (im0.png, im1.png,
+# By default the pair is the spoon test image from tests/data as both views, with a JSON
+# calibration: it exercises the route, the parts and the response shape, but identical views give
+# no depth (a `no_top_plane` warning). The Middlebury pairs are optional data, read in place. With STEREO_DIR set to a Middlebury folder (im0.png, im1.png,
 # calib.txt), e.g. ../shared/data/stereo_middeval3_q/Adirondack, it sends that real pair with its
 # calib.txt, and also requires a fitted top plane, a depth and 3-D contacts.
 source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
@@ -21,10 +21,10 @@ if [ -n "${STEREO_DIR:-}" ]; then
          and d["counts"]["valid"] > 0 and "point_m" in d["grasps"]["best"][0]["contacts"][0]'
 else
   call POST /v1/plan/stereo \
-    -F "left=@$IMAGES/mpeg7_spoon-1.png" -F "right=@$IMAGES/mpeg7_spoon-1.png" \
+    -F "left=@$IMAGES/spoon.png" -F "right=@$IMAGES/spoon.png" \
     -F 'calibration={"fx": 700, "fy": 700, "cx": 128, "cy": 128, "baseline_m": 0.09}' \
     -F 'params={"num_disparities": 16, "friction": 0.4}'
-  pair="silhouette as both views"
+  pair="spoon as both views"
   depth='any(w["code"] == "no_top_plane" for w in d["warnings"])'
 fi
 expect_status 200

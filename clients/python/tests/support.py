@@ -11,9 +11,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[3]
 TESTS = Path(__file__).resolve().parent
 IMAGES = REPO / "tests" / "data" / "images"
-SPOON_PNG = IMAGES / "mpeg7_spoon-1.png"
-HAMMER_PNG = IMAGES / "mpeg7_hammer-1.png"
-SPOON_JPG = TESTS / "data" / "mpeg7_spoon-1.jpg"
+SPOON_PNG = IMAGES / "spoon.png"
+HAMMER_PNG = IMAGES / "hammer.png"
+SPOON_JPG = TESTS / "data" / "spoon.jpg"
 
 #: Two cells with their keys (keys are at least 16 printable characters).
 KEY_A = "key-of-cell-a-0123456789"

@@ -165,9 +165,7 @@ def test_the_jpeg_overlay_has_the_jpeg_size(client: Client) -> None:
     assert (overlay.width, overlay.height) == (256, 256)
 
 
-@pytest.mark.parametrize(
-    "name", ["mpeg7_spoon-1", "mpeg7_cup-1", "mpeg7_horseshoe-1", "mpeg7_bell-1", "mpeg7_Glas-1"]
-)
+@pytest.mark.parametrize("name", ["hammer", "spoon", "wrench", "bracket_notch", "ring", "l_bracket"])
 def test_the_typed_database_matches_the_repositorys_reviewed_golden_file(client: Client, name: str) -> None:
     golden = json.loads((REPO / "tests" / "data" / "golden" / f"{name}.json").read_text())
     db = client.plan(IMAGES / f"{name}.png")

@@ -1,5 +1,6 @@
 """/v1/plan/stereo and /v1/disparity through the client: a rendered pair with a known answer (always
-available), and a real Middlebury pair when the shared data is present (skipped otherwise)."""
+available), and a real Middlebury pair when the shared data is present (skipped with the reason
+otherwise; under CI=true a missing pair fails instead)."""
 
 from __future__ import annotations
 
@@ -119,7 +120,10 @@ def test_the_colour_disparity_picture_is_as_wide_as_the_image_with_a_scale_bar_b
 def middlebury(name: str) -> Path:
     folder = MIDDLEBURY / name
     if not (folder / "im0.png").is_file():
-        pytest.skip(f"the Middlebury pair {folder} is absent (set GRASPD_STEREO_DATA)")
+        reason = f"the Middlebury pair {folder} is absent (set GRASPD_STEREO_DATA)"
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"{reason}; with CI=true the real-image tests run instead of being skipped")
+        pytest.skip(reason)
     return folder
 
 
