@@ -657,8 +657,8 @@ mod tests {
         assert!(std::fs::write("/tmp/overlay_check_small.png", encode_png(&picture)).is_ok());
     }
 
-    /// Writes the overlays of real plans (a rectangle, the MPEG-7 spoon and horseshoe, and the
-    /// horseshoe enlarged 3x) to /tmp/overlay_grasps_*.png for a person to look at.
+    /// Writes the overlays of real plans (a rectangle, the spoon and the notched bracket test images,
+    /// and the bracket enlarged 3x) to /tmp/overlay_grasps_*.png for a person to look at.
     #[test]
     #[ignore = "writes files for visual inspection"]
     fn write_grasp_overlays_for_inspection() {
@@ -670,8 +670,8 @@ mod tests {
             let picture = encode_png(&render(&gray, &db));
             assert!(std::fs::write("/tmp/overlay_grasps_rectangle.png", picture).is_ok());
         }
-        for name in ["spoon-1", "horseshoe-1"] {
-            let bytes = std::fs::read(format!("tests/data/images/mpeg7_{name}.png")).unwrap_or_default();
+        for name in ["spoon", "bracket_notch"] {
+            let bytes = std::fs::read(format!("tests/data/images/{name}.png")).unwrap_or_default();
             let limits = crate::decode::DecodeLimits::default();
             let plan = crate::pipeline::plan_bytes(&bytes, None, &params, &limits);
             assert!(plan.is_ok(), "{name}");
@@ -687,9 +687,9 @@ mod tests {
                 // Smoothly enlarged, so the outline stays a curve rather than 3 px stairs.
                 let big = image::imageops::resize(&plan.gray, w, h, image::imageops::FilterType::Triangle);
                 let big_plan = crate::pipeline::plan_gray(&big, None, &params);
-                if let (Ok(db), "horseshoe-1") = (big_plan, name) {
+                if let (Ok(db), "bracket_notch") = (big_plan, name) {
                     let picture = encode_png(&render(&big, &db));
-                    assert!(std::fs::write("/tmp/overlay_grasps_horseshoe_big.png", picture).is_ok());
+                    assert!(std::fs::write("/tmp/overlay_grasps_bracket_notch_big.png", picture).is_ok());
                 }
             }
         }

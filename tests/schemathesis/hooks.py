@@ -2,9 +2,10 @@
 
 Random bytes exercise the refusals (415, 422, 400), but only a decodable image reaches the pipeline
 and a 200 whose JSON is checked against the GraspDatabase schema. So every image body and part is
-drawn from: the silhouettes of tests/data/images as they are, cut short, with one byte changed,
-or random bytes. Query strings and `params` parts are sometimes dropped, so that a real image is
-not always refused for a random parameter. PNG answers are checked to be PNGs.
+drawn from: the project's test images (tests/data/images, drawn by examples/test_images) as they
+are, cut short, with one byte changed, or random bytes. Query strings and `params` parts are
+sometimes dropped, so that a real image is not always refused for a random parameter. PNG answers
+are checked to be PNGs.
 
 Loaded by tests/schemathesis/run.sh through SCHEMATHESIS_HOOKS=hooks.
 """
