@@ -230,7 +230,12 @@ fn wrench() -> TestImage {
     let big_head = minus(disc(92.0, 0.0, 34.0), rect(96.0, -13.0, 140.0, 13.0));
     let small_head = minus(
         disc(-124.0, 0.0, 24.0),
-        Shape::Polygon(vec![[-128.0, -9.0], [-160.0, -17.0], [-160.0, 17.0], [-128.0, 9.0]]),
+        Shape::Polygon(vec![
+            [-128.0, -9.0],
+            [-160.0, -17.0],
+            [-160.0, 17.0],
+            [-128.0, 9.0],
+        ]),
     );
     TestImage {
         name: "wrench",

@@ -11,10 +11,7 @@ fn graspd(args: &[&str]) -> Output {
 }
 
 fn spoon() -> String {
-    data_dir()
-        .join("images/spoon.png")
-        .to_string_lossy()
-        .into_owned()
+    data_dir().join("images/spoon.png").to_string_lossy().into_owned()
 }
 
 #[test]

@@ -11,7 +11,12 @@ use std::path::Path;
 
 fn committed(path: &Path) -> GrayImage {
     image::open(path)
-        .unwrap_or_else(|e| panic!("{}: {e} (cargo run --example test_images writes it)", path.display()))
+        .unwrap_or_else(|e| {
+            panic!(
+                "{}: {e} (cargo run --example test_images writes it)",
+                path.display()
+            )
+        })
         .to_luma8()
 }
 
@@ -55,12 +60,21 @@ fn the_test_images_have_grey_edges_and_noise_and_their_masks_are_binary() {
         let picture = image.render();
         let levels: std::collections::BTreeSet<u8> = picture.pixels().map(|p| p[0]).collect();
         // Two noisy plateaus alone give about 2 x 6 sigma = 36 levels; edges fill the range between.
-        assert!(levels.len() > 100, "{}: only {} grey levels", image.name, levels.len());
+        assert!(
+            levels.len() > 100,
+            "{}: only {} grey levels",
+            image.name,
+            levels.len()
+        );
         let mask = image.mask();
         assert!(mask.pixels().all(|p| p[0] == 0 || p[0] == 255), "{}", image.name);
         let object = mask.pixels().filter(|p| p[0] == 255).count();
         let total = (mask.width() * mask.height()) as usize;
-        assert!(object > total / 20 && object < total / 2, "{}: {object} of {total}", image.name);
+        assert!(
+            object > total / 20 && object < total / 2,
+            "{}: {object} of {total}",
+            image.name
+        );
     }
 }
 

@@ -8,7 +8,10 @@ use graspd::stereo::{Calibration, StereoParams};
 use serde_json::json;
 
 #[test]
-#[cfg_attr(shared_data_missing, ignore = "needs ../shared/data/stereo_middeval3_q (absent at build time; after adding it, touch build.rs)")]
+#[cfg_attr(
+    shared_data_missing,
+    ignore = "needs ../shared/data/stereo_middeval3_q (absent at build time; after adding it, touch build.rs)"
+)]
 fn the_three_calibration_shapes_agree_on_the_shared_pairs() {
     for name in PAIRS {
         let path = pair_dir(name).join("calib.txt");

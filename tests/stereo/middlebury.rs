@@ -94,7 +94,10 @@ pub fn params_for(pair: &Pair) -> DisparityParams {
 }
 
 #[test]
-#[cfg_attr(shared_data_missing, ignore = "needs ../shared/data/stereo_middeval3_q (absent at build time; after adding it, touch build.rs)")]
+#[cfg_attr(
+    shared_data_missing,
+    ignore = "needs ../shared/data/stereo_middeval3_q (absent at build time; after adding it, touch build.rs)"
+)]
 fn middlebury_bad_2_stays_under_its_committed_threshold() {
     for (name, &threshold) in PAIRS.iter().zip(BAD2_THRESHOLD_PCT) {
         let pair = load(name);
