@@ -4,7 +4,8 @@
 //!
 //! `cargo bench --bench grasps` runs criterion, then prints the summary tables. Inputs: random
 //! contact triplets (fixed seed) for the primitives; every triplet of a 12-side star for the
-//! search; MPEG-7 silhouettes from tests/data; regular polygons with 10, 20, 40 and 80 sides, one
+//! search; the project's test images (tests/data/images) and, when ../shared/data is present, the
+//! real MPEG-7 silhouettes read there; regular polygons with 10, 20, 40 and 80 sides, one
 //! grasping region per side (built directly, 2 px off each corner), for the scaling rows.
 
 mod common;
@@ -21,7 +22,10 @@ use graspd::search::{Prunes, RegionLine, SearchSettings, Searcher, Solver};
 use std::hint::black_box;
 use std::time::Duration;
 
-const SILHOUETTES: &[&str] = &["horseshoe-1", "hammer-1", "bell-1"];
+/// Test images of tests/data/images, by file stem.
+const TEST_IMAGES: &[&str] = &["ring", "wrench", "hammer"];
+/// Real MPEG-7 silhouettes of ../shared/data/silhouettes_mpeg7, when present.
+const SHARED_SILHOUETTES: &[&str] = &["horseshoe-1", "hammer-1", "bell-1"];
 const POLYGON_REGIONS: &[usize] = &[10, 20, 40, 80];
 /// The clarabel baseline is slow: only these sizes.
 const BASELINE_REGIONS: &[usize] = &[10, 20, 40];
@@ -187,16 +191,15 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10)
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_millis(300));
-    for name in SILHOUETTES {
-        let path = manifest().join(format!("tests/data/images/mpeg7_{name}.png"));
+    for (name, path) in silhouettes() {
         let gray = image::open(&path).expect("silhouette decodes").to_luma8();
-        g.bench_function(BenchmarkId::new("vision", name), |b| {
+        g.bench_function(BenchmarkId::new("vision", &name), |b| {
             b.iter(|| vision(black_box(&gray), None, &params).expect("plans"))
         });
-        g.bench_function(BenchmarkId::new("plan_1t", name), |b| {
+        g.bench_function(BenchmarkId::new("plan_1t", &name), |b| {
             b.iter(|| single.install(|| plan_gray(black_box(&gray), None, &params).expect("plans")))
         });
-        g.bench_function(BenchmarkId::new("plan_all", name), |b| {
+        g.bench_function(BenchmarkId::new("plan_all", &name), |b| {
             b.iter(|| plan_gray(black_box(&gray), None, &params).expect("plans"))
         });
     }
@@ -225,6 +228,21 @@ fn bench(c: &mut Criterion) {
         }
     }
     g.finish();
+}
+
+/// (name, path) of every silhouette input: the test images, then the shared ones that exist.
+fn silhouettes() -> Vec<(String, std::path::PathBuf)> {
+    let own = TEST_IMAGES.iter().map(|name| {
+        (
+            name.to_string(),
+            manifest().join(format!("tests/data/images/{name}.png")),
+        )
+    });
+    let shared = SHARED_SILHOUETTES.iter().filter_map(|name| {
+        let path = manifest().join(format!("../shared/data/silhouettes_mpeg7/mpeg7_{name}.png"));
+        path.exists().then(|| (format!("mpeg7_{name}"), path))
+    });
+    own.chain(shared).collect()
 }
 
 fn cell(x: Option<f64>) -> String {
@@ -257,7 +275,7 @@ fn main() {
         "{:<14} {:>9} {:>9} {:>9} {:>7}",
         "input", "vision", "plan_1t", "plan_all", "ratio"
     );
-    for name in SILHOUETTES {
+    for (name, _) in silhouettes() {
         let m = ["vision", "plan_1t", "plan_all"].map(|s| median_ms("silhouettes", &format!("{s}/{name}")));
         let ratio = match (m[1], m[0]) {
             (Some(a), Some(v)) if v > 0.0 => format!("{:.0}", a / v),

@@ -3,9 +3,10 @@
 //!
 //! `cargo bench --bench pipeline` runs criterion, then prints a table of medians per stage and the
 //! ratio (vision stages after decoding, `pipeline::vision`) / (decode). Grasp planning has its own
-//! benchmark (`grasps`). Inputs: a real MPEG-7 silhouette from tests/data
-//! scaled with nearest-neighbour (so it stays binary) onto a 640x480 / 1280x960 canvas, and a real
-//! photo (Middlebury Adirondack, ../shared/data) resized to the same sizes when that folder exists.
+//! benchmark (`grasps`). Inputs: the project's hammer test image (tests/data/images/hammer.png,
+//! 640x480, grey edges and noise; scaled smoothly to 1280x960); and when ../shared/data exists, the
+//! real MPEG-7 hammer silhouette scaled with nearest-neighbour (so it stays binary) onto the same
+//! canvases, and a real photo (Middlebury Adirondack) resized to the same sizes.
 
 mod common;
 mod images;
@@ -21,7 +22,7 @@ use graspd::polygon::approximate;
 use graspd::regions::grasping_regions;
 use image::GrayImage;
 use image::imageops::FilterType;
-use images::{png, silhouette_on_canvas};
+use images::{png, shared_silhouette, silhouette_on_canvas, test_image_on_canvas};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -35,15 +36,23 @@ struct Input {
 
 fn inputs() -> Vec<Input> {
     let mut out = Vec::new();
-    let silhouette = manifest().join("tests/data/images/mpeg7_hammer-1.png");
+    let silhouette = shared_silhouette("hammer-1");
     let photo = manifest().join("../shared/data/stereo_middeval3_q/Adirondack/im0.png");
     for &(w, h) in SIZES {
-        let gray = silhouette_on_canvas(&silhouette, w, h);
+        let gray = test_image_on_canvas("hammer", w, h);
         out.push(Input {
-            name: format!("silhouette_{w}x{h}"),
+            name: format!("hammer_{w}x{h}"),
             png: png(&gray),
             gray,
         });
+        if let Some(silhouette) = &silhouette {
+            let gray = silhouette_on_canvas(silhouette, w, h);
+            out.push(Input {
+                name: format!("silhouette_{w}x{h}"),
+                png: png(&gray),
+                gray,
+            });
+        }
         if photo.exists() {
             let gray = image::imageops::resize(
                 &image::open(&photo).expect("photo decodes").to_luma8(),

@@ -1,5 +1,5 @@
-//! The library side of `tests/benches/instructions.sh`: writes the load test's input (the MPEG-7
-//! hammer on a 640x480 canvas, as PNG) to `PLAN_PNG_OUT` when set, then plans it `PLAN_COUNT`
+//! The library side of `tests/benches/instructions.sh`: writes the load test's input (the test
+//! image tests/data/images/hammer.png, 640x480) to `PLAN_PNG_OUT` when set, then plans it `PLAN_COUNT`
 //! times (default 0) with `max_valid=0` when `PLAN_COMPACT` is set, the defaults otherwise
 //! (decode and plan, as `/v1/plan` does), and also writes the response's JSON when `PLAN_JSON` is
 //! set.
@@ -12,11 +12,9 @@ mod images;
 use graspd::decode::DecodeLimits;
 use graspd::params::PlanParams;
 use graspd::pipeline::plan_bytes;
-use std::path::PathBuf;
 
 fn main() {
-    let hammer = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/images/mpeg7_hammer-1.png");
-    let png = images::png(&images::silhouette_on_canvas(&hammer, 640, 480));
+    let png = images::png(&images::test_image_on_canvas("hammer", 640, 480));
     if let Some(path) = std::env::var_os("PLAN_PNG_OUT") {
         std::fs::write(&path, &png).expect("the PNG is written");
     }

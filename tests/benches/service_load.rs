@@ -20,7 +20,6 @@ use graspd::decode::DecodeLimits;
 use graspd::params::PlanParams;
 use graspd::pipeline::plan_bytes;
 use server::{cpu_seconds, peak_rss_mib, percentile, start_server, stop_server};
-use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -159,8 +158,7 @@ struct Form {
 
 fn main() {
     // `cargo bench` passes --bench; this harness takes no options.
-    let hammer = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/images/mpeg7_hammer-1.png");
-    let png = images::png(&images::silhouette_on_canvas(&hammer, 640, 480));
+    let png = images::png(&images::test_image_on_canvas("hammer", 640, 480));
     let slots = std::thread::available_parallelism().map_or(1, |n| n.get());
     // The contract's full database (every valid grasp), and the compact answer of a cell that
     // reads only `best` (`max_valid=0`): the same plan, a body a hundred times smaller.
@@ -202,7 +200,7 @@ fn main() {
             time_ms(&|| graspd::database::database_json(&probe.database, &[]).map_or(0, |v| v.len()));
         let serde_ms = time_ms(&|| serde_json::to_vec(&probe.database).map_or(0, |v| v.len()));
         println!(
-            "\n## {}\ninput: MPEG-7 hammer on a 640x480 canvas, PNG {} bytes; {} regions, {} triplets, {} valid ({} listed); JSON {} bytes, written in {json_ms:.2} ms (serde_json::to_vec {serde_ms:.2} ms)",
+            "\n## {}\ninput: the test image hammer.png (640x480), PNG {} bytes; {} regions, {} triplets, {} valid ({} listed); JSON {} bytes, written in {json_ms:.2} ms (serde_json::to_vec {serde_ms:.2} ms)",
             form.label,
             png.len(),
             probe.database.counts.regions,
