@@ -7,5 +7,6 @@ mod grasps;
 mod helpers;
 mod oracle;
 mod properties;
+mod readme_tables;
 mod shapes;
 mod test_images;
