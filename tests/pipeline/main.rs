@@ -9,3 +9,4 @@ mod oracle;
 mod properties;
 mod readme_tables;
 mod shapes;
+mod test_images;
