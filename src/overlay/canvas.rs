@@ -1,5 +1,5 @@
-//! Drawing primitives of the overlay: anti-aliased strokes and markers in the image frame, and 8x8
-//! bitmap text.
+//! Drawing primitives of the overlay: anti-aliased strokes and markers in the image frame, and text
+//! (see [`super::text`]).
 //!
 //! Shapes are given in the continuous image frame (pixel (i, j) covers [i, i+1] x [j, j+1]). A shape is
 //! a skeleton (a segment, a point) swollen by a radius r; pixel (i, j) is blended with coverage
@@ -16,7 +16,8 @@ use image::{Rgb, RgbImage};
 pub struct Style {
     /// Width of the thinnest stroke (the contour), px: max(1, min(w, h) / 300).
     pub line_width_px: f64,
-    /// Magnification of the 8x8 font: 2 when the short side has at least 960 px, else 1.
+    /// Magnification of the text and of the legend's spacing: 2 when the short side has at least
+    /// 960 px, else 1.
     pub font_scale: u32,
 }
 
@@ -27,6 +28,11 @@ impl Style {
             line_width_px: (f64::from(short_side_px) / 300.0).floor().max(1.0),
             font_scale: if short_side_px >= 960 { 2 } else { 1 },
         }
+    }
+
+    /// Size of the text, px (ascent line to descent line): [`TEXT_PX`] times the font scale.
+    pub fn text_px(&self) -> f32 {
+        TEXT_PX * self.font_scale as f32
     }
 
     /// Width of a stroke `weight` times the thinnest one, px.
@@ -59,6 +65,10 @@ impl Style {
         2.0
     }
 }
+
+/// Size of the text at font scale 1, px: digits and capitals about 9 px high, readable on a
+/// thumbnail without hiding much of it.
+pub const TEXT_PX: f32 = 13.0;
 
 /// Opacity of the dark halo drawn under strokes and markers.
 const HALO_ALPHA: f64 = 0.75;
@@ -125,18 +135,21 @@ impl PixelRect {
     }
 }
 
-/// Size in pixels of `text` drawn with the 8x8 font at `scale`: 8 scale per character, one line.
-pub fn text_size_px(text: &str, scale: u32) -> (i64, i64) {
-    let s = i64::from(scale);
-    (8 * s * text.chars().count() as i64, 8 * s)
+/// Advance width and line height of `text` at `size_px`, px.
+pub fn text_size_px(text: &str, size_px: f32) -> (i64, i64) {
+    super::text::layout_px(text, size_px)
 }
 
-/// The glyph of `c` in the font8x8 basic Latin set (`?` for anything else): one byte per row, top
-/// row first, least significant bit leftmost. Columns 0..=6 and rows 0..=6 hold the ink, so the
-/// last column and row act as spacing.
-pub fn glyph(c: char) -> [u8; 8] {
-    let code = if c.is_ascii() { c as usize } else { '?' as usize };
-    font8x8::legacy::BASIC_LEGACY.get(code).copied().unwrap_or([0; 8])
+/// The pixels `text` at `size_px` may touch, relative to its origin (the top-left corner of its
+/// layout box).
+pub fn text_ink(text: &str, size_px: f32) -> PixelRect {
+    let e = super::text::ink(text, size_px);
+    PixelRect {
+        x0: e.x0,
+        y0: e.y0,
+        x1: e.x1,
+        y1: e.y1,
+    }
 }
 
 /// The picture being drawn on, with the sizes that go with it.
@@ -148,8 +161,14 @@ pub struct Canvas {
 }
 
 impl Canvas {
+    /// A canvas with the sizes for `picture`'s own size.
     pub fn new(picture: RgbImage) -> Self {
         let style = Style::for_picture(picture.width(), picture.height());
+        Self::with_style(picture, style)
+    }
+
+    /// A canvas with the sizes of another picture (the legend's panel draws as the plan did).
+    pub fn with_style(picture: RgbImage, style: Style) -> Self {
         Self {
             picture,
             style,
@@ -438,26 +457,10 @@ impl Canvas {
         }
     }
 
-    /// Draws `text` with its top-left corner at pixel (x, y), each font pixel a `scale` x `scale`
-    /// block, opaque.
-    pub fn text(&mut self, x: i64, y: i64, text: &str, scale: u32, colour: Rgb<u8>) {
-        let s = i64::from(scale.max(1));
-        for (k, c) in text.chars().enumerate() {
-            let left = x + 8 * s * k as i64;
-            for (row, bits) in glyph(c).iter().enumerate() {
-                for column in 0..8i64 {
-                    if bits >> column & 1 == 0 {
-                        continue;
-                    }
-                    let (px, py) = (left + column * s, y + row as i64 * s);
-                    for dy in 0..s {
-                        for dx in 0..s {
-                            self.blend(px + dx, py + dy, colour, 1.0);
-                        }
-                    }
-                }
-            }
-        }
+    /// Draws `text` at `size_px` with its origin (the top-left corner of its layout box) at pixel
+    /// (x, y), anti-aliased.
+    pub fn text(&mut self, x: i64, y: i64, text: &str, size_px: f32, colour: Rgb<u8>) {
+        super::text::draw(&mut self.picture, x, y, text, size_px, colour);
     }
 }
 
@@ -497,7 +500,7 @@ mod tests {
         canvas.stroke(Point2::new(-1e18, 2.0), Point2::new(1e18, 2.0), 1e30, red, 1.0);
         canvas.stroke(Point2::new(f64::NAN, 0.0), Point2::new(1.0, 1.0), 3.0, red, 1.0);
         canvas.disc(Point2::new(-100.0, -100.0), 5.0, red, 1.0);
-        canvas.text(-1000, i64::MAX / 2, "12", 3, red);
+        canvas.text(-1000, i64::MAX / 2, "12", 39.0, red);
         let mut empty = blank(0, 0);
         empty.stroke(Point2::new(0.0, 0.0), Point2::new(5.0, 5.0), 2.0, red, 1.0);
         empty.shade(PixelRect::new(-5, -5, 20, 20), red, 0.5);
@@ -506,18 +509,24 @@ mod tests {
     }
 
     #[test]
-    fn text_sets_exactly_the_glyph_bits_at_scale_two() {
-        let mut canvas = blank(20, 20);
+    fn text_is_drawn_inside_its_ink_box_with_fully_covered_pixels_in_its_colour() {
+        let mut canvas = blank(40, 40);
         let white = Rgb([255, 255, 255]);
-        canvas.text(1, 2, "1", 2, white);
-        let bits = glyph('1');
-        for row in 0..8u32 {
-            for column in 0..8u32 {
-                let on = bits[row as usize] >> column & 1 == 1;
-                let pixel = canvas.picture()[(1 + 2 * column + 1, 2 + 2 * row + 1)];
-                assert_eq!(pixel == white, on, "row {row} column {column}");
-            }
+        canvas.text(5, 6, "17", 26.0, white);
+        let ink = text_ink("17", 26.0);
+        let p = canvas.picture();
+        let mut full = 0;
+        for (x, y, pixel) in p.enumerate_pixels() {
+            let (x, y) = (i64::from(x) - 5, i64::from(y) - 6);
+            let inside = (ink.x0..ink.x1).contains(&x) && (ink.y0..ink.y1).contains(&y);
+            assert!(
+                inside || pixel.0 == [0, 0, 0],
+                "ink at ({x}, {y}) outside {ink:?}"
+            );
+            full += usize::from(*pixel == white);
         }
+        // The stems of 1 and 7 at 26 px are over 2 px wide and 18 px high.
+        assert!(full > 40, "{full} fully covered pixels");
     }
 
     #[test]
@@ -571,6 +580,7 @@ mod tests {
         assert_eq!(Style::for_picture(8, 8).line_width_px, 1.0);
         assert_eq!(Style::for_picture(1920, 1080).line_width_px, 3.0);
         assert_eq!(Style::for_picture(1920, 1080).font_scale, 2);
+        assert_eq!(Style::for_picture(1920, 1080).text_px(), 2.0 * TEXT_PX);
         assert_eq!(Style::for_picture(200, 150).font_scale, 1);
     }
 }

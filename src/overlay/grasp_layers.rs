@@ -15,7 +15,7 @@
 //!   contact on the outer side ("1", or "2-4" for a contact shared by grasps 2, 3 and 4).
 
 use super::canvas::{Canvas, PixelRect};
-use super::layers::{best_label_rect, region_segment};
+use super::labels::{Label, best_label_rect, region_segment};
 use super::palette::{BLACK, GREY, WHITE};
 use crate::database::GraspDatabase;
 use crate::geometry::Point2;
@@ -219,7 +219,6 @@ pub fn draw_best_grasps(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>
 /// The rank labels, black on a box of the grasp's finger colour, placed like the segment numbers
 /// (outside the object, off the labels already drawn) but anchored at the contact.
 fn draw_rank_numbers(canvas: &mut Canvas, db: &GraspDatabase) {
-    let scale = canvas.style.font_scale;
     let gap_px = canvas.style.stroke_px(TOP_RANGE_WEIGHT) / 2.0 + canvas.style.halo_px();
     let mut labels = rank_labels(db);
     // The top grasp's labels choose their place first.
@@ -234,12 +233,11 @@ fn draw_rank_numbers(canvas: &mut Canvas, db: &GraspDatabase) {
         } else {
             0.0
         };
-        let text = rank_text(&label.ranks);
+        let text = Label::new(rank_text(&label.ranks), &canvas.style);
         let rect: PixelRect = best_label_rect(canvas, db, region.segment, &segment, &text, gap_px, slide);
         let top = label.ranks.contains(&1);
         canvas.shade(rect, finger_colour(if top { 1 } else { 2 }), RANK_BOX_ALPHA);
-        let margin = i64::from(scale);
-        canvas.text(rect.x0 + margin, rect.y0 + margin, &text, scale, BLACK);
+        text.draw(canvas, rect, BLACK);
         canvas.labels.push(rect);
     }
 }

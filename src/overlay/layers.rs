@@ -7,15 +7,16 @@
 //! [`Tally`] entry in [`TALLIES`]. A new kind of legend mark is one [`Swatch`] variant, drawn in
 //! `legend.rs`.
 
-use super::canvas::{Canvas, PixelRect, text_size_px};
+use super::canvas::Canvas;
 use super::grasp_layers::{TOP_RANGE_WEIGHT, draw_best_grasps, draw_cones, draw_focus};
+use super::labels::{Label, best_label_rect};
 use super::palette::{
     BLACK, BLUE, BLUISH_GREEN, ORANGE, REDDISH_PURPLE, SKY_BLUE, VERMILLION, WHITE, YELLOW,
 };
 use crate::database::GraspDatabase;
-use crate::geometry::{Point2, Vec2};
+use crate::geometry::Point2;
 use crate::polygon::Segment;
-use crate::regions::{ExclusionReason, Region};
+use crate::regions::ExclusionReason;
 use image::Rgb;
 
 /// Stroke widths as multiples of [`super::canvas::Style::line_width_px`]: the thicker, the more a
@@ -270,133 +271,7 @@ fn draw_centre_of_mass(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>)
     1
 }
 
-/// Unit vector pointing out of the object at a segment: minus its inward normal, or the outward
-/// normal of its direction when the stored normal is unusable; straight up for a point.
-fn outward_normal(s: &Segment) -> Vec2 {
-    let from_tangent = (s.end - s.start)
-        .normalized()
-        .map(|t| -t.inward_normal_of_ccw_tangent());
-    match s.inward_normal.normalized() {
-        Some(n) if n.is_finite() => -n,
-        _ => from_tangent.unwrap_or(Vec2::new(0.0, -1.0)),
-    }
-}
-
-/// Where a segment's number may go: `slide` (a fraction of the segment's length, 0 = midpoint) along
-/// the segment and `push` (extra box sizes) further out than the nearest place.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LabelSpot {
-    pub slide: f64,
-    pub push: u32,
-}
-
-/// The spots tried for a segment's number, best first: near the midpoint, then sliding towards the
-/// ends, then further out.
-fn label_spots() -> impl Iterator<Item = LabelSpot> {
-    const SLIDES: [f64; 7] = [0.0, -0.2, 0.2, -0.35, 0.35, -0.5, 0.5];
-    const PUSHES: u32 = 3;
-    (0..=PUSHES).flat_map(|push| SLIDES.iter().map(move |&slide| LabelSpot { slide, push }))
-}
-
-/// The box of the number `text` of segment `s` at `spot`, and the point of the segment it labels.
-///
-/// The box holds the text plus a margin of one font pixel on the left and top (the glyphs' own blank
-/// column and row make the other margins). Its centre sits at a + o (e + gap), where a is the
-/// labelled point, o the outward normal and e = |o.x| w / 2 + |o.y| h / 2 the box's half extent along
-/// o, so its nearest side clears the segment by `gap_px` whatever the segment's direction. The box
-/// is then moved inside the picture.
-pub fn label_box(
-    s: &Segment,
-    text: &str,
-    scale: u32,
-    gap_px: f64,
-    spot: LabelSpot,
-    picture: (u32, u32),
-) -> (PixelRect, Point2) {
-    let (text_w, text_h) = text_size_px(text, scale);
-    let margin = i64::from(scale);
-    let (w, h) = ((text_w + margin) as f64, (text_h + margin) as f64);
-    let o = outward_normal(s);
-    let half_extent_px = o.x.abs() * w / 2.0 + o.y.abs() * h / 2.0;
-    let distance_px = half_extent_px + gap_px + f64::from(spot.push) * 2.0 * half_extent_px;
-    let anchor = (s.start + s.end) / 2.0 + (s.end - s.start) * spot.slide;
-    let centre = anchor + o * distance_px;
-    let (x0, y0) = (centre.x - w / 2.0, centre.y - h / 2.0);
-    let (x0, y0) = if x0.is_finite() && y0.is_finite() {
-        // Far-off coordinates saturate; the shift below brings them back.
-        (x0.round() as i64, y0.round() as i64)
-    } else {
-        (0, 0)
-    };
-    let rect = PixelRect::new(x0, y0, text_w + margin, text_h + margin).shifted_inside(picture.0, picture.1);
-    (rect, anchor)
-}
-
-/// Whether the open segments p-q and a-b cross (touching at an end does not count).
-fn crosses(p: Point2, q: Point2, a: Point2, b: Point2) -> bool {
-    let side = |u: Point2, v: Point2, w: Point2| (v - u).cross(w - u);
-    side(p, q, a) * side(p, q, b) < 0.0 && side(a, b, p) * side(a, b, q) < 0.0
-}
-
-/// A region as the segment it spans, for placing labels beside it.
-pub fn region_segment(r: &Region) -> Segment {
-    Segment {
-        start: r.start,
-        end: r.end,
-        length_px: r.length_px,
-        inward_normal: r.inward_normal,
-        fit_rms_px: 0.0,
-        first_point: 0,
-        point_count: 0,
-    }
-}
-
-/// Where the label `text` of `s`, the segment numbered `own_id`, goes: of the spots around `base_slide` (a fraction of the segment's
-/// length from its midpoint), the first that covers no label already on the canvas, else the least
-/// covering one. A spot from which the label would be seen across another segment of the polygon
-/// names the wrong side, so it is out.
-pub fn best_label_rect(
-    canvas: &Canvas,
-    db: &GraspDatabase,
-    own_id: usize,
-    s: &Segment,
-    text: &str,
-    gap_px: f64,
-    base_slide: f64,
-) -> PixelRect {
-    let scale = canvas.style.font_scale;
-    let picture = (canvas.width(), canvas.height());
-    let at = |spot: LabelSpot| {
-        let spot = LabelSpot {
-            slide: (base_slide + spot.slide).clamp(-0.5, 0.5),
-            push: spot.push,
-        };
-        label_box(s, text, scale, gap_px, spot, picture)
-    };
-    let mut best: Option<(i64, PixelRect)> = None;
-    for spot in label_spots() {
-        let (rect, anchor) = at(spot);
-        let centre = rect.centre();
-        let seen_across = db
-            .segments
-            .iter()
-            .any(|o| o.id != own_id && crosses(anchor, centre, o.item.start, o.item.end));
-        if seen_across {
-            continue;
-        }
-        let covered: i64 = canvas.labels.iter().map(|p| p.intersection(&rect).area()).sum();
-        if best.is_none_or(|(least, _)| covered < least) {
-            best = Some((covered, rect));
-        }
-        if covered == 0 {
-            break;
-        }
-    }
-    best.map_or_else(|| at(LabelSpot { slide: 0.0, push: 0 }).0, |(_, rect)| rect)
-}
-
 fn draw_segment_ids(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>) -> usize {
-    let scale = canvas.style.font_scale;
     let gap_px = canvas.style.stroke_px(REGION_WEIGHT) / 2.0 + canvas.style.halo_px();
     // Short segments have the least room, so they choose first; ties in contour order.
     let mut order: Vec<usize> = (0..db.segments.len()).collect();
@@ -409,11 +284,10 @@ fn draw_segment_ids(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>) ->
     });
     for i in order {
         let s = &db.segments[i];
-        let text = s.id.to_string();
-        let rect = best_label_rect(canvas, db, s.id, &s.item, &text, gap_px, 0.0);
+        let label = Label::new(s.id.to_string(), &canvas.style);
+        let rect = best_label_rect(canvas, db, s.id, &s.item, &label, gap_px, 0.0);
         canvas.shade(rect, BLACK, LABEL_BOX_ALPHA);
-        let margin = i64::from(scale);
-        canvas.text(rect.x0 + margin, rect.y0 + margin, &text, scale, colour);
+        label.draw(canvas, rect, colour);
         canvas.labels.push(rect);
     }
     db.segments.len()

@@ -1,31 +1,23 @@
-//! The legend: a semi-transparent box with notes, one line per layer that drew something (swatch,
-//! label, count), and the counts of no single layer, put in the picture corner where it hides the
-//! least.
+//! The legend: a panel beside the picture, never over it, with notes, one line per layer that drew
+//! something (swatch, label, count right-aligned), and the counts of no single layer.
 //!
-//! "Hides the least" is scored per corner as the pixels the layers changed inside the box, weighted
-//! [`INK_WEIGHT`] times, plus the box's overlap with the object's bounding box (the object matters
-//! even where nothing is drawn on it), plus, for each contact, range end and focus of the top grasp inside
-//! the box, more than any box can hide otherwise (the top grasp is what the picture is for); ties
-//! go to the corner farthest from the object, then to the
-//! first of top-left, top-right, bottom-left, bottom-right. The box uses the picture's font scale
-//! unless it would then exceed half the picture's width or height; a box larger than the picture
-//! (tiny images) is clipped.
+//! The panel uses the picture's text size and line widths ([`Style`]), so its lines read like the
+//! labels on the picture; it is as wide as its longest line and as high as its lines.
 
-use super::canvas::{Canvas, PixelRect, text_size_px};
-use super::grasp_layers::{focus_core_radius_px, focus_marker, range_ends};
+use super::canvas::{Canvas, PixelRect, Style, text_ink, text_size_px};
+use super::grasp_layers::{focus_core_radius_px, focus_marker};
+use super::labels::Label;
 use super::layers::{Layer, Swatch, TALLIES};
-use super::palette::{BLACK, WHITE};
+use super::palette::WHITE;
 use crate::database::GraspDatabase;
 use crate::geometry::Point2;
-use image::{GrayImage, Rgb};
+use image::{Rgb, RgbImage};
 
-/// Opacity of the legend's background.
-const BOX_ALPHA: f64 = 0.65;
-/// Colour of the counts, dimmer than the labels so the entries read first.
-const TALLY_COLOUR: Rgb<u8> = Rgb([200, 200, 200]);
-/// A drawn pixel hidden by the legend counts as this many pixels of the bare object: the marks are
-/// the plan, the object's inside is only context.
-const INK_WEIGHT: i64 = 4;
+/// The panel's background: darker than the darkest grey of the dimmed picture (40), so the
+/// picture's edge shows against it.
+pub const BACKGROUND: Rgb<u8> = Rgb([20, 20, 20]);
+/// Colour of the tallies, dimmer than the labels so the entries read first.
+pub const TALLY_COLOUR: Rgb<u8> = Rgb([200, 200, 200]);
 /// Opacity of the light box behind the sample number.
 const NUMBER_SWATCH_ALPHA: f64 = 0.3;
 /// Warnings listed at most; the rest are summed up as "+n more".
@@ -39,31 +31,35 @@ struct Row<'a> {
     colour: Rgb<u8>,
 }
 
-/// The legend's rows, in blocks (notes, layers, tallies), and its size at one font scale.
+/// The legend's rows, in blocks (notes, layers, tallies), and the panel's size.
 struct Layout<'a> {
-    scale: i64,
+    style: Style,
     blocks: [Vec<Row<'a>>; 3],
     width: i64,
     height: i64,
 }
 
 impl Layout<'_> {
-    fn pad(&self) -> i64 {
-        3 * self.scale
+    fn scale(&self) -> i64 {
+        i64::from(self.style.font_scale)
     }
+    fn pad(&self) -> i64 {
+        6 * self.scale()
+    }
+    /// From one line's top to the next one's: the line height and a fifth of it between lines.
     fn line_pitch(&self) -> i64 {
-        10 * self.scale
+        (1.2 * self.style.text_px()).ceil() as i64
     }
     fn swatch_width(&self) -> i64 {
-        16 * self.scale
+        18 * self.scale()
     }
-    /// Left edge of the labels of layers and tallies, from the box's left edge.
+    /// Left edge of the labels of layers and tallies, from the panel's left edge.
     fn label_x(&self) -> i64 {
-        self.pad() + self.swatch_width() + 4 * self.scale
+        self.pad() + self.swatch_width() + 5 * self.scale()
     }
     /// Space between a label and its count, and between blocks.
     fn gap(&self) -> i64 {
-        6 * self.scale
+        8 * self.scale()
     }
 }
 
@@ -82,7 +78,7 @@ fn notes(db: &GraspDatabase) -> Vec<String> {
     notes
 }
 
-fn layout<'a>(scale: u32, db: &GraspDatabase, drawn: &[&'a Layer]) -> Layout<'a> {
+fn layout<'a>(style: Style, db: &GraspDatabase, drawn: &[&'a Layer]) -> Layout<'a> {
     let note_rows = notes(db).into_iter().map(|label| Row {
         swatch: None,
         label,
@@ -104,12 +100,13 @@ fn layout<'a>(scale: u32, db: &GraspDatabase, drawn: &[&'a Layer]) -> Layout<'a>
         colour: TALLY_COLOUR,
     });
     let mut l = Layout {
-        scale: i64::from(scale),
+        style,
         blocks: [note_rows.collect(), layer_rows.collect(), tally_rows.collect()],
         width: 0,
         height: 0,
     };
-    let text_width = |t: &str| text_size_px(t, scale).0;
+    let size_px = style.text_px();
+    let text_width = |t: &str| text_size_px(t, size_px).0;
     let [notes, layers, tallies] = &l.blocks;
     let labelled = || layers.iter().chain(tallies);
     let label_width = labelled().map(|r| text_width(&r.label)).max().unwrap_or(0);
@@ -126,105 +123,18 @@ fn layout<'a>(scale: u32, db: &GraspDatabase, drawn: &[&'a Layer]) -> Layout<'a>
         .count()
         .saturating_sub(1);
     l.width = (l.label_x() + label_width + count_width).max(l.pad() + note_width) + l.pad();
-    // The last row needs only the glyphs' ink height (7 of 8 rows), not a full pitch.
-    let ink_height = 7 * l.scale;
-    l.height = 2 * l.pad() + l.line_pitch() * (rows as i64 - 1).max(0) + ink_height + l.gap() * gaps as i64;
+    // The last line needs only its own height, not a full pitch.
+    let line_height = text_size_px("", size_px).1;
+    l.height = 2 * l.pad() + l.line_pitch() * (rows as i64 - 1).max(0) + line_height + l.gap() * gaps as i64;
     l
 }
 
-/// The picture's bounding box of the object: its features' box, else that of the contour.
-fn object_box(db: &GraspDatabase) -> Option<PixelRect> {
-    if let Some(object) = &db.object {
-        let [x0, y0, x1, y1] = object.features.bbox.map(i64::from);
-        return Some(PixelRect { x0, y0, x1, y1 });
-    }
-    let finite = db.contour.vertices.iter().filter(|v| v.is_finite());
-    let (mut lo, mut hi) = (
-        Point2::new(f64::INFINITY, f64::INFINITY),
-        Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-    );
-    for v in finite {
-        lo = Point2::new(lo.x.min(v.x), lo.y.min(v.y));
-        hi = Point2::new(hi.x.max(v.x), hi.y.max(v.y));
-    }
-    (lo.x <= hi.x).then(|| PixelRect {
-        x0: lo.x.floor().max(-1e15) as i64,
-        y0: lo.y.floor().max(-1e15) as i64,
-        x1: hi.x.ceil().min(1e15) as i64,
-        y1: hi.y.ceil().min(1e15) as i64,
-    })
-}
-
-/// Pixels inside `rect` that differ from the dimmed input, i.e. that some layer drew on.
-fn ink_inside(canvas: &Canvas, gray: &GrayImage, rect: &PixelRect) -> i64 {
-    let picture = PixelRect::new(0, 0, i64::from(canvas.width()), i64::from(canvas.height()));
-    let r = rect.intersection(&picture);
-    let mut ink = 0;
-    for y in r.y0..r.y1 {
-        for x in r.x0..r.x1 {
-            let (x, y) = (x as u32, y as u32);
-            let base = gray.get_pixel_checked(x, y).map(|g| super::dimmed(g.0[0]));
-            if base != Some(canvas.picture()[(x, y)]) {
-                ink += 1;
-            }
-        }
-    }
-    ink
-}
-
-fn contains(rect: &PixelRect, p: Point2) -> bool {
-    p.x >= rect.x0 as f64 && p.x <= rect.x1 as f64 && p.y >= rect.y0 as f64 && p.y <= rect.y1 as f64
-}
-
-/// The corner position of a `width` x `height` box that hides the least (see the module doc).
-fn place(canvas: &Canvas, gray: &GrayImage, db: &GraspDatabase, width: i64, height: i64) -> PixelRect {
-    let (w, h) = (canvas.width(), canvas.height());
-    let margin = 2 * i64::from(canvas.style.font_scale);
-    let (left, top) = (margin, margin);
-    let (right, bottom) = (i64::from(w) - width - margin, i64::from(h) - height - margin);
-    let object = object_box(db);
-    let corners = [(left, top), (right, top), (left, bottom), (right, bottom)];
-    let top_grasp_points: Vec<Point2> = db.grasps.best.first().map_or_else(Vec::new, |g| {
-        g.contacts
-            .iter()
-            .flat_map(|c| {
-                let ends = range_ends(db, c).map_or_else(Vec::new, |(lo, hi)| vec![lo, hi]);
-                std::iter::once(c.point).chain(ends)
-            })
-            .chain(g.focus)
-            .collect()
-    });
-    // More than the ink and object terms of any box in the picture can add up to.
-    let top_grasp_penalty = (INK_WEIGHT + 1).saturating_mul(i64::from(w) * i64::from(h) + 1);
-    let mut best: Option<(i64, f64, PixelRect)> = None;
-    for (x0, y0) in corners {
-        let rect = PixelRect::new(x0, y0, width, height).shifted_inside(w, h);
-        let covered_grasp_points = top_grasp_points.iter().filter(|&&p| contains(&rect, p)).count();
-        let hidden = INK_WEIGHT * ink_inside(canvas, gray, &rect)
-            + object.map_or(0, |o| rect.intersection(&o).area())
-            + top_grasp_penalty.saturating_mul(covered_grasp_points as i64);
-        let distance_px = object.map_or(0.0, |o| rect.centre().distance(o.centre()));
-        let better = match best {
-            None => true,
-            Some((best_hidden, best_distance_px, _)) => {
-                hidden < best_hidden || (hidden == best_hidden && distance_px > best_distance_px)
-            }
-        };
-        if better {
-            best = Some((hidden, distance_px, rect));
-        }
-    }
-    best.map_or(PixelRect::new(0, 0, width, height), |(_, _, rect)| rect)
-}
-
-fn draw_swatch(canvas: &mut Canvas, layer: &Layer, x: i64, text_top: i64, scale: i64, swatch_width: i64) {
-    // The glyphs' ink spans rows 0..7 of the 8-row cell, so its middle is 3.5 font pixels down.
-    let mid = Point2::new(
-        (x as f64) + swatch_width as f64 / 2.0,
-        text_top as f64 + 3.5 * scale as f64,
-    );
-    let s = scale as f64;
+/// Draws the swatch of `layer` in the `swatch_width` x (text height) cell at `x`, centred on the
+/// height `mid_y` (the middle of the labels' lower-case letters).
+fn draw_swatch(canvas: &mut Canvas, layer: &Layer, x: i64, mid_y: f64, swatch_width: i64) {
+    let mid = Point2::new(x as f64 + swatch_width as f64 / 2.0, mid_y);
     let style = canvas.style;
+    let s = f64::from(style.font_scale);
     match layer.swatch {
         Swatch::Stroke { weight } => {
             let width_px = style.stroke_px(weight).min(6.0 * s);
@@ -235,21 +145,23 @@ fn draw_swatch(canvas: &mut Canvas, layer: &Layer, x: i64, text_top: i64, scale:
         Swatch::Square => canvas.square_haloed(mid, style.square_half_side_px().min(3.5 * s), layer.colour),
         Swatch::Cross => {
             let width_px = style.cross_width_px().min(2.0 * s);
-            canvas.cross_haloed(mid, style.cross_arm_px().min(3.5 * s), width_px, layer.colour);
+            canvas.cross_haloed(mid, style.cross_arm_px().min(4.5 * s), width_px, layer.colour);
         }
         Swatch::Number => {
             // A digit in a box, as the numbers appear on the picture, but lighter than the legend.
-            let (text_w, text_h) = text_size_px("7", scale as u32);
-            let left = x + (swatch_width - text_w) / 2;
-            let label = PixelRect::new(left - scale, text_top - scale, text_w + scale, text_h + scale);
-            canvas.shade(label, WHITE, NUMBER_SWATCH_ALPHA);
-            canvas.text(left, text_top, "7", scale as u32, layer.colour);
+            let label = Label::new("7".to_string(), &style);
+            let (w, h) = label.box_size_px();
+            let left = (mid.x - w as f64 / 2.0).round() as i64;
+            let top = (mid.y - h as f64 / 2.0).round() as i64;
+            let rect = PixelRect::new(left, top, w, h);
+            canvas.shade(rect, WHITE, NUMBER_SWATCH_ALPHA);
+            label.draw(canvas, rect, layer.colour);
         }
         Swatch::Cone => {
-            // Apex on the left, opening to the right, as wide as the text is high.
+            // Apex on the left, opening to the right, about as wide as a capital is high.
             let apex = Point2::new(x as f64 + 2.0 * s, mid.y);
-            let reach = Point2::new(swatch_width as f64 - 2.0 * s, 0.0);
-            let spread = Point2::new(0.0, 3.5 * s);
+            let reach = Point2::new(swatch_width as f64 - 4.0 * s, 0.0);
+            let spread = Point2::new(0.0, 4.5 * s);
             let (left, right) = (apex + reach - spread, apex + reach + spread);
             canvas.triangle(apex, left, right, layer.colour, 0.35);
             for (a, b) in [(apex, left), (left, right), (right, apex)] {
@@ -263,36 +175,43 @@ fn draw_swatch(canvas: &mut Canvas, layer: &Layer, x: i64, text_top: i64, scale:
     }
 }
 
-/// Draws the legend for the layers in `drawn`, on top of everything else.
-pub fn draw(canvas: &mut Canvas, gray: &GrayImage, db: &GraspDatabase, drawn: &[&Layer]) {
-    let (w, h) = (i64::from(canvas.width()), i64::from(canvas.height()));
-    let mut l = layout(canvas.style.font_scale, db, drawn);
-    // A legend over half the picture hides more than the larger font helps.
-    if (2 * l.width > w || 2 * l.height > h) && canvas.style.font_scale > 1 {
-        l = layout(1, db, drawn);
-    }
-    let rect = place(canvas, gray, db, l.width, l.height);
-    canvas.shade(rect, BLACK, BOX_ALPHA);
-    let scale = l.scale as u32;
-    let mut y = rect.y0 + l.pad();
+/// The legend of the layers in `drawn` as a panel of its own, drawn with the picture's `style`.
+pub fn panel(style: Style, db: &GraspDatabase, drawn: &[&Layer]) -> RgbImage {
+    let l = layout(style, db, drawn);
+    let (w, h) = (
+        l.width.clamp(0, i64::from(u32::MAX)),
+        l.height.clamp(0, i64::from(u32::MAX)),
+    );
+    let mut canvas = Canvas::with_style(RgbImage::from_pixel(w as u32, h as u32, BACKGROUND), style);
+    let size_px = style.text_px();
+    let x_height = text_ink("x", size_px);
+    let mid_offset_px = (x_height.y0 + x_height.y1) as f64 / 2.0;
+    let mut y = l.pad();
     for block in l.blocks.iter().filter(|b| !b.is_empty()) {
         for row in block {
             let label_x = match row.swatch {
                 Some(layer) => {
-                    draw_swatch(canvas, layer, rect.x0 + l.pad(), y, l.scale, l.swatch_width());
-                    rect.x0 + l.label_x()
+                    draw_swatch(
+                        &mut canvas,
+                        layer,
+                        l.pad(),
+                        y as f64 + mid_offset_px,
+                        l.swatch_width(),
+                    );
+                    l.label_x()
                 }
-                None if row.count.is_some() => rect.x0 + l.label_x(),
-                None => rect.x0 + l.pad(),
+                None if row.count.is_some() => l.label_x(),
+                None => l.pad(),
             };
-            canvas.text(label_x, y, &row.label, scale, row.colour);
+            canvas.text(label_x, y, &row.label, size_px, row.colour);
             if let Some(count) = row.count {
                 let text = count.to_string();
-                let x = rect.x1 - l.pad() - text_size_px(&text, scale).0;
-                canvas.text(x, y, &text, scale, row.colour);
+                let x = l.width - l.pad() - text_size_px(&text, size_px).0;
+                canvas.text(x, y, &text, size_px, row.colour);
             }
             y += l.line_pitch();
         }
         y += l.gap();
     }
+    canvas.into_picture()
 }

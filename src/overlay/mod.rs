@@ -1,17 +1,24 @@
-//! The overlay picture: the input image, dimmed, with the grasp database drawn on it, as PNG.
+//! The overlay picture: the input image, dimmed, with the grasp database drawn on it and its legend
+//! beside it, as PNG.
 //!
 //! The grey input is mapped linearly from [0, 255] to [40, 180] so that the colours of the plan stand
 //! out on any part of it. The [`layers`] are drawn on top in order (contour, grasping regions,
-//! excluded segments, vertices, centre of mass, segment numbers), each in a colour of the
-//! colour-blind-safe Okabe-Ito [`palette`], and the [`legend`] lists the layers that drew something,
-//! with the counts, in the corner where it hides the least. All geometry is in the image frame of
-//! [`crate::geometry`], so a vertex at the pixel corner (x, y) is drawn centred on that corner.
+//! excluded segments, vertices, centre of mass, segment numbers, then the best grasps of
+//! [`grasp_layers`]), each in a colour of the colour-blind-safe Okabe-Ito [`palette`], with numbers
+//! placed by [`labels`]; the [`legend`] lists the layers that drew something, with the counts, in a
+//! panel to the right of the image, so that it hides nothing. All geometry is in the image frame of
+//! [`crate::geometry`], so a vertex at the pixel corner (x, y) is drawn centred on that corner. The
+//! primitives are in [`canvas`], the text in [`text`]; [`disparity`] draws a disparity map in false
+//! colour.
 
 pub mod canvas;
+pub mod disparity;
 pub mod grasp_layers;
+pub mod labels;
 pub mod layers;
 pub mod legend;
 pub mod palette;
+pub mod text;
 
 use crate::database::GraspDatabase;
 use canvas::Canvas;
@@ -29,8 +36,11 @@ pub fn dimmed(g: u8) -> Rgb<u8> {
     Rgb([v, v, v])
 }
 
-/// The overlay of `db` on `gray`, the same size as `gray`. Coordinates of `db` outside the picture
-/// are clipped; a database without an object gives the dimmed image with a "no object" note.
+/// The overlay of `db` on `gray`: the plan drawn on the dimmed image, which keeps its size and
+/// position (image pixel (x, y) is picture pixel (x, y)), and the legend in a panel to its right.
+/// The picture is as wide as the image plus the panel and as high as the taller of the two; below a
+/// shorter image it has the panel's background. Coordinates of `db` outside the image are clipped;
+/// a database without an object gives the dimmed image with a "no object" note in the legend.
 ///
 /// ```
 /// use graspd::database::{GraspDatabase, ImageInfo};
@@ -38,10 +48,21 @@ pub fn dimmed(g: u8) -> Rgb<u8> {
 /// let info = ImageInfo { width: 64, height: 48 };
 /// let db = GraspDatabase::empty(info, graspd::params::PlanParams::default(), Vec::new());
 /// let picture = graspd::overlay::render(&gray, &db);
-/// assert_eq!(picture.dimensions(), (64, 48));
+/// assert!(picture.width() > 64 && picture.height() >= 48);
+/// assert_eq!(picture[(10, 10)], graspd::overlay::dimmed(0));
 /// assert!(graspd::overlay::encode_png(&picture).starts_with(b"\x89PNG"));
 /// ```
 pub fn render(gray: &GrayImage, db: &GraspDatabase) -> RgbImage {
+    let (plan, style, drawn) = plan_picture(gray, db);
+    beside(&plan, &legend::panel(style, db, &drawn))
+}
+
+/// The layers drawn on the dimmed image, the image's size; the sizes they used and the layers that
+/// drew something.
+fn plan_picture(
+    gray: &GrayImage,
+    db: &GraspDatabase,
+) -> (RgbImage, canvas::Style, Vec<&'static layers::Layer>) {
     let base = RgbImage::from_fn(gray.width(), gray.height(), |x, y| dimmed(gray[(x, y)].0[0]));
     let mut canvas = Canvas::new(base);
     let mut drawn = Vec::with_capacity(layers::LAYERS.len());
@@ -50,8 +71,18 @@ pub fn render(gray: &GrayImage, db: &GraspDatabase) -> RgbImage {
             drawn.push(layer);
         }
     }
-    legend::draw(&mut canvas, gray, db, &drawn);
-    canvas.into_picture()
+    let style = canvas.style;
+    (canvas.into_picture(), style, drawn)
+}
+
+/// `left` and `right` side by side, top-aligned, on the legend's background.
+fn beside(left: &RgbImage, right: &RgbImage) -> RgbImage {
+    let width = left.width().saturating_add(right.width());
+    let height = left.height().max(right.height());
+    let mut picture = RgbImage::from_pixel(width, height, legend::BACKGROUND);
+    image::imageops::replace(&mut picture, left, 0, 0);
+    image::imageops::replace(&mut picture, right, i64::from(left.width()), 0);
+    picture
 }
 
 /// The picture as PNG bytes. Encoding into memory cannot fail for a picture with pixels; one with
@@ -71,679 +102,4 @@ pub fn encode_png(picture: &RgbImage) -> Vec<u8> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::canvas::{glyph, text_size_px};
-    use super::layers::{LAYERS, LabelSpot, label_box};
-    use super::palette;
-    use super::*;
-    use crate::contour::ObjectFeatures;
-    use crate::database::{ContourInfo, Counts, ImageInfo, ObjectInfo, Timings, Warning, numbered};
-    use crate::geometry::{Point2, Vec2, signed_area_displayed};
-    use crate::params::PlanParams;
-    use crate::polygon::Segment;
-    use crate::regions::{ExcludedSegment, ExclusionReason, Region};
-    use proptest::prelude::*;
-
-    const FINGER_RADIUS_PX: f64 = 6.0;
-
-    fn p(x: f64, y: f64) -> Point2 {
-        Point2::new(x, y)
-    }
-
-    /// A dark 120 x 90 block at (40, 30) on a light 320 x 240 background (the smallest common camera
-    /// size), with a 10 px wide, 30 px deep notch cut into its top edge at x in [100, 110].
-    fn notched_block_image() -> GrayImage {
-        GrayImage::from_fn(320, 240, |x, y| {
-            let in_block = (40..160).contains(&x) && (30..120).contains(&y);
-            let in_notch = (100..110).contains(&x) && (30..60).contains(&y);
-            // A gentle gradient so the dimmed background is not flat.
-            let light = 200 + (x / 20) as u8;
-            image::Luma([if in_block && !in_notch { 50 } else { light }])
-        })
-    }
-
-    /// The database a plan of the polygon `vertices` (counter-clockwise as displayed) would give
-    /// with fr = 6 on a `width` x `height` picture: a segment shorter than 2 fr is too short, those
-    /// listed in `unreachable` are unreachable, every other one carries one region that keeps fr
-    /// off both corners. Reflex flags, centroid and box come from the polygon itself.
-    fn plan_of_polygon(
-        vertices: Vec<Point2>,
-        width: u32,
-        height: u32,
-        unreachable: &[usize],
-    ) -> GraspDatabase {
-        let n = vertices.len();
-        let segments: Vec<Segment> = (0..n)
-            .map(|i| {
-                let (start, end) = (vertices[i], vertices[(i + 1) % n]);
-                let t = (end - start) / start.distance(end);
-                Segment {
-                    start,
-                    end,
-                    length_px: start.distance(end),
-                    inward_normal: t.inward_normal_of_ccw_tangent(),
-                    fit_rms_px: 0.0,
-                    first_point: 0,
-                    point_count: 0,
-                }
-            })
-            .collect();
-        // Counter-clockwise as displayed, a convex corner turns left on screen: raw cross < 0.
-        let reflex: Vec<bool> = (0..n)
-            .map(|i| {
-                let (prev, here, next) = (vertices[(i + n - 1) % n], vertices[i], vertices[(i + 1) % n]);
-                (here - prev).cross(next - here) > 0.0
-            })
-            .collect();
-        let mut excluded = Vec::new();
-        let mut regions = Vec::new();
-        for (i, s) in segments.iter().enumerate() {
-            let reason = if s.length_px < 2.0 * FINGER_RADIUS_PX {
-                Some(ExclusionReason::TooShort)
-            } else if unreachable.contains(&i) {
-                Some(ExclusionReason::Unreachable)
-            } else {
-                None
-            };
-            if let Some(reason) = reason {
-                excluded.push(ExcludedSegment { segment: i, reason });
-                continue;
-            }
-            let t = (s.end - s.start) / s.length_px;
-            regions.push(Region {
-                segment: i,
-                start: s.start + t * FINGER_RADIUS_PX,
-                end: s.end - t * FINGER_RADIUS_PX,
-                length_px: s.length_px - 2.0 * FINGER_RADIUS_PX,
-                inward_normal: s.inward_normal,
-                offset_px: FINGER_RADIUS_PX,
-            });
-        }
-        let area_px = signed_area_displayed(&vertices);
-        // Polygon centroid: sum over edges of (a + b) (a x b), over 6 A; the raw cross product has
-        // the opposite sign of the displayed area.
-        let weighted = (0..n).fold(Vec2::new(0.0, 0.0), |acc, i| {
-            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
-            acc + (a + b) * a.cross(b)
-        });
-        let centroid = weighted / (-6.0 * area_px);
-        let (x0, y0) = vertices
-            .iter()
-            .fold((f64::MAX, f64::MAX), |(x, y), v| (x.min(v.x), y.min(v.y)));
-        let (x1, y1) = vertices
-            .iter()
-            .fold((f64::MIN, f64::MIN), |(x, y), v| (x.max(v.x), y.max(v.y)));
-        let torque_scale_px = vertices.iter().map(|v| v.distance(centroid)).fold(0.0, f64::max);
-        let counts = Counts {
-            segments: segments.len(),
-            regions: regions.len(),
-            excluded_segments: excluded.len(),
-            ..Counts::default()
-        };
-        GraspDatabase {
-            api_version: crate::database::API_VERSION,
-            request_id: None,
-            image: ImageInfo { width, height },
-            params: PlanParams::default(),
-            object: Some(ObjectInfo {
-                features: ObjectFeatures {
-                    area_px,
-                    centroid,
-                    orientation_rad: 0.0,
-                    major_axis_px: x1 - x0,
-                    minor_axis_px: y1 - y0,
-                    bbox: [x0 as u32, y0 as u32, x1 as u32, y1 as u32],
-                },
-                torque_scale_px,
-            }),
-            contour: ContourInfo { vertices, reflex },
-            segments: numbered(segments),
-            regions: numbered(regions),
-            grasps: Default::default(),
-            excluded_segments: excluded,
-            counts,
-            timings_ms: Timings::default(),
-            warnings: Vec::new(),
-        }
-    }
-
-    /// The plan of [`notched_block_image`]: the notch's bottom is too short (10 < 2 fr), its sides
-    /// unreachable (a 12 px fingertip does not fit a 10 px notch), its bottom corners reflex.
-    fn notched_block_database() -> GraspDatabase {
-        let vertices = vec![
-            p(40.0, 30.0),
-            p(40.0, 120.0),
-            p(160.0, 120.0),
-            p(160.0, 30.0),
-            p(110.0, 30.0),
-            p(110.0, 60.0),
-            p(100.0, 60.0),
-            p(100.0, 30.0),
-        ];
-        plan_of_polygon(vertices, 320, 240, &[4, 6])
-    }
-
-    /// A ten-pointed star (20 slanted segments, 10 reflex corners) on a 640 x 480 picture, with two
-    /// segments marked unreachable.
-    fn star_database() -> GraspDatabase {
-        star_database_zoomed(1.0)
-    }
-
-    /// [`star_database`] with every length multiplied by `zoom`.
-    fn star_database_zoomed(zoom: f64) -> GraspDatabase {
-        let vertices: Vec<Point2> = (0..20)
-            .map(|k| {
-                // Decreasing angle with y down runs counter-clockwise as displayed.
-                let angle = 0.3 - f64::from(k) * std::f64::consts::PI / 10.0;
-                let radius_px = if k % 2 == 0 { 170.0 } else { 80.0 };
-                p(260.0 + radius_px * angle.cos(), 250.0 + radius_px * angle.sin()) * zoom
-            })
-            .collect();
-        let (w, h) = ((640.0 * zoom) as u32, (480.0 * zoom) as u32);
-        plan_of_polygon(vertices, w, h, &[3, 4])
-    }
-
-    fn star_image() -> GrayImage {
-        star_image_for(&star_database())
-    }
-
-    /// A light object on a dark, slightly graded background.
-    fn star_image_for(db: &GraspDatabase) -> GrayImage {
-        GrayImage::from_fn(db.image.width, db.image.height, |x, y| {
-            let centre = p(f64::from(x) + 0.5, f64::from(y) + 0.5);
-            let inside = crate::geometry::point_in_polygon(centre, &db.contour.vertices);
-            let shade = 40 + (y * 30 / db.image.height.max(1)) as u8;
-            image::Luma([if inside { 190 } else { shade }])
-        })
-    }
-
-    /// A 200 x 160 white rectangle at (140, 100) on a black 480 x 360 picture, room enough for the
-    /// legend beside it.
-    fn rectangle_image() -> GrayImage {
-        GrayImage::from_fn(480, 360, |x, y| {
-            let inside = (140..340).contains(&x) && (100..260).contains(&y);
-            image::Luma([if inside { 255 } else { 0 }])
-        })
-    }
-
-    fn empty_database(width: u32, height: u32) -> GraspDatabase {
-        GraspDatabase::empty(
-            ImageInfo { width, height },
-            PlanParams::default(),
-            vec![Warning::new("no_object_found", "nothing in the picture")],
-        )
-    }
-
-    /// Top-left corners where `text` is drawn at `scale` in `colour`: every ink bit in `colour`, and
-    /// every blank bit inside the glyph cells in some other colour.
-    fn find_text(picture: &RgbImage, text: &str, scale: u32, colour: Rgb<u8>) -> Vec<(u32, u32)> {
-        let (tw, th) = text_size_px(text, scale);
-        let (tw, th) = (tw as u32, th as u32);
-        let mut found = Vec::new();
-        if picture.width() < tw || picture.height() < th {
-            return found;
-        }
-        for y0 in 0..=picture.height() - th {
-            for x0 in 0..=picture.width() - tw {
-                let matches = text.chars().enumerate().all(|(k, c)| {
-                    let bits = glyph(c);
-                    (0..8u32).all(|row| {
-                        (0..8u32).all(|column| {
-                            let on = bits[row as usize] >> column & 1 == 1;
-                            let (x, y) = (x0 + 8 * scale * k as u32 + column * scale, y0 + row * scale);
-                            (0..scale * scale)
-                                .all(|i| (picture[(x + i % scale, y + i / scale)] == colour) == on)
-                        })
-                    })
-                });
-                if matches {
-                    found.push((x0, y0));
-                }
-            }
-        }
-        found
-    }
-
-    fn fixtures() -> [(GrayImage, GraspDatabase); 2] {
-        [
-            (notched_block_image(), notched_block_database()),
-            (star_image(), star_database()),
-        ]
-    }
-
-    #[test]
-    fn the_test_plans_are_counter_clockwise_with_the_expected_corners() {
-        let block = notched_block_database();
-        assert_eq!(signed_area_displayed(&block.contour.vertices), 10500.0);
-        assert_eq!(
-            block.contour.reflex,
-            [false, false, false, false, false, true, true, false]
-        );
-        let c = block
-            .object
-            .as_ref()
-            .map(|o| o.features.centroid)
-            .unwrap_or_default();
-        // Block minus notch: ((100, 75) 10800 - (105, 45) 300) / 10500.
-        let expected = p(1048500.0 / 10500.0, 796500.0 / 10500.0);
-        assert!(c.distance(expected) < 1e-9, "centroid {c:?}, tolerance 1e-9 px");
-        let star = star_database();
-        assert!(signed_area_displayed(&star.contour.vertices) > 0.0);
-        assert_eq!(star.contour.reflex.iter().filter(|&&r| r).count(), 10);
-    }
-
-    #[test]
-    fn the_overlay_has_the_size_of_the_input() {
-        for (gray, db) in fixtures() {
-            assert_eq!(render(&gray, &db).dimensions(), gray.dimensions());
-        }
-    }
-
-    #[test]
-    fn every_grasping_region_shows_its_colour_at_its_midpoint() {
-        for (gray, db) in fixtures() {
-            let picture = render(&gray, &db);
-            for region in &db.regions {
-                // The pixel holding the midpoint has its centre within 0.71 px of the skeleton, well
-                // inside the 3 px stroke's fully covered core (1 px from the skeleton).
-                let m = (region.item.start + region.item.end) / 2.0;
-                let pixel = picture[(m.x.floor() as u32, m.y.floor() as u32)];
-                assert_eq!(pixel, palette::BLUISH_GREEN, "region {} at {m:?}", region.id);
-            }
-        }
-    }
-
-    #[test]
-    fn excluded_segments_show_the_colour_of_their_reason() {
-        let db = notched_block_database();
-        let picture = render(&notched_block_image(), &db);
-        // Segment 5, the notch bottom (100..110, 60), is too short; segment 4 (x = 110) unreachable.
-        assert_eq!(picture[(105, 60)], palette::YELLOW);
-        assert_eq!(picture[(110, 45)], palette::REDDISH_PURPLE);
-        assert_ne!(picture[(105, 60)], picture[(110, 45)]);
-    }
-
-    #[test]
-    fn each_segment_number_is_drawn_near_its_segment_on_the_outer_side() {
-        for (gray, db) in fixtures() {
-            let picture = render(&gray, &db);
-            for s in &db.segments {
-                let text = s.id.to_string();
-                let (text_w, text_h) = text_size_px(&text, 1);
-                let found = find_text(&picture, &text, 1, palette::WHITE);
-                // Near: within the 3.5 px gap plus the box's half diagonal, with 1 px of slack.
-                let near_px = 3.5 + f64::hypot((text_w + 1) as f64, (text_h + 1) as f64) / 2.0 + 1.0;
-                let m = (s.item.start + s.item.end) / 2.0;
-                let placed_well = found.iter().any(|&(x, y)| {
-                    let centre = p(f64::from(x) + text_w as f64 / 2.0 - 0.5, f64::from(y) + 3.5);
-                    let near =
-                        crate::geometry::distance_to_segment(centre, s.item.start, s.item.end) <= near_px;
-                    (centre - m).dot(s.item.inward_normal) < 0.0 && near
-                });
-                let spot = LabelSpot { slide: 0.0, push: 0 };
-                let ideal = label_box(&s.item, &text, 1, 3.5, spot, gray.dimensions()).0;
-                assert!(
-                    placed_well,
-                    "segment {} number at {found:?}, ideally at {ideal:?}",
-                    s.id
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn the_centre_of_mass_cross_is_drawn_in_orange() {
-        let db = notched_block_database();
-        let picture = render(&notched_block_image(), &db);
-        let c = db
-            .object
-            .as_ref()
-            .map(|o| o.features.centroid)
-            .unwrap_or_default();
-        assert_eq!(picture[(c.x as u32, c.y as u32)], palette::ORANGE);
-    }
-
-    /// The top-left corner of the one place where `label` is written, and whether `count` is written
-    /// on the same line to its right, in `colour`.
-    fn legend_row(picture: &RgbImage, label: &str, count: Option<usize>, colour: Rgb<u8>) -> Option<bool> {
-        let found = find_text(picture, label, 1, colour);
-        let &[(x, y)] = found.as_slice() else {
-            return None;
-        };
-        Some(count.is_none_or(|c| {
-            find_text(picture, &c.to_string(), 1, colour)
-                .iter()
-                .any(|&(cx, cy)| cy == y && cx > x + 8 * label.len() as u32)
-        }))
-    }
-
-    #[test]
-    fn the_legend_lists_the_layers_that_drew_with_their_counts() {
-        let db = notched_block_database();
-        let picture = render(&notched_block_image(), &db);
-        let expected = [
-            ("contour", None),
-            ("regions", Some(5)),
-            ("too short", Some(1)),
-            ("unreachable", Some(2)),
-            ("convex", Some(6)),
-            ("reflex", Some(2)),
-            ("centroid", None),
-            ("segments", Some(8)),
-        ];
-        // The grasp layers follow the vision layers; this plan has no grasps, so they stay out.
-        let grasp_labels = ["cones", "focus", "best grasps"];
-        assert_eq!(LAYERS.len(), expected.len() + grasp_labels.len());
-        for (layer, label) in LAYERS[expected.len()..].iter().zip(grasp_labels) {
-            assert_eq!(layer.label, label);
-            assert_eq!(legend_row(&picture, label, None, palette::WHITE), None, "{label}");
-        }
-        for (layer, (label, count)) in LAYERS.iter().zip(expected) {
-            assert_eq!(layer.label, label);
-            assert_eq!(
-                legend_row(&picture, label, count, palette::WHITE),
-                Some(true),
-                "{label}"
-            );
-        }
-        let tally_colour = Rgb([200, 200, 200]);
-        assert_eq!(
-            legend_row(&picture, "excluded", Some(3), tally_colour),
-            Some(true)
-        );
-    }
-
-    /// The plan of [`rectangle_image`] by the real pipeline, with its grasps.
-    fn rectangle_plan() -> GraspDatabase {
-        let db = crate::pipeline::plan_gray(&rectangle_image(), None, &PlanParams::default());
-        assert!(db.is_ok(), "the rectangle plans");
-        db.unwrap_or_else(|_| empty_database(480, 360))
-    }
-
-    #[test]
-    fn the_top_grasp_shows_its_cones_ranges_and_focus() {
-        let (gray, db) = (rectangle_image(), rectangle_plan());
-        let picture = render(&gray, &db);
-        let top = db.grasps.best.first();
-        assert!(
-            top.is_some_and(|g| g.contacts.len() == 3),
-            "the rectangle has a best grasp"
-        );
-        let Some(top) = top else { return };
-        let at = |q: Point2| picture[(q.x.floor() as u32, q.y.floor() as u32)];
-        for c in &top.contacts {
-            // The fill mixes 35 % blue into the dimmed grey: blue exceeds red by 0.35 (178 - 0),
-            // about 62, minus rounding; a faint outline or line on top keeps it bluish.
-            let centroid = (c.cone.apex + c.cone.left + c.cone.right) / 3.0;
-            let Rgb([r, _, b]) = at(centroid);
-            assert!(
-                i32::from(b) - i32::from(r) >= 40,
-                "cone at {centroid:?}: {:?}",
-                at(centroid)
-            );
-            let ends = grasp_layers::range_ends(&db, c);
-            assert!(ends.is_some(), "contact on region {} has a range", c.region);
-            let Some((lo, hi)) = ends else { continue };
-            // Along the bar, away from the contact's dot (radius 4 px with its ring here): the
-            // pixel holding the skeleton lies in the 4 px bar's fully covered core (1.5 px).
-            let mut checked = 0;
-            for k in 1..20 {
-                let q = lo + (hi - lo) * (f64::from(k) / 20.0);
-                if q.distance(c.point) > 5.0 {
-                    assert_eq!(at(q), palette::WHITE, "range of region {} at {q:?}", c.region);
-                    checked += 1;
-                }
-            }
-            assert!(checked > 0, "range of region {} is longer than the dot", c.region);
-        }
-        let focus = top.focus.unwrap_or_default();
-        assert!(
-            focus.x > 0.0 && focus.y > 0.0 && focus.x < 320.0 && focus.y < 240.0,
-            "{focus:?}"
-        );
-        assert_eq!(at(focus), palette::BLUE, "focus at {focus:?}");
-        assert_eq!(
-            find_text(&picture, "1", 1, palette::BLACK).len(),
-            3,
-            "one '1' per contact"
-        );
-    }
-
-    #[test]
-    fn the_legend_lists_the_grasp_layers_and_the_triplet_counts() {
-        let (gray, db) = (rectangle_image(), rectangle_plan());
-        let picture = render(&gray, &db);
-        for (label, count) in [
-            ("cones", None),
-            ("focus", None),
-            ("best grasps", Some(db.grasps.best.len())),
-        ] {
-            assert_eq!(
-                legend_row(&picture, label, count, palette::WHITE),
-                Some(true),
-                "{label}"
-            );
-        }
-        let tally_colour = Rgb([200, 200, 200]);
-        assert!(db.counts.triplets > 0 && db.counts.valid > 0);
-        for (label, count) in [
-            ("triplets", db.counts.triplets),
-            ("valid", db.counts.valid),
-            ("rejected", db.counts.rejected),
-        ] {
-            assert_eq!(
-                legend_row(&picture, label, Some(count), tally_colour),
-                Some(true),
-                "{label}"
-            );
-        }
-    }
-
-    #[test]
-    fn a_plan_without_valid_grasps_renders_without_grasp_marks() {
-        let mut db = rectangle_plan();
-        let focus = db.grasps.best.first().and_then(|g| g.focus).unwrap_or_default();
-        db.grasps.best.clear();
-        db.grasps.valid.clear();
-        let gray = rectangle_image();
-        let picture = render(&gray, &db);
-        assert_eq!(picture.dimensions(), (480, 360));
-        assert!(find_text(&picture, "best grasps", 1, palette::WHITE).is_empty());
-        assert!(find_text(&picture, "cones", 1, palette::WHITE).is_empty());
-        assert_ne!(picture[(focus.x as u32, focus.y as u32)], palette::BLUE);
-        let tally_colour = Rgb([200, 200, 200]);
-        let triplets = db.counts.triplets;
-        assert_eq!(
-            legend_row(&picture, "triplets", Some(triplets), tally_colour),
-            Some(true)
-        );
-    }
-
-    #[test]
-    fn the_legend_is_placed_off_the_object() {
-        let db = notched_block_database();
-        let picture = render(&notched_block_image(), &db);
-        let found = find_text(&picture, "contour", 1, palette::WHITE);
-        // The block spans x in [40, 160], y in [30, 120]; the legend's first line must avoid it.
-        assert!(
-            found
-                .iter()
-                .all(|&(x, y)| !(40..160).contains(&x) || !(30..120).contains(&y)),
-            "{found:?}"
-        );
-    }
-
-    #[test]
-    fn a_layer_that_draws_nothing_stays_out_of_the_legend() {
-        let mut db = notched_block_database();
-        db.contour.reflex = vec![false; db.contour.vertices.len()];
-        let picture = render(&notched_block_image(), &db);
-        assert!(find_text(&picture, "reflex", 1, palette::WHITE).is_empty());
-        assert_eq!(
-            legend_row(&picture, "convex", Some(8), palette::WHITE),
-            Some(true)
-        );
-    }
-
-    #[test]
-    fn an_empty_database_renders_the_dimmed_image_with_a_no_object_note() {
-        let gray = notched_block_image();
-        let picture = render(&gray, &empty_database(320, 240));
-        assert_eq!(picture.dimensions(), (320, 240));
-        assert_eq!(find_text(&picture, "no object", 1, palette::WHITE).len(), 1);
-        // Far from the legend, the picture is just the dimmed input.
-        assert_eq!(picture[(150, 100)], dimmed(gray[(150, 100)].0[0]));
-    }
-
-    #[test]
-    fn tiny_pictures_render_without_panicking() {
-        for (w, h) in [(1, 1), (8, 8), (1, 40), (40, 1)] {
-            let gray = GrayImage::from_pixel(w, h, image::Luma([128]));
-            assert_eq!(render(&gray, &empty_database(w, h)).dimensions(), (w, h));
-            // A database larger than the picture is clipped, not an error.
-            assert_eq!(render(&gray, &notched_block_database()).dimensions(), (w, h));
-        }
-        assert_eq!(
-            render(&GrayImage::new(0, 0), &empty_database(0, 0)).dimensions(),
-            (0, 0)
-        );
-    }
-
-    #[test]
-    fn a_large_picture_uses_the_doubled_font() {
-        let gray = GrayImage::from_pixel(1280, 960, image::Luma([200]));
-        let picture = render(&gray, &empty_database(1280, 960));
-        assert_eq!(find_text(&picture, "no object", 2, palette::WHITE).len(), 1);
-    }
-
-    #[test]
-    fn encoded_png_decodes_to_the_same_picture() {
-        let picture = render(&notched_block_image(), &notched_block_database());
-        let bytes = encode_png(&picture);
-        let decoded = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
-            .map(|d| d.to_rgb8())
-            .ok();
-        assert_eq!(decoded.as_ref().map(|d| d.dimensions()), Some((320, 240)));
-        assert!(decoded.as_ref() == Some(&picture), "PNG is lossless");
-        assert!(encode_png(&RgbImage::new(0, 3)).is_empty());
-    }
-
-    #[test]
-    fn rendering_is_deterministic() {
-        let (gray, db) = (notched_block_image(), notched_block_database());
-        assert_eq!(encode_png(&render(&gray, &db)), encode_png(&render(&gray, &db)));
-    }
-
-    /// Writes the overlay of the test object to /tmp/overlay_check.png for a person to look at, and
-    /// the same plan cropped to 200 x 150, where the legend cannot avoid the object.
-    #[test]
-    #[ignore = "writes files for visual inspection"]
-    fn write_overlay_for_inspection() {
-        let (gray, db) = (notched_block_image(), notched_block_database());
-        let picture = render(&gray, &db);
-        assert!(std::fs::write("/tmp/overlay_check.png", encode_png(&picture)).is_ok());
-        let star = render(&star_image(), &star_database());
-        assert!(std::fs::write("/tmp/overlay_check_star.png", encode_png(&star)).is_ok());
-        let empty = render(&gray, &empty_database(320, 240));
-        assert!(std::fs::write("/tmp/overlay_check_empty.png", encode_png(&empty)).is_ok());
-        let big_star = star_database_zoomed(2.0);
-        let big = render(&star_image_for(&big_star), &big_star);
-        assert!(std::fs::write("/tmp/overlay_check_star_big.png", encode_png(&big)).is_ok());
-        let (w, h) = (3 * picture.width(), 3 * picture.height());
-        let zoomed = image::imageops::resize(&picture, w, h, image::imageops::FilterType::Nearest);
-        assert!(std::fs::write("/tmp/overlay_check_zoom.png", encode_png(&zoomed)).is_ok());
-        let small = image::imageops::crop_imm(&gray, 0, 0, 200, 150).to_image();
-        let picture = render(&small, &db);
-        assert!(std::fs::write("/tmp/overlay_check_small.png", encode_png(&picture)).is_ok());
-    }
-
-    /// Writes the overlays of real plans (a rectangle, the MPEG-7 spoon and horseshoe, and the
-    /// horseshoe enlarged 3x) to /tmp/overlay_grasps_*.png for a person to look at.
-    #[test]
-    #[ignore = "writes files for visual inspection"]
-    fn write_grasp_overlays_for_inspection() {
-        let params = PlanParams::default();
-        let gray = rectangle_image();
-        let db = crate::pipeline::plan_gray(&gray, None, &params);
-        assert!(db.is_ok());
-        if let Ok(db) = db {
-            let picture = encode_png(&render(&gray, &db));
-            assert!(std::fs::write("/tmp/overlay_grasps_rectangle.png", picture).is_ok());
-        }
-        for name in ["spoon-1", "horseshoe-1"] {
-            let bytes = std::fs::read(format!("tests/data/images/mpeg7_{name}.png")).unwrap_or_default();
-            let limits = crate::decode::DecodeLimits::default();
-            let plan = crate::pipeline::plan_bytes(&bytes, None, &params, &limits);
-            assert!(plan.is_ok(), "{name}");
-            if let Ok(plan) = plan {
-                let picture = render(&plan.gray, &plan.database);
-                let (w, h) = (3 * picture.width(), 3 * picture.height());
-                let zoomed = image::imageops::resize(&picture, w, h, image::imageops::FilterType::Nearest);
-                let zoomed = encode_png(&zoomed);
-                assert!(std::fs::write(format!("/tmp/overlay_grasps_{name}_zoom.png"), zoomed).is_ok());
-                let picture = encode_png(&picture);
-                assert!(std::fs::write(format!("/tmp/overlay_grasps_{name}.png"), picture).is_ok());
-                let (w, h) = (3 * plan.gray.width(), 3 * plan.gray.height());
-                // Smoothly enlarged, so the outline stays a curve rather than 3 px stairs.
-                let big = image::imageops::resize(&plan.gray, w, h, image::imageops::FilterType::Triangle);
-                let big_plan = crate::pipeline::plan_gray(&big, None, &params);
-                if let (Ok(db), "horseshoe-1") = (big_plan, name) {
-                    let picture = encode_png(&render(&big, &db));
-                    assert!(std::fs::write("/tmp/overlay_grasps_horseshoe_big.png", picture).is_ok());
-                }
-            }
-        }
-    }
-
-    fn arbitrary_database() -> impl Strategy<Value = GraspDatabase> {
-        let coordinate = prop_oneof![
-            8 => -60.0..120.0f64,
-            1 => Just(f64::NAN),
-            1 => Just(1e300),
-        ];
-        (
-            prop::collection::vec((coordinate.clone(), coordinate), 0..12),
-            any::<bool>(),
-        )
-            .prop_map(|(points, with_object)| {
-                let mut db = notched_block_database();
-                let vertices: Vec<Point2> = points.iter().map(|&(x, y)| p(x, y)).collect();
-                let n = vertices.len();
-                let segments: Vec<Segment> = (0..n)
-                    .map(|i| Segment {
-                        start: vertices[i],
-                        end: vertices[(i + 1) % n],
-                        length_px: vertices[i].distance(vertices[(i + 1) % n]),
-                        inward_normal: Vec2::new(0.0, 0.0),
-                        fit_rms_px: 0.0,
-                        first_point: 0,
-                        point_count: 0,
-                    })
-                    .collect();
-                db.contour = ContourInfo {
-                    reflex: (0..n).map(|i| i % 3 == 0).collect(),
-                    vertices,
-                };
-                // Regions and exclusions keep pointing at the original eight segments on purpose.
-                db.segments = numbered(segments);
-                if !with_object {
-                    db.object = None;
-                }
-                db
-            })
-    }
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(48))]
-
-        #[test]
-        fn any_database_on_any_small_picture_renders_at_the_input_size(
-            db in arbitrary_database(),
-            w in 1u32..48,
-            h in 1u32..48,
-        ) {
-            let gray = GrayImage::from_pixel(w, h, image::Luma([90]));
-            prop_assert_eq!(render(&gray, &db).dimensions(), (w, h));
-        }
-    }
-}
+mod tests;

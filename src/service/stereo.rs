@@ -177,7 +177,11 @@ pub async fn disparity(State(state): State<Arc<AppState>>, request: Request) -> 
     run_admitted(&state, move |_cancel| {
         let map = disparity_bytes(&left, &right, &stereo, &limits)?;
         Ok(Some(Encoded {
-            body: if color { map.to_color_png() } else { map.to_png16() },
+            body: if color {
+                crate::overlay::disparity::png(&map)
+            } else {
+                map.to_png16()
+            },
             content_type: "image/png",
             report: None,
         }))

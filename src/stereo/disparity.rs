@@ -12,7 +12,7 @@ use super::fill::fill_invalid_rows;
 use super::sgm::{INVALID, Paths, SgmSettings, sgm_disparity};
 use crate::error::InputError;
 use crate::params::Roi;
-use image::{GrayImage, ImageBuffer, ImageFormat, Luma, Rgb, RgbImage};
+use image::{GrayImage, ImageBuffer, ImageFormat, Luma};
 use serde::Serialize;
 use std::io::Cursor;
 
@@ -185,62 +185,6 @@ impl DisparityMap {
             ImageBuffer::from_raw(self.width, self.height, raw).unwrap_or_else(|| ImageBuffer::new(0, 0));
         encode_png(|c| img.write_to(c, ImageFormat::Png))
     }
-
-    /// False colour (near = warm, far = cool, invalid = black) with a scale bar below, labelled in
-    /// pixels of disparity.
-    pub fn to_color_png(&self) -> Vec<u8> {
-        encode_png(|c| self.to_color_image().write_to(c, ImageFormat::Png))
-    }
-
-    /// The picture [`DisparityMap::to_color_png`] encodes.
-    pub fn to_color_image(&self) -> RgbImage {
-        use crate::overlay::canvas::{Canvas, text_size_px};
-        let max = self
-            .disparity
-            .iter()
-            .copied()
-            .fold(0.0f32, f32::max)
-            .ceil()
-            .max(1.0);
-        let bar_px = 28u32;
-        let (w, h) = (self.width.max(64), self.height);
-        let mut picture = RgbImage::new(w, h + bar_px);
-        for (i, &d) in self.disparity.iter().enumerate() {
-            let (x, y) = ((i % self.width as usize) as u32, (i / self.width as usize) as u32);
-            let colour = if d >= 0.0 {
-                false_colour(d / max)
-            } else {
-                Rgb([0, 0, 0])
-            };
-            picture.put_pixel(x, y, colour);
-        }
-        for x in 0..w {
-            let colour = false_colour(x as f32 / (w - 1) as f32);
-            for y in h + 2..h + 10 {
-                picture.put_pixel(x, y, colour);
-            }
-        }
-        let mut canvas = Canvas::new(picture);
-        let ticks = 4;
-        for t in 0..=ticks {
-            let value = max * t as f32 / ticks as f32;
-            let label = format!("{value:.0}");
-            let (tw, _) = text_size_px(&label, 1);
-            let x = (f64::from(w - 1) * f64::from(t) / f64::from(ticks)) as i64;
-            let x = (x - tw / 2).clamp(0, i64::from(w) - tw);
-            canvas.text(x, i64::from(h) + 12, &label, 1, Rgb([255, 255, 255]));
-        }
-        let unit = "px";
-        let (uw, _) = text_size_px(unit, 1);
-        canvas.text(
-            i64::from(w) / 2 - uw / 2 - 24,
-            i64::from(h) + 12,
-            unit,
-            1,
-            Rgb([200, 200, 200]),
-        );
-        canvas.into_picture()
-    }
 }
 
 fn encode_png(write: impl FnOnce(&mut Cursor<&mut Vec<u8>>) -> image::ImageResult<()>) -> Vec<u8> {
@@ -250,18 +194,6 @@ fn encode_png(write: impl FnOnce(&mut Cursor<&mut Vec<u8>>) -> image::ImageResul
         out.clear();
     }
     out
-}
-
-/// A blue-cyan-green-yellow-red ramp for t in [0, 1] (far = blue, near = red).
-fn false_colour(t: f32) -> Rgb<u8> {
-    let t = t.clamp(0.0, 1.0) * 4.0;
-    let (r, g, b) = match t {
-        t if t < 1.0 => (0.0, t, 1.0),
-        t if t < 2.0 => (0.0, 1.0, 2.0 - t),
-        t if t < 3.0 => (t - 2.0, 1.0, 0.0),
-        t => (1.0, 4.0 - t, 0.0),
-    };
-    Rgb([(r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8])
 }
 
 /// Refuse a pair whose images differ in size.
@@ -505,9 +437,6 @@ mod tests {
         };
         let img = image::load_from_memory(&map.to_png16()).unwrap().to_luma16();
         assert_eq!(img.as_raw(), &vec![0u16, 3200]);
-        let colour = image::load_from_memory(&map.to_color_png()).unwrap();
-        assert_eq!(colour.width(), 64);
-        assert!(colour.height() > 1);
     }
 
     #[test]
