@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The overlay picture instead of the database, both ways the README shows: a raw body with
-# `Accept: image/png`, and multipart with `?format=png`. Either is a PNG of the image's size, RGB.
+# `Accept: image/png`, and multipart with `?format=png`. Either is a PNG, RGB: the image at its size with the legend panel to its right.
 source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
 
 call POST /v1/plan -H 'Content-Type: image/png' -H 'Accept: image/png' \

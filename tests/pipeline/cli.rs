@@ -29,14 +29,20 @@ fn plan_prints_the_database_as_json_with_the_effective_parameters() {
 }
 
 #[test]
-fn plan_writes_an_overlay_png_of_the_image_size() {
+fn plan_writes_an_overlay_png_of_the_image_with_the_legend_beside_it() {
     let dir = std::env::temp_dir().join(format!("graspd-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let overlay = dir.join("spoon.png");
     let out = graspd(&["plan", &spoon(), "--overlay", overlay.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let picture = image::open(&overlay).expect("the overlay decodes");
-    assert_eq!((picture.width(), picture.height()), (256, 256));
+    // The image at its size, the legend panel to its right.
+    assert!(
+        picture.width() > 256 && picture.height() >= 256,
+        "{}x{}",
+        picture.width(),
+        picture.height()
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -113,7 +113,7 @@ async fn multipart_with_params_and_mask_uses_both() {
 }
 
 #[tokio::test]
-async fn overlay_is_a_png_of_the_image_size_by_accept_or_by_format() {
+async fn overlay_is_a_png_of_the_image_and_its_legend_by_accept_or_by_format() {
     let t = start(settings()).await;
     for (path, accept) in [
         ("/v1/plan", "image/png"),
@@ -132,7 +132,13 @@ async fn overlay_is_a_png_of_the_image_size_by_accept_or_by_format() {
         assert_eq!(response.headers()["content-type"], "image/png");
         let bytes = response.bytes().await.expect("body");
         let picture = image::load_from_memory_with_format(&bytes, ImageFormat::Png).expect("a decodable PNG");
-        assert_eq!((picture.width(), picture.height()), (256, 256));
+        // The image at its size, the legend panel to its right.
+        assert!(
+            picture.width() > 256 && picture.height() >= 256,
+            "{}x{}",
+            picture.width(),
+            picture.height()
+        );
     }
     t.shutdown().await;
 }

@@ -188,7 +188,8 @@ async fn shutdown_while_plans_are_in_flight_completes_them() {
     assert_eq!(response.status(), 200);
     let png = response.bytes().await.expect("the whole answer");
     let picture = image::load_from_memory(&png).expect("the overlay decodes");
-    assert_eq!(picture.width(), 900);
+    // The image's 900 px and the legend panel beside them.
+    assert!(picture.width() > 900, "{}", picture.width());
     // And the listener is gone.
     assert!(
         std::net::TcpStream::connect(addr).is_err(),

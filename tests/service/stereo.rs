@@ -337,7 +337,12 @@ async fn the_stereo_overlay_comes_with_format_png_or_accept_image_png() {
         pictures.push(response.bytes().await.expect("body"));
     }
     let picture = image::load_from_memory(&pictures[0]).expect("the overlay decodes");
-    assert_eq!((picture.width(), picture.height()), size);
+    // The left image at its size, the legend panel to its right.
+    assert!(
+        picture.width() > size.0 && picture.height() >= size.1,
+        "{:?} for a {size:?} image",
+        (picture.width(), picture.height())
+    );
     assert!(
         pictures.iter().all(|p| *p == pictures[0]),
         "the same picture however it is asked for"

@@ -143,26 +143,29 @@ def test_an_image_without_an_object_is_an_empty_database_with_a_warning(client: 
     assert "no_object_found" in db.warning_codes
 
 
-def test_the_overlay_is_a_png_of_the_image_size(client: Client) -> None:
+def test_the_overlay_is_a_png_of_the_image_with_the_legend_beside_it(client: Client) -> None:
     for path in (SPOON_PNG, HAMMER_PNG):
         width, height = png_size(path.read_bytes())
         overlay = client.plan_overlay(path, friction=0.4)
         assert bytes(overlay[:8]) == b"\x89PNG\r\n\x1a\n"
-        assert png_size(overlay) == (width, height)
-        assert (overlay.width, overlay.height) == (width, height)
+        # The image at its size, the legend panel to its right.
+        overlay_width, overlay_height = png_size(overlay)
+        assert overlay_width > width and overlay_height >= height
+        assert (overlay.width, overlay.height) == (overlay_width, overlay_height)
         assert overlay.request_id is not None
 
 
-def test_the_overlay_of_a_masked_multipart_plan_is_a_png_of_the_image_size(client: Client) -> None:
+def test_the_overlay_of_a_masked_multipart_plan_holds_the_image(client: Client) -> None:
     mask = rectangle_png(256, 256, (30, 40, 200, 120))
     overlay = client.plan_overlay(SPOON_PNG, mask=mask, best=1, request_id="overlay-1")
-    assert png_size(overlay) == (256, 256)
+    width, height = png_size(overlay)
+    assert width > 256 and height >= 256
     assert overlay.request_id == "overlay-1"
 
 
-def test_the_jpeg_overlay_has_the_jpeg_size(client: Client) -> None:
+def test_the_jpeg_overlay_holds_the_jpeg_at_its_size(client: Client) -> None:
     overlay = client.plan_overlay(SPOON_JPG)
-    assert (overlay.width, overlay.height) == (256, 256)
+    assert overlay.width > 256 and overlay.height >= 256
 
 
 @pytest.mark.parametrize(

@@ -85,12 +85,13 @@ def test_a_metric_finger_radius_is_converted_at_the_objects_depth(
     assert db.params.best == 2 and len(db.grasps.best) == 2
 
 
-def test_the_stereo_overlay_is_a_png_of_the_left_images_size(
+def test_the_stereo_overlay_holds_the_left_image_at_its_size(
     client: Client, pair: tuple[bytes, bytes]
 ) -> None:
     left, right = pair
     overlay = client.plan_stereo_overlay(left, right, CAL, num_disparities=96)
-    assert png_size(overlay) == (WIDTH, HEIGHT)
+    width, height = png_size(overlay)
+    assert width > WIDTH and height >= HEIGHT
 
 
 def test_the_disparity_map_has_the_left_images_size_and_the_scenes_disparities(

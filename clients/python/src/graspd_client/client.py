@@ -313,7 +313,7 @@ class Client:
         timeout: float | None = None,
         **more_params: Any,
     ) -> PngImage:
-        """``POST /v1/plan`` with ``Accept: image/png``: the overlay picture (the image's size)."""
+        """``POST /v1/plan`` with ``Accept: image/png``: the overlay (image, legend to its right)."""
         merged = _merge(params, more_params)
         response = self._plan(image, mask, multipart, content_type, request_id, timeout, merged, True)
         return self._png(response)
