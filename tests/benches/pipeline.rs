@@ -113,7 +113,9 @@ fn main() {
     let inputs = inputs();
     let mut c = Criterion::default().configure_from_args();
     bench(&mut c, &inputs);
+    overlay_primitives(&mut c);
     c.final_summary();
+    overlay_primitives_table();
 
     println!("\nmedians in ms; ratio = (pipeline after decoding) / decode");
     println!(
@@ -137,6 +139,132 @@ fn main() {
             cell(m[4]),
             cell(m[5]),
             ratio
+        );
+    }
+}
+
+/// The overlay's drawing primitives against imageproc's drawing module on a 640x480 picture: each
+/// pair draws the same shapes (segments and discs at pixel centres, opaque rectangles), once with
+/// `overlay::canvas` and once with imageproc; the table gives both times and how the pictures differ.
+mod overlay_bench {
+    use graspd::geometry::Point2;
+    use graspd::overlay::canvas::{Canvas, PixelRect};
+    use image::{Rgb, RgbImage};
+    use imageproc::drawing::{
+        draw_antialiased_line_segment_mut, draw_filled_circle_mut, draw_filled_rect_mut,
+    };
+    use imageproc::pixelops::interpolate;
+    use imageproc::rect::Rect;
+
+    pub const GROUP: &str = "overlay_imageproc_vs_ours";
+    pub const PAIRS: &[&str] = &["line_1px", "disc_r3", "rect_opaque"];
+    const COLOUR: Rgb<u8> = Rgb([86, 180, 233]);
+
+    pub fn background() -> RgbImage {
+        RgbImage::from_fn(640, 480, |x, y| Rgb([(40 + x / 8) as u8, (40 + y / 8) as u8, 90]))
+    }
+
+    /// 200 fixed segments between integer pixel positions, and 200 centres.
+    fn points() -> Vec<(i32, i32, i32, i32)> {
+        (0..200)
+            .map(|k: i32| {
+                let (a, b) = ((k * 37) % 620 + 10, (k * 53) % 460 + 10);
+                (a, b, (a + 97 * k) % 620 + 10, (b + 61 * k) % 460 + 10)
+            })
+            .collect()
+    }
+
+    pub fn ours(name: &str, picture: RgbImage) -> RgbImage {
+        let mut canvas = Canvas::new(picture);
+        let centre = |x: i32, y: i32| Point2::new(f64::from(x) + 0.5, f64::from(y) + 0.5);
+        for (x0, y0, x1, y1) in points() {
+            match name {
+                "line_1px" => canvas.stroke(centre(x0, y0), centre(x1, y1), 1.0, COLOUR, 1.0),
+                "disc_r3" => canvas.disc(centre(x0, y0), 3.0, COLOUR, 1.0),
+                _ => canvas.shade(PixelRect::new(i64::from(x0), i64::from(y0), 20, 12), COLOUR, 1.0),
+            }
+        }
+        canvas.into_picture()
+    }
+
+    pub fn theirs(name: &str, mut picture: RgbImage) -> RgbImage {
+        for (x0, y0, x1, y1) in points() {
+            match name {
+                "line_1px" => {
+                    draw_antialiased_line_segment_mut(&mut picture, (x0, y0), (x1, y1), COLOUR, interpolate)
+                }
+                "disc_r3" => draw_filled_circle_mut(&mut picture, (x0, y0), 3, COLOUR),
+                _ => draw_filled_rect_mut(&mut picture, Rect::at(x0, y0).of_size(20, 12), COLOUR),
+            }
+        }
+        picture
+    }
+
+    /// "identical", or how many pixels differ and by how much at most (one channel).
+    pub fn difference(a: &RgbImage, b: &RgbImage) -> String {
+        let mut count = 0;
+        let mut max = 0;
+        for (p, q) in a.pixels().zip(b.pixels()) {
+            let d =
+                p.0.iter()
+                    .zip(q.0)
+                    .map(|(&x, y)| x.abs_diff(y))
+                    .max()
+                    .unwrap_or(0);
+            if d > 0 {
+                count += 1;
+                max = max.max(d);
+            }
+        }
+        if count == 0 {
+            "identical".to_string()
+        } else {
+            format!("{count} pixels differ, by up to {max}")
+        }
+    }
+}
+
+fn overlay_primitives(c: &mut Criterion) {
+    let mut g = c.benchmark_group(overlay_bench::GROUP);
+    g.sample_size(30)
+        .measurement_time(Duration::from_secs(2))
+        .warm_up_time(Duration::from_millis(500));
+    let background = overlay_bench::background();
+    for &name in overlay_bench::PAIRS {
+        g.bench_function(BenchmarkId::new("ours", name), |b| {
+            b.iter(|| overlay_bench::ours(name, black_box(background.clone())))
+        });
+        g.bench_function(BenchmarkId::new("imageproc", name), |b| {
+            b.iter(|| overlay_bench::theirs(name, black_box(background.clone())))
+        });
+    }
+    g.finish();
+}
+
+fn overlay_primitives_table() {
+    println!("\noverlay primitives on 640x480 (200 shapes), medians in ms; ratio = imageproc / ours");
+    println!(
+        "{:<12} {:>9} {:>10} {:>7}  result",
+        "primitive", "ours", "imageproc", "ratio"
+    );
+    let background = overlay_bench::background();
+    for &name in overlay_bench::PAIRS {
+        let ours = median_ms(overlay_bench::GROUP, &format!("ours/{name}"));
+        let theirs = median_ms(overlay_bench::GROUP, &format!("imageproc/{name}"));
+        let cell = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
+        let ratio = match (theirs, ours) {
+            (Some(t), Some(o)) if o > 0.0 => format!("{:.2}", t / o),
+            _ => "-".into(),
+        };
+        let a = overlay_bench::ours(name, background.clone());
+        let b = overlay_bench::theirs(name, background.clone());
+        println!(
+            "{:<12} {:>9} {:>10} {:>7}  {}",
+            name,
+            cell(ours),
+            cell(theirs),
+            ratio,
+            overlay_bench::difference(&a, &b)
         );
     }
 }
