@@ -430,7 +430,7 @@ fn the_top_grasp_shows_its_cones_ranges_and_focus() {
     );
     let Some(top) = top else { return };
     let at = |q: Point2| picture[(q.x.floor() as u32, q.y.floor() as u32)];
-    for c in &top.contacts {
+    for (finger, c) in top.contacts.iter().enumerate() {
         // The fill mixes 35 % blue into the dimmed grey: blue exceeds red by 0.35 (178 - 0),
         // about 62, minus rounding; a faint outline or line on top keeps it bluish.
         let centroid = (c.cone.apex + c.cone.left + c.cone.right) / 3.0;
@@ -440,7 +440,7 @@ fn the_top_grasp_shows_its_cones_ranges_and_focus() {
             "cone at {centroid:?}: {:?}",
             at(centroid)
         );
-        let ends = grasp_layers::range_ends(&db, c);
+        let ends = grasp_layers::range_ends(&db, top, finger);
         assert!(ends.is_some(), "contact on region {} has a range", c.region);
         let Some((lo, hi)) = ends else { continue };
         // Along the bar, away from the contact's dot (radius 4 px with its ring here): the
@@ -455,7 +455,7 @@ fn the_top_grasp_shows_its_cones_ranges_and_focus() {
         }
         assert!(checked > 0, "range of region {} is longer than the dot", c.region);
     }
-    let focus = top.focus.unwrap_or_default();
+    let focus = top.focus().unwrap_or_default();
     assert!(
         focus.x > 0.0 && focus.y > 0.0 && focus.x < 320.0 && focus.y < 240.0,
         "{focus:?}"
@@ -501,7 +501,7 @@ fn the_legend_lists_the_grasp_layers_and_the_triplet_counts() {
 #[test]
 fn a_plan_without_valid_grasps_renders_without_grasp_marks() {
     let mut db = rectangle_plan();
-    let focus = db.grasps.best.first().and_then(|g| g.focus).unwrap_or_default();
+    let focus = db.grasps.best.first().and_then(|g| g.focus()).unwrap_or_default();
     db.grasps.best.clear();
     db.grasps.valid.clear();
     let gray = rectangle_image();

@@ -11,10 +11,10 @@ use super::form::{
 };
 use super::problem::{ApiError, Problem};
 use super::schema::Binary;
+use super::state::{AppState, PlanReport, request_id};
 use super::work::{Encoded, database_to_json, run_admitted};
-use super::{AppState, PlanReport, RequestId};
 use crate::database::{GraspDatabase, Timings};
-use crate::params::{PARAMETERS, PlanParams};
+use crate::params::{PARAMETERS, PlanParams, Spec};
 use crate::pipeline::plan_bytes_cancellable;
 use axum::body::{Body, Bytes};
 use axum::extract::{FromRequest, Multipart, Request, State};
@@ -94,10 +94,7 @@ pub async fn plan(State(state): State<Arc<AppState>>, request: Request) -> Respo
 }
 
 async fn plan_inner(state: Arc<AppState>, request: Request) -> Result<Response, ApiError> {
-    let request_id = request
-        .extensions()
-        .get::<RequestId>()
-        .map_or_else(String::new, |id| id.0.clone());
+    let request_id = request_id(&request);
     let content_type = media_type(request.headers());
     let (query_pairs, format) = query_and_format(request.uri().query(), FORMATS)?;
     let format = if wants_png(format, request.headers()) {
@@ -278,19 +275,19 @@ fn prefers_png(headers: &HeaderMap) -> bool {
     }
 }
 
-/// One optional string query parameter per row of a parameter table (name, expected, doc).
-pub fn table_parameters(table: &[(&str, &str, &str)]) -> Vec<utoipa::openapi::path::Parameter> {
+/// One optional string query parameter per declared parameter, described by its help line.
+pub fn table_parameters(table: &[Spec]) -> Vec<utoipa::openapi::path::Parameter> {
     use utoipa::openapi::Required;
     use utoipa::openapi::path::{ParameterBuilder, ParameterIn};
     use utoipa::openapi::schema::{ObjectBuilder, Type};
     table
         .iter()
-        .map(|&(name, expected, doc)| {
+        .map(|spec| {
             ParameterBuilder::new()
-                .name(name)
+                .name(spec.name)
                 .parameter_in(ParameterIn::Query)
                 .required(Required::False)
-                .description(Some(format!("{doc}; {expected}")))
+                .description(Some(spec.help()))
                 .schema(Some(ObjectBuilder::new().schema_type(Type::String)))
                 .build()
         })
