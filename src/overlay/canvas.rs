@@ -7,6 +7,9 @@
 //! skeleton. That one-pixel ramp approximates area coverage well for shapes at least a pixel wide, and
 //! places a shape drawn at a vertex (a pixel corner) symmetrically over the four pixels around it.
 //! Everything is clipped to the picture: coordinates far outside it, or not finite, draw nothing.
+//! These shapes stay hand-written: imageproc's drawing module has 1 px lines between integer end
+//! points (Wu), discs at integer centres without anti-aliasing and opaque rectangles, none of the
+//! sub-pixel, wide or translucent shapes drawn here (`cargo bench --bench pipeline` compares them).
 
 use crate::geometry::Point2;
 use image::{Rgb, RgbImage};
