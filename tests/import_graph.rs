@@ -44,12 +44,6 @@ enum Graph {
 const KNOWN: &[(Graph, &str, &str, &str)] = &[
     (
         Graph::Files,
-        "graspd::overlay::layers",
-        "graspd::overlay::grasp_layers",
-        "overlay helper: layers <-> grasp_layers",
-    ),
-    (
-        Graph::Files,
         "graspd::stereo::census",
         "graspd::stereo::sgm",
         "stereo helper: census <-> sgm",
@@ -65,12 +59,6 @@ const KNOWN: &[(Graph, &str, &str, &str)] = &[
         "graspd::stereo",
         "graspd::database",
         "stereo helper: lift and the stereo database into the pipeline/database layers",
-    ),
-    (
-        Graph::Layers,
-        "graspd::stereo",
-        "graspd::overlay",
-        "stereo helper: the disparity picture into overlay",
     ),
 ];
 
