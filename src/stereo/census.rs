@@ -8,7 +8,7 @@
 //! every odd block, so the code is built a byte at a time: eight comparisons over a row in 8-bit
 //! lanes (32 per AVX2 vector), then one shift-or of the byte into the 64-bit codes.
 
-use super::sgm::{Isa, dispatch};
+use super::simd::{Isa, dispatch};
 use image::GrayImage;
 use rayon::prelude::*;
 

@@ -2,6 +2,7 @@
 //! lifting of planar grasps into the rectified left camera's optical frame (metres, x right, y down,
 //! z forward): Z = f B / (d + doffs), X = (u - cx) Z / fx, Y = (v - cy) Z / fy.
 
+mod simd;
 pub mod census;
 pub mod sgm;
 pub mod disparity;

@@ -17,6 +17,7 @@
 //! operation each (16 u16 lanes with AVX2, two 8-lane halves otherwise).
 
 use super::census::CensusImage;
+use super::simd::{Isa, dispatch};
 use rayon::prelude::*;
 
 /// Which aggregation paths are used.
@@ -153,55 +154,9 @@ fn sgm_disparity_with(isa: Isa, left: &CensusImage, right: &CensusImage, s: &Sgm
     disparity
 }
 
-/// The instruction set the row kernels run with, detected once per call. The kernels are written
-/// once (`#[inline(always)]`) and compiled twice: portable (SSE2 on x86-64) and, behind a token
-/// that only exists when the CPU has them, with AVX2 and POPCNT, which doubles the vector width of
-/// the path recursion and makes the census popcount one instruction. Both give the same integers.
-#[derive(Clone, Copy)]
-pub(super) enum Isa {
-    Portable,
-    #[cfg(target_arch = "x86_64")]
-    Avx2(avx2::Token),
-}
-
-impl Isa {
-    pub(super) fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(token) = avx2::Token::detect() {
-            return Self::Avx2(token);
-        }
-        Self::Portable
-    }
-}
-
-macro_rules! dispatch {
-    ($isa:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
-        match $isa {
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2(_) => {
-                // SAFETY: an `avx2::Token` exists only once the CPU has reported AVX2 and POPCNT.
-                unsafe { avx2::$f($($arg),*) }
-            }
-            Isa::Portable => $f($($arg),*),
-        }
-    };
-}
-pub(super) use dispatch;
-
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::{RowContext, SgmSettings, Sweep, WtaScratch};
-
-    /// Proof that the CPU has AVX2 and POPCNT.
-    #[derive(Clone, Copy)]
-    pub(in crate::stereo) struct Token(());
-
-    impl Token {
-        pub(super) fn detect() -> Option<Self> {
-            (std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt"))
-                .then_some(Self(()))
-        }
-    }
 
     #[target_feature(enable = "avx2,popcnt")]
     pub(super) fn cost_row(left: &[u64], reversed: &[u64], s: &SgmSettings, stride: usize, out: &mut [u8]) {
