@@ -37,10 +37,12 @@ pub struct GraspContact {
     pub cone: FrictionCone,
     /// The contact in the rectified left camera frame, m (stereo plans only).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub point_m: Option<crate::stereo::Vec3>,
+    #[schema(value_type = Option<crate::geometry::Vec3Schema>)]
+    pub point_m: Option<crate::geometry::Point3>,
     /// The inward normal lifted into the object's top plane, unit, camera frame (stereo plans only).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub normal: Option<crate::stereo::Vec3>,
+    #[schema(value_type = Option<crate::geometry::Vec3Schema>)]
+    pub normal: Option<crate::geometry::Vec3>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema)]
@@ -71,7 +73,8 @@ pub struct Grasp {
     /// Unit approach direction of the hand, camera frame: minus the top plane's normal, i.e. from
     /// the camera into the surface (stereo plans only).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub approach: Option<crate::stereo::Vec3>,
+    #[schema(value_type = Option<crate::geometry::Vec3Schema>)]
+    pub approach: Option<crate::geometry::Vec3>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema, Default)]

@@ -14,6 +14,9 @@
 //!    [`analyze`]: the same analysis for contacts given directly;
 //! 7. [`database`]: the result as data, and [`overlay`] as a picture.
 //!
+//! [`stereo`] turns a rectified pair into disparity and depth, and [`lift`] gives a planar plan its
+//! 3-D contacts on the object's top plane.
+//!
 //! [`pipeline`] runs the stages in order and times them (a [`cancel::Cancel`] flag stops it early);
 //! [`params`] parses every parameter once; [`error`] holds the input errors that make an image
 //! unplannable. [`geometry`] is shared by all. [`service`] puts the pipeline on HTTP: it is the only
@@ -39,6 +42,7 @@ pub mod analyze;
 pub mod database;
 pub mod overlay;
 pub mod stereo;
+pub mod lift;
 pub mod pipeline;
 
 pub mod service;

@@ -266,7 +266,7 @@ fn elapsed_ms(since: Instant) -> f64 {
 #[derive(Clone, Debug)]
 pub struct StereoPlan {
     pub gray: GrayImage,
-    pub database: crate::stereo::lift::StereoDatabase,
+    pub database: crate::database::StereoDatabase,
     pub disparity: crate::stereo::DisparityMap,
 }
 
@@ -332,10 +332,9 @@ pub fn plan_stereo_gray(
     params: &PlanParams,
     stereo: &crate::stereo::StereoParams,
     cancel: &Cancel,
-) -> Result<Option<(crate::stereo::lift::StereoDatabase, crate::stereo::DisparityMap)>, InputError> {
-    use crate::stereo::lift::{
-        StereoDatabase, StereoInfo, StereoTimings, fit_plane, lift_grasps, object_points,
-    };
+) -> Result<Option<(crate::database::StereoDatabase, crate::stereo::DisparityMap)>, InputError> {
+    use crate::database::{StereoDatabase, StereoInfo, StereoTimings};
+    use crate::lift::{fit_plane, lift_grasps, object_points};
     crate::stereo::disparity::check_same_size(left, right)?;
     stereo.validate()?;
     let calibration = calibration.validated()?;
@@ -393,7 +392,7 @@ pub fn plan_stereo_gray(
         );
         info.object_pixels = inside;
         info.coverage = points.len() as f64 / inside.max(1) as f64;
-        let mut depths: Vec<f64> = points.iter().map(|p| p.0[2]).collect();
+        let mut depths: Vec<f64> = points.iter().map(|p| p.z).collect();
         depths.sort_by(f64::total_cmp);
         let plane = depths.get(depths.len() / 2).and_then(|&z| {
             // One pixel of disparity at the median depth: dZ = Z^2 / (f B).
@@ -404,8 +403,8 @@ pub fn plan_stereo_gray(
             Some(plane) => {
                 info.plane = Some(plane);
                 if let Some(centre) = plane.intersect(&calibration, object.features.centroid) {
-                    let mpp = centre.0[2] / calibration.fx;
-                    info.depth_m = Some(centre.0[2]);
+                    let mpp = centre.z / calibration.fx;
+                    info.depth_m = Some(centre.z);
                     info.metres_per_px = Some(mpp);
                     info.major_axis_m = Some(object.features.major_axis_px * mpp);
                     info.minor_axis_m = Some(object.features.minor_axis_px * mpp);

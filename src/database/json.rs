@@ -11,9 +11,8 @@
 //! adding it here fails them.
 
 use super::GraspDatabase;
-use crate::geometry::Vec2;
+use crate::geometry::{Vec2, Vec3};
 use crate::grasps::{Grasp, GraspContact, GraspLists, Quality};
-use crate::stereo::Vec3;
 use serde::Serialize;
 
 /// `db` as serde_json would write it, followed (inside the same object) by `extra` fields in
@@ -163,7 +162,7 @@ impl Writer<'_> {
         }
         if let Some(a) = g.approach {
             out.extend_from_slice(b",\"approach\":");
-            vec3(out, a);
+            vec3(out, &a);
         }
         out.push(b'}');
     }
@@ -203,11 +202,11 @@ impl Writer<'_> {
         out.push(b'}');
         if let Some(p) = c.point_m {
             out.extend_from_slice(b",\"point_m\":");
-            vec3(out, p);
+            vec3(out, &p.coords);
         }
         if let Some(n) = c.normal {
             out.extend_from_slice(b",\"normal\":");
-            vec3(out, n);
+            vec3(out, &n);
         }
         out.push(b'}');
     }
@@ -262,9 +261,10 @@ fn vec2(out: &mut Vec<u8>, v: Vec2) {
     out.push(b']');
 }
 
-fn vec3(out: &mut Vec<u8>, v: Vec3) {
+/// A point's coordinates or a vector as `[x,y,z]` (nalgebra's serde form).
+fn vec3(out: &mut Vec<u8>, v: &Vec3) {
     out.push(b'[');
-    for (i, x) in v.0.iter().enumerate() {
+    for (i, x) in v.iter().enumerate() {
         if i > 0 {
             out.push(b',');
         }
@@ -312,8 +312,8 @@ mod tests {
                 right: Vec2::new(123456789.125, 5e-324),
                 half_angle_rad: 0.4636476090008061,
             },
-            point_m: stereo.then_some(Vec3([0.1, -0.2, 1.5])),
-            normal: (stereo && region == 1).then_some(Vec3([0.0, 0.0, -1.0])),
+            point_m: stereo.then_some(crate::geometry::Point3::new(0.1, -0.2, 1.5)),
+            normal: (stereo && region == 1).then_some(Vec3::new(0.0, 0.0, -1.0)),
         }
     }
 
@@ -331,7 +331,7 @@ mod tests {
                 score: x / 7.0,
             }),
             reason: (!valid).then_some(Rejection::ALL[id % Rejection::ALL.len()]),
-            approach: stereo.then_some(Vec3([0.0, 0.1, -0.99])),
+            approach: stereo.then_some(Vec3::new(0.0, 0.1, -0.99)),
         }
     }
 

@@ -5,8 +5,10 @@
 //! bytes, apart from `request_id` and `timings_ms`.
 
 pub mod json;
+pub mod stereo;
 
 pub use json::database_json;
+pub use stereo::{StereoDatabase, StereoInfo, StereoTimings};
 
 use crate::contour::ObjectFeatures;
 use crate::geometry::Point2;

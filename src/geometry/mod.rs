@@ -1,4 +1,5 @@
-//! Plane geometry shared by every stage: points and vectors in the image frame.
+//! Plane geometry shared by every stage: points and vectors in the image frame; [`space`] holds
+//! the 3-D points and vectors of the camera frame.
 //!
 //! The image frame has x to the right and y down, its origin at the top-left corner of the top-left
 //! pixel, so pixel (i, j) covers [i, i+1] x [j, j+1] and its centre is (i + 0.5, j + 0.5). Lengths are
@@ -7,6 +8,9 @@
 //! counter-clockwise as displayed", which is the only orientation word the rest of the crate uses.
 
 pub mod line_fit;
+pub mod space;
+
+pub use space::{Point3, Vec3, Vec3Schema, unit};
 
 use serde::{Deserialize, Serialize};
 use std::ops::{Add, Div, Mul, Neg, Sub};

@@ -1,8 +1,8 @@
 //! OpenAPI schemas for the wire types whose serde form is not their Rust shape: points and vectors
-//! are `[x, y]`, a region of interest is `[x0, y0, x1, y1]`, and bytes (image bodies and parts, PNG
+//! are `[x, y]` (image) and `[x, y, z]` (camera frame), a region of interest is `[x0, y0, x1, y1]`, and bytes (image bodies and parts, PNG
 //! answers) are a binary string, not the array of integers a `Vec<u8>` would be documented as.
 
-use crate::geometry::Vec2;
+use crate::geometry::{Vec2, Vec3Schema};
 use crate::params::Roi;
 use utoipa::openapi::schema::{ArrayBuilder, ObjectBuilder, Schema, Type};
 use utoipa::openapi::{KnownFormat, RefOr, SchemaFormat};
@@ -35,6 +35,24 @@ impl PartialSchema for Vec2 {
 impl ToSchema for Vec2 {
     fn name() -> std::borrow::Cow<'static, str> {
         "Vec2".into()
+    }
+}
+
+impl PartialSchema for Vec3Schema {
+    fn schema() -> RefOr<Schema> {
+        fixed_array(
+            3,
+            Type::Number,
+            KnownFormat::Double,
+            "[x, y, z] in the rectified left camera's optical frame (x right, y down, z forward), \
+             m for points; unit length for directions",
+        )
+    }
+}
+
+impl ToSchema for Vec3Schema {
+    fn name() -> std::borrow::Cow<'static, str> {
+        "Vec3".into()
     }
 }
 

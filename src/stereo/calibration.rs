@@ -6,6 +6,7 @@
 //! the same fx, fy and cy (rows must match); otherwise it is refused.
 
 use crate::error::InputError;
+use crate::geometry::{Point3, Vec3};
 use serde::Serialize;
 
 /// Rectified pinhole stereo, pixels and metres.
@@ -65,13 +66,13 @@ impl Calibration {
     }
 
     /// The camera-frame point of pixel position (u, v) at depth z.
-    pub fn point_at_depth(&self, u: f64, v: f64, z_m: f64) -> [f64; 3] {
-        [(u - self.cx) * z_m / self.fx, (v - self.cy) * z_m / self.fy, z_m]
+    pub fn point_at_depth(&self, u: f64, v: f64, z_m: f64) -> Point3 {
+        Point3::new((u - self.cx) * z_m / self.fx, (v - self.cy) * z_m / self.fy, z_m)
     }
 
     /// The viewing ray (not normalised, z = 1) of pixel position (u, v).
-    pub fn ray(&self, u: f64, v: f64) -> [f64; 3] {
-        [(u - self.cx) / self.fx, (v - self.cy) / self.fy, 1.0]
+    pub fn ray(&self, u: f64, v: f64) -> Vec3 {
+        Vec3::new((u - self.cx) / self.fx, (v - self.cy) / self.fy, 1.0)
     }
 
     /// Parse any of the JSON shapes: ours `{fx, fy, cx, cy, baseline_m, doffs_px?}` (no other

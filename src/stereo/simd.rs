@@ -33,8 +33,7 @@ pub(super) struct Token(());
 #[cfg(target_arch = "x86_64")]
 impl Token {
     fn detect() -> Option<Self> {
-        (std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt"))
-            .then_some(Self(()))
+        (std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt")).then_some(Self(()))
     }
 }
 

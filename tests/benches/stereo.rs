@@ -1,10 +1,14 @@
 //! Stereo benchmark: disparity per shared Middlebury pair, on one thread (a rayon pool of 1) and on
 //! all cores, per pair and per megapixel-disparity (width x height x ndisp / 1e6); the census
 //! transform alone as the baseline in the same run; and the planning path (the object box of the
-//! synthetic-size ROI, here the central third of the frame plus margin) against the full frame.
+//! synthetic-size ROI, here the central third of the frame plus margin) against the full frame; then
+//! the lift stage's plane fit (RANSAC and the least-squares refit) on clouds of object points.
 //!
-//! `cargo bench --bench stereo` prints one table of medians (15 runs each, after 2 warm-ups).
+//! `cargo bench --bench stereo` prints the tables of medians (15 runs each, after 2 warm-ups);
+//! `cargo bench --bench stereo -- plane` only the plane fit's (it needs no shared data).
 
+use graspd::geometry::Point3;
+use graspd::lift::fit_plane;
 use graspd::params::Roi;
 use graspd::stereo::census::census_transform;
 use graspd::stereo::{DisparityParams, disparity_map, disparity_map_roi};
@@ -37,6 +41,10 @@ fn ndisp(calib: &str) -> Option<u32> {
 }
 
 fn main() {
+    plane_fit();
+    if std::env::args().any(|a| a == "plane") {
+        return;
+    }
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/stereo_middeval3_q");
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
@@ -86,5 +94,40 @@ fn main() {
             "| {name} | {w}x{h} | {nd} | {census:.1} ms | {single:.1} ms | {:.2} | {multi:.1} ms | {roi_ms:.1} ms |",
             single * 1e6 / (mpd * 1e6)
         );
+    }
+}
+
+/// A tilted plane seen at 0.7 m (1 mm of depth noise, every tenth point an outlier 5-25 mm off),
+/// `n` points on a grid as the object's pixels would give them.
+fn plane_cloud(n: usize) -> Vec<Point3> {
+    let side = (n as f64).sqrt().ceil() as usize;
+    let mut state: u64 = 0x2545_F491_4F6C_DD1D;
+    let mut uniform = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|i| {
+            let (x, y) = ((i % side) as f64 * 2e-4 - 0.05, (i / side) as f64 * 2e-4 - 0.05);
+            let noise_m = (uniform() - 0.5) * 2e-3;
+            let outlier_m = if i % 10 == 0 { 5e-3 + 0.02 * uniform() } else { 0.0 };
+            Point3::new(x, y, 0.7 + 0.1 * x - 0.25 * y + noise_m + outlier_m)
+        })
+        .collect()
+}
+
+/// The pipeline's plane fit (200 RANSAC samples, 2 mm) on clouds of the sizes small and large
+/// objects give.
+fn plane_fit() {
+    println!("| object points | plane fit (RANSAC 200 + refit) |");
+    println!("|---|---|");
+    for n in [2_000, 20_000, 100_000] {
+        let points = plane_cloud(n);
+        let ms = median_ms(|| {
+            black_box(fit_plane(black_box(&points), 2e-3, 200));
+        });
+        println!("| {n} | {:.3} ms |", ms);
     }
 }

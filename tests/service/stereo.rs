@@ -4,8 +4,9 @@
 use crate::helpers::*;
 use crate::scene::{CAL, Scene};
 use graspd::cancel::Cancel;
+use graspd::geometry::Point3;
 use graspd::params::PlanParams;
-use graspd::stereo::{StereoParams, Vec3};
+use graspd::stereo::StereoParams;
 use image::{DynamicImage, ImageFormat};
 use reqwest::multipart::{Form, Part};
 
@@ -69,9 +70,9 @@ async fn a_rendered_pair_gives_contacts_within_2_mm_of_the_truth_over_http() {
         let centroid = &db["object"]["centroid"];
         let truth = scene.true_point(centroid[0].as_f64().expect("x"), centroid[1].as_f64().expect("y"));
         assert!(
-            (depth - truth.0[2]).abs() < 0.01 * truth.0[2],
+            (depth - truth.z).abs() < 0.01 * truth.z,
             "depth {depth} vs {} (1 %)",
-            truth.0[2]
+            truth.z
         );
         let best = db["grasps"]["best"].as_array().expect("best");
         assert!(!best.is_empty());
@@ -89,7 +90,7 @@ async fn a_rendered_pair_gives_contacts_within_2_mm_of_the_truth_over_http() {
                     .iter()
                     .filter_map(|x| x.as_f64())
                     .collect();
-                let err = Vec3([p[0], p[1], p[2]]).minus(scene.true_point(u, v)).norm();
+                let err = (Point3::new(p[0], p[1], p[2]) - scene.true_point(u, v)).norm();
                 assert!(err < 0.002, "contact ({u}, {v}) is {err} m off (tolerance 2 mm)");
             }
         }

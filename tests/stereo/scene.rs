@@ -2,7 +2,8 @@
 //! rectified pair (per pixel: the ray meets the planes, the texture is sampled at that 3-D point), so
 //! the true depth, plane and 3-D contacts are known. Shared by the stereo tests and the service's.
 
-use graspd::stereo::{Calibration, Vec3};
+use graspd::geometry::{Point3, Vec3, unit};
+use graspd::stereo::Calibration;
 use image::{GrayImage, Luma};
 
 pub const CAL: Calibration = Calibration {
@@ -16,7 +17,7 @@ pub const CAL: Calibration = Calibration {
 
 pub struct Scene {
     pub normal: Vec3,
-    pub centre: Vec3,
+    pub centre: Point3,
     pub e1: Vec3,
     pub e2: Vec3,
     pub half: [f64; 2],
@@ -36,15 +37,15 @@ fn hash(i: i64, j: i64, salt: u64) -> u8 {
 impl Scene {
     pub fn new() -> Self {
         let tilt = 15f64.to_radians();
-        let normal = Vec3([0.0, -tilt.sin(), -tilt.cos()]);
+        let normal = Vec3::new(0.0, -tilt.sin(), -tilt.cos());
         let spin = 20f64.to_radians();
-        let a = Vec3([1.0, 0.0, 0.0]);
-        let b = normal.cross(a).normalized().unwrap();
-        let e1 = a.scale(spin.cos()).minus(b.scale(-spin.sin()));
-        let e2 = normal.cross(e1).normalized().unwrap();
+        let a = Vec3::x();
+        let b = unit(normal.cross(&a)).unwrap();
+        let e1 = a * spin.cos() - b * -spin.sin();
+        let e2 = unit(normal.cross(&e1)).unwrap();
         Self {
             normal,
-            centre: Vec3([0.0, 0.0, 0.7]),
+            centre: Point3::new(0.0, 0.0, 0.7),
             e1,
             e2,
             half: [0.06, 0.04],
@@ -53,37 +54,33 @@ impl Scene {
     }
 
     pub fn offset(&self) -> f64 {
-        self.normal.dot(self.centre)
+        self.normal.dot(&self.centre.coords)
     }
 
     /// Grey value seen along the ray from `origin` with direction `dir`.
-    fn shade(&self, origin: Vec3, dir: Vec3) -> u8 {
-        let t = (self.offset() - self.normal.dot(origin)) / self.normal.dot(dir);
-        let p = Vec3([
-            origin.0[0] + t * dir.0[0],
-            origin.0[1] + t * dir.0[1],
-            origin.0[2] + t * dir.0[2],
-        ]);
-        let q = p.minus(self.centre);
-        let (s, r) = (q.dot(self.e1), q.dot(self.e2));
+    fn shade(&self, origin: Point3, dir: Vec3) -> u8 {
+        let t = (self.offset() - self.normal.dot(&origin.coords)) / self.normal.dot(&dir);
+        let p = origin + dir * t;
+        let q = p - self.centre;
+        let (s, r) = (q.dot(&self.e1), q.dot(&self.e2));
         let cell = 0.003;
         if s.abs() <= self.half[0] && r.abs() <= self.half[1] {
             return 150 + hash((s / cell).floor() as i64, (r / cell).floor() as i64, 1) % 100;
         }
-        let t = (self.background_z_m - origin.0[2]) / dir.0[2];
-        let (x, y) = (origin.0[0] + t * dir.0[0], origin.0[1] + t * dir.0[1]);
+        let t = (self.background_z_m - origin.z) / dir.z;
+        let (x, y) = (origin.x + t * dir.x, origin.y + t * dir.y);
         hash((x / cell).floor() as i64, (y / cell).floor() as i64, 2) % 90
     }
 
     pub fn render(&self, origin_x_m: f64) -> GrayImage {
         GrayImage::from_fn(320, 240, |x, y| {
-            let dir = Vec3(CAL.ray(f64::from(x) + 0.5, f64::from(y) + 0.5));
-            Luma([self.shade(Vec3([origin_x_m, 0.0, 0.0]), dir)])
+            let dir = CAL.ray(f64::from(x) + 0.5, f64::from(y) + 0.5);
+            Luma([self.shade(Point3::new(origin_x_m, 0.0, 0.0), dir)])
         })
     }
 
-    pub fn true_point(&self, u: f64, v: f64) -> Vec3 {
-        let ray = Vec3(CAL.ray(u, v));
-        ray.scale(self.offset() / self.normal.dot(ray))
+    pub fn true_point(&self, u: f64, v: f64) -> Point3 {
+        let ray = CAL.ray(u, v);
+        Point3::from(ray * (self.offset() / self.normal.dot(&ray)))
     }
 }

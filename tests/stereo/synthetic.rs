@@ -28,7 +28,7 @@ fn a_tilted_textured_rectangle_is_lifted_to_its_true_plane_depth_and_contacts() 
     let plane = info.plane.expect("plane fitted");
     let angle_deg = plane
         .normal
-        .dot(scene.normal)
+        .dot(&scene.normal)
         .clamp(-1.0, 1.0)
         .acos()
         .to_degrees();
@@ -40,7 +40,7 @@ fn a_tilted_textured_rectangle_is_lifted_to_its_true_plane_depth_and_contacts() 
     );
     assert!(angle_deg < 2.0, "normal {angle_deg} deg off (tolerance 2 deg)");
     let centroid = db.database.object.as_ref().unwrap().features.centroid;
-    let true_depth = scene.true_point(centroid.x, centroid.y).0[2];
+    let true_depth = scene.true_point(centroid.x, centroid.y).z;
     let depth = info.depth_m.unwrap();
     assert!(
         (depth - true_depth).abs() < 0.01 * true_depth,
@@ -50,12 +50,12 @@ fn a_tilted_textured_rectangle_is_lifted_to_its_true_plane_depth_and_contacts() 
     for g in &db.database.grasps.best {
         let approach = g.approach.unwrap();
         assert!(
-            approach.dot(scene.normal) < -0.99,
+            approach.dot(&scene.normal) < -0.99,
             "approach points into the surface"
         );
         for c in &g.contacts {
             let truth = scene.true_point(c.point.x, c.point.y);
-            let err_m = c.point_m.unwrap().minus(truth).norm();
+            let err_m = (c.point_m.unwrap() - truth).norm();
             assert!(
                 err_m < 0.002,
                 "contact {:?}: {err_m} m off (tolerance 2 mm)",
@@ -63,7 +63,7 @@ fn a_tilted_textured_rectangle_is_lifted_to_its_true_plane_depth_and_contacts() 
             );
             let n = c.normal.unwrap();
             assert!(
-                n.dot(plane.normal).abs() < 1e-9,
+                n.dot(&plane.normal).abs() < 1e-9,
                 "lifted normal lies in the plane (tolerance 1e-9)"
             );
         }
