@@ -2,8 +2,8 @@
 //! turns it into depth in the rectified left camera's optical frame (metres, x right, y down,
 //! z forward): Z = f B / (d + doffs), X = (u - cx) Z / fx, Y = (v - cy) Z / fy.
 //!
-//! A low stage: it imports nothing above [`crate::params`]. The lifting of grasps into 3-D is
-//! [`crate::lift`]; the stereo part of the database is [`crate::database::stereo`].
+//! The lifting of grasps into 3-D is [`crate::lift`] (above this module and [`crate::grasps`]); the
+//! stereo part of the database is [`crate::database::stereo`].
 
 mod simd;
 pub mod census;
