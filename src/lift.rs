@@ -1,6 +1,6 @@
 //! Lifting a planar grasp plan into 3-D: the object's top-surface plane from its stereo points
 //! (RANSAC with a fixed seed, then least squares on the inliers), and every contact's viewing ray
-//! intersected with it (PAPER.md section 6).
+//! intersected with it (docs/method.md section 6).
 //!
 //! Points: X = (u - cx) Z / fx, Y = (v - cy) Z / fy, Z = fx B / (d + doffs) at the pixel centres of
 //! the object, in the rectified left camera's optical frame (m). The plane is n . X = c with |n| = 1

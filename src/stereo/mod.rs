@@ -1,6 +1,6 @@
-//! Stereo (PAPER.md section 6): dense disparity of a rectified pair and the camera calibration that
-//! turns it into depth in the rectified left camera's optical frame (metres, x right, y down,
-//! z forward): Z = f B / (d + doffs), X = (u - cx) Z / fx, Y = (v - cy) Z / fy.
+//! Stereo (docs/method.md section 6): dense disparity of a rectified pair and the camera
+//! calibration that turns it into depth in the rectified left camera's optical frame (metres,
+//! x right, y down, z forward): Z = f B / (d + doffs), X = (u - cx) Z / fx, Y = (v - cy) Z / fy.
 //!
 //! The lifting of grasps into 3-D is [`crate::lift`] (above this module and [`crate::grasps`]); the
 //! stereo part of the database is [`crate::database::stereo`].
