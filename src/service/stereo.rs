@@ -8,8 +8,8 @@ use super::form::{Form, merge_params, names_parameter, query_and_format, within_
 use super::plan::{FORMATS, media_type, wants_png};
 use super::problem::{ApiError, Problem};
 use super::schema::Binary;
+use super::state::{AppState, PlanReport, request_id};
 use super::work::{Encoded, database_to_json, run_admitted};
-use super::{AppState, PlanReport, RequestId};
 use crate::database::StereoDatabase;
 use crate::params::{ParamValue, PlanParams};
 use crate::pipeline::{disparity_bytes, plan_stereo_bytes};
@@ -79,10 +79,7 @@ pub const DISPARITY_FORMATS: &[&str] = &["png16", "color"];
     )
 )]
 pub async fn plan_stereo(State(state): State<Arc<AppState>>, request: Request) -> Result<Response, ApiError> {
-    let request_id = request
-        .extensions()
-        .get::<RequestId>()
-        .map_or_else(String::new, |id| id.0.clone());
+    let request_id = request_id(&request);
     let (query, format) = query_and_format(request.uri().query(), FORMATS)?;
     let overlay = wants_png(format, request.headers());
     let mut form = read_form(&state, request, &["left", "right", "calibration", "params"]).await?;
@@ -159,20 +156,8 @@ pub async fn disparity(State(state): State<Arc<AppState>>, request: Request) -> 
     let right = form.required_image("right", "missing_part")?;
     let json = form.params()?;
     let mut stereo = StereoParams::default();
-    merge_params(&query, json.as_ref(), |name, value| {
-        if is_stereo_parameter(name) {
-            stereo.set(name, value)
-        } else {
-            Err(crate::error::InputError::UnknownParameter {
-                name: name.to_string(),
-                known: crate::stereo::STEREO_PARAMETERS
-                    .iter()
-                    .map(|p| p.0)
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })
-        }
-    })?;
+    // Planar names are unknown here: the stereo table's `set` refuses them with its own names.
+    merge_params(&query, json.as_ref(), |name, value| stereo.set(name, value))?;
     let limits = state.decode_limits();
     run_admitted(&state, move |_cancel| {
         let map = disparity_bytes(&left, &right, &stereo, &limits)?;
