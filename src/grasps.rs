@@ -34,9 +34,9 @@ pub struct GraspContact {
     pub beta_px: f64,
     pub cone: FrictionCone,
     /// The contact in the rectified left camera frame, m (stereo plans only).
-    pub point_m: Option<crate::stereo::Vec3>,
+    pub point_m: Option<crate::geometry::Point3>,
     /// The inward normal lifted into the object's top plane, unit, camera frame (stereo plans only).
-    pub normal: Option<crate::stereo::Vec3>,
+    pub normal: Option<crate::geometry::Vec3>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema)]
@@ -82,7 +82,7 @@ pub struct Grasp {
     pub verdict: Verdict,
     /// Unit approach direction of the hand, camera frame: minus the top plane's normal, i.e. from
     /// the camera into the surface (stereo plans only).
-    pub approach: Option<crate::stereo::Vec3>,
+    pub approach: Option<crate::geometry::Vec3>,
 }
 
 impl Grasp {

@@ -26,41 +26,10 @@
 //!   different top-level modules (`stereo::lift` -> `grasps` and `grasps` -> `stereo` is a cycle of
 //!   layers even though no file imports its own importer).
 //!
-//! A cycle another change is removing is listed in [`KNOWN`] by the one edge that closes it, with who
-//! removes it; the test fails on any other cycle and on a listed edge that is gone or no longer on a
-//! cycle, so the list can only shrink.
+//! Every cycle found fails the test, named with the file and line of each edge on it.
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::{Path, PathBuf};
-
-/// Which graph a known edge is in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Graph {
-    Files,
-    Layers,
-}
-
-/// An edge that closes a cycle still being removed elsewhere: (graph, from, to, who removes it).
-const KNOWN: &[(Graph, &str, &str, &str)] = &[
-    (
-        Graph::Files,
-        "graspd::stereo::census",
-        "graspd::stereo::sgm",
-        "stereo helper: census <-> sgm",
-    ),
-    (
-        Graph::Layers,
-        "graspd::stereo",
-        "graspd::grasps",
-        "stereo helper: lift into the pipeline/database layers, Vec3 into geometry",
-    ),
-    (
-        Graph::Layers,
-        "graspd::stereo",
-        "graspd::database",
-        "stereo helper: lift and the stereo database into the pipeline/database layers",
-    ),
-];
 
 /// The crates whose library modules are checked: (name, source folder relative to the workspace).
 const CRATES: &[(&str, &str)] = &[("graspd", "src"), ("graspd_agent", "clients/agent/src")];
@@ -90,37 +59,11 @@ fn no_module_imports_a_module_that_imports_it() {
         }
     }
     let mut failures = Vec::new();
-    for (graph, g) in [(Graph::Files, &files), (Graph::Layers, &layers)] {
-        let known: Vec<(&str, &str, &str)> = KNOWN
-            .iter()
-            .filter(|k| k.0 == graph)
-            .map(|&(_, from, to, owner)| (from, to, owner))
-            .collect();
-        let full = g.components();
-        for &(from, to, owner) in &known {
-            if !g.has_edge(from, to) {
-                failures.push(format!(
-                    "{graph:?}: KNOWN lists {from} -> {to} ({owner}), which no longer exists: remove it"
-                ));
-            } else if full.get(from) != full.get(to) {
-                failures.push(format!(
-                    "{graph:?}: KNOWN lists {from} -> {to} ({owner}), which is no longer on a cycle: remove it"
-                ));
-            }
-        }
-        let mut rest = g.clone();
-        for &(from, to, _) in &known {
-            rest.remove_edge(from, to);
-        }
-        for cycle in rest.cycles() {
-            let mut text = format!("{graph:?}: cycle {}", cycle.join(" -> "));
+    for (graph, g) in [("files", &files), ("layers", &layers)] {
+        for cycle in g.cycles() {
+            let mut text = format!("{graph}: cycle {}", cycle.join(" -> "));
             for pair in cycle.windows(2) {
-                text += &format!(
-                    "\n    {} -> {} at {}",
-                    pair[0],
-                    pair[1],
-                    rest.at(&pair[0], &pair[1])
-                );
+                text += &format!("\n    {} -> {} at {}", pair[0], pair[1], g.at(&pair[0], &pair[1]));
             }
             failures.push(text);
         }
@@ -315,16 +258,6 @@ impl Digraph {
             .or_default()
             .entry(to.to_string())
             .or_insert_with(|| at.to_string());
-    }
-
-    fn has_edge(&self, from: &str, to: &str) -> bool {
-        self.edges.get(from).is_some_and(|e| e.contains_key(to))
-    }
-
-    fn remove_edge(&mut self, from: &str, to: &str) {
-        if let Some(e) = self.edges.get_mut(from) {
-            e.remove(to);
-        }
     }
 
     fn at(&self, from: &str, to: &str) -> &str {

@@ -5,11 +5,13 @@
 //! bytes, apart from `request_id` and `timings_ms`.
 
 pub mod json;
+pub mod stereo;
 pub mod wire;
 
 /// The warnings are declared with the errors (every stage adds to them); the database carries them.
 pub use crate::error::Warning;
 pub use json::database_json;
+pub use stereo::{StereoDatabase, StereoInfo, StereoTimings};
 
 use crate::contour::ObjectFeatures;
 use crate::geometry::Point2;

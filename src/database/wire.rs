@@ -9,9 +9,9 @@
 
 use crate::cones::FrictionCone;
 use crate::geometry::{Point2, Vec2};
+use crate::geometry::{Point3, Vec3, Vec3Schema};
 use crate::grasps::{self, Quality, Verdict};
 use crate::search::Rejection;
-use crate::stereo::Vec3;
 use serde::{Serialize, Serializer};
 use std::borrow::Cow;
 use utoipa::openapi::{RefOr, Schema};
@@ -32,9 +32,11 @@ pub(crate) struct GraspContact {
     pub cone: FrictionCone,
     /// The contact in the rectified left camera frame, m (stereo plans only).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub point_m: Option<Vec3>,
+    #[schema(value_type = Option<Vec3Schema>)]
+    pub point_m: Option<Point3>,
     /// The inward normal lifted into the object's top plane, unit, camera frame (stereo plans only).
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Vec3Schema>)]
     pub normal: Option<Vec3>,
 }
 
@@ -53,6 +55,7 @@ pub(crate) struct Grasp {
     /// Unit approach direction of the hand, camera frame: minus the top plane's normal, i.e. from
     /// the camera into the surface (stereo plans only).
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Vec3Schema>)]
     pub approach: Option<Vec3>,
 }
 
