@@ -1,6 +1,6 @@
 //! A server that nobody scrapes keeps a bounded heap: the Prometheus exporter holds every histogram
-//! sample until it is drained, and the server drains them itself every `METRICS_UPKEEP` (issue 7:
-//! the soak test's RSS grew without it). Its own test binary, because it counts the heap with a
+//! sample until it is drained, and the server drains them itself every `METRICS_UPKEEP` (without it
+//! the RSS grows with every plan: BENCHMARKS.md, "Soak"). Its own test binary, because it counts the heap with a
 //! global allocator.
 
 use graspd::service::settings::Settings;

@@ -1,7 +1,7 @@
 //! The grasp database as compact JSON, byte for byte what `serde_json::to_vec` writes, with the
-//! grasp lists written by hand: they are nearly all of the bytes (the 640 x 480 hammer: 1.39 MB,
-//! about 77,000 numbers), and serde's per-field machinery (key escaping, the compound state, one
-//! write call per token) cost more than formatting the numbers themselves.
+//! grasp lists written by hand: they are nearly all of the bytes (about 77,000 numbers
+//! for a large plan), and serde's per-field machinery (key escaping, the compound state, one
+//! write call per token) costs more than formatting the numbers themselves.
 //!
 //! Every other field goes through serde_json, in the derive's order, so the only
 //! hand-written part is [`write_grasps`]. Numbers use the crates serde_json uses: zmij's

@@ -1,4 +1,4 @@
-//! The grasp database (DESIGN.md section 4): everything a plan found, as one serialisable value.
+//! The grasp database (docs/api.md): everything a plan found, as one serialisable value.
 //!
 //! Output order is deterministic: segments in contour order from the fixed start point, regions in
 //! segment order, excluded segments by segment id. The same image and parameters give the same

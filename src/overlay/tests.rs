@@ -639,41 +639,57 @@ fn rendering_is_deterministic() {
     assert_eq!(encode_png(&render(&gray, &db)), encode_png(&render(&gray, &db)));
 }
 
-/// Writes the overlay of the test object to /tmp/overlay_check.png for a person to look at, and
-/// the same plan cropped to 200 x 150, where the legend cannot avoid the object.
-#[test]
-#[ignore = "writes files for visual inspection"]
-fn write_overlay_for_inspection() {
-    let (gray, db) = (notched_block_image(), notched_block_database());
-    let picture = render(&gray, &db);
-    assert!(std::fs::write("/tmp/overlay_check.png", encode_png(&picture)).is_ok());
-    let star = render(&star_image(), &star_database());
-    assert!(std::fs::write("/tmp/overlay_check_star.png", encode_png(&star)).is_ok());
-    let empty = render(&gray, &empty_database(320, 240));
-    assert!(std::fs::write("/tmp/overlay_check_empty.png", encode_png(&empty)).is_ok());
-    let big_star = star_database_zoomed(2.0);
-    let big = render(&star_image_for(&big_star), &big_star);
-    assert!(std::fs::write("/tmp/overlay_check_star_big.png", encode_png(&big)).is_ok());
-    let (w, h) = (3 * picture.width(), 3 * picture.height());
-    let zoomed = image::imageops::resize(&picture, w, h, image::imageops::FilterType::Nearest);
-    assert!(std::fs::write("/tmp/overlay_check_zoom.png", encode_png(&zoomed)).is_ok());
-    let small = image::imageops::crop_imm(&gray, 0, 0, 200, 150).to_image();
-    let picture = render(&small, &db);
-    assert!(std::fs::write("/tmp/overlay_check_small.png", encode_png(&picture)).is_ok());
+/// Checks that `picture` survives PNG encoding and, when `GRASPD_OVERLAY_DIR` names a folder, writes
+/// it there as `name` for a person to look at (`GRASPD_OVERLAY_DIR=/tmp cargo test --lib overlay`).
+fn keep_for_inspection(name: &str, picture: &RgbImage) {
+    let bytes = encode_png(picture);
+    let decoded = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).map(|d| d.to_rgb8());
+    assert!(
+        decoded.is_ok_and(|d| &d == picture),
+        "{name}: the PNG decodes to the picture"
+    );
+    if let Some(dir) = std::env::var_os("GRASPD_OVERLAY_DIR") {
+        let path = std::path::Path::new(&dir).join(name);
+        assert!(
+            std::fs::write(&path, &bytes).is_ok(),
+            "{} is written",
+            path.display()
+        );
+    }
 }
 
-/// Writes the overlays of real plans (a rectangle, the spoon and the notched bracket test images,
-/// and the bracket enlarged 3x) to /tmp/overlay_grasps_*.png for a person to look at.
+/// Renders the overlay of the test object (`overlay_check.png`, see `keep_for_inspection`), and
+/// the same plan cropped to 200 x 150, where the legend cannot avoid the object.
 #[test]
-#[ignore = "writes files for visual inspection"]
-fn write_grasp_overlays_for_inspection() {
+fn overlay_of_the_test_object_and_its_crop_encode_losslessly() {
+    let (gray, db) = (notched_block_image(), notched_block_database());
+    let picture = render(&gray, &db);
+    keep_for_inspection("overlay_check.png", &picture);
+    let star = render(&star_image(), &star_database());
+    keep_for_inspection("overlay_check_star.png", &star);
+    let empty = render(&gray, &empty_database(320, 240));
+    keep_for_inspection("overlay_check_empty.png", &empty);
+    let big_star = star_database_zoomed(2.0);
+    let big = render(&star_image_for(&big_star), &big_star);
+    keep_for_inspection("overlay_check_star_big.png", &big);
+    let (w, h) = (3 * picture.width(), 3 * picture.height());
+    let zoomed = image::imageops::resize(&picture, w, h, image::imageops::FilterType::Nearest);
+    keep_for_inspection("overlay_check_zoom.png", &zoomed);
+    let small = image::imageops::crop_imm(&gray, 0, 0, 200, 150).to_image();
+    let picture = render(&small, &db);
+    keep_for_inspection("overlay_check_small.png", &picture);
+}
+
+/// Renders the overlays of real plans (a rectangle, the spoon and the notched bracket test images,
+/// and the bracket enlarged 3x) as `overlay_grasps_*.png` (see `keep_for_inspection`).
+#[test]
+fn overlays_of_real_plans_encode_losslessly() {
     let params = PlanParams::default();
     let gray = rectangle_image();
     let db = crate::pipeline::plan_gray(&gray, None, &params);
     assert!(db.is_ok());
     if let Ok(db) = db {
-        let picture = encode_png(&render(&gray, &db));
-        assert!(std::fs::write("/tmp/overlay_grasps_rectangle.png", picture).is_ok());
+        keep_for_inspection("overlay_grasps_rectangle.png", &render(&gray, &db));
     }
     for name in ["spoon", "bracket_notch"] {
         let bytes = std::fs::read(format!("tests/data/images/{name}.png")).unwrap_or_default();
@@ -684,17 +700,14 @@ fn write_grasp_overlays_for_inspection() {
             let picture = render(&plan.gray, &plan.database);
             let (w, h) = (3 * picture.width(), 3 * picture.height());
             let zoomed = image::imageops::resize(&picture, w, h, image::imageops::FilterType::Nearest);
-            let zoomed = encode_png(&zoomed);
-            assert!(std::fs::write(format!("/tmp/overlay_grasps_{name}_zoom.png"), zoomed).is_ok());
-            let picture = encode_png(&picture);
-            assert!(std::fs::write(format!("/tmp/overlay_grasps_{name}.png"), picture).is_ok());
+            keep_for_inspection(&format!("overlay_grasps_{name}_zoom.png"), &zoomed);
+            keep_for_inspection(&format!("overlay_grasps_{name}.png"), &picture);
             let (w, h) = (3 * plan.gray.width(), 3 * plan.gray.height());
             // Smoothly enlarged, so the outline stays a curve rather than 3 px stairs.
             let big = image::imageops::resize(&plan.gray, w, h, image::imageops::FilterType::Triangle);
             let big_plan = crate::pipeline::plan_gray(&big, None, &params);
             if let (Ok(db), "bracket_notch") = (big_plan, name) {
-                let picture = encode_png(&render(&big, &db));
-                assert!(std::fs::write("/tmp/overlay_grasps_bracket_notch_big.png", picture).is_ok());
+                keep_for_inspection("overlay_grasps_bracket_notch_big.png", &render(&big, &db));
             }
         }
     }
@@ -722,25 +735,21 @@ fn bracket_image(w: u32, h: u32) -> GrayImage {
     })
 }
 
-/// Writes the overlays of real plans of [`bracket_image`] at 95 x 53, 640 x 480 and 1280 x 960 to
-/// /tmp/overlay_size_*.png for a person to look at (the tiny one also enlarged 4x).
+/// Renders the overlays of real plans of [`bracket_image`] at 95 x 53, 640 x 480 and 1280 x 960 to
+/// `overlay_size_*.png` (the tiny one also enlarged 4x; see `keep_for_inspection`).
 #[test]
-#[ignore = "writes files for visual inspection"]
-fn write_overlays_at_three_sizes_for_inspection() {
+fn overlays_at_three_sizes_encode_losslessly() {
     for (w, h) in [(95, 53), (640, 480), (1280, 960)] {
         let gray = bracket_image(w, h);
         let db = crate::pipeline::plan_gray(&gray, None, &PlanParams::default());
         assert!(db.is_ok(), "{w}x{h} plans");
         let Ok(db) = db else { continue };
         let picture = render(&gray, &db);
-        let path = format!("/tmp/overlay_size_{w}x{h}.png");
-        assert!(std::fs::write(&path, encode_png(&picture)).is_ok());
+        keep_for_inspection(&format!("overlay_size_{w}x{h}.png"), &picture);
         if w < 200 {
             let (zw, zh) = (4 * picture.width(), 4 * picture.height());
             let zoomed = image::imageops::resize(&picture, zw, zh, image::imageops::FilterType::Nearest);
-            assert!(
-                std::fs::write(format!("/tmp/overlay_size_{w}x{h}_zoom.png"), encode_png(&zoomed)).is_ok()
-            );
+            keep_for_inspection(&format!("overlay_size_{w}x{h}_zoom.png"), &zoomed);
         }
     }
 }

@@ -89,7 +89,7 @@ fn a_triangle_closes_at_its_midpoints_for_any_friction() {
 
 #[test]
 fn the_centre_of_a_unit_triangle_certifies_at_least_the_middle_two_mu_inradius_of_each_edge() {
-    // PAPER.md section 5: side 1, mu = 0.5, the centre certifies the middle 2 mu r = 0.288675 of
+    // docs/method.md section 5: side 1, mu = 0.5, the centre certifies the middle 2 mu r = 0.288675 of
     // every edge; the box LP may only do better (scaled to side 100; tolerance 1e-6 relative).
     let side = 100.0;
     let h = side * 3f64.sqrt() / 2.0;

@@ -1,4 +1,4 @@
-//! The service and safety faults of issue 6 against the real graspd server (no stand-in): a service
+//! The service and safety faults against the real graspd server (no stand-in): a service
 //! that is down when the agent starts, a service slower than the camera, a plan too old to act on,
 //! and grasps outside the workspace box. Same rendered plate, replay source and TCP sim-hand as the
 //! end-to-end test; only the agent's config knobs and the server's settings change.

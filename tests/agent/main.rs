@@ -1,6 +1,6 @@
-//! The agent against the real graspd server on a random loopback port (issue 6): a rendered stereo
+//! The agent against the real graspd server on a random loopback port: a rendered stereo
 //! pair of a known plate at a known pose, the agent with a replay source, the sim-hand over TCP.
-//! The service and safety faults of the issue, against the same real server, are in `faults`.
+//! The service and safety faults, against the same real server, are in `faults`.
 
 mod faults;
 

@@ -1,4 +1,4 @@
-//! Soak test of the release server on loopback (issue 7): 16 clients for 5 minutes sending a fixed
+//! Soak test of the release server on loopback: 16 clients for 5 minutes sending a fixed
 //! mix of valid requests (PNG plans of the tests/data silhouettes, raw and multipart, JSON and
 //! overlay) and invalid ones (wrong content type, truncated image, bad parameter, unknown route,
 //! empty body, wrong method, malformed multipart), while the server's VmRSS is sampled every second.

@@ -146,7 +146,7 @@ async fn overlay_is_a_png_of_the_image_and_its_legend_by_accept_or_by_format() {
 #[tokio::test]
 async fn analyze_gives_the_known_answer_for_the_square() {
     let t = start(settings()).await;
-    // PAPER.md section 5: square of side 2 centred at the origin, contacts at the midpoints of
+    // docs/method.md section 5: square of side 2 centred at the origin, contacts at the midpoints of
     // left, right and bottom sides, mu = 0.5: force closure with epsilon 1/3 (rho = 1).
     let body = serde_json::json!({
         "contacts": [

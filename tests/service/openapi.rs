@@ -209,9 +209,9 @@ async fn real_responses_conform_to_their_schemas() {
     t.shutdown().await;
 }
 
-/// Issue 7 (schemathesis): bytes were documented as arrays of integers (what utoipa makes of a
-/// `Vec<u8>`), so generated clients and schemathesis sent JSON-like lists as images and left out
-/// empty parts. Every image body, image part and PNG answer is a binary string.
+/// See: issue 7 (schemathesis). utoipa documents a `Vec<u8>` as an array of integers, which makes
+/// generated clients send JSON-like lists as images and leave out empty parts: every image body,
+/// image part and PNG answer is a binary string.
 #[test]
 fn image_bodies_parts_and_png_answers_are_documented_as_binary_strings() {
     let doc = generated();
@@ -263,8 +263,7 @@ fn image_bodies_parts_and_png_answers_are_documented_as_binary_strings() {
     assert!(wrong.is_empty(), "not binary strings: {wrong:#?}");
 }
 
-/// Issue 7 (schemathesis): `/v1/plan/stereo` and `/v1/disparity` documented `format` as any string.
-/// Each endpoint's `format` enum is what the server takes: every listed value gets past the query
+/// See: issue 7 (schemathesis), for `/v1/plan/stereo` and `/v1/disparity`. Each endpoint's `format` enum is what the server takes: every listed value gets past the query
 /// check (the empty form is refused for its parts instead), and nothing else does.
 #[tokio::test]
 async fn every_format_parameter_lists_exactly_the_values_the_server_takes() {
@@ -310,8 +309,7 @@ async fn every_format_parameter_lists_exactly_the_values_the_server_takes() {
     t.shutdown().await;
 }
 
-/// Issue 7 (schemathesis): `/v1/analyze` said nothing of the contact count, and its mu bound
-/// differed from the enforced one. The schema's bounds are the enforced ones, at both ends: mu up
+/// See: issue 7 (schemathesis). `/v1/analyze`'s schema bounds are the enforced ones, at both ends: mu up
 /// to `MAX_ANALYZE_FRICTION` (min_friction's search limit), 3 to `MAX_CONTACTS` contacts.
 #[tokio::test]
 async fn analyze_bounds_in_the_document_are_the_ones_the_server_enforces() {
