@@ -8,8 +8,10 @@
 //! places a shape drawn at a vertex (a pixel corner) symmetrically over the four pixels around it.
 //! Everything is clipped to the picture: coordinates far outside it, or not finite, draw nothing.
 //! These shapes stay hand-written: imageproc's drawing module has 1 px lines between integer end
-//! points (Wu), discs at integer centres without anti-aliasing and opaque rectangles, none of the
-//! sub-pixel, wide or translucent shapes drawn here (`cargo bench --bench pipeline` compares them).
+//! points (Wu) and discs at integer centres without anti-aliasing, not the sub-pixel, wide or
+//! translucent shapes drawn here (its 1 px line and r = 3 disc differ from ours in 84,262 and 3,200
+//! pixels of 640x480 at 0.15x and 0.32x our time: another picture, not a faster same one); an opaque
+//! rectangle is imageproc's, identical to ours at 0.09x the time (`cargo bench --bench pipeline`).
 
 use crate::geometry::Point2;
 use image::{Rgb, RgbImage};
@@ -449,10 +451,21 @@ impl Canvas {
         }
     }
 
-    /// Mixes `colour` into every pixel of `rect` (clipped) with opacity `alpha`.
+    /// Mixes `colour` into every pixel of `rect` (clipped) with opacity `alpha`. An opaque fill is
+    /// imageproc's `draw_filled_rect_mut`: the same pixels, about 11x faster (BENCHMARKS.md).
     pub fn shade(&mut self, rect: PixelRect, colour: Rgb<u8>, alpha: f64) {
         let picture = PixelRect::new(0, 0, i64::from(self.width()), i64::from(self.height()));
         let r = rect.intersection(&picture);
+        if r.width() == 0 || r.height() == 0 {
+            return;
+        }
+        if alpha.is_finite() && alpha >= 1.0 {
+            // Clipped to the picture, so every coordinate and size fits in i32 and u32.
+            let at = imageproc::rect::Rect::at(r.x0 as i32, r.y0 as i32)
+                .of_size(r.width() as u32, r.height() as u32);
+            imageproc::drawing::draw_filled_rect_mut(&mut self.picture, at, colour);
+            return;
+        }
         for y in r.y0..r.y1 {
             for x in r.x0..r.x1 {
                 self.blend(x, y, colour, alpha);
@@ -509,6 +522,33 @@ mod tests {
         empty.shade(PixelRect::new(-5, -5, 20, 20), red, 0.5);
         // The first stroke crosses the whole picture, the rest stay outside it.
         assert_eq!(canvas.picture()[(0, 0)], red);
+    }
+
+    #[test]
+    fn an_opaque_shade_paints_the_same_pixels_as_blending_each_at_full_opacity() {
+        let colour = Rgb([86, 180, 233]);
+        for rect in [
+            PixelRect::new(3, 2, 20, 12),
+            PixelRect::new(-5, 40, 30, 30),
+            PixelRect::new(90, 0, 0, 9),
+        ] {
+            for alpha in [1.0, 2.5] {
+                let (mut filled, mut blended) = (blank(100, 50), blank(100, 50));
+                filled.shade(rect, colour, alpha);
+                for y in rect.y0..rect.y1 {
+                    for x in rect.x0..rect.x1 {
+                        blended.blend(x, y, colour, alpha);
+                    }
+                }
+                assert!(filled.picture() == blended.picture(), "{rect:?} at alpha {alpha}");
+            }
+        }
+        let mut untouched = blank(10, 10);
+        untouched.shade(PixelRect::new(0, 0, 10, 10), colour, f64::INFINITY);
+        assert!(
+            untouched.picture() == blank(10, 10).picture(),
+            "a non-finite alpha draws nothing"
+        );
     }
 
     #[test]
