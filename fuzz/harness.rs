@@ -134,7 +134,7 @@ pub fn check_plan(plan: &Plan, params: &PlanParams) {
         );
         assert!(quality.score <= previous, "valid is sorted by score, descending");
         previous = quality.score;
-        for c in &g.contacts {
+        for c in g.contacts.iter() {
             assert!(
                 c.point.x.is_finite() && c.point.y.is_finite(),
                 "contact {:?} of grasp {}",

@@ -78,7 +78,9 @@ pub struct Grasp {
     pub id: usize,
     pub regions: [usize; 3],
     /// The fingers on `regions[0]`, `regions[1]`, `regions[2]`.
-    pub contacts: [GraspContact; 3],
+    /// Boxed: grasps are moved through the parallel collect and the ranking, and three inline
+    /// contacts (about 600 bytes) would be copied at every move.
+    pub contacts: Box<[GraspContact; 3]>,
     pub verdict: Verdict,
     /// Unit approach direction of the hand, camera frame: minus the top plane's normal, i.e. from
     /// the camera into the surface (stereo plans only).
@@ -332,7 +334,7 @@ fn valid_grasp(
     Grasp {
         id,
         regions: t,
-        contacts,
+        contacts: Box::new(contacts),
         verdict: Verdict::Valid {
             focus: p.focus,
             quality: Quality {
@@ -358,7 +360,7 @@ fn rejected_grasp(
     Grasp {
         id,
         regions: t,
-        contacts: std::array::from_fn(|i| {
+        contacts: Box::new(std::array::from_fn(|i| {
             contact_entry(
                 t[i],
                 &regions[t[i]],
@@ -366,7 +368,7 @@ fn rejected_grasp(
                 frame,
                 params.friction,
             )
-        }),
+        })),
         verdict: Verdict::Rejected(reason),
         approach: None,
     }

@@ -173,7 +173,7 @@ pub fn lift_direction(
 }
 
 fn lift_grasp(grasp: &mut Grasp, plane: &Plane, calibration: &Calibration) {
-    for c in &mut grasp.contacts {
+    for c in grasp.contacts.iter_mut() {
         c.point_m = plane.intersect(calibration, c.point);
         c.normal = lift_direction(plane, calibration, c.point, c.inward_normal);
     }

@@ -338,7 +338,7 @@ mod tests {
         Grasp {
             id,
             regions: [id, id + 1, id + 20],
-            contacts: std::array::from_fn(|r| contact(r, x + r as f64, stereo)),
+            contacts: Box::new(std::array::from_fn(|r| contact(r, x + r as f64, stereo))),
             verdict,
             approach: stereo.then_some(Vec3::new(0.0, 0.1, -0.99)),
         }

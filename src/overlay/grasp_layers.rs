@@ -73,7 +73,7 @@ pub fn draw_cones(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>) -> u
     let mut drawn = 0;
     let mut outlined: Vec<[Point2; 3]> = Vec::new();
     for (rank, grasp) in ranked_bottom_up(db) {
-        for contact in &grasp.contacts {
+        for contact in grasp.contacts.iter() {
             let c = contact.cone;
             let corners = [c.apex, c.left, c.right];
             let edges = [(c.apex, c.left), (c.left, c.right), (c.right, c.apex)];
@@ -108,7 +108,7 @@ pub fn draw_focus(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>) -> u
             && focus.y >= 0.0
             && focus.x <= f64::from(canvas.width())
             && focus.y <= f64::from(canvas.height());
-        for contact in &grasp.contacts {
+        for contact in grasp.contacts.iter() {
             if rank == 1 {
                 let (dash_px, gap_px) = (5.0 * line_px, 3.0 * line_px);
                 let halo_px = line_px + canvas.style.halo_px();
@@ -178,7 +178,7 @@ struct RankLabel<'a> {
 fn rank_labels(db: &GraspDatabase) -> Vec<RankLabel<'_>> {
     let mut labels: Vec<RankLabel> = Vec::new();
     for (i, grasp) in db.grasps.best.iter().enumerate() {
-        for contact in &grasp.contacts {
+        for contact in grasp.contacts.iter() {
             let shared = labels.iter_mut().find(|l| {
                 l.contact.region == contact.region
                     && l.contact.point.distance(contact.point) < SAME_CONTACT_PX
@@ -206,7 +206,7 @@ pub fn draw_best_grasps(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>
                 canvas.stroke_haloed(lo, hi, style.stroke_px(weight), finger);
             }
         }
-        for contact in &grasp.contacts {
+        for contact in grasp.contacts.iter() {
             // The contact dot is wider than its bar, dark-ringed, so it reads on the bar.
             let radius_px = style.stroke_px(weight) / 2.0 + style.line_width_px;
             canvas.disc(contact.point, radius_px + style.line_width_px, BLACK, 1.0);

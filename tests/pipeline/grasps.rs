@@ -113,7 +113,7 @@ fn rejected_triplets_are_listed_up_to_max_rejected_and_always_counted() {
     for g in &all.grasps.rejected {
         assert!(!g.is_valid() && g.reason().is_some() && g.quality().is_none() && g.focus().is_none());
         // Contacts of rejected triplets sit at their regions' midpoints.
-        for c in &g.contacts {
+        for c in g.contacts.iter() {
             let length = all.regions[c.region].item.length_px;
             assert!((c.beta_px - 0.5 * length).abs() < 1e-9);
         }

@@ -53,7 +53,7 @@ fn a_tilted_textured_rectangle_is_lifted_to_its_true_plane_depth_and_contacts() 
             approach.dot(&scene.normal) < -0.99,
             "approach points into the surface"
         );
-        for c in &g.contacts {
+        for c in g.contacts.iter() {
             let truth = scene.true_point(c.point.x, c.point.y);
             let err_m = (c.point_m.unwrap() - truth).norm();
             assert!(
