@@ -32,20 +32,8 @@ pub fn test_image_on_canvas(name: &str, width: u32, height: u32) -> GrayImage {
     if src.dimensions() == (width, height) {
         return src;
     }
-    let scale = (width as f64 / src.width() as f64).min(height as f64 / src.height() as f64);
-    let (w, h) = (
-        (src.width() as f64 * scale) as u32,
-        (src.height() as f64 * scale) as u32,
-    );
-    let scaled = image::imageops::resize(&src, w, h, FilterType::Triangle);
-    let mut canvas = GrayImage::from_pixel(width, height, *src.get_pixel(0, 0));
-    image::imageops::overlay(
-        &mut canvas,
-        &scaled,
-        ((width - w) / 2) as i64,
-        ((height - h) / 2) as i64,
-    );
-    canvas
+    let background = *src.get_pixel(0, 0);
+    centred(&src, width, height, 1.0, FilterType::Triangle, background)
 }
 
 /// The path of a real MPEG-7 silhouette (e.g. "hammer-1") in `../shared/data`, if it is there.
@@ -58,13 +46,26 @@ pub fn shared_silhouette(name: &str) -> Option<PathBuf> {
 /// black canvas.
 pub fn silhouette_on_canvas(path: &Path, width: u32, height: u32) -> GrayImage {
     let src = image::open(path).expect("silhouette decodes").to_luma8();
-    let scale = (0.8 * width as f64 / src.width() as f64).min(0.8 * height as f64 / src.height() as f64);
+    centred(&src, width, height, 0.8, FilterType::Nearest, image::Luma([0]))
+}
+
+/// `src` scaled by `filter` to fill `fill` of the canvas (keeping its aspect), centred on a canvas
+/// of `background`.
+fn centred(
+    src: &GrayImage,
+    width: u32,
+    height: u32,
+    fill: f64,
+    filter: FilterType,
+    background: image::Luma<u8>,
+) -> GrayImage {
+    let scale = (fill * width as f64 / src.width() as f64).min(fill * height as f64 / src.height() as f64);
     let (w, h) = (
         (src.width() as f64 * scale) as u32,
         (src.height() as f64 * scale) as u32,
     );
-    let scaled = image::imageops::resize(&src, w, h, FilterType::Nearest);
-    let mut canvas = GrayImage::new(width, height);
+    let scaled = image::imageops::resize(src, w, h, filter);
+    let mut canvas = GrayImage::from_pixel(width, height, background);
     image::imageops::overlay(
         &mut canvas,
         &scaled,
