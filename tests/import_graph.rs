@@ -21,10 +21,10 @@
 //!   and the file it names, test-only `use`s and functions) and every `tests.rs` are left out, as is
 //!   `main.rs` (a binary crate of its own, which sees the library only through its public paths).
 //!   Code behind a feature (`#[cfg(feature = "serial")]`) is library code and counts.
-//! - Layering: the same graph with every node merged into its top-level module (`stereo::lift` and
+//! - Layering: the same graph with every node merged into its top-level module (`stereo::census` and
 //!   `stereo::sgm` into `stereo`) must be acyclic too; there an edge is any reference between
-//!   different top-level modules (`stereo::lift` -> `grasps` and `grasps` -> `stereo` is a cycle of
-//!   layers even though no file imports its own importer).
+//!   different top-level modules (a `stereo::x` that imports `grasps` and a `grasps` that imports
+//!   `stereo::y` make a cycle of layers even though no file imports its own importer).
 //!
 //! Every cycle found fails the test, named with the file and line of each edge on it.
 
@@ -109,7 +109,7 @@ fn the_reader_resolves_use_trees_inline_paths_and_skips_test_code() {
     assert_eq!(scan.test_children, vec!["tests_only".to_string()]);
 }
 
-/// A node's layer: the crate and its top-level module (`graspd::stereo` for `graspd::stereo::lift`).
+/// A node's layer: the crate and its top-level module (`graspd::stereo` for `graspd::stereo::sgm`).
 fn layer_of(node: &str) -> String {
     node.splitn(3, "::").take(2).collect::<Vec<_>>().join("::")
 }

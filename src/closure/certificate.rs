@@ -34,7 +34,7 @@
 //! In homogeneous coordinates v = u / w this is the linear program: maximise t subject to
 //! `a_k . u + b_k w >= t` (9 rows), `|u|_inf + w <= 1` (4 rows), `w >= 1 / (1 + FOCUS_RANGE)`
 //! (at the optimum `|u|_inf + w = 1`, so t is the slack at v = u / w), solved by the small simplex
-//! of `closure::lp` (no external solver). Cases are pruned first by clipping the box
+//! of `lp::small` (no external solver). Cases are pruned first by clipping the box
 //! `|v|_inf <= FOCUS_RANGE` with the nine half-planes in a tree (three sign levels, then the
 //! orientation), so that only cases with a non-empty region reach the LP; a closed random grasp
 //! has about 2.5 such cases.
