@@ -364,9 +364,9 @@ macro_rules! __param_set {
 
 /// Declare parameters: see the module doc for the row syntax.
 ///
-/// `struct` form: makes the struct (fields in row order, which is the echo's order), its
-/// `Default`, the `pub const` table and `set`. `impl` form: the table and `set` over a struct that
-/// exists, each row naming its place in it.
+/// `struct` form: makes the struct (fields in row order, which is the echo's order) and its
+/// `Default`, then goes on as the `impl` form with each field as its own place. `impl` form: the
+/// `pub const` table and `set` over a struct that exists, each row naming its place in it.
 macro_rules! declare_params {
     (
         $(#[$meta:meta])*
@@ -397,27 +397,13 @@ macro_rules! declare_params {
             }
         }
 
-        #[doc = concat!("The declaration of every field of [`", stringify!($struct), "`], in order.")]
-        pub const $table: &[$crate::params::Spec] = &[
-            $(
-                $crate::params::Spec {
-                    name: stringify!($name),
-                    kind: $crate::params::declare::__param_kind!($ty; $kind $(($($arg)*))?),
-                    doc: concat!($($doc),*),
-                    expected_text: $crate::params::declare::__param_expected!($($expected)?),
-                    none: $crate::params::declare::__param_none!($($none)?),
-                    shown_default: {
-                        fn shown() -> Option<String> {
-                            $crate::params::ParamType::show(&<$struct as Default>::default().$name)
-                        }
-                        shown
-                    },
-                },
-            )*
-        ];
-
-        impl $struct {
-            $crate::params::declare::__param_set!($table; $($name: $ty => $name;)*);
+        $crate::params::declare::declare_params! {
+            impl $struct, table $table {
+                $(
+                    $(#[doc = $doc])*
+                    $name: $ty => $name, $kind $(($($arg)*))? $(, none = $none)? $(, expected = $expected)?;
+                )*
+            }
         }
     };
     (
@@ -431,7 +417,7 @@ macro_rules! declare_params {
             )*
         }
     ) => {
-        #[doc = concat!("The declaration of every parameter of [`", stringify!($struct), "`], in order.")]
+        #[doc = concat!("The declaration of every parameter of [`", stringify!($struct), "`], in row order.")]
         pub const $table: &[$crate::params::Spec] = &[
             $(
                 $crate::params::Spec {
