@@ -2,12 +2,12 @@
 //! CI is not running, so that the tests reading it are reported as ignored with their reason
 //! (`#[cfg_attr(shared_data_missing, ignore = "...")]`) instead of passing with nothing checked.
 //!
-//! The data is `../shared/data/silhouettes_mpeg7` and `../shared/data/stereo_middeval3_q` (read at
-//! run time, never copied into the repository). Under CI (`CI=true`) the cfg is never set: the
-//! tests run and fail, naming the missing folder.
+//! The data is `../shared/data/silhouettes_mpeg7`, `../shared/data/stereo_middeval3_q` and
+//! `../shared/data/scenes` (read at run time, never copied into the repository). Under CI
+//! (`CI=true`) the cfg is never set: the tests run and fail, naming the missing folder.
 //!
 //! Rebuild cost: a build script that reruns makes cargo recompile the whole crate, so this one
-//! reruns only when `CI` changes, when this file changes, or when a file under the two folders
+//! reruns only when `CI` changes, when this file changes, or when a file under the folders
 //! changes while they exist. Cargo reruns a script every build for a watched path that does not
 //! exist, so an absent folder is not watched: after adding the data to a clone that was built
 //! without it, `touch build.rs` (the ignore reasons say so).
@@ -18,6 +18,7 @@ use std::path::Path;
 const SHARED_FOLDERS: &[&str] = &[
     "../shared/data/silhouettes_mpeg7",
     "../shared/data/stereo_middeval3_q",
+    "../shared/data/scenes",
 ];
 
 fn main() {

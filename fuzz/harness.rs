@@ -7,11 +7,12 @@
 
 #![allow(dead_code)]
 
-use graspd::database::GraspDatabase;
+use graspd::cancel::Cancel;
+use graspd::database::{GraspDatabase, SceneObject};
 use graspd::decode::DecodeLimits;
 use graspd::error::InputError;
-use graspd::params::{PlanParams, Polarity, Segmentation};
-use graspd::pipeline::{Plan, plan_bytes};
+use graspd::params::{BorderObjects, Objects, PlanParams, Polarity, Segmentation};
+use graspd::pipeline::{Plan, PlanBytes, plan_bytes_cancellable};
 use graspd::service::AppState;
 use graspd::service::form::{params_object, query_and_format};
 use graspd::service::plan::plan_params;
@@ -31,7 +32,9 @@ pub const PLAN_LIMITS: DecodeLimits = DecodeLimits {
 pub const PLAN_MAX_TRIPLETS: usize = 2_000;
 
 /// Parameters for a decode + plan input, chosen by its first byte: bit 0 Canny instead of Otsu,
-/// bits 1-2 the polarity, bit 3 the image doubles as its own client mask, bit 4 no blur.
+/// bits 1-2 the polarity, bit 3 the image doubles as its own client mask (a label image: every
+/// distinct value one object), bit 4 no blur, bit 5 border objects kept, bit 6 only the largest
+/// object, bit 7 the image doubles as its own empty-scene background.
 pub fn plan_case_params(options: u8) -> PlanParams {
     PlanParams {
         segmentation: if options & 1 == 0 {
@@ -45,6 +48,16 @@ pub fn plan_case_params(options: u8) -> PlanParams {
             _ => Polarity::Auto,
         },
         blur_sigma: if options & 0x10 == 0 { 1.4 } else { 0.0 },
+        border_objects: if options & 0x20 == 0 {
+            BorderObjects::Drop
+        } else {
+            BorderObjects::Keep
+        },
+        objects: if options & 0x40 == 0 {
+            Objects::All
+        } else {
+            Objects::Largest
+        },
         finger_radius_px: 2.0,
         min_area_px: 16.0,
         best: 3,
@@ -60,9 +73,13 @@ pub fn plan_case(data: &[u8]) {
         return;
     };
     let params = plan_case_params(options);
-    let mask = (options & 0x08 != 0).then_some(image);
-    match plan_bytes(image, mask, &params, &PLAN_LIMITS) {
-        Ok(plan) => check_plan(&plan, &params),
+    let parts = PlanBytes {
+        image,
+        mask: (options & 0x08 != 0).then_some(image),
+        background: (options & 0x80 != 0).then_some(image),
+    };
+    match plan_bytes_cancellable(parts, &params, &PLAN_LIMITS, &Cancel::default()) {
+        Ok(plan) => check_plan(&plan.expect("a flag nobody raises never cancels"), &params),
         Err(e) => assert!(
             matches!(
                 e,
@@ -75,8 +92,9 @@ pub fn plan_case(data: &[u8]) {
     }
 }
 
-/// A plan is well formed: sizes within the limits, `best` the top of `valid`, counts that add up,
-/// scores finite and sorted, and a database that serialises.
+/// A plan is well formed: sizes within the limits; objects by id, each with counts that add up,
+/// `best` the top of `valid`, scores finite and sorted; the scene's totals the sums of the
+/// objects', its `best` the top of theirs; and a database that serialises.
 pub fn check_plan(plan: &Plan, params: &PlanParams) {
     let db: &GraspDatabase = &plan.database;
     assert_eq!(
@@ -92,62 +110,166 @@ pub fn check_plan(plan: &Plan, params: &PlanParams) {
         db.image.width,
         db.image.height
     );
-    let grasps = &db.grasps;
-    assert_eq!(db.counts.valid, grasps.valid.len(), "counts.valid");
     assert_eq!(
-        db.counts.rejected_listed,
+        db.counts.objects_planned,
+        db.objects.len(),
+        "counts.objects_planned"
+    );
+    assert!(
+        db.objects.len() <= params.max_objects && db.objects.len() <= db.counts.objects_found,
+        "{} objects planned of {} found (max_objects {})",
+        db.objects.len(),
+        db.counts.objects_found,
+        params.max_objects
+    );
+    if params.objects == Objects::Largest {
+        assert!(db.objects.len() <= 1, "objects=largest plans at most one object");
+    }
+    assert!(
+        db.objects.windows(2).all(|w| w[0].id < w[1].id),
+        "objects are listed by id"
+    );
+    assert!(
+        db.objects.iter().all(|o| o.id < db.counts.objects_found),
+        "an object id is a rank among the objects found"
+    );
+    let (mut triplets, mut valid, mut rejected) = (0, 0, 0);
+    for object in &db.objects {
+        check_object(object, params);
+        triplets += object.counts.triplets;
+        valid += object.counts.valid;
+        rejected += object.counts.rejected;
+    }
+    assert_eq!(
+        (db.counts.triplets, db.counts.valid, db.counts.rejected),
+        (triplets, valid, rejected),
+        "the scene's counts are the sums of the objects'"
+    );
+    assert_eq!(
+        db.best.len(),
+        params.best.min(valid),
+        "scene best has min(best, valid) entries"
+    );
+    let mut previous = f64::INFINITY;
+    for b in &db.best {
+        let object = db
+            .object(b.object)
+            .expect("a scene best grasp names a planned object");
+        assert!(
+            object.grasps.best.contains(&b.grasp),
+            "scene best grasp {} is in object {}'s best",
+            b.grasp.id,
+            b.object
+        );
+        let score = b.grasp.quality().expect("a best grasp has a quality").score;
+        assert!(score <= previous, "scene best is sorted by score, descending");
+        previous = score;
+    }
+    let json = serde_json::to_vec(db).expect("the database serialises");
+    assert!(!json.is_empty());
+}
+
+/// One object's plan: counts that add up, `best` the top of `valid`, scores finite and sorted.
+fn check_object(object: &SceneObject, params: &PlanParams) {
+    let grasps = &object.grasps;
+    let counts = &object.counts;
+    let id = object.id;
+    assert_eq!(
+        counts.valid_listed,
+        grasps.valid.len(),
+        "object {id}: counts.valid_listed"
+    );
+    if params.max_valid.is_none() {
+        assert_eq!(counts.valid, grasps.valid.len(), "object {id}: counts.valid");
+    }
+    assert_eq!(
+        counts.rejected_listed,
         grasps.rejected.len(),
-        "counts.rejected_listed"
+        "object {id}: counts.rejected_listed"
     );
     assert!(
         grasps.rejected.len() <= params.max_rejected,
-        "rejected over max_rejected"
-    );
-    assert!(db.counts.rejected >= db.counts.rejected_listed, "rejected total");
-    assert_eq!(
-        db.counts.triplets,
-        db.counts.valid + db.counts.rejected,
-        "every triplet searched is valid or rejected"
+        "object {id}: rejected over max_rejected"
     );
     assert!(
-        db.counts.triplets <= params.max_triplets,
-        "triplets over max_triplets"
+        counts.rejected >= counts.rejected_listed,
+        "object {id}: rejected total"
     );
-    assert_eq!(db.counts.regions, db.regions.len(), "counts.regions");
+    assert_eq!(
+        counts.triplets,
+        counts.valid + counts.rejected,
+        "object {id}: every triplet searched is valid or rejected"
+    );
+    assert!(
+        counts.triplets <= params.max_triplets,
+        "object {id}: triplets over max_triplets"
+    );
+    assert_eq!(
+        counts.regions,
+        object.regions.len(),
+        "object {id}: counts.regions"
+    );
+    assert_eq!(
+        counts.segments,
+        object.segments.len(),
+        "object {id}: counts.segments"
+    );
     let top = params.best.min(grasps.valid.len());
-    assert_eq!(grasps.best.len(), top, "best has min(best, valid) entries");
-    assert_eq!(grasps.best[..], grasps.valid[..top], "best is the top of valid");
+    assert_eq!(
+        grasps.best.len(),
+        top,
+        "object {id}: best has min(best, valid) entries"
+    );
+    assert_eq!(
+        grasps.best[..],
+        grasps.valid[..top],
+        "object {id}: best is the top of valid"
+    );
     let mut previous = f64::INFINITY;
     for g in &grasps.valid {
-        assert!(g.is_valid(), "valid grasp {} is not force closure", g.id);
-        assert_eq!(g.contacts.len(), 3, "grasp {} has three contacts", g.id);
         assert!(
-            g.regions.iter().all(|&r| r < db.regions.len()),
-            "grasp {} names a region that does not exist",
+            g.is_valid(),
+            "object {id}: valid grasp {} is not force closure",
+            g.id
+        );
+        assert_eq!(
+            g.contacts.len(),
+            3,
+            "object {id}: grasp {} has three contacts",
+            g.id
+        );
+        assert!(
+            g.regions.iter().all(|&r| r < object.regions.len()),
+            "object {id}: grasp {} names a region that does not exist",
             g.id
         );
         let quality = g.quality().expect("a valid grasp has a quality");
         assert!(
             quality.score.is_finite() && quality.epsilon_l1.is_finite(),
-            "grasp {} quality {quality:?}",
+            "object {id}: grasp {} quality {quality:?}",
             g.id
         );
-        assert!(quality.score <= previous, "valid is sorted by score, descending");
+        assert!(
+            quality.score <= previous,
+            "object {id}: valid is sorted by score, descending"
+        );
         previous = quality.score;
         for c in g.contacts.iter() {
             assert!(
                 c.point.x.is_finite() && c.point.y.is_finite(),
-                "contact {:?} of grasp {}",
+                "object {id}: contact {:?} of grasp {}",
                 c.point,
                 g.id
             );
         }
     }
     for g in &grasps.rejected {
-        assert!(!g.is_valid() && g.reason().is_some(), "rejected grasp {}", g.id);
+        assert!(
+            !g.is_valid() && g.reason().is_some(),
+            "object {id}: rejected grasp {}",
+            g.id
+        );
     }
-    let json = serde_json::to_vec(db).expect("the database serialises");
-    assert!(!json.is_empty());
 }
 
 /// A server's state with the default settings, made once (its metrics recorder is process-wide).
@@ -229,6 +351,11 @@ pub fn check_params(p: &PlanParams) {
         assert!(roi.x0 < roi.x1 && roi.y0 < roi.y1, "roi {roi:?}");
     }
     assert!(p.best <= 10_000, "best = {}", p.best);
+    assert!(
+        (1..=100_000).contains(&p.max_objects),
+        "max_objects = {}",
+        p.max_objects
+    );
     assert!(p.max_rejected <= 10_000_000, "max_rejected = {}", p.max_rejected);
     let ceiling = state().settings.max_triplets;
     assert!(

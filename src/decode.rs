@@ -1,4 +1,5 @@
-//! Decoding: image bytes to one grey channel, with size limits checked from the header first.
+//! Decoding: image bytes to one grey channel and its colour (or a client's labels), with size
+//! limits checked from the header first.
 //!
 //! Accepted: PNG, JPEG, BMP, TIFF and PNM, 8 or 16 bits, grey, grey+alpha, RGB or RGBA. The format is
 //! sniffed from the bytes, never trusted from a name. Width, height and pixel count are read from
@@ -12,7 +13,7 @@
 //! contrast instead of collapsing to a few grey levels.
 
 use crate::error::InputError;
-use image::{DynamicImage, GrayImage, ImageDecoder, ImageReader, Limits};
+use image::{DynamicImage, GrayImage, ImageDecoder, ImageFormat, ImageReader, Limits, RgbImage};
 use std::io::Cursor;
 
 /// Size limits for decoding. Defaults: 8192 px per side, 40 megapixels, 1 GiB of decoder memory.
@@ -35,6 +36,87 @@ impl Default for DecodeLimits {
 
 /// Decode `bytes` into a grey image, refusing anything over `limits` before decoding pixels.
 pub fn decode_gray(bytes: &[u8], limits: &DecodeLimits) -> Result<GrayImage, InputError> {
+    decode_image(bytes, limits).map(|(image, _)| to_gray(image))
+}
+
+/// A decoded photo: its grey channel (the geometry's input) and its colour (the segmentation's).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Picture {
+    pub gray: GrayImage,
+    pub rgb: RgbImage,
+    /// Whether the file had colour channels (RGB or RGBA), not one grey channel.
+    pub colour: bool,
+}
+
+impl Picture {
+    /// The picture of a decoded image (see the module doc for both conversions).
+    pub fn of(image: DynamicImage) -> Self {
+        let rgb = to_rgb(&image);
+        let colour = image.color().has_color();
+        Self {
+            gray: to_gray(image),
+            rgb,
+            colour,
+        }
+    }
+}
+
+impl Picture {
+    /// The picture of a grey image alone (its colour is the grey, and it counts as one-channel).
+    pub fn from_gray(gray: &GrayImage) -> Self {
+        Self::of(DynamicImage::ImageLuma8(gray.clone()))
+    }
+}
+
+/// Decode `bytes` into grey and colour, refusing anything over `limits` before decoding pixels.
+pub fn decode_picture(bytes: &[u8], limits: &DecodeLimits) -> Result<Picture, InputError> {
+    decode_image(bytes, limits).map(|(image, _)| Picture::of(image))
+}
+
+/// A client's label image: one `u32` per pixel, 0 = background, each other value one object.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LabelImage {
+    pub width: u32,
+    pub height: u32,
+    /// Row-major labels.
+    pub labels: Vec<u32>,
+}
+
+/// Decode a client mask as labels: grey values (8 or 16 bits, alpha ignored) or, for colour images,
+/// each distinct RGB colour. A lossy (JPEG) mask cannot carry exact labels (its edges hold every
+/// value in between), so it is read as binary: object where its grey is at least 128.
+pub fn decode_labels(bytes: &[u8], limits: &DecodeLimits) -> Result<LabelImage, InputError> {
+    let (image, format) = decode_image(bytes, limits)?;
+    let (width, height) = (image.width(), image.height());
+    let labels: Vec<u32> = if format == ImageFormat::Jpeg {
+        to_gray(image)
+            .as_raw()
+            .iter()
+            .map(|&v| u32::from(v >= 128))
+            .collect()
+    } else {
+        match image {
+            DynamicImage::ImageLuma8(g) => g.as_raw().iter().map(|&v| u32::from(v)).collect(),
+            DynamicImage::ImageLumaA8(g) => g.as_raw().chunks_exact(2).map(|p| u32::from(p[0])).collect(),
+            DynamicImage::ImageLuma16(g) => g.as_raw().iter().map(|&v| u32::from(v)).collect(),
+            DynamicImage::ImageLumaA16(g) => g.as_raw().chunks_exact(2).map(|p| u32::from(p[0])).collect(),
+            other => other
+                .to_rgb8()
+                .as_raw()
+                .chunks_exact(3)
+                .map(|p| u32::from(p[0]) << 16 | u32::from(p[1]) << 8 | u32::from(p[2]))
+                .collect(),
+        }
+    };
+    Ok(LabelImage {
+        width,
+        height,
+        labels,
+    })
+}
+
+/// The checked decode shared by every reader: the image and the format sniffed from its bytes.
+fn decode_image(bytes: &[u8], limits: &DecodeLimits) -> Result<(DynamicImage, ImageFormat), InputError> {
     if bytes.is_empty() {
         return Err(InputError::EmptyImage);
     }
@@ -47,11 +129,11 @@ pub fn decode_gray(bytes: &[u8], limits: &DecodeLimits) -> Result<GrayImage, Inp
     let mut reader = ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| undecodable(&e))?;
-    if reader.format().is_none() {
+    let Some(format) = reader.format() else {
         return Err(InputError::UndecodableImage {
             detail: "unrecognised format (expected PNG, JPEG, BMP, TIFF or PNM)".into(),
         });
-    }
+    };
     let mut decoder_limits = Limits::default();
     decoder_limits.max_image_width = Some(limits.max_side_px);
     decoder_limits.max_image_height = Some(limits.max_side_px);
@@ -69,7 +151,7 @@ pub fn decode_gray(bytes: &[u8], limits: &DecodeLimits) -> Result<GrayImage, Inp
     }
     decoder.set_limits(decoder_limits).map_err(|e| undecodable(&e))?;
     let image = DynamicImage::from_decoder(decoder).map_err(|e| undecodable(&e))?;
-    Ok(to_gray(image))
+    Ok((image, format))
 }
 
 /// Width and height from a PNG's IHDR chunk (bytes 16..24), which must come first. Read before
@@ -95,6 +177,29 @@ fn check_size(width: u32, height: u32, limits: &DecodeLimits) -> Result<(), Inpu
         });
     }
     Ok(())
+}
+
+/// Eight-bit colour from any decoded image: alpha composited over black as for grey; deeper
+/// images are scaled by the `image` crate (their full range to 0..=255, not stretched: the
+/// segmentation's threshold comes from the image's own noise, not its range).
+pub fn to_rgb(image: &DynamicImage) -> RgbImage {
+    match image {
+        DynamicImage::ImageRgb8(rgb) => rgb.clone(),
+        DynamicImage::ImageLumaA8(_) | DynamicImage::ImageRgba8(_) => {
+            let rgba = image.to_rgba8();
+            let (w, h) = rgba.dimensions();
+            let data = rgba
+                .as_raw()
+                .chunks_exact(4)
+                .flat_map(|p| {
+                    let a = p[3] as u16;
+                    [0, 1, 2].map(|c| ((p[c] as u16 * a + 127) / 255) as u8)
+                })
+                .collect();
+            RgbImage::from_raw(w, h, data).expect("buffer has w * h pixels")
+        }
+        other => other.to_rgb8(),
+    }
 }
 
 /// One grey channel from any decoded image (see the module doc for the conversion).

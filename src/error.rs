@@ -16,6 +16,9 @@ pub struct Warning {
     /// Stable machine-readable code, e.g. `no_object_found`.
     pub code: &'static str,
     pub message: String,
+    /// The object it concerns (its `id` in `objects`), when it concerns one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub object: Option<usize>,
 }
 
 impl Warning {
@@ -23,7 +26,14 @@ impl Warning {
         Self {
             code,
             message: message.into(),
+            object: None,
         }
+    }
+
+    /// The same warning, naming object `id`.
+    pub fn about(mut self, id: usize) -> Self {
+        self.object = Some(id);
+        self
     }
 }
 
@@ -65,6 +75,20 @@ pub enum InputError {
         image_height: u32,
     },
 
+    #[error(
+        "the background picture is {background_width}x{background_height} but the image is \
+         {image_width}x{image_height} (the empty scene must come from the same camera at the same size)"
+    )]
+    BackgroundSizeMismatch {
+        background_width: u32,
+        background_height: u32,
+        image_width: u32,
+        image_height: u32,
+    },
+
+    #[error("`at` = {x},{y} is outside the {width}x{height} image (0 <= x < {width}, 0 <= y < {height})")]
+    AtOutsideImage { x: u32, y: u32, width: u32, height: u32 },
+
     #[error("invalid calibration: {detail}")]
     InvalidCalibration { detail: String },
 
@@ -90,6 +114,8 @@ impl InputError {
             Self::InvalidParameter { .. } => "invalid_parameter",
             Self::UnknownParameter { .. } => "unknown_parameter",
             Self::MaskSizeMismatch { .. } => "mask_size_mismatch",
+            Self::AtOutsideImage { .. } => "at_outside_image",
+            Self::BackgroundSizeMismatch { .. } => "background_size_mismatch",
             Self::InvalidCalibration { .. } => "invalid_calibration",
             Self::StereoSizeMismatch { .. } => "stereo_size_mismatch",
         }

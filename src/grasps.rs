@@ -9,6 +9,11 @@
 //! `max_rejected` failures in enumeration order with their reason and the contacts at the region
 //! midpoints, while the counts always cover all of them. When there are more triplets than
 //! `max_triplets`, only the longest regions (ties by id) take part, with a warning.
+//!
+//! Cost follows what is listed: the search of every triplet decides its verdict and its score
+//! (both need the independent box, whose centre holds the reported contacts), and the rest of a
+//! valid entry (contacts with their cones, `min_friction`) is made after the ranking, only for the
+//! grasps in `valid` or `best`.
 
 use crate::cancel::Cancel;
 use crate::closure::{Contact, min_friction_below};
@@ -239,24 +244,26 @@ pub fn plan_grasps_until(
         .collect();
     plan.triplets = triplets.len();
     // Collecting into Option stops every thread at its next triplet once one sees the flag.
-    // A valid triplet's entry (its quality, min_friction included) is made in the parallel map too:
-    // it costs about as much as the search itself.
-    let outcomes: Vec<Result<Grasp, Rejection>> = triplets
+    // The search alone decides validity and the score: the reported contacts sit at the centre
+    // of the independent box and epsilon is measured there, so the box is needed for every valid
+    // triplet whichever `rank_by`. What only a listed grasp needs (its contacts' cones and,
+    // costing about as much as the search, min_friction) waits until the ranking has chosen.
+    let outcomes: Vec<Outcome> = triplets
         .par_iter()
-        .enumerate()
-        .map_init(Searcher::new, |searcher, (id, t)| {
-            (!cancel.is_cancelled()).then(|| match searcher.search(&t.map(|k| lines[k]), &settings) {
-                Outcome::Valid(p) => Ok(valid_grasp(id, *t, &p, regions, frame, params)),
-                Outcome::Rejected(reason) => Err(reason),
-            })
+        .map_init(Searcher::new, |searcher, t| {
+            (!cancel.is_cancelled()).then(|| searcher.search(&t.map(|k| lines[k]), &settings))
         })
         .collect::<Option<Vec<_>>>()?;
 
-    let mut valid = Vec::new();
+    let mut found: Vec<Found> = Vec::new();
     for (id, (t, outcome)) in triplets.iter().zip(outcomes).enumerate() {
         match outcome {
-            Ok(grasp) => valid.push(grasp),
-            Err(reason) => {
+            Outcome::Valid(placement) => found.push(Found {
+                id,
+                regions: *t,
+                placement,
+            }),
+            Outcome::Rejected(reason) => {
                 plan.rejected_total += 1;
                 *plan.rejected_by_reason.entry(reason).or_default() += 1;
                 if plan.grasps.rejected.len() < params.max_rejected {
@@ -267,23 +274,42 @@ pub fn plan_grasps_until(
             }
         }
     }
-    // Sort a permutation, not the entries: a Grasp is several hundred bytes, and a stable sort
-    // of thousands of them spends its time moving them. Stable on the same keys, so the same order.
-    let keys: Vec<(f64, [usize; 3])> = valid
-        .iter()
-        .map(|g| (g.quality().map_or(f64::NEG_INFINITY, |q| q.score), g.regions))
-        .collect();
-    let mut order: Vec<usize> = (0..valid.len()).collect();
-    order.sort_by(|&a, &b| keys[b].0.total_cmp(&keys[a].0).then(keys[a].1.cmp(&keys[b].1)));
-    let mut slots: Vec<Option<Grasp>> = valid.into_iter().map(Some).collect();
-    let mut valid: Vec<Grasp> = order.iter().filter_map(|&i| slots[i].take()).collect();
-    plan.grasps.best = valid.iter().take(params.best).cloned().collect();
-    plan.valid_total = valid.len();
-    if let Some(listed) = params.max_valid {
-        valid.truncate(listed);
-    }
+    // Stable on (score descending, region ids), as the entries were before they were deferred.
+    found.sort_by(|a, b| {
+        let score = |f: &Found| score(&f.placement, params.rank_by);
+        score(b).total_cmp(&score(a)).then(a.regions.cmp(&b.regions))
+    });
+    plan.valid_total = found.len();
+    let listed = params.max_valid.map_or(found.len(), |n| n.min(found.len()));
+    // The entries are made for the union of `valid` and `best`, which are both prefixes of the
+    // ranking, in parallel since without `max_valid` that is every valid triplet (and cancellable
+    // between entries for the same reason).
+    let entries: Vec<Grasp> = found[..listed.max(params.best.min(found.len()))]
+        .par_iter()
+        .map(|f| (!cancel.is_cancelled()).then(|| valid_grasp(f, regions, frame, params)))
+        .collect::<Option<Vec<_>>>()?;
+    plan.grasps.best = entries.iter().take(params.best).cloned().collect();
+    let mut valid = entries;
+    valid.truncate(listed);
     plan.grasps.valid = valid;
     Some(plan)
+}
+
+/// A valid triplet as the search left it: enough to rank it, before its entry is made.
+#[derive(Clone, Copy, Debug)]
+struct Found {
+    /// Position in enumeration order.
+    id: usize,
+    regions: [usize; 3],
+    placement: Placement,
+}
+
+/// What `valid` is sorted by, per `rank_by`.
+fn score(p: &Placement, rank_by: RankBy) -> f64 {
+    match rank_by {
+        RankBy::Epsilon => p.epsilon_l1,
+        RankBy::Robustness => p.min_independent_range_px(),
+    }
 }
 
 fn contact_entry(
@@ -306,14 +332,12 @@ fn contact_entry(
     }
 }
 
-fn valid_grasp(
-    id: usize,
-    t: [usize; 3],
-    p: &Placement,
-    regions: &[Region],
-    frame: ObjectFrame,
-    params: &PlanParams,
-) -> Grasp {
+fn valid_grasp(found: &Found, regions: &[Region], frame: ObjectFrame, params: &PlanParams) -> Grasp {
+    let Found {
+        id,
+        regions: t,
+        placement: p,
+    } = *found;
     let contacts: [GraspContact; 3] =
         std::array::from_fn(|i| contact_entry(t[i], &regions[t[i]], p.beta_px[i], frame, params.friction));
     let exact: Vec<Contact> = contacts
@@ -327,10 +351,7 @@ fn valid_grasp(
     // closed grasp the hull test's margin is its epsilon.
     let min_friction = min_friction_below(&exact, frame.com, frame.rho, params.friction, p.epsilon_l1).ok();
     let min_range = p.min_independent_range_px();
-    let score = match params.rank_by {
-        RankBy::Epsilon => p.epsilon_l1,
-        RankBy::Robustness => min_range,
-    };
+    let score = score(&p, params.rank_by);
     Grasp {
         id,
         regions: t,

@@ -3,8 +3,10 @@
 //! The pipeline follows "Grasping Points Determination Using Visual Features" (Boudaba, Casals,
 //! Woern), one module per stage, in order:
 //!
-//! 1. [`decode`]: bytes to one grey channel, size limits checked from the header;
-//! 2. [`mask`]: Gaussian low-pass, Otsu or Canny, polarity, the largest 8-connected component;
+//! 1. [`decode`]: bytes to grey and colour (or a client's labels), size limits checked from the header;
+//! 2. [`mask`]: Gaussian low-pass, Otsu or Canny, polarity, components with their holes filled;
+//!    [`scene`]: the objects of a picture (segmented, from a reference picture of the empty
+//!    scene, or a client's labels), numbered by area and selected (`objects`, `at`, `max_objects`);
 //! 3. [`contour`]: counter-clockwise boundary following and the object's visual features;
 //! 4. [`polygon`]: curve fitting (split) and least-squares merging into straight segments;
 //! 5. [`regions`]: grasping regions that keep a fingertip of radius fr off corners and out of notches;
@@ -12,7 +14,8 @@
 //!    epsilon and the focus certificate (on [`lp`]'s fixed-size simplex); [`search`]: the placement
 //!    search for one triplet of regions, on the small LPs of [`lp`]; [`grasps`]: every triplet,
 //!    split into valid, best and rejected; [`analyze`]: the same analysis for contacts given directly;
-//! 7. [`database`]: the result as data, and [`overlay`] as a picture.
+//! 7. [`database`]: the result as data (every object's plan and the scene's best grasps), and
+//!    [`overlay`] as a picture.
 //!
 //! [`stereo`] turns a rectified pair into disparity and depth, and [`lift`] gives a planar plan its
 //! 3-D contacts on the object's top plane.
@@ -30,6 +33,7 @@ pub mod cancel;
 
 pub mod decode;
 pub mod mask;
+pub mod scene;
 pub mod contour;
 pub mod polygon;
 pub mod regions;

@@ -172,7 +172,7 @@ pub fn lift_direction(
     unit(d - plane.normal * d.dot(&plane.normal))
 }
 
-fn lift_grasp(grasp: &mut Grasp, plane: &Plane, calibration: &Calibration) {
+pub fn lift_grasp(grasp: &mut Grasp, plane: &Plane, calibration: &Calibration) {
     for c in grasp.contacts.iter_mut() {
         c.point_m = plane.intersect(calibration, c.point);
         c.normal = lift_direction(plane, calibration, c.point, c.inward_normal);

@@ -5,9 +5,10 @@
 //! one line on stderr and a non-zero exit code (1 for input the planner refuses, 2 for usage).
 
 use clap::{Arg, ArgAction, ArgMatches, Command};
+use graspd::cancel::Cancel;
 use graspd::decode::DecodeLimits;
 use graspd::params::{PARAMETERS, PlanParams};
-use graspd::pipeline::plan_bytes;
+use graspd::pipeline::{PlanBytes, plan_bytes_cancellable};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -26,7 +27,16 @@ fn cli() -> Command {
                 .long("mask")
                 .value_name("FILE")
                 .value_parser(clap::value_parser!(PathBuf))
-                .help("client segmentation: a mask image of the same size, non-zero = object"),
+                .help(
+                    "client segmentation: a label image of the same size (each distinct non-zero value one object)",
+                ),
+        )
+        .arg(
+            Arg::new("background")
+                .long("background")
+                .value_name("FILE")
+                .value_parser(clap::value_parser!(PathBuf))
+                .help("a picture of the empty scene (same camera, same size): objects are what differs from it"),
         )
         .arg(
             Arg::new("overlay")
@@ -161,8 +171,15 @@ fn run_plan(m: &ArgMatches) -> Result<(), String> {
     let image_path = m.get_one::<PathBuf>("image").expect("IMAGE is required by clap");
     let image_bytes = read(image_path)?;
     let mask_bytes = m.get_one::<PathBuf>("mask").map(read).transpose()?;
-    let plan = plan_bytes(&image_bytes, mask_bytes.as_deref(), &params, &limits)
-        .map_err(|e| format!("{}: {e}", image_path.display()))?;
+    let background_bytes = m.get_one::<PathBuf>("background").map(read).transpose()?;
+    let parts = PlanBytes {
+        image: &image_bytes,
+        mask: mask_bytes.as_deref(),
+        background: background_bytes.as_deref(),
+    };
+    let plan = plan_bytes_cancellable(parts, &params, &limits, &Cancel::default())
+        .map_err(|e| format!("{}: {e}", image_path.display()))?
+        .ok_or("the plan was cancelled")?;
     if let Some(out) = m.get_one::<PathBuf>("overlay") {
         let png = graspd::overlay::encode_png(&graspd::overlay::render(&plan.gray, &plan.database));
         std::fs::write(out, png).map_err(|e| format!("cannot write {}: {e}", out.display()))?;

@@ -1,23 +1,26 @@
 //! The pipeline: image bytes to grasp database, the stages in the paper's order, each one timed.
 //!
-//! decode -> mask -> contour (trace + features) -> polygon -> regions -> grasps -> database. The only
-//! errors are input errors ([`InputError`]); an image in which nothing can be planned gives a
-//! database with empty lists and a warning that says why.
+//! decode -> scene (segmentation, the objects) -> per object, in parallel: contour (trace +
+//! features) -> polygon -> regions -> grasps -> database (every object's plan and the scene's best
+//! grasps). The only errors are input errors ([`InputError`]); an image in which nothing can be
+//! planned gives a database with empty lists and a warning that says why.
 
 use crate::cancel::Cancel;
 use crate::contour::{Contour, ObjectFeatures, object_features, trace_outer_boundary};
 use crate::database::{
-    ContourInfo, Counts, GraspDatabase, ImageInfo, ObjectInfo, Timings, Warning, numbered,
+    ContourInfo, Counts, GraspDatabase, ImageInfo, SceneCounts, SceneObject, Timings, Warning, numbered,
 };
-use crate::decode::{DecodeLimits, decode_gray};
+use crate::decode::{DecodeLimits, LabelImage, Picture, decode_gray, decode_labels, decode_picture};
 use crate::error::InputError;
-use crate::grasps::{ObjectFrame, plan_grasps_until};
-use crate::mask::object_mask;
+use crate::geometry::Vec2;
+use crate::grasps::{GraspPlan, ObjectFrame, plan_grasps_until};
 use crate::params::PlanParams;
 use crate::polygon::{Polygon, approximate};
 use crate::regions::{RegionSet, grasping_regions};
+use crate::scene::{FoundObject, SceneInput, find_objects};
 use crate::search::{Prunes, Solver};
 use image::GrayImage;
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// A plan and the grey image it was made from (the overlay draws on it).
@@ -25,6 +28,16 @@ use std::time::Instant;
 pub struct Plan {
     pub gray: GrayImage,
     pub database: GraspDatabase,
+}
+
+/// The encoded parts of a plan request.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PlanBytes<'a> {
+    pub image: &'a [u8],
+    /// A client's binary mask or label image, the image's size.
+    pub mask: Option<&'a [u8]>,
+    /// A picture of the empty scene, the image's size.
+    pub background: Option<&'a [u8]>,
 }
 
 /// Decode `image_bytes` (and an optional client mask of the same size) and plan.
@@ -35,227 +48,298 @@ pub fn plan_bytes(
     limits: &DecodeLimits,
 ) -> Result<Plan, InputError> {
     let never = Cancel::default();
-    plan_bytes_cancellable(image_bytes, mask_bytes, params, limits, &never)
+    let parts = PlanBytes {
+        image: image_bytes,
+        mask: mask_bytes,
+        background: None,
+    };
+    plan_bytes_cancellable(parts, params, limits, &never)
         .map(|plan| plan.expect("a flag nobody raises never cancels"))
 }
 
-/// [`plan_bytes`] that gives up (`Ok(None)`) soon after `cancel` is raised.
+/// Decode the parts and plan; gives up (`Ok(None)`) soon after `cancel` is raised.
 pub fn plan_bytes_cancellable(
-    image_bytes: &[u8],
-    mask_bytes: Option<&[u8]>,
+    parts: PlanBytes<'_>,
     params: &PlanParams,
     limits: &DecodeLimits,
     cancel: &Cancel,
 ) -> Result<Option<Plan>, InputError> {
     let started = Instant::now();
-    let gray = decode_gray(image_bytes, limits)?;
-    let client_mask = mask_bytes.map(|b| decode_gray(b, limits)).transpose()?;
+    let picture = decode_picture(parts.image, limits)?;
+    let labels = parts.mask.map(|b| decode_labels(b, limits)).transpose()?;
+    let background = parts
+        .background
+        .map(|b| decode_picture(b, limits).map(|p| p.rgb))
+        .transpose()?;
     let decode_ms = elapsed_ms(started);
-    let Some(mut database) = plan_gray_cancellable(&gray, client_mask.as_ref(), params, cancel)? else {
+    let input = SceneInput {
+        picture: &picture,
+        labels: labels.as_ref(),
+        background: background.as_ref(),
+    };
+    let Some(mut database) = plan_scene(input, params, cancel)? else {
         return Ok(None);
     };
     database.timings_ms.decode = decode_ms;
     database.timings_ms.total += decode_ms;
-    Ok(Some(Plan { gray, database }))
+    Ok(Some(Plan {
+        gray: picture.gray,
+        database,
+    }))
 }
 
-/// What the vision stages found: the object and its grasping regions, with their timings.
+/// What the vision stages found: the objects and their grasping regions, with their timings.
 #[derive(Clone, Debug)]
 pub struct Vision {
     pub image: ImageInfo,
-    /// The traced object, or `None` when there is none (the warnings say why).
-    pub object: Option<VisionObject>,
+    /// The objects selected for planning, by id (empty when there is none: the warnings say why).
+    pub objects: Vec<VisionObject>,
+    pub counts: SceneCounts,
     pub timings: Timings,
     pub warnings: Vec<Warning>,
 }
 
-/// The object as the vision stages describe it.
+/// One object as the vision stages describe it.
 #[derive(Clone, Debug)]
 pub struct VisionObject {
+    pub id: usize,
+    pub label: Option<u32>,
     pub features: ObjectFeatures,
     pub contour: Contour,
     pub polygon: Polygon,
     pub regions: RegionSet,
     /// rho: the largest distance from the centre of mass to a polygon vertex, px.
     pub torque_scale_px: f64,
+    /// This object's contour, polygon and regions stages, ms.
+    pub timings: Timings,
+    pub warnings: Vec<Warning>,
 }
 
-/// The vision stages (mask, contour, polygon, regions) on a decoded grey image.
-pub fn vision(
-    gray: &GrayImage,
-    client_mask: Option<&GrayImage>,
-    params: &PlanParams,
-) -> Result<Vision, InputError> {
+/// The vision stages: the scene's objects, then each one's contour, polygon and regions (in parallel).
+pub fn vision(input: SceneInput<'_>, params: &PlanParams) -> Result<Vision, InputError> {
+    let (width, height) = input.picture.gray.dimensions();
+    let image = ImageInfo { width, height };
     let mut timings = Timings::default();
-    let image = ImageInfo {
-        width: gray.width(),
-        height: gray.height(),
-    };
-
     let stage = Instant::now();
-    let outcome = object_mask(gray, client_mask, params)?;
+    let found = find_objects(input, params)?;
     timings.mask = elapsed_ms(stage);
-    let mut warnings = outcome.warnings;
-    let nothing = |timings, warnings| Vision {
+    let objects: Vec<VisionObject> = found
+        .objects
+        .into_par_iter()
+        .filter_map(|o| object_vision(o, params))
+        .collect();
+    for o in &objects {
+        timings.contour += o.timings.contour;
+        timings.polygon += o.timings.polygon;
+        timings.regions += o.timings.regions;
+    }
+    Ok(Vision {
         image,
-        object: None,
+        counts: SceneCounts {
+            objects_found: found.found,
+            objects_planned: objects.len(),
+            border_dropped: found.border_dropped,
+            ..SceneCounts::default()
+        },
+        objects,
         timings,
-        warnings,
-    };
-    let Some(object) = outcome.object else {
-        return Ok(nothing(timings, warnings));
-    };
+        warnings: found.warnings,
+    })
+}
 
+/// Contour, polygon and grasping regions of one object.
+fn object_vision(found: FoundObject, params: &PlanParams) -> Option<VisionObject> {
+    let FoundObject { id, blob, label } = found;
+    let mut timings = Timings::default();
+    let mut warnings = Vec::new();
     let stage = Instant::now();
-    let contour = trace_outer_boundary(&object);
-    let features = contour.as_ref().and_then(object_features);
+    // The blob is cut to its box: trace there and move the boundary to image coordinates.
+    let offset = Vec2::new(f64::from(blob.origin.0), f64::from(blob.origin.1));
+    // Blobs are never empty, so neither are their contour and area.
+    let mut contour = trace_outer_boundary(&blob.mask)?;
+    contour.points.iter_mut().for_each(|p| *p = *p + offset);
+    let features = object_features(&contour)?;
     timings.contour = elapsed_ms(stage);
-    let (Some(features), Some(contour)) = (features, contour) else {
-        // The mask stage only returns non-empty objects; this keeps the invariant explicit.
-        warnings.push(Warning::new("no_object_found", "the object mask is empty"));
-        return Ok(nothing(timings, warnings));
-    };
 
     let stage = Instant::now();
     let polygon = approximate(&contour, params.fit_tolerance_px, params.merge_angle_rad());
     timings.polygon = elapsed_ms(stage);
     if polygon.segments.len() < 3 {
-        warnings.push(Warning::new(
-            "no_polygon",
-            format!(
-                "the object ({} px, contour of {} points) is too small or thin for a polygon at \
-                 fit_tolerance_px = {}",
-                features.area_px,
-                contour.len(),
-                params.fit_tolerance_px
-            ),
-        ));
+        warnings.push(
+            Warning::new(
+                "no_polygon",
+                format!(
+                    "object {id} ({} px, contour of {} points) is too small or thin for a polygon at \
+                     fit_tolerance_px = {}",
+                    features.area_px,
+                    contour.len(),
+                    params.fit_tolerance_px
+                ),
+            )
+            .about(id),
+        );
     }
 
     let stage = Instant::now();
-    let regions = grasping_regions(&polygon, params.finger_radius_px);
+    let regions = object_regions(id, &polygon, params.finger_radius_px, &mut warnings);
     timings.regions = elapsed_ms(stage);
-    if regions.regions.is_empty() && polygon.segments.len() >= 3 {
-        warnings.push(Warning::new(
-            "no_grasping_regions",
-            format!(
-                "no segment has room for a fingertip of radius {} px (all {} segments excluded)",
-                params.finger_radius_px,
-                polygon.segments.len()
-            ),
-        ));
-    }
     let torque_scale_px = polygon
         .vertices
         .iter()
         .map(|v| v.distance(features.centroid))
         .fold(0.0, f64::max);
-    Ok(Vision {
-        image,
-        object: Some(VisionObject {
-            features,
-            contour,
-            polygon,
-            regions,
-            torque_scale_px,
-        }),
+    Some(VisionObject {
+        id,
+        label,
+        features,
+        contour,
+        polygon,
+        regions,
+        torque_scale_px,
         timings,
         warnings,
     })
 }
 
-/// Plan on an already decoded grey image (timings exclude decoding): the vision stages, then every
-/// triplet of grasping regions.
+/// The grasping regions of object `id`'s polygon, warning when no segment has room for a finger.
+fn object_regions(
+    id: usize,
+    polygon: &Polygon,
+    finger_radius_px: f64,
+    warnings: &mut Vec<Warning>,
+) -> RegionSet {
+    warnings.retain(|w| w.code != "no_grasping_regions");
+    let regions = grasping_regions(polygon, finger_radius_px);
+    if regions.regions.is_empty() && polygon.segments.len() >= 3 {
+        warnings.push(
+            Warning::new(
+                "no_grasping_regions",
+                format!(
+                    "no segment of object {id} has room for a fingertip of radius {finger_radius_px} px \
+                     (all {} segments excluded)",
+                    polygon.segments.len()
+                ),
+            )
+            .about(id),
+        );
+    }
+    regions
+}
+
+/// Plan on an already decoded grey image (timings exclude decoding), with an optional client mask
+/// or label image in grey: the grey image stands for the colour too.
 pub fn plan_gray(
     gray: &GrayImage,
     client_mask: Option<&GrayImage>,
     params: &PlanParams,
 ) -> Result<GraspDatabase, InputError> {
+    let picture = Picture::from_gray(gray);
+    let labels = client_mask.map(|m| LabelImage {
+        width: m.width(),
+        height: m.height(),
+        labels: m.as_raw().iter().map(|&v| u32::from(v)).collect(),
+    });
+    let input = SceneInput {
+        picture: &picture,
+        labels: labels.as_ref(),
+        background: None,
+    };
     let never = Cancel::default();
-    plan_gray_cancellable(gray, client_mask, params, &never)
-        .map(|db| db.expect("a flag nobody raises never cancels"))
+    plan_scene(input, params, &never).map(|db| db.expect("a flag nobody raises never cancels"))
 }
 
-/// [`plan_gray`] that gives up (`Ok(None)`) soon after `cancel` is raised.
-pub fn plan_gray_cancellable(
-    gray: &GrayImage,
-    client_mask: Option<&GrayImage>,
+/// The vision stages, then every triplet of grasping regions of every object; `Ok(None)` when
+/// cancelled.
+pub fn plan_scene(
+    input: SceneInput<'_>,
     params: &PlanParams,
     cancel: &Cancel,
 ) -> Result<Option<GraspDatabase>, InputError> {
     let started = Instant::now();
-    let Vision {
-        image,
-        object,
-        mut timings,
-        mut warnings,
-    } = vision(gray, client_mask, params)?;
-    let Some(VisionObject {
-        features,
-        contour,
-        polygon,
-        regions: region_set,
-        torque_scale_px,
-    }) = object
-    else {
-        let mut db = GraspDatabase::empty(image, params.clone(), warnings);
-        timings.total = elapsed_ms(started);
-        db.timings_ms = timings;
-        return Ok(Some(db));
-    };
-
-    let stage = Instant::now();
-    let frame = ObjectFrame {
-        com: features.centroid,
-        rho: torque_scale_px,
-        cone_length_px: params.cone_length_px.unwrap_or(features.major_axis_px / 5.0),
-    };
-    let Some(grasp_plan) = plan_grasps_until(
-        &region_set.regions,
-        frame,
-        params,
-        Solver::Dense,
-        Prunes::On,
-        cancel,
-    ) else {
+    let seen = vision(input, params)?;
+    let Some(mut database) = plan_vision(seen, params, cancel) else {
         return Ok(None);
     };
-    timings.planning = elapsed_ms(stage);
-    warnings.extend(grasp_plan.warnings);
-    let counts = Counts {
-        segments: polygon.segments.len(),
-        regions: region_set.regions.len(),
-        excluded_segments: region_set.excluded.len(),
-        contour_points: contour.len(),
-        triplets: grasp_plan.triplets,
-        valid: grasp_plan.valid_total,
-        valid_listed: grasp_plan.grasps.valid.len(),
-        rejected: grasp_plan.rejected_total,
-        rejected_listed: grasp_plan.grasps.rejected.len(),
-        rejected_by_reason: grasp_plan.rejected_by_reason,
-    };
-    timings.total = elapsed_ms(started);
-    Ok(Some(GraspDatabase {
+    database.timings_ms.total = elapsed_ms(started);
+    Ok(Some(database))
+}
+
+/// Every object's grasps (in parallel), the objects' databases, and the scene's best grasps.
+pub fn plan_vision(seen: Vision, params: &PlanParams, cancel: &Cancel) -> Option<GraspDatabase> {
+    let Vision {
+        image,
+        objects,
+        mut counts,
+        mut timings,
+        mut warnings,
+    } = seen;
+    let planned: Vec<(VisionObject, GraspPlan, f64)> = objects
+        .into_par_iter()
+        .map(|o| {
+            let stage = Instant::now();
+            let frame = ObjectFrame {
+                com: o.features.centroid,
+                rho: o.torque_scale_px,
+                cone_length_px: params.cone_length_px.unwrap_or(o.features.major_axis_px / 5.0),
+            };
+            let plan = plan_grasps_until(
+                &o.regions.regions,
+                frame,
+                params,
+                Solver::Dense,
+                Prunes::On,
+                cancel,
+            )?;
+            Some((o, plan, elapsed_ms(stage)))
+        })
+        .collect::<Option<Vec<_>>>()?;
+    let mut objects = Vec::with_capacity(planned.len());
+    for (o, plan, planning_ms) in planned {
+        timings.planning += planning_ms;
+        warnings.extend(o.warnings);
+        warnings.extend(plan.warnings.into_iter().map(|w| w.about(o.id)));
+        counts.triplets += plan.triplets;
+        counts.valid += plan.valid_total;
+        counts.rejected += plan.rejected_total;
+        objects.push(SceneObject {
+            id: o.id,
+            label: o.label,
+            counts: Counts {
+                segments: o.polygon.segments.len(),
+                regions: o.regions.regions.len(),
+                excluded_segments: o.regions.excluded.len(),
+                contour_points: o.contour.len(),
+                triplets: plan.triplets,
+                valid: plan.valid_total,
+                valid_listed: plan.grasps.valid.len(),
+                rejected: plan.rejected_total,
+                rejected_listed: plan.grasps.rejected.len(),
+                rejected_by_reason: plan.rejected_by_reason,
+            },
+            features: o.features,
+            torque_scale_px: o.torque_scale_px,
+            contour: ContourInfo {
+                vertices: o.polygon.vertices,
+                reflex: o.polygon.reflex,
+            },
+            segments: numbered(o.polygon.segments),
+            regions: numbered(o.regions.regions),
+            excluded_segments: o.regions.excluded,
+            grasps: plan.grasps,
+        });
+    }
+    let best = crate::database::scene_best(&objects, params.best);
+    Some(GraspDatabase {
         api_version: crate::database::API_VERSION,
         request_id: None,
         image,
         params: params.clone(),
-        object: Some(ObjectInfo {
-            features,
-            torque_scale_px,
-        }),
-        contour: ContourInfo {
-            vertices: polygon.vertices,
-            reflex: polygon.reflex,
-        },
-        segments: numbered(polygon.segments),
-        regions: numbered(region_set.regions),
-        excluded_segments: region_set.excluded,
-        grasps: grasp_plan.grasps,
+        objects,
+        best,
         counts,
         timings_ms: timings,
         warnings,
-    }))
+    })
 }
 
 fn elapsed_ms(since: Instant) -> f64 {
@@ -343,7 +427,18 @@ pub fn plan_stereo_gray(
     let mut warnings = Vec::new();
 
     let stage = Instant::now();
-    let seen = vision(left, None, params)?;
+    let picture = Picture::from_gray(left);
+    let input = SceneInput {
+        picture: &picture,
+        labels: None,
+        background: None,
+    };
+    // One object is lifted: the largest (or the one under `at`), so only it is traced and fitted.
+    let one = PlanParams {
+        objects: crate::params::Objects::Largest,
+        ..params.clone()
+    };
+    let mut seen = vision(input, &one)?;
     timings.segmentation = elapsed_ms(stage);
 
     let stage = Instant::now();
@@ -364,7 +459,7 @@ pub fn plan_stereo_gray(
         timings_ms: timings,
     };
     let mut plan_params = params.clone();
-    if let Some(object) = &seen.object {
+    if let Some(object) = seen.objects.first() {
         let [x0, y0, x1, y1] = object.features.bbox;
         let m = stereo.roi_margin_px;
         let roi = crate::params::Roi {
@@ -443,13 +538,28 @@ pub fn plan_stereo_gray(
     info.finger_radius_px = plan_params.finger_radius_px;
 
     let stage = Instant::now();
-    let Some(mut database) = plan_gray_cancellable(left, None, &plan_params, cancel)? else {
+    if plan_params.finger_radius_px != params.finger_radius_px
+        && let Some(object) = seen.objects.first_mut()
+    {
+        object.regions = object_regions(
+            object.id,
+            &object.polygon,
+            plan_params.finger_radius_px,
+            &mut object.warnings,
+        );
+    }
+    let Some(mut database) = plan_vision(seen, &plan_params, cancel) else {
         return Ok(None);
     };
     timings.planning = elapsed_ms(stage);
     let stage = Instant::now();
     if let Some(plane) = &info.plane {
-        lift_grasps(&mut database.grasps, plane, &calibration);
+        for object in &mut database.objects {
+            lift_grasps(&mut object.grasps, plane, &calibration);
+        }
+        for best in &mut database.best {
+            crate::lift::lift_grasp(&mut best.grasp, plane, &calibration);
+        }
     }
     timings.lift += elapsed_ms(stage);
     database.warnings.extend(warnings);

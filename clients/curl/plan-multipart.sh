@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# POST /v1/plan as multipart/form-data: the image, a mask of the same size (non-zero = object) and a
+# POST /v1/plan as multipart/form-data: the image, a mask of the same size (a label image: each
+# distinct non-zero value one object; this binary one is one object) and a
 # params part in JSON (README: "Multipart: image, optional mask, optional params").
 source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
 
@@ -12,7 +13,8 @@ call POST /v1/plan \
 expect_status 200
 expect_type application/json
 expect_request_id
-expect_json 'api_version request_id image params object contour segments regions grasps counts timings_ms warnings' \
+expect_json 'api_version request_id image params objects best counts timings_ms warnings' \
   'd["params"]["friction"] == 0.3 and d["params"]["finger_radius_px"] == 5
-   and d["params"]["rank_by"] == "robustness" and d["object"]["area_px"] > 0 and d["counts"]["valid"] > 0'
+   and d["params"]["rank_by"] == "robustness" and len(d["objects"]) == 1 and d["objects"][0]["area_px"] > 0
+   and d["objects"][0]["label"] > 0 and d["counts"]["valid"] > 0'
 ok "$LABEL (image, mask, params): 200 application/json, $(json_value 'd["counts"]["valid"]') valid grasps"

@@ -18,7 +18,8 @@ if [ -n "${STEREO_DIR:-}" ]; then
     -F 'params={"num_disparities": 80, "finger_radius_m": 0.008}'
   pair="$(basename "$STEREO_DIR")"
   depth='d["stereo"]["plane"] is not None and d["stereo"]["depth_m"] > 0 and d["stereo"]["coverage"] > 0.5
-         and d["counts"]["valid"] > 0 and "point_m" in d["grasps"]["best"][0]["contacts"][0]'
+         and d["counts"]["valid"] > 0 and "point_m" in d["best"][0]["contacts"][0]
+         and "point_m" in d["objects"][0]["grasps"]["best"][0]["contacts"][0]'
 else
   call POST /v1/plan/stereo \
     -F "left=@$IMAGES/spoon.png" -F "right=@$IMAGES/spoon.png" \
@@ -30,6 +31,7 @@ fi
 expect_status 200
 expect_type application/json
 expect_request_id
-expect_json 'api_version request_id image params object contour segments regions grasps counts timings_ms warnings stereo' \
-  "d['stereo']['coverage'] >= 0 and 'disparity_roi' in d['stereo'] and 'plane' in d['stereo'] and ($depth)"
+# Stereo plans one object (the largest, or the one under `at`).
+expect_json 'api_version request_id image params objects best counts timings_ms warnings stereo' \
+  "d['api_version'] == '2' and len(d['objects']) <= 1 and d['stereo']['coverage'] >= 0 and 'disparity_roi' in d['stereo'] and 'plane' in d['stereo'] and ($depth)"
 ok "$LABEL ($pair): 200 application/json, coverage $(json_value 'round(d["stereo"]["coverage"], 3)'), depth_m $(json_value 'd["stereo"]["depth_m"] and round(d["stereo"]["depth_m"], 3)')"

@@ -12,13 +12,14 @@
 //! `tests/data/images/`, their ideal masks to `tests/data/masks/`; the pipeline tests draw them
 //! again and compare pixel for pixel with the committed files, so the two cannot drift apart.
 //!
-//! This file is included with `#[path]` by the example and by `tests/pipeline`; it depends on the
-//! `image` crate only.
+//! This file is included with `#[path]` by the example and by `tests/pipeline`, and by the scene
+//! drawing (`examples/test_scenes/draw.rs`), which reuses its shapes, supersampling and generator;
+//! it depends on the `image` crate only.
 
 use image::{GrayImage, Luma};
 
 /// Supersamples per pixel side: 16 samples per pixel, coverage in steps of 1/16.
-const SUPERSAMPLES: u32 = 4;
+pub const SUPERSAMPLES: u32 = 4;
 
 /// A region of the plane, in a shape's local frame (pixels, y down).
 pub enum Shape {
@@ -46,7 +47,7 @@ impl Shape {
     }
 }
 
-fn polygon_contains(vertices: &[[f64; 2]], x: f64, y: f64) -> bool {
+pub fn polygon_contains(vertices: &[[f64; 2]], x: f64, y: f64) -> bool {
     let mut inside = false;
     let n = vertices.len();
     for i in 0..n {
@@ -60,18 +61,18 @@ fn polygon_contains(vertices: &[[f64; 2]], x: f64, y: f64) -> bool {
 }
 
 /// The axis-aligned rectangle [x0, x1] x [y0, y1] as a polygon.
-fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Shape {
+pub fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Shape {
     Shape::Polygon(vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
 }
 
-fn disc(x: f64, y: f64, radius: f64) -> Shape {
+pub fn disc(x: f64, y: f64, radius: f64) -> Shape {
     Shape::Disc {
         centre: [x, y],
         radius,
     }
 }
 
-fn minus(keep: Shape, cut: Shape) -> Shape {
+pub fn minus(keep: Shape, cut: Shape) -> Shape {
     Shape::Minus(Box::new(keep), Box::new(cut))
 }
 
@@ -96,10 +97,10 @@ pub struct TestImage {
 }
 
 /// splitmix64: a 64-bit generator with a fixed seed (deterministic test noise).
-struct SplitMix64(u64);
+pub struct SplitMix64(pub u64);
 
 impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
+    pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -108,13 +109,13 @@ impl SplitMix64 {
     }
 
     /// Uniform in [0, 1), 53 bits.
-    fn uniform(&mut self) -> f64 {
+    pub fn uniform(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 
     /// Approximately standard normal: the sum of four uniforms (mean 2, variance 1/3), centred and
     /// scaled to unit variance.
-    fn normal(&mut self) -> f64 {
+    pub fn normal(&mut self) -> f64 {
         let sum: f64 = (0..4).map(|_| self.uniform()).sum();
         (sum - 2.0) * 3f64.sqrt()
     }

@@ -10,7 +10,7 @@
 //! an empty one and random grasps with non-finite numbers, so a field added to a type without
 //! adding it here fails them.
 
-use super::GraspDatabase;
+use super::{GraspDatabase, SceneObject};
 use crate::geometry::{Vec2, Vec3};
 use crate::grasps::{Grasp, GraspContact, GraspLists, Quality};
 use serde::Serialize;
@@ -19,8 +19,13 @@ use serde::Serialize;
 /// order, as `#[serde(flatten)]` of the database followed by those fields would.
 pub fn database_json(db: &GraspDatabase, extra: &[(&str, &dyn ErasedField)]) -> serde_json::Result<Vec<u8>> {
     // A grasp with its three contacts and cones is about 550 bytes; the rest is small.
-    let grasps = db.grasps.valid.len() + db.grasps.best.len() + db.grasps.rejected.len();
-    let mut out = Vec::with_capacity(16384 + 600 * grasps);
+    let grasps: usize = db
+        .objects
+        .iter()
+        .map(|o| o.grasps.valid.len() + o.grasps.best.len() + o.grasps.rejected.len())
+        .sum::<usize>()
+        + db.best.len();
+    let mut out = Vec::with_capacity(16384 + 4096 * db.objects.len() + 600 * grasps);
     out.push(b'{');
     field(&mut out, "api_version", &db.api_version, true)?;
     if let Some(id) = &db.request_id {
@@ -28,13 +33,27 @@ pub fn database_json(db: &GraspDatabase, extra: &[(&str, &dyn ErasedField)]) -> 
     }
     field(&mut out, "image", &db.image, false)?;
     field(&mut out, "params", &db.params, false)?;
-    field(&mut out, "object", &db.object, false)?;
-    field(&mut out, "contour", &db.contour, false)?;
-    field(&mut out, "segments", &db.segments, false)?;
-    field(&mut out, "regions", &db.regions, false)?;
-    field(&mut out, "excluded_segments", &db.excluded_segments, false)?;
-    key(&mut out, "grasps", false);
-    write_grasps(&mut out, &db.grasps);
+    key(&mut out, "objects", false);
+    out.push(b'[');
+    for (i, o) in db.objects.iter().enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        object(&mut out, o)?;
+    }
+    out.push(b']');
+    key(&mut out, "best", false);
+    let mut w = Writer::new(&mut out);
+    w.out.push(b'[');
+    for (i, b) in db.best.iter().enumerate() {
+        if i > 0 {
+            w.out.push(b',');
+        }
+        // Regions are numbered per object: their normals' memo is too.
+        w.normals.clear();
+        w.grasp(&b.grasp, Some(b.object));
+    }
+    w.out.push(b']');
     field(&mut out, "counts", &db.counts, false)?;
     field(&mut out, "timings_ms", &db.timings_ms, false)?;
     field(&mut out, "warnings", &db.warnings, false)?;
@@ -44,6 +63,29 @@ pub fn database_json(db: &GraspDatabase, extra: &[(&str, &dyn ErasedField)]) -> 
     }
     out.push(b'}');
     Ok(out)
+}
+
+/// One object, in the derive's field order, its grasp lists by hand.
+fn object(out: &mut Vec<u8>, o: &SceneObject) -> serde_json::Result<()> {
+    out.push(b'{');
+    field(out, "id", &o.id, true)?;
+    if let Some(label) = &o.label {
+        field(out, "label", label, false)?;
+    }
+    // The features are flattened: their own fields, written as one object minus its braces.
+    let features = serde_json::to_vec(&o.features)?;
+    out.push(b',');
+    out.extend_from_slice(&features[1..features.len() - 1]);
+    field(out, "torque_scale_px", &o.torque_scale_px, false)?;
+    field(out, "contour", &o.contour, false)?;
+    field(out, "segments", &o.segments, false)?;
+    field(out, "regions", &o.regions, false)?;
+    field(out, "excluded_segments", &o.excluded_segments, false)?;
+    key(out, "grasps", false);
+    write_grasps(out, &o.grasps);
+    field(out, "counts", &o.counts, false)?;
+    out.push(b'}');
+    Ok(())
 }
 
 /// A value serde_json can append to a buffer (so that `extra` fields of different types fit one slice).
@@ -74,11 +116,7 @@ fn key(out: &mut Vec<u8>, name: &str, first: bool) {
 
 /// `{"valid":[...],"best":[...],"rejected":[...]}`.
 pub fn write_grasps(out: &mut Vec<u8>, lists: &GraspLists) {
-    let mut w = Writer {
-        out,
-        normals: Vec::new(),
-        half_angle: None,
-    };
+    let mut w = Writer::new(out);
     w.out.extend_from_slice(b"{\"valid\":");
     w.list(&lists.valid);
     w.out.extend_from_slice(b",\"best\":");
@@ -106,21 +144,36 @@ struct Writer<'a> {
     half_angle: Option<Memo>,
 }
 
-impl Writer<'_> {
+impl<'a> Writer<'a> {
+    fn new(out: &'a mut Vec<u8>) -> Self {
+        Self {
+            out,
+            normals: Vec::new(),
+            half_angle: None,
+        }
+    }
+
     fn list(&mut self, grasps: &[Grasp]) {
         self.out.push(b'[');
         for (i, g) in grasps.iter().enumerate() {
             if i > 0 {
                 self.out.push(b',');
             }
-            self.grasp(g);
+            self.grasp(g, None);
         }
         self.out.push(b']');
     }
 
-    fn grasp(&mut self, g: &Grasp) {
+    /// A grasp; with `object`, that field first (a scene-level entry).
+    fn grasp(&mut self, g: &Grasp, object: Option<usize>) {
         let out = &mut *self.out;
-        out.extend_from_slice(b"{\"id\":");
+        if let Some(id) = object {
+            out.extend_from_slice(b"{\"object\":");
+            int(out, id);
+            out.extend_from_slice(b",\"id\":");
+        } else {
+            out.extend_from_slice(b"{\"id\":");
+        }
         int(out, g.id);
         out.extend_from_slice(b",\"regions\":[");
         for (i, r) in g.regions.iter().enumerate() {
@@ -290,6 +343,7 @@ mod tests {
     use super::*;
     use crate::cones::FrictionCone;
     use crate::database::{ImageInfo, Warning};
+    use crate::grasps::GraspLists;
     use crate::grasps::Verdict;
     use crate::params::PlanParams;
     use crate::search::Rejection;
@@ -353,15 +407,39 @@ mod tests {
             PlanParams::default(),
             vec![Warning::new("test_warning", "a \"quoted\" message\n")],
         );
-        for (i, &x) in xs.iter().enumerate() {
-            let g = grasp(i, x, i % 4 != 3, stereo);
-            if g.is_valid() {
-                db.grasps.valid.push(g);
-            } else {
-                db.grasps.rejected.push(g);
+        // Two objects, the grasps dealt between them; the second one has a client label.
+        for id in 0..2usize {
+            let mut grasps = GraspLists::default();
+            for (i, &x) in xs.iter().enumerate().filter(|(i, _)| i % 2 == id) {
+                let g = grasp(i, x, i % 4 != 3, stereo);
+                if g.is_valid() {
+                    grasps.valid.push(g);
+                } else {
+                    grasps.rejected.push(g);
+                }
             }
+            grasps.best = grasps.valid.iter().take(2).cloned().collect();
+            db.objects.push(SceneObject {
+                id,
+                label: (id == 1).then_some(7),
+                features: crate::contour::ObjectFeatures {
+                    area_px: 120.5,
+                    centroid: Vec2::new(10.0 + id as f64, -0.0),
+                    orientation_rad: f64::NAN,
+                    major_axis_px: 30.0,
+                    minor_axis_px: 4.25,
+                    bbox: [1, 2, 30, 40],
+                },
+                torque_scale_px: 15.0,
+                contour: Default::default(),
+                segments: Vec::new(),
+                regions: Vec::new(),
+                excluded_segments: Vec::new(),
+                grasps,
+                counts: Default::default(),
+            });
         }
-        db.grasps.best = db.grasps.valid.iter().take(2).cloned().collect();
+        db.best = crate::database::scene_best(&db.objects, 3);
         db
     }
 

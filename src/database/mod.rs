@@ -15,7 +15,7 @@ pub use stereo::{StereoDatabase, StereoInfo, StereoTimings};
 
 use crate::contour::ObjectFeatures;
 use crate::geometry::Point2;
-use crate::grasps::GraspLists;
+use crate::grasps::{Grasp, GraspLists};
 use crate::params::PlanParams;
 use crate::polygon::Segment;
 use crate::regions::{ExcludedSegment, Region};
@@ -24,21 +24,12 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 /// Version of the JSON contract.
-pub const API_VERSION: &str = "1";
+pub const API_VERSION: &str = "2";
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 pub struct ImageInfo {
     pub width: u32,
     pub height: u32,
-}
-
-/// The object's visual features plus the torque scale used by force closure.
-#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
-pub struct ObjectInfo {
-    #[serde(flatten)]
-    pub features: ObjectFeatures,
-    /// rho: the largest distance from the centre of mass to a polygon vertex, px.
-    pub torque_scale_px: f64,
 }
 
 /// The polygon's vertices, counter-clockwise as displayed, and which of them are reflex.
@@ -84,7 +75,9 @@ pub struct Counts {
     pub rejected_by_reason: BTreeMap<Rejection, usize>,
 }
 
-/// Wall-clock time per stage, milliseconds.
+/// Time per stage, milliseconds. `decode`, `mask` (the scene's segmentation) and `total` are wall
+/// clock; the per-object stages (`contour` to `planning`) are summed over the objects, which are
+/// planned in parallel, so together they may exceed `total`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema, Default)]
 pub struct Timings {
     pub decode: f64,
@@ -97,6 +90,73 @@ pub struct Timings {
     pub total: f64,
 }
 
+/// One object of the scene and everything planned on it.
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct SceneObject {
+    /// Position among every object found, largest first: the same object has the same id whether
+    /// a request plans all of them, the largest or the one under `at`.
+    pub id: usize,
+    /// The client's label value, when the object came from a label image.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub label: Option<u32>,
+    #[serde(flatten)]
+    pub features: ObjectFeatures,
+    /// rho: the largest distance from the centre of mass to a polygon vertex, px.
+    pub torque_scale_px: f64,
+    pub contour: ContourInfo,
+    pub segments: Vec<Numbered<Segment>>,
+    pub regions: Vec<Numbered<Region>>,
+    pub excluded_segments: Vec<ExcludedSegment>,
+    pub grasps: GraspLists,
+    pub counts: Counts,
+}
+
+/// A grasp of the scene's `best` list: the grasp as in its object's lists, naming the object.
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct SceneGrasp {
+    /// The object's `id`.
+    pub object: usize,
+    #[serde(flatten)]
+    pub grasp: Grasp,
+}
+
+/// The scene's totals.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema, Default)]
+pub struct SceneCounts {
+    /// Objects found (at least `min_area_px`, after the border rule), planned or not.
+    pub objects_found: usize,
+    /// Objects planned: the length of `objects`.
+    pub objects_planned: usize,
+    /// Segmented components taken as background because they touch the image's (or roi's) edge.
+    pub border_dropped: usize,
+    /// Sums over the planned objects.
+    pub triplets: usize,
+    pub valid: usize,
+    pub rejected: usize,
+}
+
+/// The top `k` of every object's `best` (each object's top k suffices), by score, ties by object
+/// id then region ids.
+pub fn scene_best(objects: &[SceneObject], k: usize) -> Vec<SceneGrasp> {
+    let mut all: Vec<(f64, usize, [usize; 3], &Grasp)> = objects
+        .iter()
+        .flat_map(|o| {
+            o.grasps.best.iter().map(move |g| {
+                let score = g.quality().map_or(f64::NEG_INFINITY, |q| q.score);
+                (score, o.id, g.regions, g)
+            })
+        })
+        .collect();
+    all.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    all.into_iter()
+        .take(k)
+        .map(|(_, object, _, g)| SceneGrasp {
+            object,
+            grasp: g.clone(),
+        })
+        .collect()
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct GraspDatabase {
     pub api_version: &'static str,
@@ -105,14 +165,11 @@ pub struct GraspDatabase {
     pub request_id: Option<String>,
     pub image: ImageInfo,
     pub params: PlanParams,
-    /// `null` when no object was found.
-    pub object: Option<ObjectInfo>,
-    pub contour: ContourInfo,
-    pub segments: Vec<Numbered<Segment>>,
-    pub regions: Vec<Numbered<Region>>,
-    pub excluded_segments: Vec<ExcludedSegment>,
-    pub grasps: GraspLists,
-    pub counts: Counts,
+    /// The objects planned, by id (empty when none was found; the warnings say why).
+    pub objects: Vec<SceneObject>,
+    /// The top `best` valid grasps across all objects, by score (ties by object id, then region ids).
+    pub best: Vec<SceneGrasp>,
+    pub counts: SceneCounts,
     pub timings_ms: Timings,
     pub warnings: Vec<Warning>,
 }
@@ -125,15 +182,16 @@ impl GraspDatabase {
             request_id: None,
             image,
             params,
-            object: None,
-            contour: ContourInfo::default(),
-            segments: Vec::new(),
-            regions: Vec::new(),
-            excluded_segments: Vec::new(),
-            grasps: GraspLists::default(),
-            counts: Counts::default(),
+            objects: Vec::new(),
+            best: Vec::new(),
+            counts: SceneCounts::default(),
             timings_ms: Timings::default(),
             warnings,
         }
+    }
+
+    /// The object with id `id`, when it was planned.
+    pub fn object(&self, id: usize) -> Option<&SceneObject> {
+        self.objects.iter().find(|o| o.id == id)
     }
 }

@@ -1,4 +1,4 @@
-//! Connected components: the largest 8-connected component of a binary image, with its holes filled.
+//! Connected components: the 8-connected components of a binary image (every one, or the largest), with their holes filled.
 //!
 //! Components are found with a scanline (span) flood fill driven by an explicit stack, never by
 //! recursion, so an 8192 x 8192 spiral costs heap, not stack. Each pixel is filled once and each
@@ -153,11 +153,96 @@ pub fn touches_border(mask: &Mask) -> bool {
     touches
 }
 
-/// The largest 8-connected component of `binary`'s object pixels, holes filled; `None` when the
-/// image has no object pixel. Ties go to the component whose first pixel comes first in raster order.
+/// One 8-connected component with its holes filled, cut to its bounding box.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Blob {
+    /// The image position of `mask`'s pixel (0, 0): the bounding box's top-left corner.
+    pub origin: (u32, u32),
+    /// The component with its holes filled (1 = object), the size of its bounding box.
+    pub mask: Mask,
+    /// Pixels of the component itself, before filling holes.
+    pub component_area_px: u64,
+    /// Pixels of `mask`: the component plus its holes.
+    pub filled_area_px: u64,
+    /// Whether the component reaches the image's outer ring.
+    pub touches_border: bool,
+}
+
+impl Blob {
+    /// Whether image pixel (x, y) is inside the filled component.
+    pub fn contains(&self, x: u32, y: u32) -> bool {
+        let (ox, oy) = self.origin;
+        x >= ox && y >= oy && self.mask.get(i64::from(x - ox), i64::from(y - oy))
+    }
+
+    /// The component as a mask of the whole `width` x `height` image.
+    pub fn to_full(&self, width: u32, height: u32) -> Mask {
+        let mut full = Mask::new(width, height);
+        let (ox, oy) = (self.origin.0 as usize, self.origin.1 as usize);
+        let (bw, iw) = (self.mask.width() as usize, width as usize);
+        let dst = full.as_bytes_mut();
+        for (row, src) in self.mask.as_bytes().chunks_exact(bw.max(1)).enumerate() {
+            let start = (oy + row) * iw + ox;
+            dst[start..start + bw].copy_from_slice(src);
+        }
+        full
+    }
+}
+
+/// Every 8-connected component of `binary` whose bounding box could hold `min_filled_area_px`
+/// pixels, holes filled, in raster order of their first pixels. A component lying in another's hole
+/// is part of that one (holes stay the object's) and is not listed; nor is one whose filled area is
+/// below `min_filled_area_px`.
+pub fn components_filled(binary: &Mask, min_filled_area_px: f64) -> Vec<Blob> {
+    let (w, h) = (binary.width() as usize, binary.height() as usize);
+    let mut buf = binary.as_bytes().to_vec();
+    let mut stack = Vec::new();
+    let mut spans: Vec<(usize, usize, usize)> = Vec::new();
+    let mut blobs: Vec<Blob> = Vec::new();
+    let mut start = 0usize;
+    while let Some(offset) = find_byte(&buf[start..], 1) {
+        let i = start + offset;
+        spans.clear();
+        let area = flood_fill(
+            &mut buf,
+            w,
+            h,
+            (i % w, i / w),
+            1,
+            2,
+            Connectivity::Eight,
+            &mut stack,
+            |y, x0, x1| spans.push((y, x0, x1)),
+        );
+        start = i + 1;
+        let (x_min, x_max, y_min, y_max) = span_box(&spans);
+        // Cheap reject: noise specks cannot reach the minimum even with every hole filled.
+        if (((x_max - x_min + 1) * (y_max - y_min + 1)) as f64) < min_filled_area_px {
+            continue;
+        }
+        let blob = fill_holes(&spans, area, w, h, &mut stack);
+        if (blob.filled_area_px as f64) >= min_filled_area_px {
+            blobs.push(blob);
+        }
+    }
+    // A blob inside a larger one's filled area started after that one's first pixel and lies in its box.
+    let mut inside = vec![false; blobs.len()];
+    for (i, b) in blobs.iter().enumerate() {
+        let first = first_pixel_of(b);
+        inside[i] = blobs.iter().enumerate().any(|(j, other)| {
+            j != i && other.filled_area_px > b.filled_area_px && other.contains(first.0, first.1)
+        });
+    }
+    let mut keep = inside.iter().map(|&v| !v);
+    blobs.retain(|_| keep.next().unwrap_or(true));
+    blobs
+}
+
+/// The largest 8-connected component of `binary`'s object pixels, holes filled, at the image's size;
+/// `None` when the image has no object pixel. Ties go to the component whose first pixel comes
+/// first in raster order.
 pub fn largest_component_filled(mut binary: Mask) -> Option<Component> {
     const SEEN: u8 = 2;
-    const OUTSIDE: u8 = 2;
     let (w, h) = (binary.width() as usize, binary.height() as usize);
     let buf = binary.as_bytes_mut();
     let mut stack = Vec::new();
@@ -187,17 +272,45 @@ pub fn largest_component_filled(mut binary: Mask) -> Option<Component> {
         start = i + 1;
     }
     let component_area_px = best_area?;
-    // Holes: fill the background from a one-pixel frame around the winner's bounding box. Every
-    // pixel outside the box reaches the outside of the image in a straight line, so the frame
-    // stands for all of them and the fill costs the box's area, not the image's.
+    let blob = fill_holes(&best_spans, component_area_px, w, h, &mut stack);
+    Some(Component {
+        mask: blob.to_full(w as u32, h as u32),
+        component_area_px,
+        filled_area_px: blob.filled_area_px,
+    })
+}
+
+fn first_pixel_of(blob: &Blob) -> (u32, u32) {
+    let (x, y) = blob.mask.first_pixel().unwrap_or((0, 0));
+    (x + blob.origin.0, y + blob.origin.1)
+}
+
+/// `(x_min, x_max, y_min, y_max)` of a component's runs (inclusive).
+fn span_box(spans: &[(usize, usize, usize)]) -> (usize, usize, usize, usize) {
     let (mut x_min, mut x_max, mut y_min, mut y_max) = (usize::MAX, 0, usize::MAX, 0);
-    for &(y, x0, x1) in &best_spans {
+    for &(y, x0, x1) in spans {
         (x_min, x_max, y_min, y_max) = (x_min.min(x0), x_max.max(x1), y_min.min(y), y_max.max(y));
     }
+    (x_min, x_max, y_min, y_max)
+}
+
+/// The component made of `spans` (in an image of `w` x `h`) with its holes filled, cut to its box.
+/// Holes: the background is filled from a one-pixel frame around the bounding box. Every pixel
+/// outside the box reaches the outside of the image in a straight line, so the frame stands for
+/// all of them and the fill costs the box's area, not the image's.
+fn fill_holes(
+    spans: &[(usize, usize, usize)],
+    component_area_px: u64,
+    w: usize,
+    h: usize,
+    stack: &mut Vec<(u32, u32)>,
+) -> Blob {
+    const OUTSIDE: u8 = 2;
+    let (x_min, x_max, y_min, y_max) = span_box(spans);
     let (box_w, box_h) = (x_max - x_min + 1, y_max - y_min + 1);
     let (framed_w, framed_h) = (box_w + 2, box_h + 2);
     let mut framed = vec![0u8; framed_w * framed_h];
-    for &(y, x0, x1) in &best_spans {
+    for &(y, x0, x1) in spans {
         let row = (y - y_min + 1) * framed_w;
         framed[row + x0 - x_min + 1..=row + x1 - x_min + 1].fill(1);
     }
@@ -209,24 +322,25 @@ pub fn largest_component_filled(mut binary: Mask) -> Option<Component> {
         0,
         OUTSIDE,
         Connectivity::Four,
-        &mut stack,
+        stack,
         |_, _, _| {},
     );
-    buf.fill(0);
+    let mut mask = Mask::new(box_w as u32, box_h as u32);
     let mut filled_area_px = 0u64;
-    for row in 0..box_h {
+    for (row, dst) in mask.as_bytes_mut().chunks_exact_mut(box_w).enumerate() {
         let src = &framed[(row + 1) * framed_w + 1..][..box_w];
-        let dst = &mut buf[(y_min + row) * w + x_min..][..box_w];
         for (d, &s) in dst.iter_mut().zip(src) {
             *d = u8::from(s != OUTSIDE);
             filled_area_px += u64::from(s != OUTSIDE);
         }
     }
-    Some(Component {
-        mask: binary,
+    Blob {
+        origin: (x_min as u32, y_min as u32),
+        mask,
         component_area_px,
         filled_area_px,
-    })
+        touches_border: x_min == 0 || y_min == 0 || x_max + 1 == w || y_max + 1 == h,
+    }
 }
 
 #[cfg(test)]

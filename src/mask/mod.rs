@@ -48,8 +48,50 @@ pub struct MaskOutcome {
     pub warnings: Vec<Warning>,
 }
 
-/// The object's mask in `gray` (or in `client_mask`, non-zero = object, when given), at the
-/// image's size.
+/// The binary segmentation of a grey image, before components: the segmentation's own window.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BinaryOutcome {
+    /// Object pixels of the window (the roi, or the whole image), or why there are none.
+    pub binary: Result<Mask, String>,
+    /// The window segmented: the roi clipped to the image, or the whole image.
+    pub window: Window,
+    /// The grey threshold used (Otsu level), when one was used.
+    pub threshold: Option<u8>,
+    pub warnings: Vec<Warning>,
+}
+
+/// Segment `gray` by `params.segmentation` (Otsu or Canny; the colour routes live in `scene`, and
+/// `auto` and `surface` read as Otsu here)
+/// inside the roi, after the Gaussian low-pass.
+pub fn binary_mask(gray: &GrayImage, params: &PlanParams) -> Result<BinaryOutcome, InputError> {
+    let (width, height) = gray.dimensions();
+    let mut warnings = Vec::new();
+    let window = Window::resolve(params.roi, width, height, &mut warnings)?;
+    let mut threshold = None;
+    let binary = if window.width == 0 || window.height == 0 {
+        Err(format!("the image has no pixels ({width}x{height})"))
+    } else {
+        let blurred = blur::gaussian_blur(&window.crop(gray), params.blur_sigma);
+        let segmented = match params.segmentation {
+            // The colour route needs the colour picture (`scene`); on grey alone, Otsu.
+            Segmentation::Auto | Segmentation::Surface | Segmentation::Otsu => {
+                threshold_route(&blurred, params.polarity, &mut warnings)
+            }
+            Segmentation::Canny => canny_route(&blurred, params, &mut warnings),
+        };
+        threshold = segmented.0;
+        segmented.1
+    };
+    Ok(BinaryOutcome {
+        binary,
+        window,
+        threshold,
+        warnings,
+    })
+}
+
+/// The largest object's mask in `gray` (or in `client_mask`, non-zero = object, when given), at
+/// the image's size: [`binary_mask`], then its largest component with holes filled.
 ///
 /// ```
 /// use graspd::{mask::object_mask, params::PlanParams};
@@ -77,25 +119,27 @@ pub fn object_mask(
             image_height: height,
         });
     }
-    let mut warnings = Vec::new();
-    let window = Window::resolve(params.roi, width, height, &mut warnings)?;
-    let mut threshold = None;
-    let binary = if window.width == 0 || window.height == 0 {
-        Err(format!("the image has no pixels ({width}x{height})"))
-    } else if let Some(m) = client_mask {
-        let mut binary = Mask::new(window.width, window.height);
-        for (b, &v) in binary.as_bytes_mut().iter_mut().zip(window.crop(m).as_raw()) {
-            *b = u8::from(v != 0);
+    let BinaryOutcome {
+        binary,
+        window,
+        threshold,
+        mut warnings,
+    } = match client_mask {
+        Some(m) => {
+            let mut warnings = Vec::new();
+            let window = Window::resolve(params.roi, width, height, &mut warnings)?;
+            let mut binary = Mask::new(window.width, window.height);
+            for (b, &v) in binary.as_bytes_mut().iter_mut().zip(window.crop(m).as_raw()) {
+                *b = u8::from(v != 0);
+            }
+            BinaryOutcome {
+                binary: Ok(binary),
+                window,
+                threshold: None,
+                warnings,
+            }
         }
-        Ok(binary)
-    } else {
-        let blurred = blur::gaussian_blur(&window.crop(gray), params.blur_sigma);
-        let segmented = match params.segmentation {
-            Segmentation::Otsu => threshold_route(&blurred, params.polarity, &mut warnings),
-            Segmentation::Canny => canny_route(&blurred, params, &mut warnings),
-        };
-        threshold = segmented.0;
-        segmented.1
+        None => binary_mask(gray, params)?,
     };
     let place = window.describe(width, height);
     let object = binary.and_then(|binary| {
@@ -253,16 +297,18 @@ fn object_is_dark(polarity: Polarity, gray: &GrayImage, level: u8) -> bool {
 
 /// The part of the image that is segmented: the ROI clipped to the image, or the whole image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Window {
-    x0: u32,
-    y0: u32,
-    width: u32,
-    height: u32,
-    is_roi: bool,
+pub struct Window {
+    pub x0: u32,
+    pub y0: u32,
+    pub width: u32,
+    pub height: u32,
+    pub is_roi: bool,
 }
 
 impl Window {
-    fn resolve(
+    /// The roi clipped to a `width` x `height` image (warning `roi_clipped`), or the whole image;
+    /// an roi entirely outside is an input error.
+    pub fn resolve(
         roi: Option<Roi>,
         width: u32,
         height: u32,
@@ -310,7 +356,8 @@ impl Window {
         (self.x0, self.y0, self.width, self.height) == (0, 0, width, height)
     }
 
-    fn describe(&self, width: u32, height: u32) -> String {
+    /// "the roi x0,y0,x1,y1" or "the WxH image", for messages.
+    pub fn describe(&self, width: u32, height: u32) -> String {
         if self.is_roi {
             format!(
                 "the roi {},{},{},{}",
@@ -325,18 +372,22 @@ impl Window {
     }
 
     /// The window's pixels of `image` (borrowed when the window is the whole image).
-    fn crop<'a>(&self, image: &'a GrayImage) -> Cow<'a, GrayImage> {
+    pub fn crop<'a, P: image::Pixel + 'static>(
+        &self,
+        image: &'a image::ImageBuffer<P, Vec<P::Subpixel>>,
+    ) -> Cow<'a, image::ImageBuffer<P, Vec<P::Subpixel>>> {
         if self.is_whole(image.width(), image.height()) {
             return Cow::Borrowed(image);
         }
-        let (iw, w) = (image.width() as usize, self.width as usize);
+        let channels = usize::from(P::CHANNEL_COUNT);
+        let (iw, w) = (image.width() as usize * channels, self.width as usize * channels);
         let raw = image.as_raw();
         let mut out = Vec::with_capacity(w * self.height as usize);
         for y in self.y0 as usize..(self.y0 + self.height) as usize {
-            let start = y * iw + self.x0 as usize;
+            let start = y * iw + self.x0 as usize * channels;
             out.extend_from_slice(&raw[start..start + w]);
         }
-        Cow::Owned(GrayImage::from_raw(self.width, self.height, out).unwrap_or_default())
+        Cow::Owned(image::ImageBuffer::from_raw(self.width, self.height, out).unwrap_or_default())
     }
 
     /// `mask` (the window's size) placed in an otherwise empty mask of the image's size.

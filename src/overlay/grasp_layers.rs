@@ -1,8 +1,10 @@
-//! The grasp layers: the best grasps of the database drawn over the vision layers, the top one
-//! prominent and the others lighter, so that a person sees at once where to put the three fingers.
+//! The grasp layers: the scene's best grasps drawn over the vision layers, the top one prominent
+//! and the others lighter, so that a person sees at once where to put the three fingers; and on
+//! each object that holds none of them, its own best grasp, drawn like a lower rank but unnumbered
+//! (the numbers are ranks in the scene's `best`), so that every object shows a grasp.
 //!
-//! For each grasp of `best` (rank r = position + 1), drawn from the last rank up so that the top
-//! grasp ends on top:
+//! For each grasp of the scene's `best` (rank r = position + 1) on the object, or its own best,
+//! drawn from the last rank up so that the top grasp ends on top:
 //! - the friction cone of each contact, the triangle apex/left/right (edges at atan(mu) from the
 //!   inward normal): filled translucent and outlined for rank 1, a faint outline for the others;
 //! - the line of action of each contact, from the contact to the focus, where the three lines meet
@@ -17,7 +19,7 @@
 use super::canvas::{Canvas, PixelRect};
 use super::labels::{Label, best_label_rect, region_segment};
 use super::palette::{BLACK, GREY, WHITE};
-use crate::database::GraspDatabase;
+use super::{OWN_BEST, ObjectView};
 use crate::geometry::Point2;
 use crate::grasps::{Grasp, GraspContact};
 use crate::regions::Region;
@@ -43,21 +45,22 @@ pub fn finger_colour(rank: usize) -> Rgb<u8> {
 }
 
 /// The best grasps with their rank (from 1), the last rank first: the drawing order.
-fn ranked_bottom_up(db: &GraspDatabase) -> impl Iterator<Item = (usize, &Grasp)> {
-    db.grasps.best.iter().enumerate().rev().map(|(i, g)| (i + 1, g))
+fn ranked_bottom_up<'a>(view: &'a ObjectView<'_>) -> impl Iterator<Item = (usize, &'a Grasp)> {
+    view.ranked.iter().rev().copied()
 }
 
 /// The region numbered `id`: normally at index `id`, otherwise searched for.
-fn region_with_id(db: &GraspDatabase, id: usize) -> Option<&Region> {
-    match db.regions.get(id) {
+fn region_with_id<'a>(view: &'a ObjectView<'_>, id: usize) -> Option<&'a Region> {
+    let regions = &view.object.regions;
+    match regions.get(id) {
         Some(r) if r.id == id => Some(&r.item),
-        _ => db.regions.iter().find(|r| r.id == id).map(|r| &r.item),
+        _ => regions.iter().find(|r| r.id == id).map(|r| &r.item),
     }
 }
 
 /// The ends of finger `finger`'s independent range on its region (valid grasps only):
 /// start + beta (end - start) / length.
-pub fn range_ends(db: &GraspDatabase, grasp: &Grasp, finger: usize) -> Option<(Point2, Point2)> {
+pub fn range_ends(db: &ObjectView<'_>, grasp: &Grasp, finger: usize) -> Option<(Point2, Point2)> {
     let region = region_with_id(db, grasp.contacts.get(finger)?.region)?;
     let [lo, hi] = grasp.independent_range_px(finger)?;
     // A NaN length fails this too.
@@ -68,7 +71,7 @@ pub fn range_ends(db: &GraspDatabase, grasp: &Grasp, finger: usize) -> Option<(P
     Some((along(lo), along(hi)))
 }
 
-pub fn draw_cones(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>) -> usize {
+pub fn draw_cones(canvas: &mut Canvas, db: &ObjectView<'_>, colour: Rgb<u8>) -> usize {
     let line_px = canvas.style.line_width_px;
     let mut drawn = 0;
     let mut outlined: Vec<[Point2; 3]> = Vec::new();
@@ -95,7 +98,7 @@ pub fn draw_cones(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>) -> u
     drawn
 }
 
-pub fn draw_focus(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>) -> usize {
+pub fn draw_focus(canvas: &mut Canvas, db: &ObjectView<'_>, colour: Rgb<u8>) -> usize {
     let line_px = canvas.style.line_width_px;
     let mut drawn = 0;
     for (rank, grasp) in ranked_bottom_up(db) {
@@ -175,19 +178,20 @@ struct RankLabel<'a> {
     ranks: Vec<usize>,
 }
 
-fn rank_labels(db: &GraspDatabase) -> Vec<RankLabel<'_>> {
+fn rank_labels<'a>(view: &'a ObjectView<'_>) -> Vec<RankLabel<'a>> {
     let mut labels: Vec<RankLabel> = Vec::new();
-    for (i, grasp) in db.grasps.best.iter().enumerate() {
+    // An object's own best is not numbered: the numbers are the scene's ranks.
+    for &(rank, grasp) in view.ranked.iter().filter(|(rank, _)| *rank != OWN_BEST) {
         for contact in grasp.contacts.iter() {
             let shared = labels.iter_mut().find(|l| {
                 l.contact.region == contact.region
                     && l.contact.point.distance(contact.point) < SAME_CONTACT_PX
             });
             match shared {
-                Some(label) => label.ranks.push(i + 1),
+                Some(label) => label.ranks.push(rank),
                 None => labels.push(RankLabel {
                     contact,
-                    ranks: vec![i + 1],
+                    ranks: vec![rank],
                 }),
             }
         }
@@ -195,14 +199,41 @@ fn rank_labels(db: &GraspDatabase) -> Vec<RankLabel<'_>> {
     labels
 }
 
-pub fn draw_best_grasps(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>) -> usize {
+/// The scene's best grasps on the object: the fingers of each (range bars and contact dots), the
+/// top one in `colour` and wider, then their rank numbers.
+pub fn draw_best_grasps(canvas: &mut Canvas, view: &ObjectView<'_>, colour: Rgb<u8>) -> usize {
+    let drawn = draw_fingers(canvas, view, colour, |rank| rank != OWN_BEST);
+    draw_rank_numbers(canvas, view);
+    drawn
+}
+
+/// The object's own best grasp when none of the scene's best is on it: its fingers in `colour`,
+/// as thin as a lower rank's, without a number (the numbers are the scene's ranks).
+pub fn draw_own_best(canvas: &mut Canvas, view: &ObjectView<'_>, colour: Rgb<u8>) -> usize {
+    draw_fingers(canvas, view, colour, |rank| rank == OWN_BEST)
+}
+
+/// The range bars and contact dots of the grasps of `view` whose rank passes `shown`, the last
+/// rank first; rank 1 in `colour` and [`TOP_RANGE_WEIGHT`] wide, a scene rank below it in
+/// [`finger_colour`], an own best in `colour`, both [`OTHER_RANGE_WEIGHT`] wide.
+fn draw_fingers(
+    canvas: &mut Canvas,
+    view: &ObjectView<'_>,
+    colour: Rgb<u8>,
+    shown: fn(usize) -> bool,
+) -> usize {
     let style = canvas.style;
-    for (rank, grasp) in ranked_bottom_up(db) {
+    let mut drawn = 0;
+    for (rank, grasp) in ranked_bottom_up(view).filter(|&(rank, _)| shown(rank)) {
         let top = rank == 1;
-        let finger = if top { colour } else { finger_colour(rank) };
+        let finger = if top || rank == OWN_BEST {
+            colour
+        } else {
+            finger_colour(rank)
+        };
         let weight = if top { TOP_RANGE_WEIGHT } else { OTHER_RANGE_WEIGHT };
         for k in 0..grasp.contacts.len() {
-            if let Some((lo, hi)) = range_ends(db, grasp, k) {
+            if let Some((lo, hi)) = range_ends(view, grasp, k) {
                 canvas.stroke_haloed(lo, hi, style.stroke_px(weight), finger);
             }
         }
@@ -212,14 +243,14 @@ pub fn draw_best_grasps(canvas: &mut Canvas, db: &GraspDatabase, colour: Rgb<u8>
             canvas.disc(contact.point, radius_px + style.line_width_px, BLACK, 1.0);
             canvas.disc(contact.point, radius_px, finger, 1.0);
         }
+        drawn += 1;
     }
-    draw_rank_numbers(canvas, db);
-    db.grasps.best.len()
+    drawn
 }
 
 /// The rank labels, black on a box of the grasp's finger colour, placed like the segment numbers
 /// (outside the object, off the labels already drawn) but anchored at the contact.
-fn draw_rank_numbers(canvas: &mut Canvas, db: &GraspDatabase) {
+fn draw_rank_numbers(canvas: &mut Canvas, db: &ObjectView<'_>) {
     let gap_px = canvas.style.stroke_px(TOP_RANGE_WEIGHT) / 2.0 + canvas.style.halo_px();
     let mut labels = rank_labels(db);
     // The top grasp's labels choose their place first.

@@ -3,8 +3,8 @@
 //! labels already drawn. The segment numbers (`layers`) and the grasps' rank numbers
 //! (`grasp_layers`) are both placed this way.
 
+use super::ObjectView;
 use super::canvas::{Canvas, PixelRect, Style, text_ink};
-use crate::database::GraspDatabase;
 use crate::geometry::{Point2, Vec2};
 use crate::polygon::Segment;
 use crate::regions::Region;
@@ -131,20 +131,30 @@ pub fn region_segment(r: &Region) -> Segment {
     }
 }
 
-/// Where `label` of `s`, the segment numbered `own_id`, goes: of the spots around `base_slide` (a
-/// fraction of the segment's length from its midpoint), the first that covers no label already on the canvas, else the least
-/// covering one. A spot from which the label would be seen across another segment of the polygon
-/// names the wrong side, so it is out.
+/// Where `label` of `s`, the segment numbered `own_id` of the object of `view`, goes: of the spots
+/// around `base_slide` (a fraction of the segment's length from its midpoint), the first that
+/// covers nothing, else the least covering one; what it must not cover is the labels already on
+/// the canvas and the boxes of the scene's other objects (a number there would seem to be theirs).
+/// A spot from which the label would be seen across another segment of the polygon names the
+/// wrong side, so it is out.
 pub fn best_label_rect(
     canvas: &Canvas,
-    db: &GraspDatabase,
+    view: &ObjectView<'_>,
     own_id: usize,
     s: &Segment,
     label: &Label,
     gap_px: f64,
     base_slide: f64,
 ) -> PixelRect {
+    let db = view.object;
     let picture = (canvas.width(), canvas.height());
+    let others: Vec<PixelRect> = view
+        .scene
+        .objects
+        .iter()
+        .filter(|o| o.id != db.id)
+        .map(|o| bbox_rect(o.features.bbox))
+        .collect();
     let at = |spot: LabelSpot| {
         let spot = LabelSpot {
             slide: (base_slide + spot.slide).clamp(-0.5, 0.5),
@@ -163,7 +173,7 @@ pub fn best_label_rect(
         if seen_across {
             continue;
         }
-        let covered: i64 = canvas.labels.iter().map(|p| p.intersection(&rect).area()).sum();
+        let covered = covered_area_px(&rect, &canvas.labels) + covered_area_px(&rect, &others);
         if best.is_none_or(|(least, _)| covered < least) {
             best = Some((covered, rect));
         }
@@ -172,4 +182,15 @@ pub fn best_label_rect(
         }
     }
     best.map_or_else(|| at(LabelSpot { slide: 0.0, push: 0 }).0, |(_, rect)| rect)
+}
+
+/// The area of `rect` covered by `boxes`, px (overlaps among them counted twice).
+pub fn covered_area_px(rect: &PixelRect, boxes: &[PixelRect]) -> i64 {
+    boxes.iter().map(|b| b.intersection(rect).area()).sum()
+}
+
+/// An object's box `[x0, y0, x1, y1]` (x1, y1 exclusive) as a pixel rectangle.
+pub fn bbox_rect(bbox: [u32; 4]) -> PixelRect {
+    let [x0, y0, x1, y1] = bbox.map(i64::from);
+    PixelRect::new(x0, y0, x1 - x0, y1 - y0)
 }

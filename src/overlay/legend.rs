@@ -20,7 +20,7 @@ pub const BACKGROUND: Rgb<u8> = Rgb([20, 20, 20]);
 pub const TALLY_COLOUR: Rgb<u8> = Rgb([200, 200, 200]);
 /// Opacity of the light box behind the sample number.
 const NUMBER_SWATCH_ALPHA: f64 = 0.3;
-/// Warnings listed at most; the rest are summed up as "+n more".
+/// Warning codes listed at most; the rest are summed up as "+n more".
 const MAX_WARNINGS: usize = 3;
 
 /// One legend line: an optional swatch, a label, an optional count right-aligned.
@@ -63,17 +63,30 @@ impl Layout<'_> {
     }
 }
 
-/// Notes about the plan as a whole: a missing object, and the warnings by code.
+/// Notes about the plan as a whole: a missing object, and the warnings by code, in the order they
+/// first occur, each once with how often it occurs ("! no_grasping_regions x3": in a scene the
+/// same warning often comes from several objects).
 fn notes(db: &GraspDatabase) -> Vec<String> {
     let mut notes = Vec::new();
-    if db.object.is_none() {
+    if db.objects.is_empty() {
         notes.push("no object".to_string());
     }
-    for w in db.warnings.iter().take(MAX_WARNINGS) {
-        notes.push(format!("! {}", w.code));
+    let mut codes: Vec<(&str, usize)> = Vec::new();
+    for w in &db.warnings {
+        match codes.iter_mut().find(|(code, _)| *code == w.code) {
+            Some((_, n)) => *n += 1,
+            None => codes.push((w.code, 1)),
+        }
     }
-    if db.warnings.len() > MAX_WARNINGS {
-        notes.push(format!("! +{} more", db.warnings.len() - MAX_WARNINGS));
+    for &(code, n) in codes.iter().take(MAX_WARNINGS) {
+        notes.push(if n > 1 {
+            format!("! {code} x{n}")
+        } else {
+            format!("! {code}")
+        });
+    }
+    if codes.len() > MAX_WARNINGS {
+        notes.push(format!("! +{} more", codes.len() - MAX_WARNINGS));
     }
     notes
 }
@@ -91,14 +104,17 @@ fn layout<'a>(style: Style, db: &GraspDatabase, drawn: &[&'a Layer]) -> Layout<'
         count: layer.count.map(|count| count(db)),
         colour: WHITE,
     });
-    // Without an object every count is zero: the note says it all.
-    let tallies = if db.object.is_some() { TALLIES } else { &[] };
-    let tally_rows = tallies.iter().map(|t| Row {
-        swatch: None,
-        label: t.label.to_string(),
-        count: Some((t.count)(db)),
-        colour: TALLY_COLOUR,
-    });
+    // Without an object the sums are zero and the note says it all; what was found and not
+    // planned (an `at` off every object, objects at the border) still explains the picture.
+    let tally_rows = TALLIES
+        .iter()
+        .filter(|t| (t.shown)(db) && (!db.objects.is_empty() || (t.count)(db) > 0))
+        .map(|t| Row {
+            swatch: None,
+            label: t.label.to_string(),
+            count: Some((t.count)(db)),
+            colour: TALLY_COLOUR,
+        });
     let mut l = Layout {
         style,
         blocks: [note_rows.collect(), layer_rows.collect(), tally_rows.collect()],

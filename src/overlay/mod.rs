@@ -1,12 +1,15 @@
-//! The overlay picture: the input image, dimmed, with the grasp database drawn on it and its legend
-//! beside it, as PNG.
+//! The overlay picture: the input image, dimmed, with the grasp database of every object drawn on
+//! it and its legend beside it, as PNG.
 //!
 //! The grey input is mapped linearly from [0, 255] to [40, 180] so that the colours of the plan stand
-//! out on any part of it. The [`layers`] are drawn on top in order (contour, grasping regions,
-//! excluded segments, vertices, centre of mass, segment numbers, then the best grasps of
-//! [`grasp_layers`]), each in a colour of the colour-blind-safe Okabe-Ito [`palette`], with numbers
-//! placed by [`labels`]; the [`legend`] lists the layers that drew something, with the counts, in a
-//! panel to the right of the image, so that it hides nothing. All geometry is in the image frame of
+//! out on any part of it. The [`layers`] are drawn on top in order, each for every object (contour,
+//! object ids, grasping regions, excluded segments, vertices, centre of mass, segment numbers, then
+//! the grasps of [`grasp_layers`]: each object's own best when none of the scene's best is on it,
+//! unnumbered, then the scene's best numbered by rank, the top one highlighted), each in a colour of
+//! the colour-blind-safe Okabe-Ito [`palette`], with numbers placed by [`labels`] off the labels
+//! already drawn and off the other objects' boxes; the [`legend`] lists the layers that drew
+//! something, with the counts (the number of objects, then sums over the objects), in a panel to
+//! the right of the image, so that it hides nothing. All geometry is in the image frame of
 //! [`crate::geometry`], so a vertex at the pixel corner (x, y) is drawn centred on that corner. The
 //! primitives are in [`canvas`], the text in [`text`]; [`disparity`] draws a disparity map in false
 //! colour.
@@ -20,7 +23,8 @@ pub mod legend;
 pub mod palette;
 pub mod text;
 
-use crate::database::GraspDatabase;
+use crate::database::{GraspDatabase, SceneObject};
+use crate::grasps::Grasp;
 use canvas::Canvas;
 use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, GrayImage, ImageEncoder, Rgb, RgbImage};
@@ -65,14 +69,56 @@ fn plan_picture(
 ) -> (RgbImage, canvas::Style, Vec<&'static layers::Layer>) {
     let base = RgbImage::from_fn(gray.width(), gray.height(), |x, y| dimmed(gray[(x, y)].0[0]));
     let mut canvas = Canvas::new(base);
+    let views: Vec<ObjectView> = db.objects.iter().map(|o| ObjectView::of(db, o)).collect();
     let mut drawn = Vec::with_capacity(layers::LAYERS.len());
     for layer in layers::LAYERS {
-        if (layer.draw)(&mut canvas, db, layer.colour) > 0 {
+        let mut items = 0;
+        for view in &views {
+            items += (layer.draw)(&mut canvas, view, layer.colour);
+        }
+        if items > 0 {
             drawn.push(layer);
         }
     }
     let style = canvas.style;
     (canvas.into_picture(), style, drawn)
+}
+
+/// Rank of an object's own best grasp when it is not among the scene's best: drawn like a lower
+/// rank, without a number.
+pub const OWN_BEST: usize = usize::MAX;
+
+/// One object as the layers draw it: the object, and the grasps shown on it with their ranks in
+/// the scene's `best` (1 = the scene's best), or its own best grasp ([`OWN_BEST`]) when none of the
+/// scene's best is on it.
+pub struct ObjectView<'a> {
+    pub object: &'a SceneObject,
+    /// Highest rank first.
+    pub ranked: Vec<(usize, &'a Grasp)>,
+    /// The scene the object is in, so that its marks can keep off the other objects.
+    pub scene: &'a GraspDatabase,
+}
+
+impl<'a> ObjectView<'a> {
+    pub fn of(db: &'a GraspDatabase, object: &'a SceneObject) -> Self {
+        let mut ranked: Vec<(usize, &Grasp)> = db
+            .best
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.object == object.id)
+            .map(|(i, b)| (i + 1, &b.grasp))
+            .collect();
+        if ranked.is_empty()
+            && let Some(own) = object.grasps.best.first()
+        {
+            ranked.push((OWN_BEST, own));
+        }
+        Self {
+            object,
+            ranked,
+            scene: db,
+        }
+    }
 }
 
 /// `left` and `right` side by side, top-aligned, on the legend's background.

@@ -6,7 +6,7 @@ use super::layers::LAYERS;
 use super::palette;
 use super::*;
 use crate::contour::ObjectFeatures;
-use crate::database::{ContourInfo, Counts, ImageInfo, ObjectInfo, Timings, Warning, numbered};
+use crate::database::{ContourInfo, Counts, ImageInfo, SceneCounts, SceneObject, Timings, Warning, numbered};
 use crate::geometry::{Point2, Vec2, signed_area_displayed};
 use crate::params::PlanParams;
 use crate::polygon::Segment;
@@ -31,11 +31,11 @@ fn notched_block_image() -> GrayImage {
     })
 }
 
-/// The database a plan of the polygon `vertices` (counter-clockwise as displayed) would give
-/// with fr = 6 on a `width` x `height` picture: a segment shorter than 2 fr is too short, those
-/// listed in `unreachable` are unreachable, every other one carries one region that keeps fr
-/// off both corners. Reflex flags, centroid and box come from the polygon itself.
-fn plan_of_polygon(vertices: Vec<Point2>, width: u32, height: u32, unreachable: &[usize]) -> GraspDatabase {
+/// Object `id` as a plan of the polygon `vertices` (counter-clockwise as displayed) would give it
+/// with fr = 6: a segment shorter than 2 fr is too short, those listed in `unreachable` are
+/// unreachable, every other one carries one region that keeps fr off both corners. Reflex flags,
+/// centroid and box come from the polygon itself; it has no grasps.
+fn object_of_polygon(id: usize, vertices: Vec<Point2>, unreachable: &[usize]) -> SceneObject {
     let n = vertices.len();
     let segments: Vec<Segment> = (0..n)
         .map(|i| {
@@ -104,31 +104,62 @@ fn plan_of_polygon(vertices: Vec<Point2>, width: u32, height: u32, unreachable: 
         excluded_segments: excluded.len(),
         ..Counts::default()
     };
+    SceneObject {
+        id,
+        label: None,
+        features: ObjectFeatures {
+            area_px,
+            centroid,
+            orientation_rad: 0.0,
+            major_axis_px: x1 - x0,
+            minor_axis_px: y1 - y0,
+            bbox: [x0 as u32, y0 as u32, x1 as u32, y1 as u32],
+        },
+        torque_scale_px,
+        contour: ContourInfo { vertices, reflex },
+        segments: numbered(segments),
+        regions: numbered(regions),
+        excluded_segments: excluded,
+        grasps: Default::default(),
+        counts,
+    }
+}
+
+/// The database of a scene of `objects` on a `width` x `height` picture: its best grasps and
+/// counts as the pipeline would derive them from the objects'.
+fn scene_of(objects: Vec<SceneObject>, width: u32, height: u32) -> GraspDatabase {
+    let params = PlanParams::default();
+    let best = crate::database::scene_best(&objects, params.best);
+    let counts = SceneCounts {
+        objects_found: objects.len(),
+        objects_planned: objects.len(),
+        border_dropped: 0,
+        triplets: objects.iter().map(|o| o.counts.triplets).sum(),
+        valid: objects.iter().map(|o| o.counts.valid).sum(),
+        rejected: objects.iter().map(|o| o.counts.rejected).sum(),
+    };
     GraspDatabase {
         api_version: crate::database::API_VERSION,
         request_id: None,
         image: ImageInfo { width, height },
-        params: PlanParams::default(),
-        object: Some(ObjectInfo {
-            features: ObjectFeatures {
-                area_px,
-                centroid,
-                orientation_rad: 0.0,
-                major_axis_px: x1 - x0,
-                minor_axis_px: y1 - y0,
-                bbox: [x0 as u32, y0 as u32, x1 as u32, y1 as u32],
-            },
-            torque_scale_px,
-        }),
-        contour: ContourInfo { vertices, reflex },
-        segments: numbered(segments),
-        regions: numbered(regions),
-        grasps: Default::default(),
-        excluded_segments: excluded,
+        params,
+        objects,
+        best,
         counts,
         timings_ms: Timings::default(),
         warnings: Vec::new(),
     }
+}
+
+/// The database of a scene holding the one object [`object_of_polygon`] makes of `vertices`.
+fn plan_of_polygon(vertices: Vec<Point2>, width: u32, height: u32, unreachable: &[usize]) -> GraspDatabase {
+    scene_of(vec![object_of_polygon(0, vertices, unreachable)], width, height)
+}
+
+/// The one object of a single-object test plan.
+fn only(db: &GraspDatabase) -> &SceneObject {
+    assert_eq!(db.objects.len(), 1, "a single-object plan");
+    &db.objects[0]
 }
 
 /// The plan of [`notched_block_image`]: the notch's bottom is too short (10 < 2 fr), its sides
@@ -175,7 +206,7 @@ fn star_image() -> GrayImage {
 fn star_image_for(db: &GraspDatabase) -> GrayImage {
     GrayImage::from_fn(db.image.width, db.image.height, |x, y| {
         let centre = p(f64::from(x) + 0.5, f64::from(y) + 0.5);
-        let inside = crate::geometry::point_in_polygon(centre, &db.contour.vertices);
+        let inside = crate::geometry::point_in_polygon(centre, &only(db).contour.vertices);
         let shade = 40 + (y * 30 / db.image.height.max(1)) as u8;
         image::Luma([if inside { 190 } else { shade }])
     })
@@ -260,21 +291,19 @@ fn fixtures() -> [(GrayImage, GraspDatabase); 2] {
 
 #[test]
 fn the_test_plans_are_counter_clockwise_with_the_expected_corners() {
-    let block = notched_block_database();
+    let block_db = notched_block_database();
+    let block = only(&block_db);
     assert_eq!(signed_area_displayed(&block.contour.vertices), 10500.0);
     assert_eq!(
         block.contour.reflex,
         [false, false, false, false, false, true, true, false]
     );
-    let c = block
-        .object
-        .as_ref()
-        .map(|o| o.features.centroid)
-        .unwrap_or_default();
+    let c = block.features.centroid;
     // Block minus notch: ((100, 75) 10800 - (105, 45) 300) / 10500.
     let expected = p(1048500.0 / 10500.0, 796500.0 / 10500.0);
     assert!(c.distance(expected) < 1e-9, "centroid {c:?}, tolerance 1e-9 px");
-    let star = star_database();
+    let star_db = star_database();
+    let star = only(&star_db);
     assert!(signed_area_displayed(&star.contour.vertices) > 0.0);
     assert_eq!(star.contour.reflex.iter().filter(|&&r| r).count(), 10);
 }
@@ -299,7 +328,7 @@ fn the_overlay_is_the_image_with_the_legend_panel_to_its_right() {
 fn every_grasping_region_shows_its_colour_at_its_midpoint() {
     for (gray, db) in fixtures() {
         let picture = render(&gray, &db);
-        for region in &db.regions {
+        for region in &only(&db).regions {
             // The pixel holding the midpoint has its centre within 0.71 px of the skeleton, well
             // inside the 3 px stroke's fully covered core (1 px from the skeleton).
             let m = (region.item.start + region.item.end) / 2.0;
@@ -324,7 +353,7 @@ fn each_segment_number_is_drawn_near_its_segment_on_the_outer_side() {
     for (gray, db) in fixtures() {
         let picture = render(&gray, &db);
         let style = Style::for_picture(gray.width(), gray.height());
-        for s in &db.segments {
+        for s in &only(&db).segments {
             let text = s.id.to_string();
             let label = Label::new(text.clone(), &style);
             let (box_w, box_h) = label.box_size_px();
@@ -353,11 +382,7 @@ fn each_segment_number_is_drawn_near_its_segment_on_the_outer_side() {
 fn the_centre_of_mass_cross_is_drawn_in_orange() {
     let db = notched_block_database();
     let picture = render(&notched_block_image(), &db);
-    let c = db
-        .object
-        .as_ref()
-        .map(|o| o.features.centroid)
-        .unwrap_or_default();
+    let c = only(&db).features.centroid;
     assert_eq!(picture[(c.x as u32, c.y as u32)], palette::ORANGE);
 }
 
@@ -382,6 +407,7 @@ fn the_legend_lists_the_layers_that_drew_with_their_counts() {
     let picture = render(&notched_block_image(), &db);
     let expected = [
         ("contour", None),
+        ("objects", Some(1)),
         ("regions", Some(5)),
         ("too short", Some(1)),
         ("unreachable", Some(2)),
@@ -391,7 +417,7 @@ fn the_legend_lists_the_layers_that_drew_with_their_counts() {
         ("segments", Some(8)),
     ];
     // The grasp layers follow the vision layers; this plan has no grasps, so they stay out.
-    let grasp_labels = ["cones", "focus", "best grasps"];
+    let grasp_labels = ["cones", "focus", "own best", "best grasps"];
     assert_eq!(LAYERS.len(), expected.len() + grasp_labels.len());
     for (layer, label) in LAYERS[expected.len()..].iter().zip(grasp_labels) {
         assert_eq!(layer.label, label);
@@ -412,9 +438,14 @@ fn the_legend_lists_the_layers_that_drew_with_their_counts() {
     );
 }
 
-/// The plan of [`rectangle_image`] by the real pipeline, with its grasps.
+/// The plan of [`rectangle_image`] by the real pipeline, with its grasps: by Otsu, since the
+/// `surface` default finds no object on a noiseless two-tone picture (main after 4419a4c).
 fn rectangle_plan() -> GraspDatabase {
-    let db = crate::pipeline::plan_gray(&rectangle_image(), None, &PlanParams::default());
+    let params = PlanParams {
+        segmentation: crate::params::Segmentation::Otsu,
+        ..PlanParams::default()
+    };
+    let db = crate::pipeline::plan_gray(&rectangle_image(), None, &params);
     assert!(db.is_ok(), "the rectangle plans");
     db.unwrap_or_else(|_| empty_database(480, 360))
 }
@@ -423,7 +454,8 @@ fn rectangle_plan() -> GraspDatabase {
 fn the_top_grasp_shows_its_cones_ranges_and_focus() {
     let (gray, db) = (rectangle_image(), rectangle_plan());
     let picture = render(&gray, &db);
-    let top = db.grasps.best.first();
+    let top = db.best.first().map(|b| &b.grasp);
+    let view = ObjectView::of(&db, only(&db));
     assert!(
         top.is_some_and(|g| g.contacts.len() == 3),
         "the rectangle has a best grasp"
@@ -440,7 +472,7 @@ fn the_top_grasp_shows_its_cones_ranges_and_focus() {
             "cone at {centroid:?}: {:?}",
             at(centroid)
         );
-        let ends = grasp_layers::range_ends(&db, top, finger);
+        let ends = grasp_layers::range_ends(&view, top, finger);
         assert!(ends.is_some(), "contact on region {} has a range", c.region);
         let Some((lo, hi)) = ends else { continue };
         // Along the bar, away from the contact's dot (radius 4 px with its ring here): the
@@ -475,7 +507,7 @@ fn the_legend_lists_the_grasp_layers_and_the_triplet_counts() {
     for (label, count) in [
         ("cones", None),
         ("focus", None),
-        ("best grasps", Some(db.grasps.best.len())),
+        ("best grasps", Some(db.best.len())),
     ] {
         assert_eq!(
             legend_row(&picture, label, count, palette::WHITE),
@@ -501,9 +533,12 @@ fn the_legend_lists_the_grasp_layers_and_the_triplet_counts() {
 #[test]
 fn a_plan_without_valid_grasps_renders_without_grasp_marks() {
     let mut db = rectangle_plan();
-    let focus = db.grasps.best.first().and_then(|g| g.focus()).unwrap_or_default();
-    db.grasps.best.clear();
-    db.grasps.valid.clear();
+    let focus = db.best.first().and_then(|b| b.grasp.focus()).unwrap_or_default();
+    db.best.clear();
+    for o in &mut db.objects {
+        o.grasps.best.clear();
+        o.grasps.valid.clear();
+    }
     let gray = rectangle_image();
     let picture = render(&gray, &db);
     assert!(find_text(&picture, "best grasps", TEXT_PX, palette::WHITE).is_empty());
@@ -545,18 +580,18 @@ fn shifted_database(db: &GraspDatabase, dx: f64, dy: f64, size: (u32, u32)) -> G
         width: size.0,
         height: size.1,
     };
-    for v in &mut db.contour.vertices {
-        *v = *v + d;
-    }
-    for s in &mut db.segments {
-        s.item.start = s.item.start + d;
-        s.item.end = s.item.end + d;
-    }
-    for r in &mut db.regions {
-        r.item.start = r.item.start + d;
-        r.item.end = r.item.end + d;
-    }
-    if let Some(object) = &mut db.object {
+    for object in &mut db.objects {
+        for v in &mut object.contour.vertices {
+            *v = *v + d;
+        }
+        for s in &mut object.segments {
+            s.item.start = s.item.start + d;
+            s.item.end = s.item.end + d;
+        }
+        for r in &mut object.regions {
+            r.item.start = r.item.start + d;
+            r.item.end = r.item.end + d;
+        }
         object.features.centroid = object.features.centroid + d;
         let [x0, y0, x1, y1] = object.features.bbox;
         object.features.bbox = [
@@ -572,7 +607,9 @@ fn shifted_database(db: &GraspDatabase, dx: f64, dy: f64, size: (u32, u32)) -> G
 #[test]
 fn a_layer_that_draws_nothing_stays_out_of_the_legend() {
     let mut db = notched_block_database();
-    db.contour.reflex = vec![false; db.contour.vertices.len()];
+    for o in &mut db.objects {
+        o.contour.reflex = vec![false; o.contour.vertices.len()];
+    }
     let picture = render(&notched_block_image(), &db);
     assert!(find_text(&picture, "reflex", TEXT_PX, palette::WHITE).is_empty());
     assert_eq!(
@@ -691,7 +728,7 @@ fn overlays_of_real_plans_encode_losslessly() {
     if let Ok(db) = db {
         keep_for_inspection("overlay_grasps_rectangle.png", &render(&gray, &db));
     }
-    for name in ["spoon", "bracket_notch"] {
+    for name in ["spoon", "bracket_notch", "hammer", "l_bracket", "ring", "wrench"] {
         let bytes = std::fs::read(format!("tests/data/images/{name}.png")).unwrap_or_default();
         let limits = crate::decode::DecodeLimits::default();
         let plan = crate::pipeline::plan_bytes(&bytes, None, &params, &limits);
@@ -763,8 +800,9 @@ fn arbitrary_database() -> impl Strategy<Value = GraspDatabase> {
     (
         prop::collection::vec((coordinate.clone(), coordinate), 0..12),
         any::<bool>(),
+        0usize..3,
     )
-        .prop_map(|(points, with_object)| {
+        .prop_map(|(points, with_object, extra_objects)| {
             let mut db = notched_block_database();
             let vertices: Vec<Point2> = points.iter().map(|&(x, y)| p(x, y)).collect();
             let n = vertices.len();
@@ -779,14 +817,25 @@ fn arbitrary_database() -> impl Strategy<Value = GraspDatabase> {
                     point_count: 0,
                 })
                 .collect();
-            db.contour = ContourInfo {
+            let object = &mut db.objects[0];
+            object.contour = ContourInfo {
                 reflex: (0..n).map(|i| i % 3 == 0).collect(),
                 vertices,
             };
             // Regions and exclusions keep pointing at the original eight segments on purpose.
-            db.segments = numbered(segments);
+            object.segments = numbered(segments);
+            // Further objects: a copy under the same id, and one whose box reaches the far corner
+            // of the u32 range.
+            for k in 0..extra_objects {
+                let mut extra = db.objects[0].clone();
+                if k == 1 {
+                    extra.id = 7;
+                    extra.features.bbox = [u32::MAX - 5, 3, u32::MAX, u32::MAX];
+                }
+                db.objects.push(extra);
+            }
             if !with_object {
-                db.object = None;
+                db.objects.clear();
             }
             db
         })
@@ -804,5 +853,268 @@ proptest! {
         let gray = GrayImage::from_pixel(w, h, image::Luma([90]));
         let picture = render(&gray, &db);
         prop_assert!(picture.width() > w && picture.height() >= h);
+    }
+}
+
+/// The shapes of [`scene_image`]: outline (any orientation), grey value and label value, on a
+/// 480 x 360 picture. Light and dark objects on a mid-grey table, separated by at least 40 px,
+/// one of them small; the label values are not in area order, so ids differ from labels.
+fn scene_shapes() -> Vec<(Vec<Point2>, u8, u8)> {
+    let rectangle = |x0: f64, y0: f64, x1: f64, y1: f64| vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)];
+    let pentagon: Vec<Point2> = (0..5)
+        .map(|k| {
+            let angle = -std::f64::consts::FRAC_PI_2 + f64::from(k) * 2.0 * std::f64::consts::PI / 5.0;
+            p(350.0 + 55.0 * angle.cos(), 265.0 + 55.0 * angle.sin())
+        })
+        .collect();
+    vec![
+        (rectangle(30.0, 40.0, 180.0, 130.0), 225, 7),
+        (vec![p(250.0, 35.0), p(420.0, 70.0), p(275.0, 160.0)], 25, 3),
+        (rectangle(60.0, 200.0, 130.0, 270.0), 40, 9),
+        (pentagon, 215, 1),
+        (rectangle(190.0, 300.0, 225.0, 325.0), 30, 5),
+    ]
+}
+
+/// A 480 x 360 table (grey 120, a gentle gradient) with the objects of [`scene_shapes`], and the
+/// client label image naming them.
+fn scene_image() -> (GrayImage, GrayImage) {
+    let shapes = scene_shapes();
+    let shape_at = |x: u32, y: u32| {
+        let centre = p(f64::from(x) + 0.5, f64::from(y) + 0.5);
+        shapes
+            .iter()
+            .find(|(outline, _, _)| crate::geometry::point_in_polygon(centre, outline))
+    };
+    let gray = GrayImage::from_fn(480, 360, |x, y| {
+        let table = 110 + (x / 24) as u8;
+        image::Luma([shape_at(x, y).map_or(table, |s| s.1)])
+    });
+    let labels = GrayImage::from_fn(480, 360, |x, y| image::Luma([shape_at(x, y).map_or(0, |s| s.2)]));
+    (gray, labels)
+}
+
+/// The plan of [`scene_image`] by the real pipeline from its label image, with the scene's `best`
+/// cut to 2 so that most objects show only their own best grasp.
+fn scene_plan() -> GraspDatabase {
+    let (gray, labels) = scene_image();
+    let params = PlanParams {
+        best: 2,
+        ..PlanParams::default()
+    };
+    let db = crate::pipeline::plan_gray(&gray, Some(&labels), &params);
+    assert!(db.is_ok(), "the scene plans");
+    db.unwrap_or_else(|_| empty_database(480, 360))
+}
+
+/// Points every `step_px` along the closed polygon `vertices`.
+fn along_polygon(vertices: &[Point2], step_px: f64) -> Vec<Point2> {
+    let n = vertices.len();
+    let mut points = Vec::new();
+    for i in 0..n {
+        let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+        let steps = (a.distance(b) / step_px).ceil().max(1.0) as usize;
+        points.extend((0..steps).map(|k| a + (b - a) * (k as f64 / steps as f64)));
+    }
+    points
+}
+
+#[test]
+fn the_scene_plan_has_five_objects_and_some_without_a_scene_best_grasp() {
+    let db = scene_plan();
+    assert_eq!(db.objects.len(), 5);
+    assert_eq!(db.best.len(), 2);
+    assert!(
+        db.objects.iter().all(|o| !o.grasps.best.is_empty()),
+        "every object has a grasp"
+    );
+    let without = db
+        .objects
+        .iter()
+        .filter(|o| db.best.iter().all(|b| b.object != o.id))
+        .count();
+    assert!(without >= 3, "{without} objects have none of the 2 scene best");
+}
+
+#[test]
+fn every_object_of_a_scene_is_outlined_and_its_id_written_above_it() {
+    let (gray, _) = scene_image();
+    let db = scene_plan();
+    let picture = render(&gray, &db);
+    let at = |q: Point2| picture[(q.x.floor() as u32, q.y.floor() as u32)];
+    for o in &db.objects {
+        // Every pixel on the polygon is drawn over (contour, regions, exclusions or markers), and
+        // the contour's own colour shows somewhere.
+        let points = along_polygon(&o.contour.vertices, 1.0);
+        let bare: Vec<Point2> = points
+            .iter()
+            .copied()
+            .filter(|&q| at(q) == dimmed(gray[(q.x.floor() as u32, q.y.floor() as u32)].0[0]))
+            .collect();
+        assert!(bare.is_empty(), "object {}: bare contour at {bare:?}", o.id);
+        // Between a vertex's dot and the region that starts fr = 6 px from it only the contour
+        // is drawn: 3.5 px from a corner its colour shows, exactly on a line inside a pixel
+        // and at least half covering the pixels beside a line on their edge, blended over the
+        // halo and the grey; either way green above red, blue above green (sky blue 86, 180, 233).
+        let sky = |q: Point2| {
+            let Rgb([r, g, b]) = at(q);
+            g > r.saturating_add(30) && b > g
+        };
+        let near_corners: Vec<Point2> = o
+            .segments
+            .iter()
+            .filter(|s| s.item.length_px > 12.0)
+            .flat_map(|s| {
+                let t = (s.item.end - s.item.start) / s.item.length_px;
+                [s.item.start + t * 3.5, s.item.end - t * 3.5]
+            })
+            .collect();
+        assert!(
+            near_corners.iter().any(|&q| sky(q)),
+            "object {} shows the contour colour at {near_corners:?}",
+            o.id
+        );
+        let text = format!("#{}", o.id);
+        let found = find_text(&picture, &text, TEXT_PX, palette::SKY_BLUE);
+        assert_eq!(found.len(), 1, "{text} written once: {found:?}");
+        let ink = text_ink(&text, TEXT_PX);
+        let [x0, y0, x1, y1] = o.features.bbox.map(i64::from);
+        let (x, y) = found[0];
+        // The id's ink ends 4 px (the gap) to 4 + 2 px (the box's margin and anti-aliased rows)
+        // above the box's top, and overlaps it horizontally.
+        let (ink_bottom, ink_left, ink_right) = (y + ink.y1, x + ink.x0, x + ink.x1);
+        assert!(
+            ink_bottom <= y0 - 4 && ink_bottom >= y0 - 6 && ink_right > x0 && ink_left < x1,
+            "{text} at {found:?}, object box {:?}",
+            [x0, y0, x1, y1]
+        );
+    }
+}
+
+#[test]
+fn the_scenes_top_grasp_is_highlighted_on_its_object_and_each_other_object_shows_its_best() {
+    let (gray, _) = scene_image();
+    let db = scene_plan();
+    let picture = render(&gray, &db);
+    let at = |q: Point2| picture[(q.x.floor() as u32, q.y.floor() as u32)];
+    let top = db.best.first();
+    assert!(top.is_some(), "the scene has a best grasp");
+    let Some(top) = top else { return };
+    let owner = db.object(top.object);
+    assert!(owner.is_some(), "the top grasp's object is planned");
+    let Some(owner) = owner else { return };
+    // The contact dots of the top grasp are white and its rank "1" is written beside each, outside
+    // its object (box grown by a label's reach) and nowhere else.
+    let ones = find_text(&picture, "1", TEXT_PX, palette::BLACK);
+    let [x0, y0, x1, y1] = owner.features.bbox.map(f64::from);
+    let reach_px = 25.0;
+    for c in top.grasp.contacts.iter() {
+        assert_eq!(at(c.point), palette::WHITE, "top contact at {:?}", c.point);
+        let near = ones
+            .iter()
+            .any(|&(x, y)| p(x as f64, y as f64).distance(c.point) <= reach_px);
+        assert!(near, "a '1' within {reach_px} px of {:?}: {ones:?}", c.point);
+    }
+    for &(x, y) in &ones {
+        let inside = (x0 - reach_px..=x1 + reach_px).contains(&(x as f64))
+            && (y0 - reach_px..=y1 + reach_px).contains(&(y as f64));
+        assert!(inside, "'1' at ({x}, {y}) is by object {}", owner.id);
+    }
+    // Every other object shows the contacts of its highest-ranked grasp in grey: one of the
+    // scene's best or, without one, its own best.
+    for o in db.objects.iter().filter(|o| o.id != owner.id) {
+        let view = ObjectView::of(&db, o);
+        assert_eq!(
+            view.ranked.len(),
+            db.best.iter().filter(|b| b.object == o.id).count().max(1)
+        );
+        let Some(&(_, grasp)) = view.ranked.first() else {
+            panic!("object {} shows a grasp", o.id);
+        };
+        for c in grasp.contacts.iter() {
+            assert_eq!(
+                at(c.point),
+                palette::GREY,
+                "object {} contact at {:?}",
+                o.id,
+                c.point
+            );
+        }
+    }
+}
+
+#[test]
+fn an_objects_own_best_is_shown_only_when_none_of_the_scenes_best_is_on_it() {
+    let db = scene_plan();
+    for o in &db.objects {
+        let view = ObjectView::of(&db, o);
+        let scene_ranks: Vec<usize> = db
+            .best
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.object == o.id)
+            .map(|(i, _)| i + 1)
+            .collect();
+        let ranks: Vec<usize> = view.ranked.iter().map(|&(rank, _)| rank).collect();
+        if scene_ranks.is_empty() {
+            assert_eq!(ranks, [OWN_BEST], "object {}", o.id);
+            assert!(
+                std::ptr::eq(view.ranked[0].1, &o.grasps.best[0]),
+                "object {}",
+                o.id
+            );
+        } else {
+            assert_eq!(ranks, scene_ranks, "object {}", o.id);
+        }
+    }
+}
+
+#[test]
+fn the_legend_of_a_scene_counts_its_objects_and_sums_their_parts() {
+    let (gray, _) = scene_image();
+    let db = scene_plan();
+    let picture = render(&gray, &db);
+    let sum = |f: fn(&SceneObject) -> usize| db.objects.iter().map(f).sum::<usize>();
+    for (label, count) in [
+        ("objects", Some(5)),
+        ("regions", Some(sum(|o| o.regions.len()))),
+        ("segments", Some(sum(|o| o.segments.len()))),
+        ("best grasps", Some(2)),
+    ] {
+        assert_eq!(
+            legend_row(&picture, label, count, palette::WHITE),
+            Some(true),
+            "{label}"
+        );
+    }
+    assert!(db.counts.triplets > 0 && db.counts.valid > 0);
+    assert_eq!(db.counts.triplets, sum(|o| o.counts.triplets));
+    for (label, count) in [
+        ("triplets", db.counts.triplets),
+        ("valid", db.counts.valid),
+        ("rejected", db.counts.rejected),
+    ] {
+        assert_eq!(
+            legend_row(&picture, label, Some(count), legend::TALLY_COLOUR),
+            Some(true),
+            "{label}"
+        );
+    }
+}
+
+/// Renders the scene's overlay (`overlay_scene.png`), its 2x enlargement, and the plan of the same
+/// picture by Otsu segmentation, which takes one polarity as object (see `keep_for_inspection`).
+#[test]
+fn overlays_of_a_scene_encode_losslessly() {
+    let (gray, _) = scene_image();
+    let picture = render(&gray, &scene_plan());
+    keep_for_inspection("overlay_scene.png", &picture);
+    let (w, h) = (2 * picture.width(), 2 * picture.height());
+    let zoomed = image::imageops::resize(&picture, w, h, image::imageops::FilterType::Nearest);
+    keep_for_inspection("overlay_scene_zoom.png", &zoomed);
+    let otsu = crate::pipeline::plan_gray(&gray, None, &PlanParams::default());
+    assert!(otsu.is_ok(), "the scene plans by Otsu");
+    if let Ok(db) = otsu {
+        keep_for_inspection("overlay_scene_otsu.png", &render(&gray, &db));
     }
 }

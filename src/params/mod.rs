@@ -19,7 +19,11 @@ declare_choices! {
     /// How the object is separated from the background.
     #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
     pub enum Segmentation {
-        /// Gaussian low-pass, then Otsu's global threshold (default; robust on back-lit or high-contrast scenes).
+        /// `surface` for colour pictures (photos), `otsu` for one-channel ones (silhouettes, masks, grey renderings) (default).
+        Auto = "auto",
+        /// Colour photos: what differs, in either polarity or in colour, from a model of the table at a scale larger than the objects, beyond the image's own noise.
+        Surface = "surface",
+        /// Gaussian low-pass, then Otsu's global threshold on grey (one clean silhouette on a plain background).
         Otsu = "otsu",
         /// The paper's route: Gaussian low-pass, Sobel gradients, Canny edges, then the region they enclose.
         Canny = "canny",
@@ -45,6 +49,59 @@ declare_choices! {
         Epsilon = "epsilon",
         /// The narrowest independent contact range: how far the least tolerant finger may miss.
         Robustness = "robustness",
+    }
+}
+
+declare_choices! {
+    /// Which of the objects found are planned.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+    pub enum Objects {
+        /// Every object found (at most `max_objects`).
+        All = "all",
+        /// Only the largest object (holes filled).
+        Largest = "largest",
+    }
+}
+
+declare_choices! {
+    /// What becomes of segmented components that touch the image's (or the roi's) edge.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+    pub enum BorderObjects {
+        /// They are background: the table's edge, a tray's rim, a part cut by the frame.
+        Drop = "drop",
+        /// They are objects (their contour follows the edge there, with a warning).
+        Keep = "keep",
+    }
+}
+
+/// One pixel `(x, y)` in image coordinates (column, row from the top-left).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(into = "[u32; 2]")]
+pub struct Pixel {
+    pub x: u32,
+    pub y: u32,
+}
+
+impl From<Pixel> for [u32; 2] {
+    fn from(p: Pixel) -> Self {
+        [p.x, p.y]
+    }
+}
+
+impl ParamType for Pixel {
+    const EXPECTED: &'static str = "x,y: a pixel's column and row (non-negative integers)";
+
+    /// `x,y` as text or a JSON string, or a JSON array of two integers.
+    fn parse(value: &ParamValue<'_>, kind: &Kind) -> Option<Self> {
+        if !matches!(kind, Kind::Parsed(_)) {
+            return None;
+        }
+        let [x, y] = declare::integers::<2>(value)?;
+        Some(Pixel { x, y })
+    }
+
+    fn show(&self) -> Option<String> {
+        Some(format!("{},{}", self.x, self.y))
     }
 }
 
@@ -89,18 +146,26 @@ declare_params! {
         finger_radius_px: f64 = 6.0, number(0 < x <= 10000);
         /// standard deviation of the Gaussian low-pass, px (0 = none)
         blur_sigma: f64 = 1.4, number(0 <= x <= 50);
-        /// object/background separation: Otsu's threshold, or the paper's Canny edges and the region they enclose
-        segmentation: Segmentation = Segmentation::Otsu, choice;
+        /// object/background separation: `auto` (surface for colour pictures, Otsu for grey ones), the colour picture against its surface, Otsu's threshold, or the paper's Canny edges
+        segmentation: Segmentation = Segmentation::Auto, choice;
         /// which side of the threshold is the object (`auto`: the class of most border pixels is the background)
         polarity: Polarity = Polarity::Auto, choice;
         /// largest distance of a boundary point from its segment's least-squares line, px
         fit_tolerance_px: f64 = 2.0, number(0.1 <= x <= 1000);
         /// neighbouring segments may merge when their directions differ by less than this, degrees
         merge_angle_deg: f64 = 5.0, number(0 <= x < 90);
-        /// smallest object, px^2: a largest component below it means "no object"
+        /// smallest object, px^2 (holes filled): smaller components are not objects
         min_area_px: f64 = 64.0, number(1 <= x <= 1e12);
         /// region of interest: only pixels in [x0, x1) x [y0, y1) can be object (clipped to the image)
         roi: Option<Roi> = None, parsed, none = "whole image";
+        /// which objects are planned: every one found, or only the largest
+        objects: Objects = Objects::All, choice;
+        /// plan only the object under this pixel (a click, the agent's target); 422 outside the image
+        at: Option<Pixel> = None, parsed, none = "no pixel";
+        /// most objects planned; beyond it the largest are kept, with a warning
+        max_objects: usize = 32, integer(1 <= n <= 100000);
+        /// segmented objects touching the image's (or roi's) edge: background (`drop`) or objects (`keep`)
+        border_objects: BorderObjects = BorderObjects::Drop, choice;
         /// Coulomb friction coefficient mu at the fingertips (cone half-angle atan(mu))
         friction: f64 = 0.5, number(0 < x <= 100);
         /// how many of the valid grasps are listed again as `best`
@@ -117,6 +182,8 @@ declare_params! {
         rank_by: RankBy = RankBy::Epsilon, choice;
         /// most triplets searched; beyond it only the longest regions take part, with a warning
         max_triplets: usize = 1_000_000, integer(1 <= n <= 100000000);
+        /// side of the surface model's window, px: parts narrower than it are objects, wider ones the table (surface and background segmentation)
+        surface_scale_px: Option<f64> = None, number(1 <= x <= 1e6), none = "half the image's shorter side";
     }
 }
 
@@ -190,6 +257,10 @@ mod tests {
             ("merge_angle_deg", "3"),
             ("min_area_px", "10"),
             ("roi", "1,2,30,40"),
+            ("objects", "largest"),
+            ("at", "5,7"),
+            ("max_objects", "3"),
+            ("border_objects", "keep"),
             ("friction", "0.3"),
             ("best", "3"),
             ("max_hand_span_px", "120"),
@@ -197,6 +268,7 @@ mod tests {
             ("max_rejected", "0"),
             ("rank_by", "robustness"),
             ("max_triplets", "1000"),
+            ("surface_scale_px", "90"),
         ])
         .unwrap();
         assert_eq!(p.finger_radius_px, 8.0);
@@ -230,6 +302,12 @@ mod tests {
             ("max_rejected", "-1"),
             ("rank_by", "luck"),
             ("max_triplets", "0"),
+            ("surface_scale_px", "0.5"),
+            ("objects", "some"),
+            ("at", "3"),
+            ("at", "-1,4"),
+            ("max_objects", "0"),
+            ("border_objects", "maybe"),
         ] {
             let err = PlanParams::from_pairs([(name, value)]).unwrap_err();
             let message = err.to_string();
@@ -255,7 +333,7 @@ mod tests {
             assert_eq!(p, PlanParams::default(), "{} = {shown}", spec.name);
             checked += 1;
         }
-        assert_eq!(checked, 12, "every parameter but the four unset options");
+        assert_eq!(checked, 15, "every parameter but the six unset options");
     }
 
     #[test]
@@ -308,7 +386,8 @@ mod tests {
         );
         let spec = PARAMETERS.iter().find(|s| s.name == "segmentation").unwrap();
         assert!(
-            spec.help().ends_with("[default: otsu]; one of otsu, canny"),
+            spec.help()
+                .ends_with("[default: auto]; one of auto, surface, otsu, canny"),
             "{}",
             spec.help()
         );

@@ -15,7 +15,7 @@ use super::state::{AppState, PlanReport, request_id};
 use super::work::{Encoded, database_to_json, run_admitted};
 use crate::database::{GraspDatabase, Timings};
 use crate::params::{PARAMETERS, PlanParams, Spec};
-use crate::pipeline::plan_bytes_cancellable;
+use crate::pipeline::{PlanBytes, plan_bytes_cancellable};
 use axum::body::{Body, Bytes};
 use axum::extract::{FromRequest, Multipart, Request, State};
 use axum::http::{HeaderMap, header};
@@ -33,6 +33,7 @@ enum Format {
 struct PlanInput {
     image: Bytes,
     mask: Option<Bytes>,
+    background: Option<Bytes>,
     params: PlanParams,
     format: Format,
 }
@@ -45,18 +46,23 @@ pub struct PlanForm {
     /// The image (PNG, JPEG, BMP, TIFF or PNM).
     #[schema(value_type = Binary)]
     image: Vec<u8>,
-    /// Optional client segmentation of the same size: non-zero = object.
+    /// Optional client segmentation of the same size: a label image (each distinct non-zero value
+    /// one object; a binary mask is one object; a JPEG mask is read as binary).
     #[schema(value_type = Option<Binary>)]
     mask: Option<Vec<u8>>,
+    /// Optional picture of the empty scene (same camera, same size): object pixels are those that
+    /// differ from it beyond its noise, shadows tolerated.
+    #[schema(value_type = Option<Binary>)]
+    background: Option<Vec<u8>>,
     /// Optional JSON object of planning parameters (same names as the query parameters).
     params: Option<serde_json::Value>,
 }
 
-/// Plan grasps for the object in an image.
+/// Plan grasps for every object in an image.
 ///
 /// Send the image as the raw body (`Content-Type: image/png`, ...) with parameters in the query
-/// string, or as `multipart/form-data` with a part `image`, an optional `mask` and an optional
-/// `params` JSON object. The answer is the grasp database, or with `Accept: image/png` or
+/// string, or as `multipart/form-data` with a part `image`, an optional `mask` (a label image),
+/// an optional `background` (the empty scene) and an optional `params` JSON object. The answer is the grasp database, or with `Accept: image/png` or
 /// `?format=png` the overlay picture. An image with no graspable object is not an error: the
 /// database has empty lists and a warning.
 #[utoipa::path(
@@ -82,7 +88,7 @@ pub struct PlanForm {
         (status = 401, description = "API keys are configured and the request has no valid bearer key", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over `max_body_bytes`, or image over `max_pixels` / `max_side_px`", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Content type not taken, or body not in the format it names", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Undecodable image, invalid or unknown parameter, mask of another size", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Undecodable image, invalid or unknown parameter, mask or background of another size, `at` outside the image", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Shedding load (`overloaded`, with Retry-After), over the time limit (`plan_timeout`), or shutting down", body = Problem, content_type = "application/problem+json"),
     )
 )]
@@ -132,6 +138,7 @@ async fn read_input(
             PlanInput {
                 image,
                 mask: None,
+                background: None,
                 params: plan_params(&state, query_pairs, None)?,
                 format,
             }
@@ -156,16 +163,17 @@ async fn read_input(
 
 /// Plan on a blocking thread, within a slot and the time limit.
 async fn run_plan(state: Arc<AppState>, input: PlanInput, request_id: String) -> Result<Response, ApiError> {
-    let bytes_in = input.image.len() + input.mask.as_ref().map_or(0, |m| m.len());
+    let bytes_in = input.image.len()
+        + input.mask.as_ref().map_or(0, |m| m.len())
+        + input.background.as_ref().map_or(0, |b| b.len());
     let limits = state.decode_limits();
     run_admitted(&state, move |cancel| {
-        let planned = plan_bytes_cancellable(
-            &input.image,
-            input.mask.as_deref(),
-            &input.params,
-            &limits,
-            cancel,
-        )?;
+        let parts = PlanBytes {
+            image: &input.image,
+            mask: input.mask.as_deref(),
+            background: input.background.as_deref(),
+        };
+        let planned = plan_bytes_cancellable(parts, &input.params, &limits, cancel)?;
         let Some(mut plan) = planned else {
             return Ok(None);
         };
@@ -199,13 +207,15 @@ async fn read_multipart(
     state: &AppState,
     format: Format,
 ) -> Result<PlanInput, ApiError> {
-    let mut form = Form::read(multipart, &["image", "mask", "params"]).await?;
+    let mut form = Form::read(multipart, &["image", "mask", "background", "params"]).await?;
     let image = form.required_image("image", "missing_image")?;
     let mask = form.image("mask")?;
+    let background = form.image("background")?;
     let json = form.params()?;
     Ok(PlanInput {
         image,
         mask,
+        background,
         params: plan_params(state, query_pairs, json.as_ref())?,
         format,
     })

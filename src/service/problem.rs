@@ -91,6 +91,12 @@ pub const CODES: &[(&str, u16, &str)] = &[
     ),
     ("unknown_parameter", 422, "A parameter name is not known"),
     ("mask_size_mismatch", 422, "The mask and the image differ in size"),
+    ("at_outside_image", 422, "The `at` pixel is outside the image"),
+    (
+        "background_size_mismatch",
+        422,
+        "The background picture and the image differ in size",
+    ),
     (
         "invalid_calibration",
         422,
@@ -226,6 +232,18 @@ mod tests {
                 mask_height: 1,
                 image_width: 2,
                 image_height: 2,
+            },
+            InputError::AtOutsideImage {
+                x: 9,
+                y: 1,
+                width: 4,
+                height: 4,
+            },
+            InputError::BackgroundSizeMismatch {
+                background_width: 1,
+                background_height: 2,
+                image_width: 3,
+                image_height: 4,
             },
             InputError::InvalidCalibration { detail: "x".into() },
             InputError::StereoSizeMismatch {

@@ -3,7 +3,7 @@
 //! answers) are a binary string, not the array of integers a `Vec<u8>` would be documented as.
 
 use crate::geometry::{Vec2, Vec3Schema};
-use crate::params::Roi;
+use crate::params::{Pixel, Roi};
 use utoipa::openapi::schema::{ArrayBuilder, ObjectBuilder, Schema, Type};
 use utoipa::openapi::{KnownFormat, RefOr, SchemaFormat};
 use utoipa::{PartialSchema, ToSchema};
@@ -68,6 +68,19 @@ impl PartialSchema for Roi {
 }
 
 impl ToSchema for Roi {}
+
+impl PartialSchema for Pixel {
+    fn schema() -> RefOr<Schema> {
+        fixed_array(
+            2,
+            Type::Integer,
+            KnownFormat::Int32,
+            "[x, y]: a pixel's column and row",
+        )
+    }
+}
+
+impl ToSchema for Pixel {}
 
 /// Raw bytes on the wire: an image body or part, a PNG answer.
 pub struct Binary;

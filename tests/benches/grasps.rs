@@ -193,8 +193,9 @@ fn bench(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(300));
     for (name, path) in silhouettes() {
         let gray = image::open(&path).expect("silhouette decodes").to_luma8();
+        let picture = common::picture_of(&gray);
         g.bench_function(BenchmarkId::new("vision", &name), |b| {
-            b.iter(|| vision(black_box(&gray), None, &params).expect("plans"))
+            b.iter(|| vision(common::scene_input(black_box(&picture)), &params).expect("plans"))
         });
         g.bench_function(BenchmarkId::new("plan_1t", &name), |b| {
             b.iter(|| single.install(|| plan_gray(black_box(&gray), None, &params).expect("plans")))

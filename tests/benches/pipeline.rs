@@ -112,8 +112,9 @@ fn bench(c: &mut Criterion, inputs: &[Input]) {
         g.bench_function(BenchmarkId::from_parameter("regions"), |b| {
             b.iter(|| grasping_regions(black_box(&polygon), params.finger_radius_px))
         });
+        let picture = common::picture_of(&input.gray);
         g.bench_function(BenchmarkId::from_parameter("after_decode"), |b| {
-            b.iter(|| vision(black_box(&input.gray), None, &params).expect("plans"))
+            b.iter(|| vision(common::scene_input(black_box(&picture)), &params).expect("plans"))
         });
         g.finish();
     }

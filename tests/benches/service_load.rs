@@ -199,14 +199,17 @@ fn main() {
         let json_ms =
             time_ms(&|| graspd::database::database_json(&probe.database, &[]).map_or(0, |v| v.len()));
         let serde_ms = time_ms(&|| serde_json::to_vec(&probe.database).map_or(0, |v| v.len()));
+        // Regions and listed grasps are per object; the scene counts the rest.
+        let objects = &probe.database.objects;
+        let regions: usize = objects.iter().map(|o| o.counts.regions).sum();
+        let valid_listed: usize = objects.iter().map(|o| o.counts.valid_listed).sum();
         println!(
-            "\n## {}\ninput: the test image hammer.png (640x480), PNG {} bytes; {} regions, {} triplets, {} valid ({} listed); JSON {} bytes, written in {json_ms:.2} ms (serde_json::to_vec {serde_ms:.2} ms)",
+            "\n## {}\ninput: the test image hammer.png (640x480), PNG {} bytes; {} object(s), {regions} regions, {} triplets, {} valid ({valid_listed} listed); JSON {} bytes, written in {json_ms:.2} ms (serde_json::to_vec {serde_ms:.2} ms)",
             form.label,
             png.len(),
-            probe.database.counts.regions,
+            objects.len(),
             probe.database.counts.triplets,
             probe.database.counts.valid,
-            probe.database.counts.valid_listed,
             json_bytes
         );
 

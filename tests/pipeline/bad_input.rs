@@ -1,6 +1,6 @@
 //! Bad and awkward input: each gives a typed error or an empty result with a warning, never a panic.
 
-use crate::helpers::{draw_polygon, encode, p, png_bytes};
+use crate::helpers::{draw_polygon, encode, only_object, p, png_bytes};
 use graspd::decode::DecodeLimits;
 use graspd::error::InputError;
 use graspd::params::PlanParams;
@@ -102,8 +102,8 @@ fn an_empty_body_is_an_empty_image_error() {
 #[test]
 fn a_one_pixel_image_has_no_object_and_says_so() {
     let plan = plan(&png_bytes(&GrayImage::from_pixel(1, 1, Luma([200])))).unwrap();
-    assert!(plan.database.object.is_none());
-    assert!(plan.database.segments.is_empty());
+    assert!(plan.database.objects.is_empty());
+    assert!(plan.database.best.is_empty());
     assert!(
         warning_codes(&plan).contains(&"no_object_found"),
         "{:?}",
@@ -115,7 +115,7 @@ fn a_one_pixel_image_has_no_object_and_says_so() {
 fn all_black_and_all_white_images_have_no_object_and_say_so() {
     for value in [0u8, 255] {
         let plan = plan(&png_bytes(&GrayImage::from_pixel(64, 48, Luma([value])))).unwrap();
-        assert!(plan.database.object.is_none(), "value {value}");
+        assert!(plan.database.objects.is_empty(), "value {value}");
         assert!(!plan.database.warnings.is_empty(), "value {value}");
     }
 }
@@ -129,15 +129,19 @@ fn an_rgba_png_with_a_transparent_background_plans_the_opaque_object() {
             Rgba([255, 255, 255, 0])
         }
     });
-    let plan = plan(&encode(DynamicImage::ImageRgba8(rgba), ImageFormat::Png)).unwrap();
-    let object = plan.database.object.expect("the opaque square is the object");
+    // A colour picture, but a silhouette (a part half the image wide is wider than the surface
+    // model's window): Otsu's threshold, as for a one-channel image.
+    let otsu = PlanParams::from_pairs([("segmentation", "otsu")]).unwrap();
+    let bytes = encode(DynamicImage::ImageRgba8(rgba), ImageFormat::Png);
+    let plan = plan_bytes(&bytes, None, &otsu, &DecodeLimits::default()).unwrap();
+    let object = only_object(plan.database);
     // The blur rounds the four corner pixels off a 40 x 40 square (tolerance 4 px).
     assert!(
         (object.features.area_px - 1600.0).abs() <= 4.0,
         "{}",
         object.features.area_px
     );
-    assert_eq!(plan.database.segments.len(), 4);
+    assert_eq!(object.segments.len(), 4);
 }
 
 #[test]
@@ -145,10 +149,12 @@ fn a_sixteen_bit_png_plans_like_its_eight_bit_version() {
     let eight = square(80);
     let sixteen: ImageBuffer<Luma<u16>, Vec<u16>> =
         ImageBuffer::from_fn(80, 80, |x, y| Luma([eight.get_pixel(x, y).0[0] as u16 * 257]));
-    let a = plan(&png_bytes(&eight)).unwrap().database;
-    let b = plan(&encode(DynamicImage::ImageLuma16(sixteen), ImageFormat::Png))
-        .unwrap()
-        .database;
+    let a = only_object(plan(&png_bytes(&eight)).unwrap().database);
+    let b = only_object(
+        plan(&encode(DynamicImage::ImageLuma16(sixteen), ImageFormat::Png))
+            .unwrap()
+            .database,
+    );
     assert_eq!(a.segments, b.segments);
     assert_eq!(a.regions, b.regions);
 }
@@ -163,9 +169,11 @@ fn jpeg_bmp_tiff_and_pnm_encodings_of_one_drawing_all_plan() {
         ImageFormat::Pnm,
     ] {
         let bytes = encode(DynamicImage::ImageLuma8(gray.clone()), format);
-        let db = plan(&bytes)
-            .unwrap_or_else(|e| panic!("{format:?}: {e}"))
-            .database;
+        let db = only_object(
+            plan(&bytes)
+                .unwrap_or_else(|e| panic!("{format:?}: {e}"))
+                .database,
+        );
         assert_eq!(db.segments.len(), 4, "{format:?}");
     }
 }
@@ -200,8 +208,5 @@ fn a_client_mask_replaces_segmentation() {
         &DecodeLimits::default(),
     )
     .unwrap();
-    assert_eq!(
-        plan.database.object.expect("mask object").features.area_px,
-        32.0 * 32.0
-    );
+    assert_eq!(only_object(plan.database).features.area_px, 32.0 * 32.0);
 }

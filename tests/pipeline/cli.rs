@@ -22,7 +22,9 @@ fn plan_prints_the_database_as_json_with_the_effective_parameters() {
     assert_eq!(db["params"]["finger_radius_px"], 8.0);
     assert_eq!(db["params"]["blur_sigma"], 1.4);
     assert_eq!(db["image"]["width"], 256);
-    assert!(db["segments"].as_array().unwrap().len() >= 3);
+    assert_eq!(db["objects"].as_array().unwrap().len(), 1);
+    assert!(db["objects"][0]["segments"].as_array().unwrap().len() >= 3);
+    assert_eq!(db["best"][0]["object"], 0);
 }
 
 #[test]
@@ -82,4 +84,52 @@ fn a_bare_graspd_prints_its_help_and_an_unknown_flag_is_one_line() {
     let out = graspd(&["plan", &spoon(), "--fingers", "3"]);
     assert_one_line_failure(&out, "--fingers");
     assert_eq!(out.status.code(), Some(2));
+}
+
+/// `graspd plan --compact` of a test image with `extra` flags, as JSON.
+fn plan_json(image: &str, extra: &[&str]) -> serde_json::Value {
+    let path = data_dir().join("images").join(image);
+    let mut args = vec!["plan", "--compact"];
+    args.extend_from_slice(extra);
+    args.push(path.to_str().expect("a UTF-8 path"));
+    let out = graspd(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+}
+
+// See: issue 14, point 5 (a valid grasp's entry is made only once the ranking has listed it).
+#[test]
+fn listing_fewer_valid_grasps_leaves_best_the_counts_and_the_listed_entries_exactly_as_in_the_full_list() {
+    for image in ["hammer.png", "wrench.png"] {
+        for rank_by in ["epsilon", "robustness"] {
+            let full = plan_json(image, &["--rank-by", rank_by, "--best", "5"]);
+            let objects = full["objects"].as_array().expect("a list of objects");
+            assert!(!objects.is_empty(), "{image}: an object");
+            for listed in [0usize, 2, 7] {
+                let name = format!("{image}, rank_by {rank_by}, max_valid {listed}");
+                let n = listed.to_string();
+                let some = plan_json(image, &["--rank-by", rank_by, "--best", "5", "--max-valid", &n]);
+                // Parsed from the same digits, equal values are equal bytes on the wire.
+                assert_eq!(some["best"], full["best"], "{name}");
+                assert_eq!(some["counts"], full["counts"], "{name}");
+                assert_eq!(some["warnings"], full["warnings"], "{name}");
+                let some_objects = some["objects"].as_array().expect("a list of objects");
+                assert_eq!(some_objects.len(), objects.len(), "{name}");
+                for (o, all) in some_objects.iter().zip(objects) {
+                    let valid = all["grasps"]["valid"].as_array().expect("a list");
+                    assert!(valid.len() > 5, "{name}: more valid grasps than best");
+                    assert_eq!(o["grasps"]["best"], all["grasps"]["best"], "{name}");
+                    assert_eq!(
+                        o["grasps"]["valid"].as_array().expect("a list")[..],
+                        valid[..listed],
+                        "{name}"
+                    );
+                    assert_eq!(o["grasps"]["rejected"], all["grasps"]["rejected"], "{name}");
+                    let mut counts = all["counts"].clone();
+                    counts["valid_listed"] = listed.into();
+                    assert_eq!(o["counts"], counts, "{name}");
+                }
+            }
+        }
+    }
 }

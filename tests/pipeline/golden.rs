@@ -21,22 +21,30 @@ const GOLDEN: &[&str] = &["hammer", "spoon", "wrench", "bracket_notch", "ring", 
 const GOLDEN_TOLERANCE: f64 = 1e-6;
 
 fn plan_file(path: &Path) -> graspd::database::GraspDatabase {
+    plan_file_with(path, &PlanParams::default())
+}
+
+fn plan_file_with(path: &Path, params: &PlanParams) -> graspd::database::GraspDatabase {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    plan_bytes(&bytes, None, &PlanParams::default(), &DecodeLimits::default())
+    plan_bytes(&bytes, None, params, &DecodeLimits::default())
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
         .database
 }
 
-/// The database without timings, and with the long `valid` and `rejected` lists cut to their first
-/// few entries (their lengths stay pinned by `counts`; `best` is kept whole), so that a golden
-/// file stays reviewable.
+/// The database without timings, and with each object's long `valid` and `rejected` lists cut to
+/// their first few entries (their lengths stay pinned by `counts`; `best` is kept whole), so that a
+/// golden file stays reviewable.
 fn golden_view(db: &graspd::database::GraspDatabase) -> Value {
     let mut v = serde_json::to_value(db).expect("a database serialises");
-    let object = v.as_object_mut().expect("an object");
-    object.remove("timings_ms");
-    for list in ["valid", "rejected"] {
-        if let Some(Value::Array(items)) = object.get_mut("grasps").and_then(|g| g.get_mut(list)) {
-            items.truncate(GOLDEN_LIST_HEAD);
+    let top = v.as_object_mut().expect("an object");
+    top.remove("timings_ms");
+    if let Some(Value::Array(objects)) = top.get_mut("objects") {
+        for object in objects {
+            for list in ["valid", "rejected"] {
+                if let Some(Value::Array(items)) = object.get_mut("grasps").and_then(|g| g.get_mut(list)) {
+                    items.truncate(GOLDEN_LIST_HEAD);
+                }
+            }
         }
     }
     v
@@ -111,7 +119,7 @@ fn every_test_image_plans_into_a_consistent_database() {
     let files = png_files(&data_dir().join("images"));
     assert_eq!(files.len(), GOLDEN.len(), "{files:?}");
     for path in files {
-        assert_consistent_plan(&path);
+        assert_consistent_plan(&path, &PlanParams::default());
     }
 }
 
@@ -129,18 +137,44 @@ fn every_shared_silhouette_plans_into_a_consistent_database() {
     );
     let files = png_files(&dir);
     assert!(files.len() >= 15, "found {} silhouettes", files.len());
+    // Some silhouettes touch the frame: here they are the object, not background.
+    let keep = PlanParams::from_pairs([("border_objects", "keep")]).expect("valid");
     for path in files {
-        assert_consistent_plan(&path);
+        assert_consistent_plan(&path, &keep);
     }
 }
 
-/// The plan of one image: an object, a closed polygon whose segments join its vertices, regions on
-/// their segments, every segment with a region or a reason, and valid grasps that close everywhere
-/// in their boxes.
-fn assert_consistent_plan(path: &Path) {
+/// The plan of one image: at least one object, and for each a closed polygon whose segments join
+/// its vertices, regions on their segments, every segment with a region or a reason, and valid
+/// grasps that close everywhere in their boxes; the scene's best is the top of the objects' best.
+fn assert_consistent_plan(path: &Path, params: &PlanParams) {
     let name = path.file_name().unwrap().to_string_lossy().to_string();
-    let db = plan_file(path);
-    assert!(db.object.is_some(), "{name}: no object");
+    let db = plan_file_with(path, params);
+    assert!(!db.objects.is_empty(), "{name}: no object {:?}", db.warnings);
+    for object in &db.objects {
+        assert_consistent_object(&format!("{name} object {}", object.id), object, params.friction);
+    }
+    let mut merged: Vec<(f64, usize, [usize; 3])> = db
+        .objects
+        .iter()
+        .flat_map(|o| {
+            o.grasps
+                .valid
+                .iter()
+                .map(move |g| (g.quality().unwrap().score, o.id, g.regions))
+        })
+        .collect();
+    merged.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let best: Vec<(f64, usize, [usize; 3])> = db
+        .best
+        .iter()
+        .map(|b| (b.grasp.quality().unwrap().score, b.object, b.grasp.regions))
+        .collect();
+    assert_eq!(best[..], merged[..best.len()], "{name}: the scene's best");
+    assert_eq!(best.len(), merged.len().min(params.best), "{name}");
+}
+
+fn assert_consistent_object(name: &str, db: &graspd::database::SceneObject, friction: f64) {
     let m = db.segments.len();
     assert!(m >= 3, "{name}: {m} segments");
     assert_eq!(db.contour.vertices.len(), m, "{name}");
@@ -169,7 +203,7 @@ fn assert_consistent_plan(path: &Path) {
             "{name}"
         );
     }
-    assert_valid_grasps_close_everywhere_in_their_boxes(&name, &db);
+    assert_valid_grasps_close_everywhere_in_their_boxes(name, db, friction);
     let excluded_or_with_region = db.excluded_segments.len()
         + (0..m)
             .filter(|i| db.regions.iter().any(|r| r.item.segment == *i))
@@ -182,13 +216,12 @@ fn assert_consistent_plan(path: &Path) {
 
 /// Every valid grasp is force-closure by the exact wrench-hull test at its reported contacts and at
 /// random points of its independent box (an independent check of the search's certificates).
-fn assert_valid_grasps_close_everywhere_in_their_boxes(name: &str, db: &graspd::database::GraspDatabase) {
-    let object = db.object.as_ref().expect("an object");
-    let (com, rho, mu) = (
-        object.features.centroid,
-        object.torque_scale_px,
-        db.params.friction,
-    );
+fn assert_valid_grasps_close_everywhere_in_their_boxes(
+    name: &str,
+    db: &graspd::database::SceneObject,
+    mu: f64,
+) {
+    let (com, rho) = (db.features.centroid, db.torque_scale_px);
     let mut state = 0x9E37_79B9_7F4A_7C15u64;
     let mut uniform = move || {
         state ^= state << 13;

@@ -1,8 +1,8 @@
 //! The grasp part of the database, through the public entry point: known answers on drawn shapes,
 //! the database's own promises (sorting, best, limits, determinism), and friction monotonicity.
 
-use crate::helpers::{data_dir, draw_polygon, p, plan_png, png_bytes};
-use graspd::database::GraspDatabase;
+use crate::helpers::{data_dir, draw_polygon, only_object, p, plan_png, png_bytes};
+use graspd::database::SceneObject;
 use graspd::decode::DecodeLimits;
 use graspd::params::PlanParams;
 use graspd::pipeline::plan_bytes;
@@ -16,12 +16,14 @@ fn rectangle() -> image::GrayImage {
     )
 }
 
-fn plan_file(name: &str, pairs: &[(&str, &str)]) -> GraspDatabase {
+fn plan_file(name: &str, pairs: &[(&str, &str)]) -> SceneObject {
     let bytes = std::fs::read(data_dir().join("images").join(name)).expect("test image");
     let params = PlanParams::from_pairs(pairs.iter().copied()).expect("valid parameters");
-    plan_bytes(&bytes, None, &params, &DecodeLimits::default())
-        .expect("plans")
-        .database
+    only_object(
+        plan_bytes(&bytes, None, &params, &DecodeLimits::default())
+            .expect("plans")
+            .database,
+    )
 }
 
 #[test]
@@ -40,7 +42,7 @@ fn every_triplet_of_a_rectangle_closes_and_each_grasp_carries_its_cones() {
         let q = g.quality().expect("valid grasps have a quality");
         assert!(q.epsilon_l1 > 0.0 && q.score == q.epsilon_l1);
         assert!(q.min_friction.is_some_and(|m| m <= mu));
-        let cone_length = db.object.as_ref().unwrap().features.major_axis_px / 5.0;
+        let cone_length = db.features.major_axis_px / 5.0;
         for (finger, c) in g.contacts.iter().enumerate() {
             assert!((c.cone.half_angle_rad - mu.atan()).abs() < 1e-12);
             assert_eq!(c.cone.apex, c.point);
@@ -141,12 +143,19 @@ fn valid_grasps_are_listed_up_to_max_valid_best_first_and_always_counted() {
 
 #[test]
 fn the_triplet_guard_keeps_the_longest_regions_and_warns() {
-    let db = plan_file("wrench.png", &[("max_triplets", "1000")]);
+    let bytes = std::fs::read(data_dir().join("images/wrench.png")).expect("test image");
+    let params = PlanParams::from_pairs([("max_triplets", "1000")]).expect("valid parameters");
+    let scene = plan_bytes(&bytes, None, &params, &DecodeLimits::default())
+        .expect("plans")
+        .database;
+    let warnings = scene.warnings.clone();
+    let db = only_object(scene);
     assert!(db.counts.triplets <= 1000 && db.counts.triplets > 0);
     assert!(
-        db.warnings.iter().any(|w| w.code == "max_triplets_reached"),
-        "{:?}",
-        db.warnings
+        warnings
+            .iter()
+            .any(|w| w.code == "max_triplets_reached" && w.object == Some(db.id)),
+        "{warnings:?}"
     );
     let used: BTreeSet<usize> = db
         .grasps
@@ -188,7 +197,7 @@ fn more_friction_never_loses_a_valid_triplet() {
         let db = plan_bytes(&image, None, &params, &DecodeLimits::default())
             .unwrap()
             .database;
-        db.grasps.valid.iter().map(|g| g.regions).collect()
+        only_object(db).grasps.valid.iter().map(|g| g.regions).collect()
     };
     let (low, high) = (valid_at("0.15"), valid_at("0.6"));
     assert!(

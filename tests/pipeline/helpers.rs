@@ -1,6 +1,6 @@
 //! Drawing test images in code and planning them through the public entry point.
 
-use graspd::database::GraspDatabase;
+use graspd::database::{GraspDatabase, SceneObject};
 use graspd::decode::DecodeLimits;
 use graspd::geometry::{Point2, point_in_polygon};
 use graspd::params::PlanParams;
@@ -33,12 +33,20 @@ pub fn encode(image: DynamicImage, format: ImageFormat) -> Vec<u8> {
     out.into_inner()
 }
 
-/// Plan a PNG-encoded drawing with the given parameter pairs on top of the defaults.
-pub fn plan_png(image: &GrayImage, pairs: &[(&str, &str)]) -> GraspDatabase {
+/// Plan a PNG-encoded drawing of one shape with the given parameter pairs on top of the defaults:
+/// its only object.
+pub fn plan_png(image: &GrayImage, pairs: &[(&str, &str)]) -> SceneObject {
     let params = PlanParams::from_pairs(pairs.iter().copied()).expect("test parameters are valid");
-    plan_bytes(&png_bytes(image), None, &params, &DecodeLimits::default())
+    let db = plan_bytes(&png_bytes(image), None, &params, &DecodeLimits::default())
         .expect("a drawn shape plans")
-        .database
+        .database;
+    only_object(db)
+}
+
+/// The one object of a database of one shape (fails the test otherwise).
+pub fn only_object(db: GraspDatabase) -> SceneObject {
+    assert_eq!(db.objects.len(), 1, "one object expected: {:?}", db.warnings);
+    db.objects.into_iter().next().expect("checked")
 }
 
 pub fn data_dir() -> PathBuf {

@@ -8,5 +8,8 @@ mod helpers;
 mod oracle;
 mod properties;
 mod readme_tables;
+mod scene;
+mod scene_accuracy;
 mod shapes;
 mod test_images;
+mod test_scenes;

@@ -4,7 +4,7 @@
 
 use crate::helpers::{data_dir, draw_polygon, p, plan_png};
 use graspd::closure::{Contact, wrench_hull_test};
-use graspd::database::GraspDatabase;
+use graspd::database::SceneObject;
 use graspd::decode::DecodeLimits;
 use graspd::geometry::Point2;
 use graspd::grasps::Grasp;
@@ -31,13 +31,9 @@ fn stretched_star(radii: &[f64], width: f64, height: f64, centre: Point2) -> Vec
 }
 
 /// The largest epsilon on a GRID^3 grid of placements over the triplet's regions.
-fn best_epsilon_on_grid(db: &GraspDatabase, g: &Grasp) -> f64 {
-    let object = db.object.as_ref().expect("an object");
-    let (com, rho, mu) = (
-        object.features.centroid,
-        object.torque_scale_px,
-        db.params.friction,
-    );
+fn best_epsilon_on_grid(db: &SceneObject, friction: f64, g: &Grasp) -> f64 {
+    let object = &db;
+    let (com, rho, mu) = (object.features.centroid, object.torque_scale_px, friction);
     let regions: Vec<_> = g.regions.iter().map(|&r| &db.regions[r].item).collect();
     let mut best: f64 = 0.0;
     for a in 0..GRID {
@@ -59,7 +55,7 @@ fn best_epsilon_on_grid(db: &GraspDatabase, g: &Grasp) -> f64 {
 }
 
 /// Checks every `no_force_closure` rejection of `db`; returns how many were checked.
-fn check_rejections(db: &GraspDatabase) -> Result<usize, TestCaseError> {
+fn check_rejections(db: &SceneObject, friction: f64) -> Result<usize, TestCaseError> {
     prop_assert_eq!(
         db.grasps.rejected.len(),
         db.counts.rejected,
@@ -72,7 +68,7 @@ fn check_rejections(db: &GraspDatabase) -> Result<usize, TestCaseError> {
         .iter()
         .filter(|g| g.reason() == Some(Rejection::NoForceClosure))
     {
-        let best = best_epsilon_on_grid(db, g);
+        let best = best_epsilon_on_grid(db, friction, g);
         prop_assert!(
             best < 0.01,
             "triplet {:?} rejected, but the grid finds epsilon {}",
@@ -90,10 +86,12 @@ fn rejected_triplets_of_real_silhouettes_hide_no_placement_with_epsilon_of_a_hun
     for name in ["spoon.png", "wrench.png"] {
         let bytes = std::fs::read(data_dir().join("images").join(name)).unwrap();
         let params = PlanParams::from_pairs([("max_rejected", "1000000")]).unwrap();
-        let db = plan_bytes(&bytes, None, &params, &DecodeLimits::default())
-            .unwrap()
-            .database;
-        checked += check_rejections(&db).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let db = crate::helpers::only_object(
+            plan_bytes(&bytes, None, &params, &DecodeLimits::default())
+                .unwrap()
+                .database,
+        );
+        checked += check_rejections(&db, params.friction).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
     assert!(checked >= 100, "only {checked} LP rejections to check");
 }
@@ -110,6 +108,6 @@ proptest! {
         let image = draw_polygon(240, 240, &stretched_star(&radii, 110.0, 110.0 * aspect, p(120.0, 120.0)));
         let mu_text = format!("{mu}");
         let db = plan_png(&image, &[("friction", &mu_text), ("finger_radius_px", "3"), ("max_rejected", "1000000")]);
-        check_rejections(&db)?;
+        check_rejections(&db, mu)?;
     }
 }

@@ -6,6 +6,7 @@
 
 use crate::helpers::{draw_polygon, p, plan_png};
 use graspd::geometry::{Point2, distance_to_segment, point_in_polygon, signed_area_displayed};
+use graspd::params::PlanParams;
 use image::GrayImage;
 use proptest::prelude::*;
 
@@ -59,7 +60,7 @@ proptest! {
         // Every boundary crack (between an object pixel and a background 4-neighbour) has its
         // midpoint within the fit tolerance of the polygon, plus 1 px for the blur's rounding of
         // sharp corners before thresholding.
-        let tolerance = db.params.fit_tolerance_px + 1.0;
+        let tolerance = PlanParams::default().fit_tolerance_px + 1.0;
         for y in 0..size as i64 {
             for x in 0..size as i64 {
                 if !is_object(&image, x, y) { continue; }

@@ -1,16 +1,16 @@
 //! Known answers on drawn shapes, planned from PNG bytes through the public entry point.
 
 use crate::helpers::{draw_polygon, p, plan_png};
-use graspd::database::GraspDatabase;
+use graspd::database::SceneObject;
 use graspd::geometry::Point2;
 
-fn sorted_lengths(db: &GraspDatabase) -> Vec<f64> {
+fn sorted_lengths(db: &SceneObject) -> Vec<f64> {
     let mut v: Vec<f64> = db.segments.iter().map(|s| s.item.length_px).collect();
     v.sort_by(f64::total_cmp);
     v
 }
 
-fn assert_lengths_within(db: &GraspDatabase, expected: &[f64], tolerance_px: f64) {
+fn assert_lengths_within(db: &SceneObject, expected: &[f64], tolerance_px: f64) {
     let got = sorted_lengths(db);
     assert_eq!(got.len(), expected.len(), "segment lengths {got:?}");
     for (g, e) in got.iter().zip(expected) {
@@ -44,7 +44,7 @@ fn an_axis_aligned_100_by_80_rectangle_gives_four_convex_segments_of_its_side_le
     let db = plan_png(&image, &[]);
     assert_lengths_within(&db, &[80.0, 80.0, 100.0, 100.0], 1.5);
     assert!(db.contour.reflex.iter().all(|&r| !r), "all corners convex");
-    let object = db.object.as_ref().expect("an object");
+    let object = &db;
     assert!(
         object.features.centroid.distance(p(100.0, 80.0)) <= 0.5,
         "{:?}",
@@ -70,9 +70,9 @@ fn a_rectangle_rotated_by_thirty_degrees_keeps_four_sides_and_its_centre() {
     let db = plan_png(&draw_polygon(300, 300, &vertices), &[]);
     assert_lengths_within(&db, &[80.0, 80.0, 100.0, 100.0], 1.5);
     assert!(db.contour.reflex.iter().all(|&r| !r));
-    let centroid = db.object.as_ref().unwrap().features.centroid;
+    let centroid = db.features.centroid;
     assert!(centroid.distance(p(150.0, 150.0)) <= 0.5, "{centroid:?}");
-    let orientation = db.object.as_ref().unwrap().features.orientation_rad;
+    let orientation = db.features.orientation_rad;
     assert!(
         (orientation - 30f64.to_radians()).abs() < 0.02,
         "main axis {orientation} rad (tolerance 0.02)"
@@ -98,12 +98,12 @@ fn a_triangle_gives_three_segments_of_its_side_lengths() {
     let slant = (80.0f64 * 80.0 + 140.0 * 140.0).sqrt();
     assert_lengths_within(&db, &[160.0, slant, slant], 1.5);
     assert!(db.contour.reflex.iter().all(|&r| !r));
-    let centroid = db.object.as_ref().unwrap().features.centroid;
+    let centroid = db.features.centroid;
     assert!(centroid.distance(p(120.0, 460.0 / 3.0)) <= 0.5, "{centroid:?}");
 }
 
 /// The end of a region on `segment` closest to `corner`, as a distance from the corner.
-fn margin_at(db: &GraspDatabase, segment: usize, corner: Point2) -> f64 {
+fn margin_at(db: &SceneObject, segment: usize, corner: Point2) -> f64 {
     db.regions
         .iter()
         .filter(|r| r.item.segment == segment)
@@ -112,7 +112,7 @@ fn margin_at(db: &GraspDatabase, segment: usize, corner: Point2) -> f64 {
 }
 
 /// Segments with an end vertex within 1.5 px of `corner`.
-fn segments_at(db: &GraspDatabase, corner: Point2) -> Vec<usize> {
+fn segments_at(db: &SceneObject, corner: Point2) -> Vec<usize> {
     db.segments
         .iter()
         .filter(|s| s.item.start.distance(corner) <= 1.5 || s.item.end.distance(corner) <= 1.5)
@@ -188,7 +188,7 @@ fn slotted_block(slot_width: f64) -> Vec<Point2> {
     ]
 }
 
-fn regions_inside_slot(db: &GraspDatabase, slot_width: f64) -> Vec<f64> {
+fn regions_inside_slot(db: &SceneObject, slot_width: f64) -> Vec<f64> {
     let half = slot_width / 2.0 + 1.0;
     db.regions
         .iter()
@@ -249,8 +249,14 @@ fn a_disc_gives_segments_that_each_fit_within_the_tolerance() {
 #[test]
 fn the_same_image_and_parameters_give_the_same_bytes_apart_from_timings() {
     let image = draw_polygon(120, 100, &[p(20.0, 20.0), p(90.0, 30.0), p(70.0, 80.0)]);
-    let mut a = plan_png(&image, &[]);
-    let mut b = plan_png(&image, &[]);
+    let plan = || {
+        let params = graspd::params::PlanParams::default();
+        let bytes = crate::helpers::png_bytes(&image);
+        graspd::pipeline::plan_bytes(&bytes, None, &params, &Default::default())
+            .expect("plans")
+            .database
+    };
+    let (mut a, mut b) = (plan(), plan());
     a.timings_ms = Default::default();
     b.timings_ms = Default::default();
     assert_eq!(

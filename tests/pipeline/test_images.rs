@@ -3,7 +3,7 @@
 //! Python client's JPEG is the spoon.
 
 #[path = "../../examples/test_images/draw.rs"]
-mod draw;
+pub(crate) mod draw;
 
 use crate::helpers::data_dir;
 use image::GrayImage;

@@ -2,7 +2,7 @@
 
 Random bytes exercise the refusals (415, 422, 400), but only a decodable image reaches the pipeline
 and a 200 whose JSON is checked against the GraspDatabase schema. So every image body and part is
-drawn from: the project's test images (tests/data/images, drawn by examples/test_images) as they
+drawn from (for /v1/plan's `background` part too): the project's test images (tests/data/images, drawn by examples/test_images) as they
 are, cut short, with one byte changed, or random bytes. Query strings and `params` parts are
 sometimes dropped, so that a real image is not always refused for a random parameter. PNG answers
 are checked to be PNGs.
@@ -75,6 +75,10 @@ def real_images_in_form(path, body):
             st.just(body),
             image_bytes.map(lambda image: {**body, "image": image}),
             real.map(lambda image: {"image": image}),
+            # The background part (issue 14): the image as its own empty scene (same size, so the
+            # plan runs), or another test image (mostly another size: 422 background_size_mismatch).
+            st.tuples(real, real).map(lambda t: {"image": t[0], "background": t[1]}),
+            real.map(lambda image: {"image": image, "background": image}),
         )
     if path in ("/v1/plan/stereo", "/v1/disparity"):
         extra = {"calibration": CALIBRATION} if path == "/v1/plan/stereo" else {}

@@ -285,6 +285,158 @@ fn cases() -> Vec<Case> {
             422,
             "mask_size_mismatch",
         ),
+        // Issue 14: the scene's parameters and the background part.
+        case(
+            "at outside the image",
+            "/v1/plan?at=256,0",
+            png(&spoon),
+            422,
+            "at_outside_image",
+        ),
+        case(
+            "at in params outside the image",
+            "/v1/plan",
+            Body::Form(
+                Form::new()
+                    .part("image", image_part(&spoon))
+                    .text("params", r#"{"at": [0, 256]}"#),
+            ),
+            422,
+            "at_outside_image",
+        ),
+        case(
+            "at with one coordinate",
+            "/v1/plan?at=5",
+            png(&spoon),
+            422,
+            "invalid_parameter",
+        ),
+        case(
+            "negative at",
+            "/v1/plan?at=-1,4",
+            png(&spoon),
+            422,
+            "invalid_parameter",
+        ),
+        case(
+            "at as a JSON number",
+            "/v1/plan",
+            Body::Form(
+                Form::new()
+                    .part("image", image_part(&spoon))
+                    .text("params", r#"{"at": 12}"#),
+            ),
+            422,
+            "invalid_parameter",
+        ),
+        case(
+            "unknown objects value",
+            "/v1/plan?objects=some",
+            png(&spoon),
+            422,
+            "invalid_parameter",
+        ),
+        case(
+            "unknown border_objects value",
+            "/v1/plan?border_objects=maybe",
+            png(&spoon),
+            422,
+            "invalid_parameter",
+        ),
+        case(
+            "max_objects zero",
+            "/v1/plan?max_objects=0",
+            png(&spoon),
+            422,
+            "invalid_parameter",
+        ),
+        case(
+            "background of another size",
+            "/v1/plan",
+            Body::Form(
+                Form::new()
+                    .part("image", image_part(&spoon))
+                    .part("background", image_part(&small_mask)),
+            ),
+            422,
+            "background_size_mismatch",
+        ),
+        case(
+            "background part twice",
+            "/v1/plan",
+            Body::Form(
+                Form::new()
+                    .part("image", image_part(&spoon))
+                    .part("background", image_part(&spoon))
+                    .part("background", image_part(&spoon)),
+            ),
+            400,
+            "duplicate_part",
+        ),
+        case(
+            "background part of text type",
+            "/v1/plan",
+            Body::Form(Form::new().part("image", image_part(&spoon)).part(
+                "background",
+                Part::bytes(spoon.clone()).mime_str("text/plain").expect("mime"),
+            )),
+            415,
+            "unsupported_media_type",
+        ),
+        case(
+            "background png declared as jpeg",
+            "/v1/plan",
+            Body::Form(Form::new().part("image", image_part(&spoon)).part(
+                "background",
+                Part::bytes(spoon.clone()).mime_str("image/jpeg").expect("mime"),
+            )),
+            415,
+            "content_type_mismatch",
+        ),
+        case(
+            "empty background part",
+            "/v1/plan",
+            Body::Form(
+                Form::new()
+                    .part("image", image_part(&spoon))
+                    .part("background", image_part(&Vec::new())),
+            ),
+            400,
+            "empty_image",
+        ),
+        case(
+            "truncated background",
+            "/v1/plan",
+            Body::Form(
+                Form::new()
+                    .part("image", image_part(&spoon))
+                    .part("background", image_part(&truncated)),
+            ),
+            422,
+            "undecodable_image",
+        ),
+        case(
+            "background with a bomb header",
+            "/v1/plan",
+            Body::Form(
+                Form::new()
+                    .part("image", image_part(&spoon))
+                    .part("background", image_part(&bomb_png())),
+            ),
+            413,
+            "image_too_large",
+        ),
+        case(
+            "truncated mask",
+            "/v1/plan",
+            Body::Form(
+                Form::new()
+                    .part("image", image_part(&spoon))
+                    .part("mask", image_part(&truncated)),
+            ),
+            422,
+            "undecodable_image",
+        ),
         case(
             "image part of text type",
             "/v1/plan",
@@ -614,4 +766,129 @@ fn a_body_that_stops_arriving_gets_408() {
     );
     assert!(answer.contains("body_timeout"), "{answer}");
     runtime.block_on(t.shutdown());
+}
+
+/// A chunked body whose framing breaks mid-way (a chunk size that is not hex) cannot be read off
+/// the connection: 400 `malformed_body`, over a raw socket because a client library frames
+/// correctly.
+#[test]
+fn a_body_with_broken_chunk_framing_gets_400_malformed_body() {
+    let runtime = tokio::runtime::Runtime::new().expect("runtime");
+    let t = runtime.block_on(start(settings()));
+    let addr = t.server.addr;
+    let answer = std::thread::spawn(move || {
+        let mut stream = std::net::TcpStream::connect(addr).expect("connect");
+        stream
+            .set_read_timeout(Some(std::time::Duration::from_secs(30)))
+            .expect("timeout");
+        let request = "POST /v1/plan HTTP/1.1\r\nHost: test\r\nContent-Type: image/png\r\n\
+                       Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n\
+                       4\r\nPNG!\r\nzz\r\nnot a chunk\r\n0\r\n\r\n";
+        stream.write_all(request.as_bytes()).expect("request");
+        let mut response = Vec::new();
+        let _ = stream.read_to_end(&mut response);
+        String::from_utf8_lossy(&response).to_string()
+    })
+    .join()
+    .expect("client thread");
+    assert!(
+        answer.starts_with("HTTP/1.1 400"),
+        "{}",
+        &answer[..answer.len().min(300)]
+    );
+    assert!(answer.contains("malformed_body"), "{answer}");
+    runtime.block_on(t.shutdown());
+}
+
+/// The codes of client errors that the table above does not send, and the test that does.
+const TESTED_ELSEWHERE: &[(&str, &str)] = &[
+    ("missing_part", "stereo::bad_pairs_and_calibrations_get_their_4xx"),
+    (
+        "invalid_calibration",
+        "stereo::bad_pairs_and_calibrations_get_their_4xx",
+    ),
+    (
+        "stereo_size_mismatch",
+        "stereo::bad_pairs_and_calibrations_get_their_4xx",
+    ),
+    (
+        "unauthorized",
+        "operations::with_keys_configured_only_a_valid_bearer_key_plans_and_the_cell_is_in_the_metrics",
+    ),
+    ("body_timeout", "bad_input::a_body_that_stops_arriving_gets_408"),
+    (
+        "malformed_body",
+        "bad_input::a_body_with_broken_chunk_framing_gets_400_malformed_body",
+    ),
+];
+
+/// Every 4xx code the service declares is sent by a case of the bad-input table or by the test
+/// named in [`TESTED_ELSEWHERE`]: a new error cannot be added without a request that produces it.
+#[test]
+fn every_client_error_code_has_a_request_that_produces_it() {
+    use graspd::service::problem::CODES;
+    let in_table: std::collections::BTreeSet<&str> = cases().iter().map(|c| c.code).collect();
+    let mut uncovered = Vec::new();
+    for &(code, status, _) in CODES {
+        let elsewhere = TESTED_ELSEWHERE.iter().any(|(c, _)| *c == code);
+        if (400..500).contains(&status) && !in_table.contains(code) && !elsewhere {
+            uncovered.push(code);
+        }
+        assert!(
+            !(in_table.contains(code) && elsewhere),
+            "{code} is both in the table and listed as tested elsewhere"
+        );
+    }
+    for (code, _) in TESTED_ELSEWHERE {
+        assert!(
+            CODES.iter().any(|(c, _, _)| c == code),
+            "{code} is listed as tested elsewhere but is not a code"
+        );
+    }
+    assert!(
+        uncovered.is_empty(),
+        "client error codes no test sends: {uncovered:?}"
+    );
+}
+
+/// README's error table (section "Errors") lists exactly the codes of `CODES`, each with its status.
+#[test]
+fn readme_error_table_lists_every_code_with_its_status() {
+    use graspd::service::problem::CODES;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md");
+    let readme = std::fs::read_to_string(path).expect("README.md");
+    let section = readme
+        .split("\n### Errors\n")
+        .nth(1)
+        .expect("README has a section `### Errors`");
+    let section = section.split("\n#").next().unwrap_or(section);
+    let documented: std::collections::BTreeMap<String, u16> = section
+        .lines()
+        .filter(|l| l.starts_with("| `"))
+        .map(|l| {
+            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+            let code = cells[1].trim_matches('`').to_string();
+            let status = cells[2]
+                .parse()
+                .unwrap_or_else(|_| panic!("README error row without a status: {l}"));
+            (code, status)
+        })
+        .collect();
+    let declared: std::collections::BTreeMap<String, u16> = CODES
+        .iter()
+        .map(|&(code, status, _)| (code.to_string(), status))
+        .collect();
+    let missing: Vec<_> = declared
+        .iter()
+        .filter(|(c, s)| documented.get(*c) != Some(s))
+        .collect();
+    let extra: Vec<_> = documented
+        .iter()
+        .filter(|(c, s)| declared.get(*c) != Some(s))
+        .collect();
+    assert!(
+        missing.is_empty() && extra.is_empty(),
+        "README's error table differs from CODES: not (or wrongly) in README {missing:?}; \
+         in README but not declared {extra:?}"
+    );
 }

@@ -4,18 +4,38 @@ use crate::helpers::*;
 use image::ImageFormat;
 use reqwest::multipart::{Form, Part};
 
+/// A database of one planned object (the test images hold one) with grasps, in the api_version 2
+/// shape: the object's lists under `objects[0]`, the scene's totals and `best` beside them.
 fn assert_database(db: &serde_json::Value) {
-    assert_eq!(db["api_version"], "1");
+    assert_eq!(db["api_version"], "2");
+    let objects = db["objects"].as_array().expect("objects list");
+    assert_eq!(objects.len(), 1, "{}", db["counts"]);
+    let object = &objects[0];
+    assert_eq!(object["id"], 0);
     assert!(
         db["counts"]["triplets"].as_u64().expect("triplets") > 0,
         "{}",
         db["counts"]
     );
+    assert_eq!(db["counts"]["triplets"], object["counts"]["triplets"]);
     assert!(db["counts"]["valid"].as_u64().expect("valid") > 0);
-    let valid = db["grasps"]["valid"].as_array().expect("valid list");
+    let valid = object["grasps"]["valid"].as_array().expect("valid list");
     for grasp in valid {
         assert_eq!(grasp["force_closure"], true);
         assert_eq!(grasp["contacts"].as_array().expect("contacts").len(), 3);
+    }
+    // With one object the scene's best is that object's best, each naming it.
+    let best = db["best"].as_array().expect("scene best");
+    let object_best = object["grasps"]["best"].as_array().expect("object best");
+    assert_eq!(best.len(), object_best.len());
+    for (scene, own) in best.iter().zip(object_best) {
+        assert_eq!(scene["object"], 0);
+        let mut without_object = scene.clone();
+        without_object
+            .as_object_mut()
+            .expect("a grasp is an object")
+            .remove("object");
+        assert_eq!(&without_object, own);
     }
 }
 
@@ -39,7 +59,7 @@ async fn raw_png_body_gives_the_same_database_as_the_library_with_the_request_id
     assert_database(&db);
     assert_eq!(db["request_id"], "cell-7.frame-0042");
     assert_eq!(db["params"]["friction"], 0.4);
-    assert_eq!(db["grasps"]["best"].as_array().expect("best").len(), 3);
+    assert_eq!(db["best"].as_array().expect("best").len(), 3);
 
     // The service adds nothing but the request id: the grasps are the library's.
     let params =
@@ -47,7 +67,8 @@ async fn raw_png_body_gives_the_same_database_as_the_library_with_the_request_id
     let local = graspd::pipeline::plan_bytes(&png, None, &params, &graspd::decode::DecodeLimits::default())
         .expect("plans");
     let local = serde_json::to_value(&local.database).expect("JSON");
-    assert_eq!(db["grasps"], local["grasps"]);
+    assert_eq!(db["objects"], local["objects"]);
+    assert_eq!(db["best"], local["best"]);
     assert_eq!(db["counts"], local["counts"]);
     t.shutdown().await;
 }

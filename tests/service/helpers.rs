@@ -156,3 +156,169 @@ pub async fn expect_problem(response: reqwest::Response, status: u16, code: &str
     assert_eq!(body["type"], format!("https://graspd.dev/problems/{code}"));
     body
 }
+
+/// One drawn object of the multi-object scene: a pixel is inside when its centre is.
+#[derive(Clone, Copy, Debug)]
+pub enum Shape {
+    /// Pixels `[x0, x1) x [y0, y1)`.
+    Rect { x0: u32, y0: u32, x1: u32, y1: u32 },
+    /// Centre and radius, px.
+    Disc { cx: f64, cy: f64, r: f64 },
+}
+
+impl Shape {
+    pub fn contains(&self, x: u32, y: u32) -> bool {
+        match *self {
+            Shape::Rect { x0, y0, x1, y1 } => (x0..x1).contains(&x) && (y0..y1).contains(&y),
+            Shape::Disc { cx, cy, r } => {
+                let (dx, dy) = (f64::from(x) + 0.5 - cx, f64::from(y) + 0.5 - cy);
+                dx * dx + dy * dy <= r * r
+            }
+        }
+    }
+
+    /// The centre of mass of its pixels' centres (exact for the rectangle, the centre for the disc
+    /// to well under a pixel).
+    pub fn centroid(&self) -> [f64; 2] {
+        match *self {
+            Shape::Rect { x0, y0, x1, y1 } => [f64::from(x0 + x1) / 2.0, f64::from(y0 + y1) / 2.0],
+            Shape::Disc { cx, cy, .. } => [cx, cy],
+        }
+    }
+
+    /// A pixel well inside it.
+    pub fn inner_pixel(&self) -> (u32, u32) {
+        let [x, y] = self.centroid();
+        (x as u32, y as u32)
+    }
+}
+
+/// Size of the multi-object scene, px.
+pub const SCENE_WIDTH: u32 = 200;
+pub const SCENE_HEIGHT: u32 = 150;
+/// 60 x 40 = 2400 px: the largest object.
+pub const LARGE_RECT: Shape = Shape::Rect {
+    x0: 20,
+    y0: 20,
+    x1: 80,
+    y1: 60,
+};
+/// Radius 22 px: about 1520 px, the second of the separated objects.
+pub const DISC: Shape = Shape::Disc {
+    cx: 145.0,
+    cy: 45.0,
+    r: 22.0,
+};
+/// 30 x 20 = 600 px: the smallest.
+pub const SMALL_RECT: Shape = Shape::Rect {
+    x0: 30,
+    y0: 95,
+    x1: 60,
+    y1: 115,
+};
+/// 50 x 40 = 2000 px in the bottom-right corner, touching the right and bottom edges: second
+/// largest of all, background under `border_objects=drop`.
+pub const BORDER_RECT: Shape = Shape::Rect {
+    x0: 150,
+    y0: 110,
+    x1: SCENE_WIDTH,
+    y1: SCENE_HEIGHT,
+};
+/// The three separated objects, largest first: their ids when the border one is dropped.
+pub const SEPARATED: [Shape; 3] = [LARGE_RECT, DISC, SMALL_RECT];
+/// Every object by filled area, largest first: their ids when the border one is kept.
+pub const ALL_BY_AREA: [Shape; 4] = [LARGE_RECT, BORDER_RECT, DISC, SMALL_RECT];
+
+/// The scene's grey value at a pixel: bright (220) objects on a dark (30) table.
+fn scene_value(shapes: &[Shape], x: u32, y: u32) -> u8 {
+    if shapes.iter().any(|s| s.contains(x, y)) {
+        220
+    } else {
+        30
+    }
+}
+
+/// The four objects (three separated, one on the border) bright on a dark table, as a PNG.
+pub fn scene_png() -> Vec<u8> {
+    let shapes = ALL_BY_AREA;
+    let image = GrayImage::from_fn(SCENE_WIDTH, SCENE_HEIGHT, |x, y| {
+        Luma([scene_value(&shapes, x, y)])
+    });
+    encode(DynamicImage::ImageLuma8(image), ImageFormat::Png)
+}
+
+/// A flat grey picture of the scene's size (or any size): what the table alone looks like.
+pub fn flat_png(width: u32, height: u32, value: u8) -> Vec<u8> {
+    encode(
+        DynamicImage::ImageLuma8(GrayImage::from_pixel(width, height, Luma([value]))),
+        ImageFormat::Png,
+    )
+}
+
+/// A label image of the scene's size: each shape painted with its value, 0 elsewhere.
+pub fn label_png_8(labels: &[(Shape, u8)]) -> Vec<u8> {
+    let image = GrayImage::from_fn(SCENE_WIDTH, SCENE_HEIGHT, |x, y| {
+        Luma([labels.iter().find(|(s, _)| s.contains(x, y)).map_or(0, |l| l.1)])
+    });
+    encode(DynamicImage::ImageLuma8(image), ImageFormat::Png)
+}
+
+/// A 16-bit grey label image of the scene's size.
+pub fn label_png_16(labels: &[(Shape, u16)]) -> Vec<u8> {
+    let image = image::ImageBuffer::<Luma<u16>, Vec<u16>>::from_fn(SCENE_WIDTH, SCENE_HEIGHT, |x, y| {
+        Luma([labels.iter().find(|(s, _)| s.contains(x, y)).map_or(0, |l| l.1)])
+    });
+    encode(DynamicImage::ImageLuma16(image), ImageFormat::Png)
+}
+
+/// A colour label image of the scene's size: each shape one RGB colour, black elsewhere.
+pub fn label_png_rgb(labels: &[(Shape, [u8; 3])]) -> Vec<u8> {
+    let image = image::RgbImage::from_fn(SCENE_WIDTH, SCENE_HEIGHT, |x, y| {
+        image::Rgb(
+            labels
+                .iter()
+                .find(|(s, _)| s.contains(x, y))
+                .map_or([0; 3], |l| l.1),
+        )
+    });
+    encode(DynamicImage::ImageRgb8(image), ImageFormat::Png)
+}
+
+/// A PNG multipart part.
+pub fn png_part(bytes: Vec<u8>, name: &str) -> reqwest::multipart::Part {
+    reqwest::multipart::Part::bytes(bytes)
+        .file_name(name.to_string())
+        .mime_str("image/png")
+        .expect("mime")
+}
+
+/// POST a raw PNG body to `path`; the answer's status and its JSON body.
+pub async fn post_png_json(t: &TestServer, path: &str, png: Vec<u8>) -> (u16, serde_json::Value) {
+    let response = t
+        .client
+        .post(t.url(path))
+        .header("content-type", "image/png")
+        .body(png)
+        .send()
+        .await
+        .expect("plan answers");
+    let status = response.status().as_u16();
+    (status, response.json().await.expect("a JSON body"))
+}
+
+/// POST a multipart form to `path`; the answer's status and its JSON body.
+pub async fn post_form_json(
+    t: &TestServer,
+    path: &str,
+    form: reqwest::multipart::Form,
+) -> (u16, serde_json::Value) {
+    let response = t
+        .client
+        .post(t.url(path))
+        .multipart(form)
+        .send()
+        .await
+        .expect("plan answers");
+    let status = response.status().as_u16();
+    (status, response.json().await.expect("a JSON body"))
+}

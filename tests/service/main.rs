@@ -4,6 +4,7 @@
 mod bad_input;
 mod endpoints;
 mod helpers;
+mod objects;
 mod openapi;
 mod operations;
 #[path = "../stereo/scene.rs"]

@@ -107,7 +107,7 @@ async fn real_responses_conform_to_their_schemas() {
     let mut errors = Vec::new();
     check(&doc, &schema_ref("GraspDatabase"), &db, "$", &mut errors);
 
-    // A database with no object (empty lists, null object) is a valid database too.
+    // A database with no object (empty lists, a warning) is a valid database too.
     let black = encode(
         image::DynamicImage::ImageLuma8(image::GrayImage::new(64, 64)),
         image::ImageFormat::Png,
@@ -124,10 +124,39 @@ async fn real_responses_conform_to_their_schemas() {
         .await
         .expect("JSON");
     assert!(
-        empty["object"].is_null() && empty["warnings"][0]["code"].is_string(),
+        empty["objects"].as_array().is_some_and(Vec::is_empty) && empty["warnings"][0]["code"].is_string(),
         "{empty}"
     );
     check(&doc, &schema_ref("GraspDatabase"), &empty, "$empty", &mut errors);
+
+    // Several objects, a warning naming one of them, and objects with client labels.
+    let (_, scene) = post_png_json(&t, "/v1/plan?border_objects=keep&best=8", scene_png()).await;
+    assert!(
+        scene["objects"].as_array().is_some_and(|o| o.len() == 4)
+            && scene["warnings"]
+                .as_array()
+                .is_some_and(|w| w.iter().any(|w| w["object"].is_u64())),
+        "{scene}"
+    );
+    check(&doc, &schema_ref("GraspDatabase"), &scene, "$scene", &mut errors);
+    let form = reqwest::multipart::Form::new()
+        .part(
+            "image",
+            png_part(flat_png(SCENE_WIDTH, SCENE_HEIGHT, 128), "flat.png"),
+        )
+        .part(
+            "mask",
+            png_part(label_png_16(&[(LARGE_RECT, 7), (DISC, 9000)]), "labels.png"),
+        );
+    let (_, labelled) = post_form_json(&t, "/v1/plan", form).await;
+    assert!(labelled["objects"][1]["label"].is_u64(), "{labelled}");
+    check(
+        &doc,
+        &schema_ref("GraspDatabase"),
+        &labelled,
+        "$labelled",
+        &mut errors,
+    );
 
     let problem: Value = t
         .client
@@ -190,7 +219,8 @@ async fn real_responses_conform_to_their_schemas() {
         .await
         .expect("JSON");
     assert!(
-        stereo["grasps"]["best"][0]["contacts"][0]["point_m"].is_array(),
+        stereo["objects"][0]["grasps"]["best"][0]["contacts"][0]["point_m"].is_array()
+            && stereo["best"][0]["contacts"][0]["point_m"].is_array(),
         "{}",
         stereo["stereo"]
     );
@@ -244,7 +274,7 @@ fn image_bodies_parts_and_png_answers_are_documented_as_binary_strings() {
         }
     }
     for (form, parts) in [
-        ("PlanForm", &["image", "mask"][..]),
+        ("PlanForm", &["image", "mask", "background"][..]),
         ("StereoForm", &["left", "right"][..]),
         ("DisparityForm", &["left", "right"][..]),
     ] {

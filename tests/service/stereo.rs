@@ -67,16 +67,24 @@ async fn a_rendered_pair_gives_contacts_within_2_mm_of_the_truth_over_http() {
         let db: serde_json::Value = response.json().await.expect("JSON");
         assert_eq!(db["request_id"], "stereo-1");
         let depth = db["stereo"]["depth_m"].as_f64().expect("a depth");
-        let centroid = &db["object"]["centroid"];
+        // Stereo plans one object (the largest), in the planar shape.
+        let objects = db["objects"].as_array().expect("objects");
+        assert_eq!(objects.len(), 1, "{}", db["counts"]);
+        assert_eq!(db["counts"]["objects_planned"], 1);
+        let centroid = &objects[0]["centroid"];
         let truth = scene.true_point(centroid[0].as_f64().expect("x"), centroid[1].as_f64().expect("y"));
         assert!(
             (depth - truth.z).abs() < 0.01 * truth.z,
             "depth {depth} vs {} (1 %)",
             truth.z
         );
-        let best = db["grasps"]["best"].as_array().expect("best");
+        let best = db["best"].as_array().expect("best");
         assert!(!best.is_empty());
-        for grasp in best {
+        let object_best = objects[0]["grasps"]["best"]
+            .as_array()
+            .expect("the object's best");
+        assert_eq!(best.len(), object_best.len());
+        for grasp in best.iter().chain(object_best) {
             let approach = grasp["approach"].as_array().expect("approach");
             assert_eq!(approach.len(), 3);
             for c in grasp["contacts"].as_array().expect("contacts") {
@@ -108,7 +116,8 @@ async fn a_rendered_pair_gives_contacts_within_2_mm_of_the_truth_over_http() {
         .expect("plans")
         .expect("not cancelled");
         let local = serde_json::to_value(&local).expect("JSON");
-        assert_eq!(db["grasps"], local["grasps"]);
+        assert_eq!(db["objects"], local["objects"]);
+        assert_eq!(db["best"], local["best"]);
         assert_eq!(db["stereo"]["plane"], local["stereo"]["plane"]);
     }
     t.shutdown().await;
@@ -254,6 +263,30 @@ async fn bad_pairs_and_calibrations_get_their_4xx() {
             "invalid_parameter",
         ),
         (
+            "at outside the left image",
+            "/v1/plan/stereo",
+            pair_form(&left, &right, &calibration_json()).text("params", r#"{"at": [320, 0]}"#),
+            422,
+            "at_outside_image",
+        ),
+        (
+            "a background part (planar plans only)",
+            "/v1/plan/stereo",
+            pair_form(&left, &right, &calibration_json()).part("background", Part::bytes(left.clone())),
+            400,
+            "unknown_part",
+        ),
+        (
+            "disparity: at is a planning parameter",
+            "/v1/disparity",
+            Form::new()
+                .part("left", Part::bytes(left.clone()))
+                .part("right", Part::bytes(right.clone()))
+                .text("params", r#"{"at": [10, 10]}"#),
+            422,
+            "unknown_parameter",
+        ),
+        (
             "disparity: pair of two sizes",
             "/v1/disparity",
             Form::new()
@@ -360,5 +393,42 @@ async fn the_stereo_overlay_comes_with_format_png_or_accept_image_png() {
             "{path} with Accept {accept}"
         );
     }
+    t.shutdown().await;
+}
+
+/// Stereo plans one object: the largest, or the one under `at` (issue 14), in the planar shape.
+#[tokio::test]
+async fn stereo_at_plans_the_object_under_the_pixel_or_warns_when_there_is_none() {
+    let t = start(settings()).await;
+    let scene = Scene::new();
+    let (left, right) = (png(&scene.render(0.0)), png(&scene.render(CAL.baseline_m)));
+    let plan = |params: &'static str| {
+        let form = pair_form(&left, &right, &calibration_json()).text("params", params);
+        post_form_json(&t, "/v1/plan/stereo", form)
+    };
+    let (status, largest) = plan(r#"{"num_disparities": 96}"#).await;
+    assert_eq!(status, 200, "{largest}");
+    let (status, at) = plan(r#"{"num_disparities": 96, "at": [160, 120]}"#).await;
+    assert_eq!(status, 200, "{at}");
+    assert_eq!(at["objects"].as_array().expect("objects").len(), 1);
+    assert_eq!(at["objects"][0]["id"], largest["objects"][0]["id"]);
+    assert_eq!(at["objects"][0]["centroid"], largest["objects"][0]["centroid"]);
+    assert_eq!(at["stereo"]["plane"], largest["stereo"]["plane"]);
+
+    let (status, none) = plan(r#"{"num_disparities": 96, "at": [3, 3]}"#).await;
+    assert_eq!(status, 200, "{none}");
+    assert!(none["objects"].as_array().expect("objects").is_empty(), "{none}");
+    assert!(none["best"].as_array().expect("best").is_empty());
+    let codes: Vec<&str> = none["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .filter_map(|w| w["code"].as_str())
+        .collect();
+    assert!(
+        codes.contains(&"no_object_at") && codes.contains(&"no_top_plane"),
+        "{codes:?}"
+    );
+    assert!(none["stereo"]["plane"].is_null());
     t.shutdown().await;
 }

@@ -39,15 +39,19 @@ fn a_tilted_textured_rectangle_is_lifted_to_its_true_plane_depth_and_contacts() 
         info.depth_m
     );
     assert!(angle_deg < 2.0, "normal {angle_deg} deg off (tolerance 2 deg)");
-    let centroid = db.database.object.as_ref().unwrap().features.centroid;
+    assert_eq!(db.database.objects.len(), 1, "stereo plans one object");
+    let object = &db.database.objects[0];
+    let centroid = object.features.centroid;
     let true_depth = scene.true_point(centroid.x, centroid.y).z;
     let depth = info.depth_m.unwrap();
     assert!(
         (depth - true_depth).abs() < 0.01 * true_depth,
         "depth {depth} vs {true_depth} (tolerance 1 %)"
     );
-    assert!(!db.database.grasps.best.is_empty(), "the rectangle has grasps");
-    for g in &db.database.grasps.best {
+    assert!(!object.grasps.best.is_empty(), "the rectangle has grasps");
+    assert_eq!(db.database.best.len(), object.grasps.best.len());
+    let scene_best = db.database.best.iter().map(|b| &b.grasp);
+    for g in object.grasps.best.iter().chain(scene_best) {
         let approach = g.approach.unwrap();
         assert!(
             approach.dot(&scene.normal) < -0.99,
@@ -70,7 +74,8 @@ fn a_tilted_textured_rectangle_is_lifted_to_its_true_plane_depth_and_contacts() 
     }
     let json = serde_json::to_value(&db).unwrap();
     assert!(json["stereo"]["plane"]["normal"].is_array());
-    assert!(json["grasps"]["best"][0]["contacts"][0]["point_m"].is_array());
+    assert!(json["objects"][0]["grasps"]["best"][0]["contacts"][0]["point_m"].is_array());
+    assert!(json["best"][0]["contacts"][0]["point_m"].is_array());
 }
 
 #[test]
@@ -118,12 +123,18 @@ fn a_pair_without_depth_warns_that_no_plane_was_fitted() {
     // Identical images: every disparity is 0, at infinity for doffs = 0, so no point has a depth.
     assert!(db.stereo.plane.is_none());
     assert!(db.database.warnings.iter().any(|w| w.code == "no_top_plane"));
-    assert!(!db.database.grasps.best.is_empty());
+    let object = db
+        .database
+        .objects
+        .first()
+        .expect("the bright rectangle is an object");
+    assert!(!object.grasps.best.is_empty());
     assert!(
-        db.database
+        object
             .grasps
             .best
             .iter()
+            .chain(db.database.best.iter().map(|b| &b.grasp))
             .all(|g| g.approach.is_none() && g.contacts[0].point_m.is_none())
     );
 }

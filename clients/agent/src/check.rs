@@ -57,7 +57,7 @@ pub async fn check(config: &AgentConfig) -> Vec<Probe> {
     });
 
     let service = match config.api_key().map_err(|e| e.to_string()).and_then(|key| {
-        GraspdClient::new(&config.service, &config.calibration, key).map_err(|e| e.to_string())
+        GraspdClient::new(&config.service, &config.calibration, &config.scene, key).map_err(|e| e.to_string())
     }) {
         Ok(client) => client
             .health()

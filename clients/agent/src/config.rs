@@ -17,6 +17,9 @@ pub struct AgentConfig {
     pub hand: HandConfig,
     pub safety: SafetyConfig,
     pub journal: JournalConfig,
+    /// Which object to grasp and the empty scene's picture; optional.
+    #[serde(default)]
+    pub scene: SceneConfig,
     #[serde(default)]
     pub status: StatusConfig,
     #[serde(default)]
@@ -47,9 +50,25 @@ pub struct ServiceConfig {
     /// Longest retry delay, ms. Default 5000.
     #[serde(default = "default_max_backoff_ms")]
     pub max_backoff_ms: u64,
-    /// Planning parameters sent as the `params` part (e.g. `friction`, `finger_radius_m`).
+    /// Planning parameters sent as the `params` part (e.g. `friction`, `finger_radius_m`, `best`).
+    /// The agent adds `max_valid = 0`, `max_rejected = 0` and `rank_by = "epsilon"` unless named
+    /// here (it reads only `best`); `at` and `objects` are the agent's to set (see [`SceneConfig`]).
     #[serde(default)]
     pub params: toml::Table,
+}
+
+/// Which object the agent grasps, and the picture of the empty scene.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SceneConfig {
+    /// `[x, y]`, px in the left image: grasp the object nearest this point (by the distance to its
+    /// outline, 0 inside). Without it, the scene's best grasp.
+    #[serde(default)]
+    pub target: Option<[f64; 2]>,
+    /// A picture of the empty table, tray or tote from the left camera (same size as its frames),
+    /// sent as the `background` part of the object search on `/v1/plan` with every frame.
+    #[serde(default)]
+    pub background: Option<PathBuf>,
 }
 
 fn default_request_timeout_ms() -> u64 {
@@ -399,6 +418,11 @@ impl AgentConfig {
         if self.journal.path.is_relative() {
             self.journal.path = base.join(&self.journal.path);
         }
+        if let Some(background) = &mut self.scene.background
+            && background.is_relative()
+        {
+            *background = base.join(&*background);
+        }
     }
 
     /// The API key: `api_key`, else the variable named by `api_key_env` (which must then be set).
@@ -553,6 +577,22 @@ impl AgentConfig {
         }
         if f.max_plan_age_ms == 0 {
             return invalid("safety.max_plan_age_ms", "must be positive".into());
+        }
+        for name in ["at", "objects"] {
+            if s.params.contains_key(name) {
+                return invalid(
+                    &format!("service.params.{name}"),
+                    "the agent chooses the object itself: set [scene] target instead".into(),
+                );
+            }
+        }
+        if let Some(target) = self.scene.target
+            && !target.iter().all(|v| v.is_finite() && *v >= 0.0)
+        {
+            return invalid(
+                "scene.target",
+                format!("{target:?} must be a pixel [x, y] with finite x, y >= 0"),
+            );
         }
         if let Some(var) = &s.api_key_env
             && var.is_empty()
@@ -722,6 +762,34 @@ mod tests {
         let config = AgentConfig::load(&path).expect("load");
         assert_eq!(config.journal.path, dir.join("journal.jsonl"));
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn scene_target_and_background_are_read_and_the_background_is_taken_from_the_config_folder() {
+        let text = format!("{MINIMAL}\n[scene]\ntarget = [120.5, 80.0]\nbackground = \"empty.png\"\n");
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("agent.toml");
+        std::fs::write(&path, text).expect("write config");
+        let config = AgentConfig::load(&path).expect("load");
+        assert_eq!(config.scene.target, Some([120.5, 80.0]));
+        assert_eq!(config.scene.background, Some(dir.path().join("empty.png")));
+        assert_eq!(
+            AgentConfig::parse(MINIMAL).expect("minimal").scene,
+            SceneConfig::default()
+        );
+    }
+
+    #[test]
+    fn a_negative_target_or_an_at_parameter_is_refused() {
+        let text = format!("{MINIMAL}\n[scene]\ntarget = [-1.0, 5.0]\n");
+        let err = AgentConfig::parse(&text).expect_err("negative target");
+        assert!(err.to_string().contains("scene.target"), "{err}");
+        let text = MINIMAL.replace(
+            "url = \"http://127.0.0.1:8080\"",
+            "url = \"http://127.0.0.1:8080\"\nparams = { at = \"1,2\" }",
+        );
+        let err = AgentConfig::parse(&text).expect_err("at in params");
+        assert!(err.to_string().contains("service.params.at"), "{err}");
     }
 
     #[test]

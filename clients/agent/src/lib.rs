@@ -4,8 +4,11 @@
 //! 1. a [`camera::FrameSource`] captures rectified stereo pairs, each with a sequence number and a
 //!    capture timestamp; a capture task publishes only the newest one (latest frame wins);
 //! 2. the [`planner::GraspdClient`] sends the newest pair to `POST /v1/plan/stereo` with the calibration
-//!    of the config, retrying with exponential backoff and jitter while the service is unreachable;
-//! 3. [`safety::select`] walks `grasps.best` in order, lifts each grasp into the robot base frame
+//!    of the config, asking for the object nearest the configured target ([`target`]: `at`, else an
+//!    object search on `/v1/plan`, with the empty scene's picture when configured) or the scene's
+//!    best, retrying with exponential backoff and jitter while the service is unreachable;
+//! 3. [`safety::select`] walks the scene's `best` in order (the chosen object's grasps), lifts each
+//!    grasp into the robot base frame
 //!    ([`geometry`]), and returns the first one that passes every check as a [`safety::CheckedGrasp`]
 //!    (the only type a [`hand::Hand`] accepts), journaling every refusal with its reason;
 //! 4. the hand driver, wrapped in a [`hand::watchdog::Watchdog`], executes it and acknowledges;
@@ -17,6 +20,7 @@
 pub mod config;
 pub mod camera;
 pub mod wire;
+pub mod target;
 pub mod planner;
 pub mod geometry;
 pub mod safety;

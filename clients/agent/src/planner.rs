@@ -1,16 +1,69 @@
 //! The planning client: one stereo frame -> `POST /v1/plan/stereo` -> a parsed grasp database, with
 //! timeouts, errors classified for retrying, and the backoff schedule the control loop sleeps on.
 //!
+//! It asks for what the agent reads: the scene's `best` (as many as `best` says), so `max_valid=0`,
+//! `max_rejected=0` and `rank_by=epsilon` unless the config says otherwise (the service then boxes
+//! only the listed grasps). Which object ([`Choice`]): with no `[scene]` settings, the scene's best
+//! of one stereo request. With a `target` inside the frame and no background, the stereo request
+//! asks `at=target` first; when no object is there (`no_object_at`), or the target is outside the
+//! frame, or a `background` is configured (the stereo endpoint takes no background part yet), an
+//! object search on `/v1/plan` (the left image, its background, the planar parameters) lists the
+//! objects, [`crate::target`] picks the nearest to the target (or, without one, the object of the
+//! search's best grasp), and the stereo request asks `at` a pixel deep inside it.
+//!
 //! Backoff is exponential with "equal jitter": after n consecutive failures the ceiling is
 //! c_n = min(max, initial * 2^n) and the delay is uniform in [c_n / 2, c_n]. Half the ceiling keeps
 //! a floor (no hot loop), the other half spreads robots that failed together (no thundering herd).
 //! A `Retry-After` from the service raises the delay to at least what it asks for.
 
 use crate::camera::StereoFrame;
-use crate::config::{Calibration, ServiceConfig};
+use crate::config::{Calibration, SceneConfig, ServiceConfig};
+use crate::target::{interior_pixel, nearest_object};
 use crate::wire::{GraspDatabase, Problem};
+use serde::Serialize;
+use serde_json::{Map, Value};
 use std::time::{Duration, Instant};
 use thiserror::Error;
+
+/// The contract version the agent reads.
+pub const API_VERSION: &str = "2";
+
+/// The parameters of `/v1/plan/stereo` that `/v1/plan` does not take (graspd's
+/// `stereo::params::STEREO_PARAMETERS`; a contract test keeps the two in step): dropped from the
+/// object search.
+pub const STEREO_PARAMETER_NAMES: [&str; 11] = [
+    "finger_radius_m",
+    "min_disparity",
+    "num_disparities",
+    "block_size",
+    "p1",
+    "p2",
+    "uniqueness_pct",
+    "lr_max_diff",
+    "speckle_window_px",
+    "fill_invalid",
+    "roi_margin_px",
+];
+
+/// How the object of a plan was chosen (journaled with each decision).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "by", rename_all = "snake_case")]
+pub enum Choice {
+    /// No target: the scene's best grasps, as the service ranks them.
+    SceneBest,
+    /// The target lies inside an object: planned with `at` = the target's pixel.
+    AtTarget { at: [u32; 2] },
+    /// The object nearest the target in the object search, planned with `at` deep inside it.
+    Nearest {
+        object: u64,
+        distance_px: f64,
+        at: [u32; 2],
+    },
+    /// No target, a background: the object of the search's best grasp, planned with `at` inside it.
+    SearchBest { object: u64, at: [u32; 2] },
+    /// The object search found no object.
+    NoObject,
+}
 
 /// A database the service returned for one frame.
 #[derive(Clone, Debug)]
@@ -19,7 +72,10 @@ pub struct Plan {
     pub plan_id: String,
     pub frame_seq: u64,
     pub database: GraspDatabase,
-    /// Request sent to answer parsed.
+    pub choice: Choice,
+    /// Requests this plan took (1 to 3).
+    pub requests: u32,
+    /// First request sent to the last answer parsed.
     pub latency: Duration,
 }
 
@@ -72,20 +128,38 @@ impl PlanError {
     }
 }
 
+/// One answer: the database and the request id it carries.
+struct Answer {
+    request_id: String,
+    database: GraspDatabase,
+}
+
 #[derive(Clone, Debug)]
 pub struct GraspdClient {
     http: reqwest::Client,
     base_url: String,
     api_key: Option<String>,
     calibration_json: String,
-    params_json: Option<String>,
+    /// The `params` of the stereo request: the config's, plus the lean defaults.
+    stereo_params: Map<String, Value>,
+    /// The `params` of the object search: the planar ones of `stereo_params`.
+    search_params: Map<String, Value>,
+    target: Option<[f64; 2]>,
+    background_png: Option<Vec<u8>>,
     request_timeout_ms: u64,
+}
+
+/// The pixel under `target` when it lies in a `width` x `height` frame.
+fn pixel_in_frame(target: [f64; 2], width: u32, height: u32) -> Option<[u32; 2]> {
+    let [x, y] = target.map(f64::floor);
+    (x >= 0.0 && y >= 0.0 && x < f64::from(width) && y < f64::from(height)).then_some([x as u32, y as u32])
 }
 
 impl GraspdClient {
     pub fn new(
         service: &ServiceConfig,
         calibration: &Calibration,
+        scene: &SceneConfig,
         api_key: Option<String>,
     ) -> Result<Self, PlanError> {
         let build = |detail: String| PlanError::Build { detail };
@@ -96,17 +170,39 @@ impl GraspdClient {
             .build()
             .map_err(|e| build(e.to_string()))?;
         let calibration_json = serde_json::to_string(calibration).map_err(|e| build(e.to_string()))?;
-        let params_json = if service.params.is_empty() {
-            None
-        } else {
-            Some(serde_json::to_string(&service.params).map_err(|e| build(e.to_string()))?)
+        let mut stereo_params =
+            match serde_json::to_value(&service.params).map_err(|e| build(e.to_string()))? {
+                Value::Object(map) => map,
+                other => return Err(build(format!("service.params is not a table: {other}"))),
+            };
+        for (name, value) in [
+            ("max_valid", Value::from(0)),
+            ("max_rejected", Value::from(0)),
+            ("rank_by", Value::from("epsilon")),
+        ] {
+            stereo_params.entry(name).or_insert(value);
+        }
+        let search_params = stereo_params
+            .iter()
+            .filter(|(name, _)| !STEREO_PARAMETER_NAMES.contains(&name.as_str()))
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
+        let background_png = match &scene.background {
+            Some(path) => Some(
+                std::fs::read(path)
+                    .map_err(|e| build(format!("scene.background {}: {e}", path.display())))?,
+            ),
+            None => None,
         };
         Ok(Self {
             http,
             base_url: service.url.trim_end_matches('/').to_string(),
             api_key,
             calibration_json,
-            params_json,
+            stereo_params,
+            search_params,
+            target: scene.target,
+            background_png,
             request_timeout_ms: service.request_timeout_ms,
         })
     }
@@ -135,33 +231,115 @@ impl GraspdClient {
         }
     }
 
-    /// Plan one frame.
+    /// Plan one frame: choose the object (see the module doc) and plan it in 3-D.
     pub async fn plan(&self, frame: &StereoFrame) -> Result<Plan, PlanError> {
-        use reqwest::multipart::{Form, Part};
-        let png = |bytes: &[u8], name: &'static str| {
-            Part::bytes(bytes.to_vec())
-                .file_name(name)
-                .mime_str("image/png")
-                .map_err(|e| PlanError::Build {
-                    detail: e.to_string(),
-                })
+        let sent = Instant::now();
+        let pid = std::process::id();
+        let seq = frame.seq;
+        let finish = |answer: Answer, choice: Choice, requests: u32| Plan {
+            plan_id: answer.request_id,
+            frame_seq: seq,
+            database: answer.database,
+            choice,
+            requests,
+            latency: sent.elapsed(),
         };
-        let json = |text: &str| {
-            Part::text(text.to_string())
-                .mime_str("application/json")
-                .map_err(|e| PlanError::Build {
-                    detail: e.to_string(),
-                })
-        };
-        let mut form = Form::new()
-            .part("left", png(&frame.left_png, "left.png")?)
-            .part("right", png(&frame.right_png, "right.png")?)
-            .part("calibration", json(&self.calibration_json)?);
-        if let Some(params) = &self.params_json {
-            form = form.part("params", json(params)?);
+        let target_pixel = self
+            .target
+            .and_then(|t| pixel_in_frame(t, frame.width_px, frame.height_px));
+        let mut requests = 0;
+        if self.background_png.is_none() {
+            if self.target.is_none() {
+                let answer = self
+                    .stereo(frame, None, format!("agent-frame-{pid}-{seq}"))
+                    .await?;
+                return Ok(finish(answer, Choice::SceneBest, 1));
+            }
+            if let Some(at) = target_pixel {
+                let answer = self
+                    .stereo(frame, Some(at), format!("agent-frame-{pid}-{seq}"))
+                    .await?;
+                requests += 1;
+                if !answer.database.objects.is_empty() {
+                    return Ok(finish(answer, Choice::AtTarget { at }, requests));
+                }
+            }
         }
-        let url = self.url("/v1/plan/stereo");
-        let request_id = format!("agent-frame-{}-{}", std::process::id(), frame.seq);
+        let search = self.search(frame, format!("agent-scene-{pid}-{seq}")).await?;
+        requests += 1;
+        let objects = &search.database.objects;
+        let chosen = match self.target {
+            Some(target) => nearest_object(objects, target).map(|(o, d)| (o, Some(d))),
+            None => search
+                .database
+                .best
+                .first()
+                .and_then(|g| objects.iter().find(|o| o.id == g.object))
+                .or(objects.first())
+                .map(|o| (o, None)),
+        };
+        let Some((object, at)) = chosen.and_then(|(o, d)| interior_pixel(o).map(|at| ((o.id, d), at))) else {
+            // Nothing to grasp: the search's answer (no object, so no grasp) is the plan.
+            let mut answer = search;
+            answer.database.best.clear();
+            return Ok(finish(answer, Choice::NoObject, requests));
+        };
+        let answer = self
+            .stereo(frame, Some(at), format!("agent-object-{pid}-{seq}"))
+            .await?;
+        requests += 1;
+        let choice = match object {
+            (object, Some(distance_px)) => Choice::Nearest {
+                object,
+                distance_px,
+                at,
+            },
+            (object, None) => Choice::SearchBest { object, at },
+        };
+        Ok(finish(answer, choice, requests))
+    }
+
+    /// `POST /v1/plan/stereo` of the frame, with `at` when given.
+    async fn stereo(
+        &self,
+        frame: &StereoFrame,
+        at: Option<[u32; 2]>,
+        request_id: String,
+    ) -> Result<Answer, PlanError> {
+        use reqwest::multipart::Form;
+        let mut params = self.stereo_params.clone();
+        if let Some([x, y]) = at {
+            params.insert("at".into(), Value::from(vec![x, y]));
+        }
+        let form = Form::new()
+            .part("left", png_part(&frame.left_png, "left.png")?)
+            .part("right", png_part(&frame.right_png, "right.png")?)
+            .part("calibration", json_part(self.calibration_json.clone())?)
+            .part("params", json_part(Value::Object(params).to_string())?);
+        self.send("/v1/plan/stereo", form, request_id).await
+    }
+
+    /// `POST /v1/plan` of the left image (and the background): the objects and the scene's best.
+    async fn search(&self, frame: &StereoFrame, request_id: String) -> Result<Answer, PlanError> {
+        use reqwest::multipart::Form;
+        let mut form = Form::new().part("image", png_part(&frame.left_png, "left.png")?);
+        if let Some(background) = &self.background_png {
+            form = form.part("background", png_part(background, "background.png")?);
+        }
+        let form = form.part(
+            "params",
+            json_part(Value::Object(self.search_params.clone()).to_string())?,
+        );
+        self.send("/v1/plan", form, request_id).await
+    }
+
+    async fn send(
+        &self,
+        path: &str,
+        form: reqwest::multipart::Form,
+        request_id: String,
+    ) -> Result<Answer, PlanError> {
+        let url = self.url(path);
         let mut request = self
             .http
             .post(&url)
@@ -171,7 +349,6 @@ impl GraspdClient {
         if let Some(key) = &self.api_key {
             request = request.bearer_auth(key);
         }
-        let sent = Instant::now();
         let response = request.send().await.map_err(|e| self.classify(&url, e))?;
         let status = response.status();
         let retry_after = response
@@ -199,11 +376,17 @@ impl GraspdClient {
         let database: GraspDatabase = serde_json::from_slice(&body).map_err(|e| PlanError::Undecodable {
             detail: e.to_string(),
         })?;
-        Ok(Plan {
-            plan_id: database.request_id.clone().unwrap_or(request_id),
-            frame_seq: frame.seq,
+        // A server of another contract version would be read wrongly (v1 has no scene `best`).
+        if let Some(version) = database.api_version.as_deref()
+            && version != API_VERSION
+        {
+            return Err(PlanError::Undecodable {
+                detail: format!("api_version {version:?}; this agent reads {API_VERSION:?}"),
+            });
+        }
+        Ok(Answer {
+            request_id: database.request_id.clone().unwrap_or(request_id),
             database,
-            latency: sent.elapsed(),
         })
     }
 
@@ -229,6 +412,23 @@ impl GraspdClient {
             })
         }
     }
+}
+
+fn png_part(bytes: &[u8], name: &'static str) -> Result<reqwest::multipart::Part, PlanError> {
+    reqwest::multipart::Part::bytes(bytes.to_vec())
+        .file_name(name)
+        .mime_str("image/png")
+        .map_err(|e| PlanError::Build {
+            detail: e.to_string(),
+        })
+}
+
+fn json_part(text: String) -> Result<reqwest::multipart::Part, PlanError> {
+    reqwest::multipart::Part::text(text)
+        .mime_str("application/json")
+        .map_err(|e| PlanError::Build {
+            detail: e.to_string(),
+        })
 }
 
 /// The retry schedule (see the module doc).
@@ -315,6 +515,77 @@ mod tests {
         assert_eq!(ceilings, [100, 200, 400, 800, 1000, 1000]);
         b.reset();
         assert_eq!(b.ceiling(), Duration::from_millis(100));
+    }
+
+    #[test]
+    fn a_target_is_a_pixel_only_inside_the_frame() {
+        assert_eq!(pixel_in_frame([10.7, 3.2], 20, 10), Some([10, 3]));
+        assert_eq!(pixel_in_frame([19.99, 9.99], 20, 10), Some([19, 9]));
+        assert_eq!(pixel_in_frame([20.0, 5.0], 20, 10), None);
+        assert_eq!(pixel_in_frame([5.0, 10.0], 20, 10), None);
+    }
+
+    #[test]
+    fn the_stereo_request_asks_for_only_the_best_and_the_search_drops_the_stereo_parameters() {
+        let mut params = toml::Table::new();
+        params.insert("friction".into(), toml::Value::Float(0.4));
+        params.insert("finger_radius_m".into(), toml::Value::Float(0.004));
+        params.insert("num_disparities".into(), toml::Value::Integer(64));
+        params.insert("max_rejected".into(), toml::Value::Integer(3));
+        let service = ServiceConfig {
+            url: "http://127.0.0.1:1".into(),
+            api_key: None,
+            api_key_env: None,
+            request_timeout_ms: 1000,
+            connect_timeout_ms: 100,
+            initial_backoff_ms: 10,
+            max_backoff_ms: 100,
+            params,
+        };
+        let calibration = Calibration {
+            fx: 1.0,
+            fy: 1.0,
+            cx: 0.0,
+            cy: 0.0,
+            baseline_m: 0.1,
+            doffs_px: 0.0,
+        };
+        let client =
+            GraspdClient::new(&service, &calibration, &SceneConfig::default(), None).expect("client");
+        let names = |m: &Map<String, Value>| {
+            let mut names: Vec<String> = m.keys().cloned().collect();
+            names.sort();
+            names
+        };
+        assert_eq!(
+            names(&client.stereo_params),
+            [
+                "finger_radius_m",
+                "friction",
+                "max_rejected",
+                "max_valid",
+                "num_disparities",
+                "rank_by"
+            ]
+        );
+        assert_eq!(client.stereo_params["max_valid"], 0);
+        assert_eq!(client.stereo_params["rank_by"], "epsilon");
+        // The config's own value wins over the lean default.
+        assert_eq!(client.stereo_params["max_rejected"], 3);
+        assert_eq!(
+            names(&client.search_params),
+            ["friction", "max_rejected", "max_valid", "rank_by"]
+        );
+        let missing = SceneConfig {
+            target: None,
+            background: Some("/nonexistent/empty.png".into()),
+        };
+        let err = GraspdClient::new(&service, &calibration, &missing, None).expect_err("no background file");
+        assert!(
+            err.to_string()
+                .contains("scene.background /nonexistent/empty.png"),
+            "{err}"
+        );
     }
 
     #[test]

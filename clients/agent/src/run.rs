@@ -73,7 +73,12 @@ pub fn parts_from_config(config: &AgentConfig) -> Result<Parts, RunError> {
         })?,
     );
     let source = camera::from_config(&config.camera)?;
-    let client = GraspdClient::new(&config.service, &config.calibration, config.api_key()?)?;
+    let client = GraspdClient::new(
+        &config.service,
+        &config.calibration,
+        &config.scene,
+        config.api_key()?,
+    )?;
     let driver = hand::driver_from_config(&config.hand)?;
     let h = &config.hand;
     let watchdog = Watchdog::start(
@@ -283,11 +288,14 @@ pub async fn run_until(parts: Parts, shutdown: impl Future<Output = ()> + Send) 
         journal.note(
             "decision",
             json!({"frame": frame.seq, "plan_id": plan.plan_id, "latency_ms": plan.latency.as_secs_f64() * 1e3,
-                   "best": plan.database.grasps.best.len(), "chosen": chosen_id,
+                   "requests": plan.requests, "choice": plan.choice,
+                   "objects": plan.database.objects.iter().map(|o| o.id).collect::<Vec<_>>(),
+                   "best": plan.database.best.len(), "chosen": chosen_id,
+                   "chosen_object": selection.chosen.as_ref().map(|g| g.object_id()),
                    "candidates": selection.reports}),
         );
         let Some(grasp) = selection.chosen else {
-            if !plan.database.grasps.best.is_empty() {
+            if !plan.database.best.is_empty() {
                 Status::bump(&status.plans_refused);
             }
             tracing::info!(frame = frame.seq, plan_id = %plan.plan_id, candidates = selection.reports.len(),
@@ -297,11 +305,12 @@ pub async fn run_until(parts: Parts, shutdown: impl Future<Output = ()> + Send) 
         // Write-ahead: the command is in the journal before the hand can act on it.
         journal.note(
             "command",
-            json!({"frame": frame.seq, "plan_id": plan.plan_id, "grasp_id": grasp.grasp_id(),
-                   "grasp": GraspCommand::from_checked(&grasp, limits.max_aperture_m)}),
+            json!({"frame": frame.seq, "plan_id": plan.plan_id, "object": grasp.object_id(),
+                   "grasp_id": grasp.grasp_id(), "grasp": GraspCommand::from_checked(&grasp, limits.max_aperture_m)}),
         );
         Status::bump(&status.grasps_sent);
-        tracing::info!(frame = frame.seq, plan_id = %plan.plan_id, grasp = grasp.grasp_id(), "sending grasp");
+        tracing::info!(frame = frame.seq, plan_id = %plan.plan_id, object = grasp.object_id(),
+                       grasp = grasp.grasp_id(), "sending grasp");
         let result = tokio::select! {
             () = &mut shutdown => {
                 journal.note("hand_error", json!({"frame": frame.seq, "grasp_id": grasp.grasp_id(),

@@ -1,9 +1,12 @@
-//! The agent's own, tolerant view of the service's grasp database (docs/api.md, plus the 3-D
-//! fields of `/v1/plan/stereo`): only the fields the agent acts on, unknown fields ignored, everything
-//! the planar endpoint does not send optional, so the service can grow without breaking robots.
+//! The agent's own, tolerant view of the service's grasp database (docs/api.md, api_version "2",
+//! plus the 3-D fields of `/v1/plan/stereo`): only the fields the agent acts on (the objects' ids
+//! and outlines, the scene's `best` grasps, the warnings), unknown fields ignored, everything the
+//! planar endpoint does not send optional, so the service can grow without breaking robots.
 
 use serde::Deserialize;
 
+/// The answer of `/v1/plan` and `/v1/plan/stereo` (api_version "2"): the objects planned and the
+/// scene's `best` grasps across them, each naming its object.
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
 pub struct GraspDatabase {
     #[serde(default)]
@@ -11,23 +14,63 @@ pub struct GraspDatabase {
     /// The service's request id: the agent's plan id.
     #[serde(default)]
     pub request_id: Option<String>,
+    /// The objects planned (stereo plans one: the largest, or the one under `at`).
     #[serde(default)]
-    pub grasps: Grasps,
+    pub objects: Vec<SceneObject>,
+    /// The top grasps across the objects by score, best first.
+    #[serde(default)]
+    pub best: Vec<Grasp>,
     #[serde(default)]
     pub stereo: Option<serde_json::Value>,
     #[serde(default)]
-    pub warnings: Vec<serde_json::Value>,
+    pub warnings: Vec<Warning>,
 }
 
+impl GraspDatabase {
+    /// Whether a warning with this code came back.
+    pub fn warned(&self, code: &str) -> bool {
+        self.warnings.iter().any(|w| w.code == code)
+    }
+}
+
+/// What the agent reads of an object: its id and where it is in the image.
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
-pub struct Grasps {
-    /// The top grasps by score, best first.
+pub struct SceneObject {
+    /// Rank by area among every object found (0 = largest).
+    pub id: u64,
+    /// Centre of mass, px.
     #[serde(default)]
-    pub best: Vec<Grasp>,
+    pub centroid: Option<[f64; 2]>,
+    /// `[x0, y0, x1, y1]`, pixel edges, x1 and y1 exclusive.
+    #[serde(default)]
+    pub bbox: Option<[u32; 4]>,
+    #[serde(default)]
+    pub contour: Contour,
+}
+
+/// The object's outline: the polygon's vertices, px.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+pub struct Contour {
+    #[serde(default)]
+    pub vertices: Vec<[f64; 2]>,
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
+pub struct Warning {
+    pub code: String,
+    #[serde(default)]
+    pub message: Option<String>,
+    /// The object it concerns, when it concerns one.
+    #[serde(default)]
+    pub object: Option<u64>,
+}
+
+/// A grasp of the scene's `best` list.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
 pub struct Grasp {
+    /// The `id` of the object it grasps.
+    pub object: u64,
+    /// The grasp's id within its object's lists.
     pub id: u64,
     #[serde(default)]
     pub contacts: Vec<Contact>,
@@ -79,33 +122,47 @@ mod tests {
 
     #[test]
     fn planar_database_without_3d_fields_parses() {
-        let text = r#"{"api_version":"1","request_id":"r1","image":{"width":4,"height":4},
-            "grasps":{"valid":[],"rejected":[],"best":[{"id":3,"regions":[0,1,2],"force_closure":true,
+        let text = r#"{"api_version":"2","request_id":"r1","image":{"width":4,"height":4},
+            "objects":[{"id":0,"area_px":9.0,"centroid":[1.5,2.5],"bbox":[0,1,3,4],
+            "contour":{"vertices":[[0,1],[0,4],[3,4],[3,1]],"reflex":[false,false,false,false]},
+            "grasps":{"valid":[],"best":[],"rejected":[]},"counts":{}}],
+            "best":[{"object":0,"id":3,"regions":[0,1,2],"force_closure":true,
             "contacts":[{"region":0,"point":[1.0,2.0],"inward_normal":[0,1],"beta_px":1.0,
             "independent_range_px":[0.0,2.0],"cone":{}}],"focus":null,
             "quality":{"epsilon_l1":0.1,"min_independent_range_px":2.0,"min_friction":0.2,"score":0.3},
-            "reason":null}]},"future_field":{"x":1}}"#;
+            "reason":null}],"warnings":[{"code":"roi_clipped","message":"m","object":0}],
+            "future_field":{"x":1}}"#;
         let db: GraspDatabase = serde_json::from_str(text).expect("tolerant parse");
         assert_eq!(db.request_id.as_deref(), Some("r1"));
-        assert_eq!(db.grasps.best[0].contacts[0].point_m, None);
-        assert_eq!(db.grasps.best[0].approach, None);
+        assert_eq!(db.objects[0].contour.vertices.len(), 4);
+        assert_eq!(db.objects[0].bbox, Some([0, 1, 3, 4]));
+        assert_eq!((db.best[0].object, db.best[0].id), (0, 3));
+        assert_eq!(db.best[0].contacts[0].point_m, None);
+        assert_eq!(db.best[0].approach, None);
+        assert!(db.warned("roi_clipped") && !db.warned("no_object_at"));
     }
 
     #[test]
     fn stereo_fields_are_read_when_present() {
-        let text = r#"{"grasps":{"best":[{"id":0,"approach":[0,0,1],"contacts":[
-            {"point":[1,2],"point_m":[0.1,0.2,0.5],"normal":[1,0,0]}],"quality":null}]},
+        let text = r#"{"best":[{"object":1,"id":0,"approach":[0,0,1],"contacts":[
+            {"point":[1,2],"point_m":[0.1,0.2,0.5],"normal":[1,0,0]}],"quality":null}],
             "stereo":{"depth_m":0.5}}"#;
         let db: GraspDatabase = serde_json::from_str(text).expect("parse");
-        let g = &db.grasps.best[0];
+        let g = &db.best[0];
         assert_eq!(g.approach, Some([0.0, 0.0, 1.0]));
         assert_eq!(g.contacts[0].point_m, Some([0.1, 0.2, 0.5]));
         assert!(db.stereo.is_some());
     }
 
     #[test]
-    fn database_with_no_grasps_section_is_empty_not_an_error() {
+    fn database_with_no_objects_or_best_is_empty_not_an_error() {
         let db: GraspDatabase = serde_json::from_str("{}").expect("parse");
-        assert!(db.grasps.best.is_empty());
+        assert!(db.best.is_empty() && db.objects.is_empty());
+    }
+
+    #[test]
+    fn a_scene_grasp_without_its_object_is_refused_rather_than_guessed() {
+        let err = serde_json::from_str::<GraspDatabase>(r#"{"best":[{"id":0}]}"#).expect_err("no object");
+        assert!(err.to_string().contains("object"), "{err}");
     }
 }

@@ -34,6 +34,17 @@ fn every_example_config_loads() {
 }
 
 #[test]
+fn the_robot_example_names_a_target_and_the_empty_trays_picture() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/robot-http-cameras.toml");
+    let config = AgentConfig::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(config.scene.target, Some([320.0, 260.0]));
+    assert_eq!(
+        config.scene.background.as_deref(),
+        Some(std::path::Path::new("/etc/graspd-agent/empty-tray.png"))
+    );
+}
+
+#[test]
 fn v4l2_example_loads_with_its_devices_and_pixel_format() {
     use graspd_agent::config::{CameraConfig, PixelFormat};
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/v4l2-stereo-pair.toml");

@@ -238,6 +238,8 @@ async fn sim_hand_subcommand_plays_a_controller_that_can_refuse() {
         plan_id: "p".into(),
         frame_seq: 1,
         database: serde_json::from_value(canned_database()).expect("database"),
+        choice: graspd_agent::planner::Choice::SceneBest,
+        requests: 1,
         latency: Duration::ZERO,
     };
     let limits = SafetyLimits {

@@ -43,6 +43,30 @@ def rectangle_png(width: int, height: int, box: tuple[int, int, int, int], value
     return png_gray8(width, height, rows)
 
 
+def boxes_png(width: int, height: int, boxes: Sequence[tuple[tuple[int, int, int, int], int]]) -> bytes:
+    """Black image with each box ``(x0, y0, x1, y1)`` (pixels x0 <= x < x1, y0 <= y < y1) set to its
+    value, later boxes over earlier ones: separated rectangles are a scene of several objects, and
+    with distinct values a label image."""
+    rows = [bytearray(width) for _ in range(height)]
+    for (x0, y0, x1, y1), value in boxes:
+        for y in range(y0, y1):
+            rows[y][x0:x1] = bytes([value]) * (x1 - x0)
+    return png_gray8(width, height, rows)
+
+
+#: Three separated white rectangles of different sizes on black, 240 x 160 px: objects 0 (the
+#: largest, left), 1 (right) and 2 (the smallest, bottom middle) once numbered by area.
+THREE_BOXES: tuple[tuple[int, int, int, int], ...] = (
+    (20, 20, 100, 80),
+    (150, 30, 210, 70),
+    (100, 110, 140, 140),
+)
+
+
+def three_boxes_png() -> bytes:
+    return boxes_png(240, 160, [(box, 255) for box in THREE_BOXES])
+
+
 def regular_polygon_png(n: int, side: int) -> bytes:
     """A regular n-gon, white on black, ``side`` x ``side`` px: a pixel is object when its centre is
     inside (each row of a convex polygon is one interval, found from the edges it crosses)."""

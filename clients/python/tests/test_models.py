@@ -47,28 +47,38 @@ def test_unknown_fields_at_any_depth_are_kept_in_extra_and_do_not_change_equalit
     newer = copy.deepcopy(raw_database)
     newer["gripper"] = {"model": "three-finger"}
     newer["counts"]["triplets_pruned"] = 7
-    newer["grasps"]["best"][0]["contacts"][0]["torque"] = 0.25
-    newer["grasps"]["best"][0]["future_score"] = 1.5
+    newer["objects"][0]["grasps"]["best"][0]["contacts"][0]["torque"] = 0.25
+    newer["objects"][0]["grasps"]["best"][0]["future_score"] = 1.5
+    newer["objects"][0]["mass_kg"] = 0.1
+    newer["best"][0]["future_score"] = 2.5
     parsed = GraspDatabase.from_dict(newer)
     assert parsed == plain
     assert parsed.extra == {"gripper": {"model": "three-finger"}}
     assert parsed.counts.extra == {"triplets_pruned": 7}
-    assert parsed.grasps.best[0].contacts[0].extra == {"torque": 0.25}
-    assert parsed.grasps.best[0].extra == {"future_score": 1.5}
+    assert parsed.objects[0].extra == {"mass_kg": 0.1}
+    assert parsed.objects[0].grasps.best[0].contacts[0].extra == {"torque": 0.25}
+    assert parsed.objects[0].grasps.best[0].extra == {"future_score": 1.5}
+    # The scene-level grasp keeps its own unknown fields, not its object's name.
+    assert parsed.best[0].extra == {"future_score": 2.5}
     assert plain.extra == {}
 
 
 def test_optional_fields_may_be_absent_or_null(raw_database: dict[str, Any]) -> None:
     trimmed = copy.deepcopy(raw_database)
     del trimmed["request_id"]
-    trimmed["object"] = None
-    for grasp in trimmed["grasps"]["rejected"]:
+    trimmed["objects"][0].pop("label", None)
+    for grasp in trimmed["objects"][0]["grasps"]["rejected"]:
         grasp.pop("focus", None)
         grasp.pop("quality", None)
+    trimmed["warnings"] = [
+        {"code": "roi_clipped", "message": "m"},
+        {"code": "x", "message": "m", "object": 0},
+    ]
     db = GraspDatabase.from_dict(trimmed, request_id="from-header")
-    assert db.object is None
+    assert db.objects[0].label is None
     assert db.request_id == "from-header"
-    assert all(g.focus is None and g.quality is None for g in db.grasps.rejected)
+    assert all(g.focus is None and g.quality is None for g in db.objects[0].grasps.rejected)
+    assert [w.object for w in db.warnings] == [None, 0]
 
 
 def test_a_missing_required_field_is_named_by_its_path(raw_database: dict[str, Any]) -> None:
@@ -77,15 +87,21 @@ def test_a_missing_required_field_is_named_by_its_path(raw_database: dict[str, A
     with pytest.raises(ResponseShapeError, match=r"database\.counts\.valid"):
         GraspDatabase.from_dict(broken)
     broken = copy.deepcopy(raw_database)
-    del broken["grasps"]["best"][1]["contacts"][2]["cone"]
-    with pytest.raises(ResponseShapeError, match=r"database\.grasps\.best\[1\]\.contacts\[2\]\.cone"):
+    del broken["objects"][0]["grasps"]["best"][1]["contacts"][2]["cone"]
+    with pytest.raises(
+        ResponseShapeError, match=r"database\.objects\[0\]\.grasps\.best\[1\]\.contacts\[2\]\.cone"
+    ):
+        GraspDatabase.from_dict(broken)
+    broken = copy.deepcopy(raw_database)
+    del broken["best"][0]["object"]
+    with pytest.raises(ResponseShapeError, match=r"database\.best\[0\]\.object"):
         GraspDatabase.from_dict(broken)
 
 
 def test_a_mistyped_field_is_named_by_its_path(raw_database: dict[str, Any]) -> None:
     cases: list[tuple[str, Any, str]] = [
         ("api_version", 1, r"database\.api_version: expected a string"),
-        ("segments", "none", r"database\.segments: expected an array"),
+        ("objects", "none", r"database\.objects: expected an array"),
     ]
     for key, value, message in cases:
         broken = copy.deepcopy(raw_database)
@@ -93,12 +109,14 @@ def test_a_mistyped_field_is_named_by_its_path(raw_database: dict[str, Any]) -> 
         with pytest.raises(ResponseShapeError, match=message):
             GraspDatabase.from_dict(broken)
     broken = copy.deepcopy(raw_database)
-    broken["grasps"]["valid"][0]["force_closure"] = 1
+    broken["objects"][0]["grasps"]["valid"][0]["force_closure"] = 1
     with pytest.raises(ResponseShapeError, match=r"valid\[0\]\.force_closure: expected a boolean"):
         GraspDatabase.from_dict(broken)
     broken = copy.deepcopy(raw_database)
-    broken["segments"][0]["start"] = [1.0, 2.0, 3.0]
-    with pytest.raises(ResponseShapeError, match=r"segments\[0\]\.start: expected an array of 2"):
+    broken["objects"][0]["segments"][0]["start"] = [1.0, 2.0, 3.0]
+    with pytest.raises(
+        ResponseShapeError, match=r"objects\[0\]\.segments\[0\]\.start: expected an array of 2"
+    ):
         GraspDatabase.from_dict(broken)
     with pytest.raises(ResponseShapeError, match=r"health\.plan_slots: expected an integer"):
         Health.from_dict(
@@ -110,9 +128,10 @@ def test_results_are_frozen_and_hashable(raw_database: dict[str, Any]) -> None:
     db = GraspDatabase.from_dict(raw_database)
     with pytest.raises(dataclasses.FrozenInstanceError):
         db.api_version = "2"  # type: ignore[misc]
-    grasp = db.grasps.best[0]
+    grasp = db.best[0]
     assert {grasp: "ok"}[grasp] == "ok"
-    assert isinstance(db.segments, tuple) and isinstance(grasp.contacts, tuple)
+    assert isinstance(db.objects, tuple) and isinstance(db.objects[0].segments, tuple)
+    assert isinstance(grasp.contacts, tuple)
 
 
 def test_the_png_reader_gives_the_size_and_the_pixels_of_a_grey_png() -> None:

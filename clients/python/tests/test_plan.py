@@ -10,10 +10,11 @@ import re
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
+from checks import check_database
 from imaging import rectangle_png
 from support import HAMMER_PNG, IMAGES, REPO, SPOON_JPG, SPOON_PNG
 
-from graspd_client import Client, Counts, Grasp, GraspDatabase, PlanParams, png_size
+from graspd_client import Client, Counts, PlanParams, SceneCounts, SceneGrasp, png_size
 
 
 @pytest.fixture(scope="module")
@@ -21,43 +22,14 @@ def client(url: str) -> Client:
     return Client(url, timeout=60.0)
 
 
-def check_database(db: GraspDatabase) -> None:
-    """The invariants the README promises of every database."""
-    assert db.api_version == "1"
-    assert db.counts.segments == len(db.segments)
-    assert db.counts.regions == len(db.regions)
-    assert db.counts.valid_listed == len(db.grasps.valid) <= db.counts.valid
-    if db.params.max_valid is None:
-        assert db.counts.valid_listed == db.counts.valid
-    assert db.counts.rejected_listed == len(db.grasps.rejected)
-    assert db.counts.triplets == db.counts.valid + db.counts.rejected
-    shared = min(len(db.grasps.valid), db.params.best)
-    assert db.grasps.best[:shared] == db.grasps.valid[:shared]
-    assert len(db.grasps.best) == min(db.params.best, db.counts.valid)
-    assert len(db.contour.vertices) == len(db.contour.reflex) == len(db.segments)
-    scores = [g.quality.score for g in db.grasps.valid if g.quality is not None]
-    assert len(scores) == len(db.grasps.valid)
-    assert scores == sorted(scores, reverse=True)
-    lengths = {r.id: r.length_px for r in db.regions}
-    for grasp in db.grasps.valid:
-        assert grasp.force_closure and grasp.reason is None and grasp.focus is not None
-        assert len(grasp.contacts) == 3 and len(grasp.regions) == 3
-        for contact in grasp.contacts:
-            assert contact.independent_range_px is not None
-            lo, hi = contact.independent_range_px
-            # Ranges are measured along the region: within [0, length] (1e-9 px of rounding).
-            assert -1e-9 <= lo <= contact.beta_px + 1e-9
-            assert contact.beta_px - 1e-9 <= hi <= lengths[contact.region] + 1e-9
-            assert abs(contact.cone.half_angle_rad - math.atan(db.params.friction)) < 1e-12
-    for grasp in db.grasps.rejected:
-        assert not grasp.force_closure and grasp.reason is not None
-
-
 def test_a_png_silhouette_plans_into_a_typed_database_of_force_closure_grasps(client: Client) -> None:
     db = client.plan(SPOON_PNG)
     assert (db.image.width, db.image.height) == (256, 256)
-    assert db.object is not None and db.object.area_px > 1000
-    assert db.counts.valid > 0 and len(db.grasps.best) == 5
+    assert [o.id for o in db.objects] == [0] and db.counts.objects_found == 1
+    spoon = db.objects[0]
+    assert spoon.area_px > 1000 and spoon.label is None
+    assert db.counts.valid > 0 and len(db.best) == 5 and len(spoon.grasps.best) == 5
+    assert all(g.object == 0 for g in db.best)
     assert db.request_id is not None and re.fullmatch(r"[0-9a-f]{32}", db.request_id)
     assert db.timings_ms.total >= db.timings_ms.planning >= 0.0
     check_database(db)
@@ -67,10 +39,11 @@ def test_the_same_silhouette_as_jpeg_gives_the_same_object_within_jpeg_noise(cli
     png = client.plan(SPOON_PNG)
     jpeg = client.plan(SPOON_JPG)
     assert (jpeg.image.width, jpeg.image.height) == (png.image.width, png.image.height)
-    assert png.object is not None and jpeg.object is not None
+    assert len(png.objects) == len(jpeg.objects) == 1
+    p, j = png.objects[0], jpeg.objects[0]
     # Blur + Otsu absorb the compression noise: the area agrees to 2 %, the centroid to 1 px.
-    assert abs(jpeg.object.area_px - png.object.area_px) <= 0.02 * png.object.area_px
-    assert math.dist(jpeg.object.centroid, png.object.centroid) < 1.0
+    assert abs(j.area_px - p.area_px) <= 0.02 * p.area_px
+    assert math.dist(j.centroid, p.centroid) < 1.0
     assert jpeg.counts.valid > 0
     check_database(jpeg)
 
@@ -78,10 +51,10 @@ def test_the_same_silhouette_as_jpeg_gives_the_same_object_within_jpeg_noise(cli
 def test_query_parameters_reach_the_planner_and_come_back_in_the_params_echo(client: Client) -> None:
     db = client.plan(HAMMER_PNG, friction=0.4, best=3, rank_by="robustness", finger_radius_px=5)
     assert db.params.friction == 0.4
-    assert db.params.best == 3 and len(db.grasps.best) == 3
+    assert db.params.best == 3 and len(db.best) == 3
     assert db.params.rank_by == "robustness"
     assert db.params.finger_radius_px == 5.0
-    for grasp in db.grasps.valid:
+    for grasp in db.objects[0].grasps.valid:
         assert grasp.quality is not None
         assert grasp.quality.score == grasp.quality.min_independent_range_px
     check_database(db)
@@ -92,12 +65,15 @@ def test_multipart_with_a_mask_plans_the_mask_not_the_image(client: Client) -> N
     # is exactly the rectangle, and the params part is applied.
     mask = rectangle_png(256, 256, (50, 80, 150, 140))
     db = client.plan(SPOON_PNG, mask=mask, friction=0.3, best=2, max_rejected=0)
-    assert db.object is not None
-    assert db.object.area_px == 6000.0
-    assert db.object.bbox == (50, 80, 150, 140)
-    assert db.counts.segments == 4
+    assert len(db.objects) == 1
+    rectangle = db.objects[0]
+    assert rectangle.area_px == 6000.0
+    assert rectangle.bbox == (50, 80, 150, 140)
+    # A binary mask is one object; its label is the mask's value.
+    assert rectangle.label == 255
+    assert rectangle.counts.segments == 4
     assert db.params.friction == 0.3 and db.params.best == 2 and db.params.max_rejected == 0
-    assert db.grasps.rejected == () and db.counts.rejected_listed == 0
+    assert rectangle.grasps.rejected == () and rectangle.counts.rejected_listed == 0
     check_database(db)
 
 
@@ -107,7 +83,7 @@ def test_multipart_without_a_mask_plans_exactly_as_the_raw_body(client: Client) 
     form = client.plan(SPOON_PNG, multipart=True, params=params)
     assert raw.params == form.params
     assert raw.params.roi == (0, 0, 200, 256)
-    assert raw.grasps == form.grasps
+    assert raw.objects == form.objects and raw.best == form.best
     assert raw.request_id != form.request_id
 
 
@@ -120,8 +96,8 @@ def test_bytes_paths_and_file_objects_are_the_same_image(client: Client) -> None
         by_file = client.plan(f, best=1)
     by_buffer = client.plan(io.BytesIO(data), best=1, multipart=True)
     for db in (by_str, by_bytes, by_file, by_buffer):
-        assert db.grasps == by_path.grasps
-        assert db.segments == by_path.segments
+        assert db.objects == by_path.objects
+        assert db.best == by_path.best
 
 
 def test_a_parameter_set_to_none_is_not_sent_and_keeps_the_servers_default(client: Client) -> None:
@@ -138,8 +114,8 @@ def test_a_request_id_is_sent_and_comes_back_in_the_database(client: Client) -> 
 def test_an_image_without_an_object_is_an_empty_database_with_a_warning(client: Client) -> None:
     black = rectangle_png(64, 64, (0, 0, 0, 0))
     db = client.plan(black)
-    assert db.object is None
-    assert db.segments == () and db.regions == () and db.grasps.valid == ()
+    assert db.objects == () and db.best == ()
+    assert db.counts.objects_found == 0 and db.counts.valid == 0
     assert "no_object_found" in db.warning_codes
 
 
@@ -172,13 +148,14 @@ def test_the_jpeg_overlay_holds_the_jpeg_at_its_size(client: Client) -> None:
 def test_the_typed_database_matches_the_repositorys_reviewed_golden_file(client: Client, name: str) -> None:
     golden = json.loads((REPO / "tests" / "data" / "golden" / f"{name}.json").read_text())
     db = client.plan(IMAGES / f"{name}.png")
-    assert db.counts == Counts.from_dict(golden["counts"])
+    assert db.counts == SceneCounts.from_dict(golden["counts"])
+    assert [o.counts for o in db.objects] == [Counts.from_dict(o["counts"]) for o in golden["objects"]]
     assert db.params == PlanParams.from_dict(golden["params"])
     assert db.warning_codes == tuple(w["code"] for w in golden["warnings"])
     # Golden numbers hold to 1e-6 absolute (tests/pipeline/golden.rs).
-    expected = [Grasp.from_dict(g) for g in golden["grasps"]["best"]]
-    assert [g.id for g in db.grasps.best] == [g.id for g in expected]
-    for got, want in zip(db.grasps.best, expected, strict=True):
+    expected = [SceneGrasp.from_dict(g) for g in golden["best"]]
+    assert [(g.object, g.id) for g in db.best] == [(g.object, g.id) for g in expected]
+    for got, want in zip(db.best, expected, strict=True):
         assert got.quality is not None and want.quality is not None
         assert abs(got.quality.epsilon_l1 - want.quality.epsilon_l1) < 1e-6
         for a, b in zip(got.contacts, want.contacts, strict=True):
@@ -191,14 +168,32 @@ def test_one_client_shared_by_four_threads_gets_the_same_answers(client: Client)
     with ThreadPoolExecutor(max_workers=4) as pool:
         results = list(pool.map(lambda i: client.plan(HAMMER_PNG, best=2, request_id=f"t-{i}"), range(8)))
     assert [db.request_id for db in results] == [f"t-{i}" for i in range(8)]
-    assert all(db.grasps == expected.grasps for db in results)
+    assert all(db.objects == expected.objects and db.best == expected.best for db in results)
 
 
 def test_max_valid_lists_the_first_valid_grasps_and_counts_them_all(client: Client) -> None:
     full = client.plan(SPOON_PNG)
     few = client.plan(SPOON_PNG, max_valid=2)
     assert few.params.max_valid == 2 and full.params.max_valid is None
-    assert few.counts.valid == full.counts.valid and few.counts.valid_listed == 2
-    assert few.grasps.valid == full.grasps.valid[:2]
-    assert few.grasps.best == full.grasps.best
+    f, w = few.objects[0], full.objects[0]
+    assert f.counts.valid == w.counts.valid and f.counts.valid_listed == 2
+    assert f.grasps.valid == w.grasps.valid[:2]
+    assert f.grasps.best == w.grasps.best and few.best == full.best
     check_database(few)
+
+
+def test_max_valid_0_with_epsilon_ranking_lists_only_the_best_with_their_ranges(client: Client) -> None:
+    # What a cell that reads only `best` asks for (the agent's request): counts stay exact, and the
+    # listed grasps keep their independent ranges.
+    full = client.plan(HAMMER_PNG, rank_by="epsilon")
+    lean = client.plan(HAMMER_PNG, rank_by="epsilon", max_valid=0, max_rejected=0)
+    assert lean.counts == full.counts
+    assert lean.objects[0].grasps.valid == () and lean.objects[0].grasps.rejected == ()
+    assert [g.id for g in lean.best] == [g.id for g in full.best]
+    for got, want in zip(lean.best, full.best, strict=True):
+        assert got.quality is not None and want.quality is not None
+        assert abs(got.quality.epsilon_l1 - want.quality.epsilon_l1) < 1e-9
+        for a, b in zip(got.contacts, want.contacts, strict=True):
+            assert a.independent_range_px is not None and b.independent_range_px is not None
+            assert math.dist(a.independent_range_px, b.independent_range_px) < 1e-9
+    check_database(lean)

@@ -35,12 +35,15 @@ def pair(scene: Scene) -> tuple[bytes, bytes]:
 
 
 def check_3d(db: StereoDatabase, scene: Scene) -> None:
-    assert db.object is not None and db.stereo.depth_m is not None
-    truth = scene.true_point(*db.object.centroid)
+    # Stereo plans one object (the largest): the rectangle.
+    assert db.api_version == "2" and len(db.objects) == 1 and db.stereo.depth_m is not None
+    obj = db.objects[0]
+    truth = scene.true_point(*obj.centroid)
     assert abs(db.stereo.depth_m - truth[2]) < 0.01 * truth[2], (db.stereo.depth_m, truth)
     assert db.stereo.plane is not None
-    assert db.grasps.best
-    for grasp in db.grasps.best:
+    assert db.best and obj.grasps.best
+    assert all(g.object == obj.id for g in db.best)
+    for grasp in (*db.best, *obj.grasps.best):
         assert grasp.approach is not None
         assert abs(math.hypot(*grasp.approach) - 1.0) < 1e-9
         for contact in grasp.contacts:
@@ -72,7 +75,7 @@ def test_the_middlebury_text_calibration_gives_the_same_plan_as_the_json_one(
     as_text = client.plan_stereo(left, right, middlebury_text(), num_disparities=96)
     assert as_text.stereo.calibration == as_json.stereo.calibration
     assert as_text.stereo.plane == as_json.stereo.plane
-    assert as_text.grasps == as_json.grasps
+    assert as_text.objects == as_json.objects and as_text.best == as_json.best
 
 
 def test_a_metric_finger_radius_is_converted_at_the_objects_depth(
@@ -83,7 +86,7 @@ def test_a_metric_finger_radius_is_converted_at_the_objects_depth(
     assert db.stereo.params.finger_radius_m == 0.008
     assert db.stereo.metres_per_px is not None
     assert abs(db.stereo.finger_radius_px - 0.008 / db.stereo.metres_per_px) < 1e-6
-    assert db.params.best == 2 and len(db.grasps.best) == 2
+    assert db.params.best == 2 and len(db.best) == 2
 
 
 def test_the_stereo_overlay_holds_the_left_image_at_its_size(

@@ -1,7 +1,10 @@
 //! Safety as types: a grasp from the service becomes a [`CheckedGrasp`] only here, after every check
 //! passed, and a [`CheckedGrasp`] is the only thing a [`crate::hand::Hand`] executes.
 //!
-//! Checks, for each grasp of `best` in order (the first that passes all of them is chosen):
+//! Checks, for each grasp of the scene's `best` in order (the first that passes all of them is
+//! chosen; the planner asked for the chosen object, so these are its grasps, best first):
+//! - `object`: the grasp names an object the answer planned (a grasp of an unknown object is not
+//!   acted on);
 //! - `epsilon`: quality.epsilon_l1 >= min_epsilon;
 //! - `independent_range`: quality.min_independent_range_px >= min_independent_range_px;
 //! - `plan_age`: now - frame capture <= max_plan_age;
@@ -70,6 +73,8 @@ pub struct CheckOutcome {
 /// Every check of one candidate grasp.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct GraspReport {
+    /// The object the grasp is on.
+    pub object: u64,
     pub grasp_id: u64,
     pub passed: bool,
     pub checks: Vec<CheckOutcome>,
@@ -91,6 +96,7 @@ impl GraspReport {
 pub struct CheckedGrasp {
     frame_seq: u64,
     plan_id: String,
+    object_id: u64,
     grasp_id: u64,
     geometry: GraspGeometry,
     epsilon_l1: f64,
@@ -107,6 +113,10 @@ impl CheckedGrasp {
     }
     pub fn grasp_id(&self) -> u64 {
         self.grasp_id
+    }
+    /// The object the grasp is on (its `id` in the plan's `objects`).
+    pub fn object_id(&self) -> u64 {
+        self.object_id
     }
     /// Contacts, fingers and poses in the robot base frame.
     pub fn geometry(&self) -> &GraspGeometry {
@@ -145,7 +155,15 @@ fn check_grasp(
     limits: &SafetyLimits,
     now: Instant,
 ) -> (GraspReport, Option<CheckedGrasp>) {
-    let mut checks = Vec::with_capacity(6);
+    let mut checks = Vec::with_capacity(7);
+    let planned = plan.database.objects.iter().any(|o| o.id == grasp.object);
+    checks.push(CheckOutcome {
+        check: "object",
+        passed: planned,
+        value: Some(grasp.object as f64),
+        limit: None,
+        detail: (!planned).then(|| format!("object {} is not among the planned objects", grasp.object)),
+    });
     let quality = grasp.quality;
     let epsilon = quality.map(|q| q.epsilon_l1);
     checks.push(outcome(
@@ -224,6 +242,7 @@ fn check_grasp(
     };
     let passed = checks.iter().all(|c| c.passed);
     let report = GraspReport {
+        object: grasp.object,
         grasp_id: grasp.id,
         passed,
         checks,
@@ -232,6 +251,7 @@ fn check_grasp(
         (true, Some(geometry), Some(epsilon_l1)) => Some(CheckedGrasp {
             frame_seq: plan.frame_seq,
             plan_id: plan.plan_id.clone(),
+            object_id: grasp.object,
             grasp_id: grasp.id,
             geometry,
             epsilon_l1,
@@ -265,11 +285,11 @@ fn three_d(grasp: &wire::Grasp) -> Result<CameraContacts, String> {
     Ok((out, Vector3::from(approach)))
 }
 
-/// The first grasp of `plan.database.grasps.best` that passes every check. Examines candidates in
-/// order and stops at the first that passes; every examined candidate gets a report.
+/// The first grasp of `plan.database.best` that passes every check. Examines candidates in order
+/// and stops at the first that passes; every examined candidate gets a report.
 pub fn select(plan: &Plan, captured_mono: Instant, limits: &SafetyLimits, now: Instant) -> Selection {
     let mut reports = Vec::new();
-    for grasp in &plan.database.grasps.best {
+    for grasp in &plan.database.best {
         let (report, checked) = check_grasp(grasp, plan, captured_mono, limits, now);
         reports.push(report);
         if checked.is_some() {
@@ -312,6 +332,7 @@ pub(crate) mod testing {
         };
         let s = std::f64::consts::FRAC_1_SQRT_2;
         wire::Grasp {
+            object: 0,
             id,
             contacts: vec![
                 c(-0.03, 0.0, [1.0, 0.0, 0.0]),
@@ -333,9 +354,15 @@ pub(crate) mod testing {
             plan_id: format!("plan-{frame_seq}"),
             frame_seq,
             database: wire::GraspDatabase {
-                grasps: wire::Grasps { best },
+                objects: vec![wire::SceneObject {
+                    id: 0,
+                    ..Default::default()
+                }],
+                best,
                 ..Default::default()
             },
+            choice: crate::planner::Choice::SceneBest,
+            requests: 1,
             latency: Duration::from_millis(10),
         }
     }
@@ -388,7 +415,7 @@ mod tests {
         let now = captured + Duration::from_millis(2500);
         let s = select(&plan(1, vec![grasp(0, 0.2, [0.0; 3])]), captured, &limits(), now);
         assert!(s.chosen.is_none());
-        let age = &s.reports[0].checks[2];
+        let age = &s.reports[0].checks[3];
         assert_eq!((age.check, age.passed), ("plan_age", false));
         assert!((age.value.unwrap_or(0.0) - 2500.0).abs() < 1e-6, "{age:?}");
     }
@@ -404,11 +431,24 @@ mod tests {
         );
         assert!(s.chosen.is_none());
         assert_eq!(s.reports[0].refused_because(), ["workspace"]);
-        let detail = s.reports[0].checks[4].detail.clone().unwrap_or_default();
+        let detail = s.reports[0].checks[5].detail.clone().unwrap_or_default();
         assert!(
             detail.contains("contact 0 at [-0.0300, 0.0000, 1.1000] m"),
             "{detail}"
         );
+    }
+
+    #[test]
+    fn a_grasp_of_an_object_the_answer_did_not_plan_is_refused_and_the_next_one_checked() {
+        let now = Instant::now();
+        let mut stray = grasp(0, 0.3, [0.0; 3]);
+        stray.object = 4;
+        let p = plan(2, vec![stray, grasp(1, 0.2, [0.0; 3])]);
+        let s = select(&p, now, &limits(), now);
+        assert_eq!(s.reports[0].refused_because(), ["object"]);
+        assert_eq!(s.reports[0].object, 4);
+        let chosen = s.chosen.expect("the second grasp passes");
+        assert_eq!((chosen.object_id(), chosen.grasp_id()), (0, 1));
     }
 
     #[test]

@@ -1,5 +1,6 @@
-//! Shared test fixtures: a stand-in planning service on a real socket (canned stereo databases, a
-//! settable delay, a settable outage), replay frames, configs, and polling helpers.
+//! Shared test fixtures: a stand-in planning service on a real socket (canned stereo databases of
+//! api_version "2", a settable delay, a settable outage), replay frames, configs, and polling
+//! helpers.
 
 #![allow(dead_code)]
 
@@ -117,14 +118,17 @@ pub fn canned_database() -> serde_json::Value {
                            "point_m": [x, y, 0.55], "normal": n, "future_field": true})
     };
     let grasp = |id: u64, eps: f64| {
-        serde_json::json!({"id": id, "regions": [0, 1, 2], "force_closure": true,
+        serde_json::json!({"object": 0, "id": id, "regions": [0, 1, 2], "force_closure": true,
             "contacts": [contact(-0.03, 0.0, [1.0, 0.0, 0.0]), contact(0.03, -0.02, [-s, s, 0.0]),
                          contact(0.03, 0.02, [-s, -s, 0.0])],
             "focus": [320.0, 240.0], "approach": [0.0, 0.0, 1.0],
             "quality": {"epsilon_l1": eps, "min_independent_range_px": 8.0, "min_friction": 0.2, "score": eps}})
     };
-    serde_json::json!({"api_version": "1", "request_id": "x", "image": {"width": 8, "height": 8},
-        "grasps": {"valid": [], "best": [grasp(4, 0.3), grasp(9, 0.1)], "rejected": []},
+    serde_json::json!({"api_version": "2", "request_id": "x", "image": {"width": 8, "height": 8},
+        "objects": [{"id": 0, "area_px": 36.0, "centroid": [4.0, 4.0], "bbox": [1, 1, 7, 7],
+                     "contour": {"vertices": [[1, 1], [1, 7], [7, 7], [7, 1]], "reflex": [false, false, false, false]},
+                     "grasps": {"valid": [], "best": [grasp(4, 0.3), grasp(9, 0.1)], "rejected": []}}],
+        "best": [grasp(4, 0.3), grasp(9, 0.1)],
         "stereo": {"depth_m": 0.55}})
 }
 

@@ -3,7 +3,7 @@
 >>> from graspd_client import Client
 >>> with Client("http://127.0.0.1:8080") as client:          # doctest: +SKIP
 ...     db = client.plan("spoon.png", friction=0.4, best=3)
-...     print(db.counts.valid, db.grasps.best[0].quality)
+...     print(db.counts.objects_planned, db.best[0].object, db.best[0].quality)
 """
 
 from ._version import __version__
@@ -24,13 +24,15 @@ from .models import (
     GraspLists,
     Health,
     ImageInfo,
-    ObjectInfo,
     Plane,
     PlanParams,
     PlanWarning,
     Quality,
     Region,
     ResponseShapeError,
+    SceneCounts,
+    SceneGrasp,
+    SceneObject,
     Segment,
     StereoDatabase,
     StereoInfo,
@@ -64,7 +66,6 @@ __all__ = [
     "Health",
     "ImageInfo",
     "ImageInput",
-    "ObjectInfo",
     "Plane",
     "PlanParams",
     "PlanWarning",
@@ -72,6 +73,9 @@ __all__ = [
     "Quality",
     "Region",
     "ResponseShapeError",
+    "SceneCounts",
+    "SceneGrasp",
+    "SceneObject",
     "Segment",
     "StereoDatabase",
     "StereoInfo",

@@ -24,6 +24,7 @@ import os
 import time
 import zlib
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from types import TracebackType
@@ -284,6 +285,7 @@ class Client:
         image: ImageInput,
         mask: ImageInput | None = None,
         *,
+        background: ImageInput | None = None,
         params: Mapping[str, Any] | None = None,
         multipart: bool = False,
         content_type: str | None = None,
@@ -291,14 +293,18 @@ class Client:
         timeout: float | None = None,
         **more_params: Any,
     ) -> GraspDatabase:
-        """``POST /v1/plan``: the grasp database of the object in ``image``.
+        """``POST /v1/plan``: the grasp database of every object in ``image`` (``objects=``,
+        ``at=(x, y)``, ``max_objects=``, ``border_objects=`` choose which are planned).
 
-        Without a mask the image is the raw body (its media type sniffed from its bytes, or
-        ``content_type``) and the parameters go in the query string; with a mask, or with
-        ``multipart=True``, the body is a form with parts ``image``, ``mask`` and ``params`` (JSON).
+        Without a mask or a background the image is the raw body (its media type sniffed from its
+        bytes, or ``content_type``) and the parameters go in the query string; with either, or with
+        ``multipart=True``, the body is a form with parts ``image``, ``mask`` (a label image: each
+        distinct non-zero value one object), ``background`` (the empty scene, same size) and
+        ``params`` (JSON).
         """
         merged = _merge(params, more_params)
-        response = self._plan(image, mask, multipart, content_type, request_id, timeout, merged, False)
+        parts = _ImageParts(image, mask, background, content_type)
+        response = self._plan(parts, multipart, request_id, timeout, merged, False)
         return self._parse(response, GraspDatabase.from_dict)
 
     def plan_overlay(
@@ -306,6 +312,7 @@ class Client:
         image: ImageInput,
         mask: ImageInput | None = None,
         *,
+        background: ImageInput | None = None,
         params: Mapping[str, Any] | None = None,
         multipart: bool = False,
         content_type: str | None = None,
@@ -315,7 +322,8 @@ class Client:
     ) -> PngImage:
         """``POST /v1/plan`` with ``Accept: image/png``: the overlay (image, legend to its right)."""
         merged = _merge(params, more_params)
-        response = self._plan(image, mask, multipart, content_type, request_id, timeout, merged, True)
+        parts = _ImageParts(image, mask, background, content_type)
+        response = self._plan(parts, multipart, request_id, timeout, merged, True)
         return self._png(response)
 
     def plan_stereo(
@@ -475,38 +483,37 @@ class Client:
 
     def _plan(
         self,
-        image: ImageInput,
-        mask: ImageInput | None,
+        parts: _ImageParts,
         multipart: bool,
-        content_type: str | None,
         request_id: str | None,
         timeout: float | None,
         params: Mapping[str, Any],
         overlay: bool,
     ) -> httpx.Response:
         sent = _check_params(params)
-        data = _read_image(image, "image")
+        data = _read_image(parts.image, "image")
         # /v1/plan negotiates on Accept (the stereo endpoint only reads ?format=png).
         query: list[tuple[str, str]] = []
         accept = _PNG_ACCEPT if overlay else _JSON_ACCEPT
-        if mask is None and not multipart:
+        if parts.mask is None and parts.background is None and not multipart:
             query.extend((name, _query_value(value)) for name, value in sent.items())
             return self._send(
                 "POST",
                 "/v1/plan",
                 query=query,
                 content=data,
-                content_type=content_type or sniff_media_type(data),
+                content_type=parts.content_type or sniff_media_type(data),
                 accept=accept,
                 request_id=request_id,
                 timeout=timeout,
             )
         files: list[tuple[str, tuple[str | None, bytes, str]]] = [
-            ("image", ("image", data, content_type or sniff_media_type(data)))
+            ("image", ("image", data, parts.content_type or sniff_media_type(data)))
         ]
-        if mask is not None:
-            mask_data = _read_image(mask, "mask")
-            files.append(("mask", ("mask", mask_data, sniff_media_type(mask_data))))
+        for name, value in (("mask", parts.mask), ("background", parts.background)):
+            if value is not None:
+                part = _read_image(value, name)
+                files.append((name, (name, part, sniff_media_type(part))))
         self._add_params_part(files, sent)
         return self._send(
             "POST",
@@ -649,6 +656,17 @@ class Client:
             return PngImage(response.content, request_id=response.headers.get("x-request-id"))
         except ValueError as e:
             raise _invalid(response, str(e)) from e
+
+
+@dataclass(frozen=True)
+class _ImageParts:
+    """The pictures of one ``/v1/plan`` request: the image, and the optional mask and background."""
+
+    image: ImageInput
+    mask: ImageInput | None
+    background: ImageInput | None
+    #: The image's media type when the caller named it (else sniffed).
+    content_type: str | None
 
 
 def _contact_dict(contact: ContactInput) -> dict[str, Any]:

@@ -255,6 +255,12 @@ class PlanParams:
     fit_tolerance_px: float
     merge_angle_deg: float
     min_area_px: float
+    #: ``all`` (every object found) or ``largest``.
+    objects: str
+    #: Most objects planned (beyond it the largest are kept, with a warning).
+    max_objects: int
+    #: ``drop`` (segmented objects touching the image's or roi's edge are background) or ``keep``.
+    border_objects: str
     friction: float
     best: int
     max_rejected: int
@@ -262,6 +268,8 @@ class PlanParams:
     max_triplets: int
     #: ``(x0, y0, x1, y1)``: the pixels x0 <= x < x1, y0 <= y < y1.
     roi: tuple[int, int, int, int] | None = None
+    #: ``(x, y)``: only the object under this pixel was planned.
+    at: tuple[int, int] | None = None
     max_hand_span_px: float | None = None
     cone_length_px: float | None = None
     #: How many valid grasps are listed; ``None``: all of them.
@@ -276,6 +284,11 @@ class PlanParams:
         if roi_value is not None:
             x0, y0, x1, y1 = _ints(roi_value, f"{path}.roi", 4)
             roi = (x0, y0, x1, y1)
+        at_value = d.get("at")
+        at: tuple[int, int] | None = None
+        if at_value is not None:
+            ax, ay = _ints(at_value, f"{path}.at", 2)
+            at = (ax, ay)
         return cls(
             finger_radius_px=_f(d, "finger_radius_px", path),
             blur_sigma=_f(d, "blur_sigma", path),
@@ -284,48 +297,19 @@ class PlanParams:
             fit_tolerance_px=_f(d, "fit_tolerance_px", path),
             merge_angle_deg=_f(d, "merge_angle_deg", path),
             min_area_px=_f(d, "min_area_px", path),
+            objects=_s(d, "objects", path),
+            max_objects=_i(d, "max_objects", path),
+            border_objects=_s(d, "border_objects", path),
             friction=_f(d, "friction", path),
             best=_i(d, "best", path),
             max_rejected=_i(d, "max_rejected", path),
             rank_by=_s(d, "rank_by", path),
             max_triplets=_i(d, "max_triplets", path),
             roi=roi,
+            at=at,
             max_hand_span_px=_opt_f(d, "max_hand_span_px", path),
             cone_length_px=_opt_f(d, "cone_length_px", path),
             max_valid=_opt_i(d, "max_valid", path),
-            extra=_extra(d, cls),
-        )
-
-
-@dataclass(frozen=True, kw_only=True)
-class ObjectInfo:
-    """The object's visual features and the torque scale rho used by force closure."""
-
-    area_px: float
-    #: Centre of mass, px.
-    centroid: Vec2
-    #: Main-axis angle from +x towards +y (clockwise as displayed), radians in (-pi/2, pi/2].
-    orientation_rad: float
-    major_axis_px: float
-    minor_axis_px: float
-    #: ``(x0, y0, x1, y1)``: pixel edges of the smallest box holding the object (x1, y1 exclusive).
-    bbox: tuple[int, int, int, int]
-    #: rho: the largest distance from the centre of mass to a polygon vertex, px.
-    torque_scale_px: float
-    extra: Mapping[str, Any] = _extra_field()
-
-    @classmethod
-    def from_dict(cls, value: Json, path: str = "object") -> ObjectInfo:
-        d = _obj(value, path)
-        x0, y0, x1, y1 = _ints(_req(d, "bbox", path), f"{path}.bbox", 4)
-        return cls(
-            area_px=_f(d, "area_px", path),
-            centroid=_vec2(_req(d, "centroid", path), f"{path}.centroid"),
-            orientation_rad=_f(d, "orientation_rad", path),
-            major_axis_px=_f(d, "major_axis_px", path),
-            minor_axis_px=_f(d, "minor_axis_px", path),
-            bbox=(x0, y0, x1, y1),
-            torque_scale_px=_f(d, "torque_scale_px", path),
             extra=_extra(d, cls),
         )
 
@@ -626,7 +610,9 @@ class Counts:
 
 @dataclass(frozen=True, kw_only=True)
 class Timings:
-    """Wall-clock time per pipeline stage, milliseconds."""
+    """Time per pipeline stage, milliseconds. ``decode``, ``mask`` (the scene's segmentation) and
+    ``total`` are wall clock; ``contour`` to ``planning`` are summed over the objects, which are
+    planned in parallel, so together they may exceed ``total``."""
 
     decode: float
     mask: float
@@ -658,12 +644,19 @@ class PlanWarning:
 
     code: str
     message: str
+    #: The ``id`` of the object it concerns, when it concerns one.
+    object: int | None = None
     extra: Mapping[str, Any] = _extra_field()
 
     @classmethod
     def from_dict(cls, value: Json, path: str = "warning") -> PlanWarning:
         d = _obj(value, path)
-        return cls(code=_s(d, "code", path), message=_s(d, "message", path), extra=_extra(d, cls))
+        return cls(
+            code=_s(d, "code", path),
+            message=_s(d, "message", path),
+            object=_opt_i(d, "object", path),
+            extra=_extra(d, cls),
+        )
 
 
 def _items(d: Mapping[str, Any], key: str, path: str, parse: Any) -> tuple[Any, ...]:
@@ -671,20 +664,113 @@ def _items(d: Mapping[str, Any], key: str, path: str, parse: Any) -> tuple[Any, 
     return tuple(parse(x, f"{p}[{i}]") for i, x in enumerate(_as_list(_req(d, key, path), p)))
 
 
+@dataclass(frozen=True, kw_only=True)
+class SceneObject:
+    """One object of the scene and everything planned on it (schema ``SceneObject``)."""
+
+    #: Rank by filled area among every object found, 0 = largest: the same object has the same id
+    #: whether a request plans all of them, the largest or the one under ``at``.
+    id: int
+    area_px: float
+    #: Centre of mass, px.
+    centroid: Vec2
+    #: Main-axis angle from +x towards +y (clockwise as displayed), radians in (-pi/2, pi/2].
+    orientation_rad: float
+    major_axis_px: float
+    minor_axis_px: float
+    #: ``(x0, y0, x1, y1)``: pixel edges of the smallest box holding the object (x1, y1 exclusive).
+    bbox: tuple[int, int, int, int]
+    #: rho: the largest distance from the centre of mass to a polygon vertex, px.
+    torque_scale_px: float
+    contour: ContourInfo
+    segments: tuple[Segment, ...]
+    regions: tuple[Region, ...]
+    excluded_segments: tuple[ExcludedSegment, ...]
+    grasps: GraspLists
+    counts: Counts
+    #: The client's label value, when the object came from a label-image mask.
+    label: int | None = None
+    extra: Mapping[str, Any] = _extra_field()
+
+    @classmethod
+    def from_dict(cls, value: Json, path: str = "object") -> SceneObject:
+        d = _obj(value, path)
+        x0, y0, x1, y1 = _ints(_req(d, "bbox", path), f"{path}.bbox", 4)
+        return cls(
+            id=_i(d, "id", path),
+            area_px=_f(d, "area_px", path),
+            centroid=_vec2(_req(d, "centroid", path), f"{path}.centroid"),
+            orientation_rad=_f(d, "orientation_rad", path),
+            major_axis_px=_f(d, "major_axis_px", path),
+            minor_axis_px=_f(d, "minor_axis_px", path),
+            bbox=(x0, y0, x1, y1),
+            torque_scale_px=_f(d, "torque_scale_px", path),
+            contour=ContourInfo.from_dict(_req(d, "contour", path), f"{path}.contour"),
+            segments=_items(d, "segments", path, Segment.from_dict),
+            regions=_items(d, "regions", path, Region.from_dict),
+            excluded_segments=_items(d, "excluded_segments", path, ExcludedSegment.from_dict),
+            grasps=GraspLists.from_dict(_req(d, "grasps", path), f"{path}.grasps"),
+            counts=Counts.from_dict(_req(d, "counts", path), f"{path}.counts"),
+            label=_opt_i(d, "label", path),
+            extra=_extra(d, cls),
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class SceneGrasp(Grasp):
+    """A grasp of the scene-level ``best`` list: the grasp as in its object's lists (its ``id``,
+    ``regions`` and contacts are that object's), naming the object."""
+
+    #: The ``id`` of the object it grasps.
+    object: int
+
+    @classmethod
+    def from_dict(cls, value: Json, path: str = "best") -> SceneGrasp:
+        d = _obj(value, path)
+        grasp = Grasp.from_dict(d, path)
+        fields = {f: getattr(grasp, f) for f in Grasp.__dataclass_fields__ if f != "extra"}
+        return cls(**fields, object=_i(d, "object", path), extra=_extra(d, cls))
+
+
+@dataclass(frozen=True, kw_only=True)
+class SceneCounts:
+    """The scene's totals (schema ``SceneCounts``)."""
+
+    #: Objects found (at least ``min_area_px``, after the border rule), planned or not.
+    objects_found: int
+    #: Objects planned: ``len(objects)``.
+    objects_planned: int
+    #: Segmented components taken as background because they touch the image's (or roi's) edge.
+    border_dropped: int
+    #: Sums over the planned objects.
+    triplets: int
+    valid: int
+    rejected: int
+    extra: Mapping[str, Any] = _extra_field()
+
+    @classmethod
+    def from_dict(cls, value: Json, path: str = "counts") -> SceneCounts:
+        d = _obj(value, path)
+        return cls(
+            objects_found=_i(d, "objects_found", path),
+            objects_planned=_i(d, "objects_planned", path),
+            border_dropped=_i(d, "border_dropped", path),
+            triplets=_i(d, "triplets", path),
+            valid=_i(d, "valid", path),
+            rejected=_i(d, "rejected", path),
+            extra=_extra(d, cls),
+        )
+
+
 def _database_fields(d: Mapping[str, Any], path: str, request_id: str | None) -> dict[str, Any]:
-    obj = d.get("object")
     body_id = _opt_s(d, "request_id", path)
     return {
         "api_version": _s(d, "api_version", path),
         "image": ImageInfo.from_dict(_req(d, "image", path), f"{path}.image"),
         "params": PlanParams.from_dict(_req(d, "params", path), f"{path}.params"),
-        "object": None if obj is None else ObjectInfo.from_dict(obj, f"{path}.object"),
-        "contour": ContourInfo.from_dict(_req(d, "contour", path), f"{path}.contour"),
-        "segments": _items(d, "segments", path, Segment.from_dict),
-        "regions": _items(d, "regions", path, Region.from_dict),
-        "excluded_segments": _items(d, "excluded_segments", path, ExcludedSegment.from_dict),
-        "grasps": GraspLists.from_dict(_req(d, "grasps", path), f"{path}.grasps"),
-        "counts": Counts.from_dict(_req(d, "counts", path), f"{path}.counts"),
+        "objects": _items(d, "objects", path, SceneObject.from_dict),
+        "best": _items(d, "best", path, SceneGrasp.from_dict),
+        "counts": SceneCounts.from_dict(_req(d, "counts", path), f"{path}.counts"),
         "timings_ms": Timings.from_dict(_req(d, "timings_ms", path), f"{path}.timings_ms"),
         "warnings": _items(d, "warnings", path, PlanWarning.from_dict),
         # The body's id and the header's are the same on this server; the body wins if they differ.
@@ -694,20 +780,19 @@ def _database_fields(d: Mapping[str, Any], path: str, request_id: str | None) ->
 
 @dataclass(frozen=True, kw_only=True)
 class GraspDatabase:
-    """The answer of ``/v1/plan``: contour, segments, regions and every triplet judged."""
+    """The answer of ``/v1/plan`` (api_version ``"2"``): every object planned, each with its
+    contour, segments, regions and triplets judged, and the scene's ``best`` grasps across them."""
 
     api_version: str
     image: ImageInfo
     #: The effective parameters, defaults filled in.
     params: PlanParams
-    #: None when no object was found (then the lists are empty and a warning says so).
-    object: ObjectInfo | None
-    contour: ContourInfo
-    segments: tuple[Segment, ...]
-    regions: tuple[Region, ...]
-    excluded_segments: tuple[ExcludedSegment, ...]
-    grasps: GraspLists
-    counts: Counts
+    #: The objects planned, by id; empty when none was (the warnings say why).
+    objects: tuple[SceneObject, ...]
+    #: The top ``params.best`` valid grasps across all objects, by score (ties by object id, then
+    #: region ids), each naming its object.
+    best: tuple[SceneGrasp, ...]
+    counts: SceneCounts
     timings_ms: Timings
     warnings: tuple[PlanWarning, ...]
     request_id: str | None = None
@@ -721,6 +806,10 @@ class GraspDatabase:
     @property
     def warning_codes(self) -> tuple[str, ...]:
         return tuple(w.code for w in self.warnings)
+
+    def object_by_id(self, object_id: int) -> SceneObject | None:
+        """The planned object with this ``id`` (None when it was not planned)."""
+        return next((o for o in self.objects if o.id == object_id), None)
 
 
 # --- stereo ---
@@ -915,8 +1004,9 @@ class StereoInfo:
 
 @dataclass(frozen=True, kw_only=True)
 class StereoDatabase(GraspDatabase):
-    """The answer of ``/v1/plan/stereo``: the planar database (contacts of valid and best grasps with
-    ``point_m`` and ``normal``, grasps with ``approach``) plus its ``stereo`` part."""
+    """The answer of ``/v1/plan/stereo``: the planar database of one object (the largest, or the one
+    under ``at``; contacts of its valid and best grasps, and of the scene's ``best``, with ``point_m``
+    and ``normal``, those grasps with ``approach``) plus its ``stereo`` part."""
 
     stereo: StereoInfo
 

@@ -1,0 +1,148 @@
+//! Scene: a picture to the objects in it, each an 8-connected region with its holes filled.
+//!
+//! The object pixels come from one of: a client's label image (each distinct non-zero value one
+//! object), a reference picture of the empty scene ([`reference`]), or the segmentation of the
+//! picture itself (`segmentation`: the colour photo against a model of its support surface,
+//! [`surface`], or Otsu or Canny on grey, in `mask`). [`objects`] turns them into objects: the
+//! components at least `min_area_px` large (holes filled), border-touching segmented components
+//! dropped unless `border_objects=keep`, numbered by area (largest first), then the selection
+//! (`at`, `objects=largest`, `max_objects`). Other front ends (depth, stereo) plug in by producing
+//! a binary mask or a label image and calling the same selection.
+
+pub mod morphology;
+pub mod noise;
+pub mod objects;
+pub mod reference;
+pub mod surface;
+#[cfg(test)]
+pub(crate) mod test_scenes;
+
+pub use objects::{Found, FoundObject};
+
+use crate::decode::{LabelImage, Picture};
+use crate::error::{InputError, Warning};
+use crate::mask::{BinaryOutcome, Window, binary_mask};
+use crate::params::{PlanParams, Segmentation};
+use image::RgbImage;
+
+/// What a plan is asked to look at.
+#[derive(Clone, Copy, Debug)]
+pub struct SceneInput<'a> {
+    pub picture: &'a Picture,
+    /// A client's mask or label image of the same size.
+    pub labels: Option<&'a LabelImage>,
+    /// A picture of the empty scene from the same camera.
+    pub background: Option<&'a RgbImage>,
+}
+
+/// The objects of `input`, numbered and selected by `params`.
+pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found, InputError> {
+    let (width, height) = input.picture.gray.dimensions();
+    if let Some(m) = input.labels
+        && (m.width, m.height) != (width, height)
+    {
+        return Err(InputError::MaskSizeMismatch {
+            mask_width: m.width,
+            mask_height: m.height,
+            image_width: width,
+            image_height: height,
+        });
+    }
+    if let Some(b) = input.background
+        && b.dimensions() != (width, height)
+    {
+        return Err(InputError::BackgroundSizeMismatch {
+            background_width: b.width(),
+            background_height: b.height(),
+            image_width: width,
+            image_height: height,
+        });
+    }
+    if let Some(at) = params.at
+        && (at.x >= width || at.y >= height)
+    {
+        return Err(InputError::AtOutsideImage {
+            x: at.x,
+            y: at.y,
+            width,
+            height,
+        });
+    }
+    if let Some(labels) = input.labels {
+        let mut warnings = Vec::new();
+        let window = Window::resolve(params.roi, width, height, &mut warnings)?;
+        let candidates = objects::label_blobs(labels, &window, params, &mut warnings);
+        return Ok(objects::select(
+            candidates,
+            window,
+            objects::Source::Client,
+            params,
+            warnings,
+            width,
+            height,
+        ));
+    }
+    let route = match params.segmentation {
+        Segmentation::Auto if input.picture.colour => Segmentation::Surface,
+        Segmentation::Auto => Segmentation::Otsu,
+        chosen => chosen,
+    };
+    let segmented = match (input.background, route) {
+        (Some(background), _) => colour_mask(input.picture, Some(background), params)?,
+        (None, Segmentation::Surface) => colour_mask(input.picture, None, params)?,
+        (None, _) => {
+            let grey = PlanParams {
+                segmentation: route,
+                ..params.clone()
+            };
+            binary_mask(&input.picture.gray, &grey)?
+        }
+    };
+    let mut warnings = segmented.warnings;
+    let candidates = match segmented.binary {
+        Ok(binary) => crate::mask::component::components_filled(&binary, params.min_area_px)
+            .into_iter()
+            .map(|blob| (blob, None))
+            .collect(),
+        Err(reason) => {
+            warnings.push(Warning::new("no_object_found", reason));
+            return Ok(Found::nothing(warnings, segmented.threshold));
+        }
+    };
+    let mut found = objects::select(
+        candidates,
+        segmented.window,
+        objects::Source::Segmentation,
+        params,
+        warnings,
+        width,
+        height,
+    );
+    found.threshold = segmented.threshold;
+    Ok(found)
+}
+
+/// The colour routes inside the roi: against the empty scene when there is one, else against the
+/// model of the support surface.
+fn colour_mask(
+    picture: &Picture,
+    background: Option<&RgbImage>,
+    params: &PlanParams,
+) -> Result<BinaryOutcome, InputError> {
+    let (width, height) = picture.rgb.dimensions();
+    let mut warnings = Vec::new();
+    let window = Window::resolve(params.roi, width, height, &mut warnings)?;
+    let settings = surface::SurfaceSettings::from(params);
+    let rgb = window.crop(&picture.rgb);
+    let outcome = match background {
+        Some(b) => reference::reference_mask(&rgb, &window.crop(b), &settings)?,
+        None => surface::surface_mask(&rgb, &settings),
+    };
+    warnings.extend(outcome.warnings);
+    Ok(BinaryOutcome {
+        binary: Ok(outcome.mask),
+        window,
+        threshold: None,
+        warnings,
+    })
+}
