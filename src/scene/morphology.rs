@@ -100,6 +100,30 @@ pub fn close_then_open(grid: &[f32], width: usize, height: usize, radius: usize)
     crop(&max_filter(&min_filter(&padded, pw, ph, radius), pw, ph, radius))
 }
 
+/// The dual of [`close_then_open`]: bright parts narrower than the window first, then dark ones.
+pub fn open_then_close(grid: &[f32], width: usize, height: usize, radius: usize) -> Vec<f32> {
+    let negated: Vec<f32> = grid.iter().map(|v| -v).collect();
+    close_then_open(&negated, width, height, radius)
+        .into_iter()
+        .map(|v| -v)
+        .collect()
+}
+
+/// Alternating sequential filter: [`close_then_open`] at radii 1, 2, 4, ... up to `radius`
+/// (the last one exactly `radius`). Each step removes the parts of both polarities narrower than
+/// its window before the next, larger window could join them: one closing at the full radius
+/// bridges bright parts spaced closer than the window (24 coins on cloth, two rows of parts)
+/// into a plateau that the opening then keeps.
+pub fn alternating_close_open(grid: &[f32], width: usize, height: usize, radius: usize) -> Vec<f32> {
+    let mut g = grid.to_vec();
+    let mut r = 1usize;
+    while r < radius {
+        g = close_then_open(&g, width, height, r);
+        r *= 2;
+    }
+    close_then_open(&g, width, height, radius)
+}
+
 /// Binary opening with the 3 x 3 square: removes every object pixel not inside a 3 x 3 block of
 /// object pixels (specks, one- and two-pixel-wide lines), keeps the rest exactly. Pixels outside the
 /// mask read as object for the erosion (so objects touching the border keep their border row).
@@ -112,6 +136,18 @@ pub fn open3(mask: &mut Mask) {
     let eroded = binary_pass(bytes, w, h, |a, b| a & b);
     let opened = binary_pass(&eroded, w, h, |a, b| a | b);
     bytes.copy_from_slice(&opened);
+}
+
+/// Binary closing with the (2r + 1)-square: joins pieces of one object split by gaps narrower
+/// than 2r + 1 px and fills such notches; the outside of the picture reads as object for the
+/// erosion, so a closing does not eat into objects at the border.
+pub fn close(mask: &Mask, radius: usize) -> Mask {
+    let grown = dilate(mask, radius);
+    let mut inverse = grown.clone();
+    inverse.as_bytes_mut().iter_mut().for_each(|v| *v ^= 1);
+    let mut out = dilate(&inverse, radius);
+    out.as_bytes_mut().iter_mut().for_each(|v| *v ^= 1);
+    out
 }
 
 /// Binary dilation with the (2r + 1)-square window (r passes of the 3 x 3 one).

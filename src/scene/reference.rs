@@ -20,7 +20,9 @@
 //!    from the segment as its share of object, so the edge is found at the 50 % point, not pushed
 //!    into the shadow. An object as dark and as grey as a shadow on a grey table cannot be told from
 //!    one by colour; the minimum ratio keeps black and near-black objects;
-//! 4. the same edge rule and 3 x 3 opening as [`super::surface`].
+//! 4. the same edge rule and 3 x 3 opening as [`super::surface`];
+//! 5. a region that differs from the lit surface but is shadow everywhere by colour, with no
+//!    object pixel in it, has no caster: it is a dark grey part ([`lone_shadows_are_parts`]).
 
 use super::morphology;
 use super::noise::ResidualHistogram;
@@ -40,6 +42,10 @@ pub const EXPOSURE_WARNING: f64 = 0.15;
 
 /// Shadows are at least this fraction of the lit surface's brightness; darker is an object.
 pub const SHADOW_MIN_RATIO: f64 = 0.3;
+
+/// Smallest region that is all shadow by colour and is taken as a part (px, holes filled): a
+/// shadow's caster outside the picture leaves smaller slivers at the border.
+pub const MIN_LONE_SHADOW_PX: f64 = 400.0;
 
 /// Gains farther than this from 1 are not believed (the median then sat on an object): 4x either way.
 const MAX_GAIN: f64 = 4.0;
@@ -72,16 +78,18 @@ pub fn reference_mask(
     let reference = blurred_planes(background, settings.blur_sigma_px);
 
     let mut gains = channel_gains(&planes, &reference, None);
-    let (mut noise, mut distances) = differences(&planes, &reference, gains);
+    let (mut noise, (mut distances, _)) = differences(&planes, &reference, gains);
     let mut threshold = threshold_for(noise);
     let edge_radius = edge_radius_px(settings.blur_sigma_px);
     let first = classify(&distances, width, height, threshold, edge_radius);
     // Second pass without the objects: their pixels bias the gain's median and widen the MAD.
     gains = channel_gains(&planes, &reference, Some(&first));
-    (noise, distances) = differences(&planes, &reference, gains);
+    let to_lit;
+    (noise, (distances, to_lit)) = differences(&planes, &reference, gains);
     threshold = threshold_for(noise);
     let mut mask = classify(&distances, width, height, threshold, edge_radius);
     morphology::open3(&mut mask);
+    lone_shadows_are_parts(&mut mask, &to_lit, threshold, MIN_LONE_SHADOW_PX);
 
     if let Some(&g) = gains
         .iter()
@@ -135,8 +143,13 @@ fn channel_gains(planes: &[GrayImage; 3], reference: &[GrayImage; 3], exclude: O
 
 /// The pooled noise of d = I - g B, and per pixel the squared distance that counts: to the nearest
 /// colour the surface takes lit or in shadow, r b with r in [SHADOW_MIN_RATIO, 1] (module doc, 3).
-/// The distance needs the threshold, which needs the noise: the noise is measured first.
-fn differences(planes: &[GrayImage; 3], reference: &[GrayImage; 3], gains: [f64; 3]) -> (f64, Vec<f32>) {
+/// The distance needs the threshold, which needs the noise: the noise is measured first. Also per
+/// pixel the squared distance to the lit surface b itself (for [`lone_shadows_are_parts`]).
+fn differences(
+    planes: &[GrayImage; 3],
+    reference: &[GrayImage; 3],
+    gains: [f64; 3],
+) -> (f64, (Vec<f32>, Vec<f32>)) {
     let mut histograms: [ResidualHistogram; 3] = Default::default();
     for c in 0..3 {
         let g = gains[c] as f32;
@@ -175,10 +188,48 @@ fn differences(planes: &[GrayImage; 3], reference: &[GrayImage; 3], gains: [f64;
             } else {
                 1.0
             };
-            (0..3).map(|c| (v[c] - r * b[c]).powi(2)).sum::<f32>()
+            let to_segment = (0..3).map(|c| (v[c] - r * b[c]).powi(2)).sum::<f32>();
+            let to_lit = (0..3).map(|c| (v[c] - b[c]).powi(2)).sum::<f32>();
+            (to_segment, to_lit)
         })
-        .collect();
+        .unzip();
     (noise, distances)
+}
+
+/// Pixels that differ from the lit surface, in 8-connected regions none of whose pixels is object:
+/// a shadow is cast by an object beside it, so a region that is all "shadow" by colour is a part as
+/// dark and as grey as a shadow (a dark grey bracket in a grey tote), and becomes object. Regions
+/// below `min_part_px` (holes filled) stay shadow.
+fn lone_shadows_are_parts(mask: &mut Mask, to_lit_sq: &[f32], threshold: f64, min_part_px: f64) {
+    let (width, height) = (mask.width(), mask.height());
+    let limit = (threshold * threshold) as f32;
+    let mut changed = Mask::new(width, height);
+    for (c, &d) in changed.as_bytes_mut().iter_mut().zip(to_lit_sq) {
+        *c = u8::from(d > limit);
+    }
+    morphology::open3(&mut changed);
+    let blobs = crate::mask::component::components_filled(&changed, min_part_px);
+    for blob in blobs {
+        let (ox, oy) = (blob.origin.0 as usize, blob.origin.1 as usize);
+        let (bw, w) = (blob.mask.width() as usize, width as usize);
+        let rows = blob.mask.as_bytes().chunks_exact(bw.max(1));
+        let has_object = rows.clone().enumerate().any(|(y, row)| {
+            let start = (oy + y) * w + ox;
+            row.iter()
+                .zip(&mask.as_bytes()[start..start + bw])
+                .any(|(&b, &m)| b != 0 && m != 0)
+        });
+        if has_object {
+            continue;
+        }
+        let out = mask.as_bytes_mut();
+        for (y, row) in rows.enumerate() {
+            let start = (oy + y) * w + ox;
+            for (o, &b) in out[start..start + bw].iter_mut().zip(row) {
+                *o |= b;
+            }
+        }
+    }
 }
 
 #[cfg(test)]
