@@ -26,7 +26,14 @@ async fn checked_grasp_reaches_the_hand_in_the_base_frame() {
         wait_until(Duration::from_secs(10), || !hand.grasps().is_empty()).await,
         "no grasp sent"
     );
+    // The hand has the grasp before its ack reaches the agent's journal: stopping in between
+    // would leave nothing to check.
+    let acked = wait_until(Duration::from_secs(10), || {
+        !events(&cfg.journal, "ack").is_empty()
+    })
+    .await;
     let summary = agent.stop().await.expect("stop");
+    assert!(acked, "acks journaled");
     assert!(summary.hand_opened);
     let g = &hand.grasps()[0];
     assert_eq!(
@@ -46,8 +53,6 @@ async fn checked_grasp_reaches_the_hand_in_the_base_frame() {
         "pregrasp {:?}",
         g.pregrasp
     );
-    let acks = events(&cfg.journal, "ack");
-    assert!(!acks.is_empty(), "acks journaled");
     let last = graspd_agent::journal::read_journal(&cfg.journal).expect("journal");
     assert_eq!(last.last().map(|l| l["event"].clone()), Some("stop".into()));
 }
