@@ -13,6 +13,7 @@ pub mod morphology;
 pub mod noise;
 pub mod objects;
 pub mod reference;
+pub mod split;
 pub mod surface;
 #[cfg(test)]
 pub(crate) mod test_scenes;
