@@ -74,6 +74,17 @@ declare_choices! {
     }
 }
 
+declare_choices! {
+    /// Whether a segmented component made of touching round parts is cut into them.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+    pub enum SplitTouching {
+        /// Cut at every neck between two compact parts (coins, nuts, balls); a tool stays whole.
+        On = "on",
+        /// Every 8-connected component is one object.
+        Off = "off",
+    }
+}
+
 /// One pixel `(x, y)` in image coordinates (column, row from the top-left).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(into = "[u32; 2]")]
@@ -166,6 +177,8 @@ declare_params! {
         max_objects: usize = 32, integer(1 <= n <= 100000);
         /// segmented objects touching the image's (or roi's) edge: background (`drop`) or objects (`keep`)
         border_objects: BorderObjects = BorderObjects::Drop, choice;
+        /// segmented components made of touching compact parts (coins, nuts, balls): cut at the necks between them (`on`) or kept as one object (`off`); a client's labels are never cut
+        split_touching: SplitTouching = SplitTouching::On, choice;
         /// Coulomb friction coefficient mu at the fingertips (cone half-angle atan(mu))
         friction: f64 = 0.5, number(0 < x <= 100);
         /// how many of the valid grasps are listed again as `best`
@@ -261,6 +274,7 @@ mod tests {
             ("at", "5,7"),
             ("max_objects", "3"),
             ("border_objects", "keep"),
+            ("split_touching", "off"),
             ("friction", "0.3"),
             ("best", "3"),
             ("max_hand_span_px", "120"),
@@ -308,6 +322,7 @@ mod tests {
             ("at", "-1,4"),
             ("max_objects", "0"),
             ("border_objects", "maybe"),
+            ("split_touching", "yes"),
         ] {
             let err = PlanParams::from_pairs([(name, value)]).unwrap_err();
             let message = err.to_string();
@@ -333,7 +348,7 @@ mod tests {
             assert_eq!(p, PlanParams::default(), "{} = {shown}", spec.name);
             checked += 1;
         }
-        assert_eq!(checked, 15, "every parameter but the six unset options");
+        assert_eq!(checked, 16, "every parameter but the six unset options");
     }
 
     #[test]

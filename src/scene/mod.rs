@@ -4,7 +4,8 @@
 //! object), a reference picture of the empty scene ([`reference`]), or the segmentation of the
 //! picture itself (`segmentation`: the colour photo against a model of its support surface,
 //! [`surface`], or Otsu or Canny on grey, in `mask`). [`objects`] turns them into objects: the
-//! components at least `min_area_px` large (holes filled), border-touching segmented components
+//! components at least `min_area_px` large (holes filled), segmented ones made of touching round
+//! parts cut into them ([`split`], unless `split_touching=off`), border-touching segmented ones
 //! dropped unless `border_objects=keep`, numbered by area (largest first), then the selection
 //! (`at`, `objects=largest`, `max_objects`). Other front ends (depth, stereo) plug in by producing
 //! a binary mask or a label image and calling the same selection.
@@ -23,7 +24,7 @@ pub use objects::{Found, FoundObject};
 use crate::decode::{LabelImage, Picture};
 use crate::error::{InputError, Warning};
 use crate::mask::{BinaryOutcome, Window, binary_mask};
-use crate::params::{PlanParams, Segmentation};
+use crate::params::{PlanParams, Segmentation, SplitTouching};
 use image::RgbImage;
 
 /// What a plan is asked to look at.
@@ -101,10 +102,14 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
     };
     let mut warnings = segmented.warnings;
     let candidates = match segmented.binary {
-        Ok(binary) => crate::mask::component::components_filled(&binary, params.min_area_px)
-            .into_iter()
-            .map(|blob| (blob, None))
-            .collect(),
+        Ok(binary) => {
+            let blobs = crate::mask::component::components_filled(&binary, params.min_area_px);
+            let blobs = match params.split_touching {
+                SplitTouching::On => split::split_touching(blobs, &binary, params.min_area_px),
+                SplitTouching::Off => blobs,
+            };
+            blobs.into_iter().map(|blob| (blob, None)).collect()
+        }
         Err(reason) => {
             warnings.push(Warning::new("no_object_found", reason));
             return Ok(Found::nothing(warnings, segmented.threshold));
