@@ -16,7 +16,8 @@
 //! 8-connected components touching the border dropped and those of at least the minimum area kept
 //! as objects (holes are not filled).
 //!
-//! Included with `#[path]` by `tests/pipeline/scene_accuracy.rs` and `tests/benches/scenes.rs`.
+//! Included with `#[path]` by `tests/pipeline/main.rs` (for `scene` and `scene_accuracy`) and
+//! `tests/benches/scenes.rs`.
 
 use graspd::cancel::Cancel;
 use graspd::decode::DecodeLimits;

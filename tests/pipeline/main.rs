@@ -10,6 +10,9 @@ mod properties;
 mod readme_tables;
 mod scene;
 mod scene_accuracy;
+// Shared with the scenes bench; one copy for this binary, used by `scene` and `scene_accuracy`.
+#[path = "../common/scene_eval.rs"]
+mod scene_eval;
 mod shapes;
 mod test_images;
 mod test_scenes;

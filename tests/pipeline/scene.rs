@@ -1,7 +1,9 @@
 //! Scenes of several objects through the public entry point: ids by area, the selection
-//! parameters (`objects`, `at`, `max_objects`), the border rule, holes, and label-image masks.
+//! parameters (`objects`, `at`, `max_objects`), the border rule, holes, label-image masks, and
+//! touching coins split into one object each.
 
-use crate::helpers::{encode, png_bytes};
+use crate::helpers::{data_dir, encode, png_bytes};
+use crate::scene_eval::{Labels, match_objects, plan_scene_folder, scene_folders};
 use graspd::database::GraspDatabase;
 use graspd::decode::DecodeLimits;
 use graspd::params::PlanParams;
@@ -240,4 +242,53 @@ fn objects_cut_by_the_roi_are_background_like_those_cut_by_the_image() {
     assert_eq!(boxes(&db), vec![(0, RECTS[1]), (1, RECTS[2])]);
     // Rectangle 0 cut at x = 200, rectangle 3 at x = 10 and y = 200.
     assert_eq!(db.counts.border_dropped, 2);
+}
+
+#[test]
+fn touching_coins_on_cloth_are_one_object_each() {
+    // 24 coins; two pairs touch and two lie 3 px apart. The surface window is set narrower than
+    // the gaps between coins: the default (half the shorter side) takes the cloth among them for
+    // one object (scene_accuracy's coins_cloth row).
+    let folders = scene_folders(&data_dir().join("scenes"));
+    let coins = folders
+        .iter()
+        .find(|f| f.name == "coins_cloth")
+        .expect("tests/data/scenes/coins_cloth");
+    let labels = Labels::read(&coins.dir.join("labels.png"));
+    assert_eq!(labels.instances(), 24);
+    let plan = |split: &str| {
+        let params = PlanParams::from_pairs([
+            ("max_valid", "0"),
+            ("surface_scale_px", "60"),
+            ("split_touching", split),
+        ])
+        .expect("valid parameters");
+        let ours = plan_scene_folder(coins, &params, true);
+        (match_objects(&ours.objects, &labels).len(), ours.objects.len())
+    };
+    let (matched, returned) = plan("on");
+    assert!(
+        matched >= 22,
+        "{matched} of 24 coins found at IoU >= 0.5 ({returned} objects returned)"
+    );
+    let (matched_whole, returned_whole) = plan("off");
+    assert!(
+        matched_whole < matched && returned_whole < returned,
+        "split_touching=off: {matched_whole} coins of {returned_whole} objects; on: {matched} of {returned}"
+    );
+}
+
+#[test]
+fn a_client_mask_of_touching_coins_is_one_object() {
+    // Two discs overlapping by 2 px: segmented, two objects; as the client's mask, its decision.
+    let coins = |x: u32, y: u32| {
+        let (x, y) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+        (x - 80.0).powi(2) + (y - 60.0).powi(2) <= 400.0 || (x - 118.0).powi(2) + (y - 60.0).powi(2) <= 400.0
+    };
+    let picture = GrayImage::from_fn(200, 120, |x, y| Luma([if coins(x, y) { 220 } else { 30 }]));
+    let mask = GrayImage::from_fn(200, 120, |x, y| Luma([if coins(x, y) { 255 } else { 0 }]));
+    assert_eq!(plan_with(&png_bytes(&picture), None, &[]).objects.len(), 2);
+    let db = plan_with(&png_bytes(&picture), Some(&png_bytes(&mask)), &[]);
+    assert_eq!(db.objects.len(), 1);
+    assert_eq!(db.objects[0].label, Some(255));
 }

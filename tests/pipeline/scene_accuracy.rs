@@ -3,15 +3,12 @@
 //! every best grasp on a real object) and on the real scenes of `../shared/data/scenes` (target:
 //! clearly above the baseline of `tests/common/scene_eval.rs`, measured in the same run).
 
-#[path = "../common/scene_eval.rs"]
-mod scene_eval;
-
 use crate::helpers::data_dir;
-use graspd::params::PlanParams;
-use scene_eval::{
+use crate::scene_eval::{
     Labels, SceneFolder, SceneScore, Totals, baseline_objects, grasp_on_one_object, match_objects,
     plan_scene_folder, rasterise_polygon, scene_folders, table_header, table_row, totals_row,
 };
+use graspd::params::PlanParams;
 use std::path::Path;
 
 /// "Clearly above the baseline": the pooled F1 of objects matched at IoU >= 0.5 at least this much
@@ -55,8 +52,8 @@ const TARGET: f64 = 0.9;
 
 /// What each drawn scene reaches today, as (precision, recall) floors: the scenes that meet the
 /// target hold it, the others may not fall below today's figures while the front end is improved
-/// towards it (coins that touch merge into one component, and a ring of them encloses the rest;
-/// some parts' shadows are split off as objects). The printed table gives the figures.
+/// towards it (the default surface window is wider than the gaps between the coins, so the cloth
+/// among them is one object; some parts' shadows are split off as objects). The printed table gives the figures.
 const FLOORS: &[(&str, f64, f64)] = &[
     ("backlit_plate", TARGET, TARGET),
     ("coins_cloth", 0.0, 0.0),

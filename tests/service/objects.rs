@@ -476,3 +476,24 @@ async fn the_overlay_of_a_scene_is_a_png_of_the_image_and_its_legend() {
     );
     t.shutdown().await;
 }
+
+#[tokio::test]
+async fn touching_coins_are_split_unless_split_touching_is_off() {
+    let t = start(settings()).await;
+    let coins = std::fs::read(data_dir().join("scenes/coins_cloth/rgb.png")).expect("the coin scene");
+    // The surface window narrower than the gaps between the coins (the default, half the
+    // shorter side, takes the cloth among them for an object).
+    let query = "/v1/plan?max_valid=0&best=0&surface_scale_px=60";
+    let (status, split) = post_png_json(&t, query, coins.clone()).await;
+    assert_eq!(status, 200, "{split}");
+    assert_eq!(split["params"]["split_touching"], "on", "on is the default");
+    let (status, whole) = post_png_json(&t, &format!("{query}&split_touching=off"), coins).await;
+    assert_eq!(status, 200, "{whole}");
+    assert_eq!(whole["params"]["split_touching"], "off");
+    let (n_split, n_whole) = (objects(&split).len(), objects(&whole).len());
+    assert!(
+        n_whole < n_split,
+        "split_touching=off: {n_whole} objects, the default: {n_split}"
+    );
+    t.shutdown().await;
+}
