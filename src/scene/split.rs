@@ -55,14 +55,14 @@
 //! pi p_max^2 + `min_area_px`: a single coin) after the distance transform; one with a single
 //! regional maximum after the regions.
 //!
-//! Cost (release, one core of a shared 2-core machine, the test `cost_on_the_drawn_scenes`: the
-//! components of the surface segmentation, split 200 times): the coins on cloth with
+//! Cost (release, one core of a shared 2-core machine, a timed loop over the components of the
+//! surface segmentation, split 200 times, before the surface model chose among morphologies): the coins on cloth with
 //! `surface_scale_px=60` (23 components, 5 of them skipped as single discs, 24 parts) 1.3 ms a
 //! call, of which the distance transforms are 0.7 ms; the ten-object scene (9 components, all
 //! tools, none split) 2.1 ms, 1.0 ms of them the transforms; the coins at the default window
 //! (the cloth among them one 126 000 px component) 6.5 ms. The rest is a few passes over each
 //! pixel's eight neighbours (maxima, flood, saddles). The surface segmentation of the same
-//! pictures takes 20 to 40 ms.
+//! pictures takes 20 to 40 ms. The whole request: `cargo bench --bench scene_speed`.
 
 use crate::mask::Mask;
 use crate::mask::component::{Blob, Connectivity, flood_fill};
@@ -828,56 +828,5 @@ mod tests {
         assert_eq!(parts.len(), 3);
         let firsts: Vec<(u32, u32)> = parts.iter().map(first_pixel).collect();
         assert!(firsts.windows(2).all(|w| w[0] < w[1]), "{firsts:?}");
-    }
-    /// The figures of the module doc's cost paragraph (release: `cargo test --release --lib
-    /// scene::split -- --ignored --nocapture`): the components of each drawn scene's surface
-    /// segmentation, split 200 times.
-    #[test]
-    #[ignore = "a measurement, for release builds"]
-    fn cost_on_the_drawn_scenes() {
-        use crate::params::PlanParams;
-        use crate::scene::surface::{SurfaceSettings, surface_mask};
-        use std::time::Instant;
-        const CALLS: u32 = 200;
-        // The coins need a surface window narrower than the gaps between them (60 px); the
-        // default of half the shorter side fills the cloth between them in.
-        for (scene, scale) in [
-            ("coins_cloth", Some(60.0)),
-            ("coins_cloth", None),
-            ("ten_objects", None),
-        ] {
-            let path = format!("{}/tests/data/scenes/{scene}/rgb.png", env!("CARGO_MANIFEST_DIR"));
-            let rgb = image::open(&path).expect("a drawn scene").to_rgb8();
-            let params = PlanParams {
-                surface_scale_px: scale,
-                ..PlanParams::default()
-            };
-            let start = Instant::now();
-            let mask = surface_mask(&rgb, &SurfaceSettings::from(&params)).mask;
-            let segmentation = start.elapsed();
-            let blobs = components_filled(&mask, params.min_area_px);
-            let inputs: Vec<Vec<Blob>> = (0..CALLS).map(|_| blobs.clone()).collect();
-            let start = Instant::now();
-            let mut parts = 0;
-            for input in inputs {
-                parts = split_touching(input, &mask, params.min_area_px).len();
-            }
-            let split = start.elapsed() / CALLS;
-            let start = Instant::now();
-            for _ in 0..CALLS {
-                for b in &blobs {
-                    std::hint::black_box(Field::of(&b.mask));
-                }
-            }
-            let transforms = start.elapsed() / CALLS;
-            eprintln!(
-                "{scene} (surface_scale_px {scale:?}): {} components -> {parts} parts, split {:.3} ms \
-                 (distance transforms {:.3} ms); the surface segmentation {:.1} ms",
-                blobs.len(),
-                split.as_secs_f64() * 1e3,
-                transforms.as_secs_f64() * 1e3,
-                segmentation.as_secs_f64() * 1e3
-            );
-        }
     }
 }
