@@ -15,7 +15,9 @@
 //!    so the dual (opening first) and the alternating sequential filter are computed too, and the
 //!    one under which most cells are surface is kept ([`SurfaceModel::choose_morphology`]). Cells
 //!    within the noise threshold of it keep their own mean (they follow a curved surface the
-//!    morphology shaves flat); the others are filled in from those, front by front;
+//!    morphology shaves flat); the others are filled in from those, front by front and then
+//!    relaxed towards their harmonic interpolation (which continues a gradient of the light), and
+//!    a few more rounds adopt the cells within [`MIN_DIFFERENCE_GREY`] of the filled values;
 //! 3. the surface colour at a pixel is not one value but the box spanned by the four cells around it
 //!    (per channel, min and max of the 2 x 2 cell values that bilinear interpolation would blend).
 //!    Where the surface is smooth the box is a fraction of a grey level wide; across the plate's
@@ -72,6 +74,14 @@ pub const NOISE_SIGMAS: f64 = 4.5;
 /// followed) gives false blobs in its brightest part; a larger tolerance would swallow faint
 /// objects on textured tables (the desk test's ring and pencil at 1.5).
 pub const ADOPT_THRESHOLDS: f64 = 1.0;
+
+/// Rounds of adopting surface cells: the first against the morphology within the adoption
+/// tolerance, the later ones against the filled values within [`MIN_DIFFERENCE_GREY`].
+pub const ADOPT_ROUNDS: usize = 4;
+
+/// Sweeps of over-relaxation after each fill (80 x 60 cells at 640 x 480: a few hundred
+/// microseconds).
+pub const RELAX_SWEEPS: usize = 30;
 
 /// Radius of the binary closing that ends the mask, px: rejoins the pieces of a part whose
 /// contrast is near the threshold (a grey wrench on a grey table) across gaps of up to 4 px.
@@ -244,13 +254,6 @@ impl SurfaceModel {
         }
     }
 
-    /// Cells whose own mean is within `tolerance` (RGB distance) of the morphological model take
-    /// their mean: they are surface, and the mean follows a curved surface where the grid
-    /// morphology shaves it flat. The other cells (objects, and surface the morphology got wrong)
-    /// are filled from the adopted ones ([`Self::fill_from`]), so that a hot spot shaved by more
-    /// than the tolerance is continued from its adopted rim instead of keeping the shaved value.
-    /// Once: adopting again against the filled values creeps into faint parts through their
-    /// partly covered cells (each a little nearer the part than the last).
     /// Of the three grid morphologies, the one under which most cells are surface (their mean
     /// within `tolerance` of it); ties keep the earlier. Each fails on its own scenes: closing
     /// first bridges bright parts spaced closer than the window (coins on cloth), opening first
@@ -285,6 +288,14 @@ impl SurfaceModel {
             .count()
     }
 
+    /// Cells whose own mean is within `tolerance` (RGB distance) of the morphological model take
+    /// their mean: they are surface, and the mean follows a curved surface where the grid
+    /// morphology shaves it flat. The other cells (objects, and surface the morphology got wrong)
+    /// are filled from the adopted ones ([`Self::fill_from`]), so that a hot spot shaved by more
+    /// than the tolerance is continued from its adopted rim instead of keeping the shaved value.
+    /// Up to [`ADOPT_ROUNDS`] rounds; after the first, only within [`MIN_DIFFERENCE_GREY`] of the
+    /// filled values: adopting again at the full tolerance crept into the grey wrench through its
+    /// partly covered cells, each a little nearer the part than the last.
     fn adopt_surface_cells(&mut self, tolerance: f64) {
         let limit = (tolerance * tolerance) as f32;
         let cells = self.grid_w * self.grid_h;
@@ -305,12 +316,41 @@ impl SurfaceModel {
             }
         }
         self.fill_from(&adopted);
+        // Later rounds: cells within the smallest counted difference of the filled values join
+        // (the hot spot's middle, adopted from its rim inwards); a partly covered cell of a faint
+        // part differs from the filled surface by more, so the rounds do not creep into it.
+        let limit = (MIN_DIFFERENCE_GREY * MIN_DIFFERENCE_GREY) as f32;
+        let mut adopted = adopted;
+        for _ in 1..ADOPT_ROUNDS {
+            let mut grew = false;
+            for (cell, adopted) in adopted.iter_mut().enumerate() {
+                if *adopted {
+                    continue;
+                }
+                let d2: f32 = (0..3)
+                    .map(|c| (self.means[c][cell] - self.values[c][cell]).powi(2))
+                    .sum();
+                if d2 <= limit {
+                    *adopted = true;
+                    grew = true;
+                    for c in 0..3 {
+                        self.values[c][cell] = self.means[c][cell];
+                    }
+                }
+            }
+            if !grew {
+                break;
+            }
+            self.fill_from(&adopted);
+        }
     }
 
     /// Cells not `known` take, front by front, the mean of their known 8-neighbours (onion-peel
-    /// filling: each front from the one before, so values spread inwards from the surface).
+    /// filling: each front from the one before, so values spread inwards from the surface), then
+    /// are relaxed towards the harmonic interpolation of the known cells ([`Self::relax`]).
     fn fill_from(&mut self, known: &[bool]) {
         let (gw, gh) = (self.grid_w, self.grid_h);
+        let fixed = known;
         let mut known = known.to_vec();
         let mut front: Vec<(usize, [f32; 3])> = Vec::new();
         loop {
@@ -346,6 +386,46 @@ impl SurfaceModel {
                     values[cell] = v;
                 }
                 known[cell] = true;
+            }
+        }
+        self.relax(fixed, RELAX_SWEEPS);
+    }
+
+    /// Successive over-relaxation of the cells not `fixed` towards the harmonic interpolation of
+    /// the fixed ones (each the mean of its 4-neighbours in the grid): unlike the onion peel, it
+    /// continues a linear gradient of the light across a filled region.
+    fn relax(&mut self, fixed: &[bool], sweeps: usize) {
+        const OMEGA: f32 = 1.8;
+        let (gw, gh) = (self.grid_w, self.grid_h);
+        let free: Vec<usize> = (0..gw * gh).filter(|&c| !fixed[c]).collect();
+        if free.is_empty() {
+            return;
+        }
+        for _ in 0..sweeps {
+            for &cell in &free {
+                let (x, y) = (cell % gw, cell / gw);
+                let mut neighbours = [usize::MAX; 4];
+                let mut n = 0;
+                if x > 0 {
+                    neighbours[n] = cell - 1;
+                    n += 1;
+                }
+                if x + 1 < gw {
+                    neighbours[n] = cell + 1;
+                    n += 1;
+                }
+                if y > 0 {
+                    neighbours[n] = cell - gw;
+                    n += 1;
+                }
+                if y + 1 < gh {
+                    neighbours[n] = cell + gw;
+                    n += 1;
+                }
+                for values in self.values.iter_mut() {
+                    let mean = neighbours[..n].iter().map(|&i| values[i]).sum::<f32>() / n as f32;
+                    values[cell] += OMEGA * (mean - values[cell]);
+                }
             }
         }
     }
