@@ -96,6 +96,15 @@ def test_max_objects_keeps_the_largest_with_a_warning(client: Client) -> None:
     assert "max_objects_reached" in db.warning_codes
 
 
+def test_the_surface_scale_and_the_split_are_echoed_in_params(client: Client) -> None:
+    db = client.plan(three_boxes_png())
+    assert (db.params.split_touching, db.params.surface_scale_px) == ("on", None)
+    chosen = client.plan(three_boxes_png(), split_touching="off", surface_scale_px=90)
+    check_database(chosen)
+    assert (chosen.params.split_touching, chosen.params.surface_scale_px) == ("off", 90.0)
+    assert "split_touching" not in chosen.params.extra
+
+
 def test_a_segmented_object_touching_the_border_is_background_unless_kept(client: Client) -> None:
     # A rectangle cut by the left edge and one well inside.
     png = boxes_png(200, 120, [((0, 20, 50, 70), 255), ((100, 30, 160, 90), 255)])

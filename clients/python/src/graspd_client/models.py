@@ -261,6 +261,8 @@ class PlanParams:
     max_objects: int
     #: ``drop`` (segmented objects touching the image's or roi's edge are background) or ``keep``.
     border_objects: str
+    #: ``on`` (segmented regions of touching compact parts are cut apart) or ``off``.
+    split_touching: str
     friction: float
     best: int
     max_rejected: int
@@ -274,6 +276,8 @@ class PlanParams:
     cone_length_px: float | None = None
     #: How many valid grasps are listed; ``None``: all of them.
     max_valid: int | None = None
+    #: Side of the surface model's window, px; ``None``: half the image's shorter side.
+    surface_scale_px: float | None = None
     extra: Mapping[str, Any] = _extra_field()
 
     @classmethod
@@ -300,6 +304,7 @@ class PlanParams:
             objects=_s(d, "objects", path),
             max_objects=_i(d, "max_objects", path),
             border_objects=_s(d, "border_objects", path),
+            split_touching=_s(d, "split_touching", path),
             friction=_f(d, "friction", path),
             best=_i(d, "best", path),
             max_rejected=_i(d, "max_rejected", path),
@@ -310,6 +315,7 @@ class PlanParams:
             max_hand_span_px=_opt_f(d, "max_hand_span_px", path),
             cone_length_px=_opt_f(d, "cone_length_px", path),
             max_valid=_opt_i(d, "max_valid", path),
+            surface_scale_px=_opt_f(d, "surface_scale_px", path),
             extra=_extra(d, cls),
         )
 
