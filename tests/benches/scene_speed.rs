@@ -24,8 +24,15 @@ struct Case {
 }
 
 const CASES: &[Case] = &[
+    // The front end before scenes: Otsu, the largest component, nothing split.
     Case {
         name: "single object (otsu, largest)",
+        query: "objects=largest&segmentation=otsu&split_touching=off&max_valid=0&best=3",
+    },
+    // The same with the split of touching parts, which cuts every component before the largest
+    // is chosen.
+    Case {
+        name: "single object, split on",
         query: "objects=largest&segmentation=otsu&max_valid=0&best=3",
     },
     Case {
@@ -122,9 +129,10 @@ fn main() {
             100.0 * percentile(&f.mask_share, 50.0)
         );
     }
+    // The first case is the baseline, the last the scene plan.
     println!(
         "ratio every object / single object (medians): {:.2}",
-        medians[1] / medians[0]
+        medians[medians.len() - 1] / medians[0]
     );
     stop_server(child);
 }
