@@ -13,9 +13,9 @@
 //!    window would round the plate's corners off and let an object through wherever objects cover
 //!    half the window. Closing first bridges bright parts spaced closer than S (coins on cloth);
 //!    so the dual (opening first) and the alternating sequential filter are computed too, and the
-//!    one under which most cells are surface is kept ([`SurfaceModel::choose_morphology`]). Cells
-//!    within the noise threshold of it keep their own mean (they follow a curved surface the
-//!    morphology shaves flat); the others are filled in from those, front by front and then
+//!    one the picture fits best is kept ([`choose_morphology`]). Cells within the noise
+//!    threshold of it keep their own mean (they follow a curved surface the morphology shaves
+//!    flat); the others are filled in from those, front by front and then
 //!    relaxed towards their harmonic interpolation (which continues a gradient of the light), and
 //!    a few more rounds adopt the cells within [`MIN_DIFFERENCE_GREY`] of the filled values;
 //! 3. the surface colour at a pixel is not one value but the box spanned by the four cells around it
@@ -252,40 +252,6 @@ impl SurfaceModel {
             values,
             means,
         }
-    }
-
-    /// Of the three grid morphologies, the one under which most cells are surface (their mean
-    /// within `tolerance` of it); ties keep the earlier. Each fails on its own scenes: closing
-    /// first bridges bright parts spaced closer than the window (coins on cloth), opening first
-    /// dark ones and removes a bright strip of plate between a dark part and a dark frame, and the
-    /// alternating filter removes that strip too. Where one fails, many cells differ from it.
-    fn choose_morphology(&mut self, radius_cells: usize, tolerance: f64) {
-        let mut best = self.adopted_count(tolerance);
-        let alternatives: [GridFilter; 2] = [morphology::open_then_close, morphology::alternating_close_open];
-        for f in alternatives {
-            let values: [Vec<f32>; 3] =
-                std::array::from_fn(|c| f(&self.means[c], self.grid_w, self.grid_h, radius_cells));
-            let previous = std::mem::replace(&mut self.values, values);
-            let count = self.adopted_count(tolerance);
-            if count > best {
-                best = count;
-            } else {
-                self.values = previous;
-            }
-        }
-    }
-
-    /// Cells whose mean is within `tolerance` (RGB distance) of the model.
-    fn adopted_count(&self, tolerance: f64) -> usize {
-        let limit = (tolerance * tolerance) as f32;
-        (0..self.grid_w * self.grid_h)
-            .filter(|&cell| {
-                (0..3)
-                    .map(|c| (self.means[c][cell] - self.values[c][cell]).powi(2))
-                    .sum::<f32>()
-                    <= limit
-            })
-            .count()
     }
 
     /// Cells whose own mean is within `tolerance` (RGB distance) of the morphological model take
@@ -528,10 +494,8 @@ pub fn surface_mask(rgb: &RgbImage, settings: &SurfaceSettings) -> SurfaceOutcom
 
     // First pass: noise over all pixels; the model is shifted by the residual's median (the grid
     // morphology is biased by the grain it did not average out) before the boxes are taken.
-    let first = residual_scales(&planes, &model, &columns, &rows, None);
-    let tolerance = ADOPT_THRESHOLDS * threshold_for(pooled(&first));
-    model.choose_morphology(radius_cells, tolerance);
-    model.adopt_surface_cells(tolerance);
+    let first = choose_morphology(&mut model, &planes, &columns, &rows, radius_cells);
+    model.adopt_surface_cells(ADOPT_THRESHOLDS * threshold_for(pooled(&first)));
     let first = residual_scales(&planes, &model, &columns, &rows, None);
     recentre(&mut model, &first);
     let distances = box_distances_sq(&planes, &model, &columns, &rows);
@@ -566,6 +530,36 @@ pub fn surface_mask(rgb: &RgbImage, settings: &SurfaceSettings) -> SurfaceOutcom
         threshold,
         warnings,
     }
+}
+
+/// Of the three grid morphologies, the one the picture fits best: the smallest pooled robust
+/// spread of pixel - model ([`residual_scales`]), which it leaves in `model`, returning those
+/// scales; ties keep the earlier. Each fails on its own scenes: closing first bridges bright
+/// parts spaced closer than the window (coins on cloth), opening first dark ones and removes a
+/// bright strip of plate between a dark part and a dark frame, and the alternating filter removes
+/// that strip too. Where one fails, a large share of the pixels differ from it, and the MAD grows
+/// (on the coins 27 grey for the closing first, against 1 for the others).
+fn choose_morphology(
+    model: &mut SurfaceModel,
+    planes: &[GrayImage; 3],
+    columns: &[(usize, usize, f32)],
+    rows: &[(usize, usize, f32)],
+    radius_cells: usize,
+) -> [RobustScale; 3] {
+    let mut best = residual_scales(planes, model, columns, rows, None);
+    let alternatives: [GridFilter; 2] = [morphology::open_then_close, morphology::alternating_close_open];
+    for f in alternatives {
+        let values: [Vec<f32>; 3] =
+            std::array::from_fn(|c| f(&model.means[c], model.grid_w, model.grid_h, radius_cells));
+        let previous = std::mem::replace(&mut model.values, values);
+        let scales = residual_scales(planes, model, columns, rows, None);
+        if pooled(&scales) < pooled(&best) {
+            best = scales;
+        } else {
+            model.values = previous;
+        }
+    }
+    best
 }
 
 /// Per channel, the median and MAD-sigma of pixel - bilinear model, over every second pixel of every

@@ -53,11 +53,11 @@ const TARGET: f64 = 0.9;
 /// What each drawn scene reaches today, as (precision, recall) floors: the scenes that meet the
 /// target hold it, the others may not fall below today's figures while the front end is improved
 /// towards it: the desk's red lighter on the orange wood is under the wood grain's texture
-/// threshold, the grey wrench and nut of ten_objects come out in pieces, and three faint coins in
-/// the cloth's vignetted corners are lost. The printed table gives the figures.
+/// threshold, and the grey wrench and nut of ten_objects come out in pieces. The printed table
+/// gives the figures.
 const FLOORS: &[(&str, f64, f64)] = &[
     ("backlit_plate", TARGET, TARGET),
-    ("coins_cloth", TARGET, 0.85),
+    ("coins_cloth", TARGET, TARGET),
     ("desk", TARGET, 0.8),
     ("reference_cell", TARGET, TARGET),
     ("ten_objects", 0.75, TARGET),
