@@ -496,7 +496,7 @@ pub fn surface_mask(rgb: &RgbImage, settings: &SurfaceSettings) -> SurfaceOutcom
     // morphology is biased by the grain it did not average out) before the boxes are taken.
     let first = choose_morphology(&mut model, &planes, &columns, &rows, radius_cells);
     model.adopt_surface_cells(ADOPT_THRESHOLDS * threshold_for(pooled(&first)));
-    let first = residual_scales(&planes, &model, &columns, &rows, None, 2);
+    let first = residual_scales(&planes, &model, &columns, &rows, None);
     recentre(&mut model, &first);
     let distances = box_distances_sq(&planes, &model, &columns, &rows);
     // Only the pixels to leave out of the re-fit: dilated by the edge radius below, so the plain
@@ -515,7 +515,7 @@ pub fn surface_mask(rgb: &RgbImage, settings: &SurfaceSettings) -> SurfaceOutcom
     // pixels have neither bias.
     let excluded = morphology::dilate(&mask, edge_radius);
     model.refit(&planes, &excluded);
-    let second = residual_scales(&planes, &model, &columns, &rows, Some(&excluded), 2);
+    let second = residual_scales(&planes, &model, &columns, &rows, Some(&excluded));
     recentre(&mut model, &second);
     let distances = box_distances_sq(&planes, &model, &columns, &rows);
     let noise = pooled(&second);
@@ -532,9 +532,6 @@ pub fn surface_mask(rgb: &RgbImage, settings: &SurfaceSettings) -> SurfaceOutcom
     }
 }
 
-/// Sampling stride of the residuals that compare the grid morphologies.
-const CHOICE_STRIDE: usize = 4;
-
 /// Of the three grid morphologies, the one the picture fits best: the smallest pooled robust
 /// spread of pixel - model ([`residual_scales`]), which it leaves in `model`, returning those
 /// scales; ties keep the earlier. Each fails on its own scenes: closing first bridges bright
@@ -549,13 +546,13 @@ fn choose_morphology(
     rows: &[(usize, usize, f32)],
     radius_cells: usize,
 ) -> [RobustScale; 3] {
-    let mut best = residual_scales(planes, model, columns, rows, None, CHOICE_STRIDE);
+    let mut best = residual_scales(planes, model, columns, rows, None);
     let alternatives: [GridFilter; 2] = [morphology::open_then_close, morphology::alternating_close_open];
     for f in alternatives {
         let values: [Vec<f32>; 3] =
             std::array::from_fn(|c| f(&model.means[c], model.grid_w, model.grid_h, radius_cells));
         let previous = std::mem::replace(&mut model.values, values);
-        let scales = residual_scales(planes, model, columns, rows, None, CHOICE_STRIDE);
+        let scales = residual_scales(planes, model, columns, rows, None);
         if pooled(&scales) < pooled(&best) {
             best = scales;
         } else {
@@ -565,25 +562,24 @@ fn choose_morphology(
     best
 }
 
-/// Per channel, the median and MAD-sigma of pixel - bilinear model, over every `stride`-th pixel of
-/// every `stride`-th row, leaving out the pixels of `exclude`. At 640 x 480, stride 2 is 76 800
-/// samples (sampling error of the MAD ~0.3 %), stride 4 (comparing the morphologies) 19 200 (~0.6 %).
+/// Per channel, the median and MAD-sigma of pixel - bilinear model, over every second pixel of every
+/// second row (76 800 samples at 640 x 480: the sampling error of the MAD is ~0.3 %), leaving out
+/// the pixels of `exclude`.
 fn residual_scales(
     planes: &[GrayImage; 3],
     model: &SurfaceModel,
     columns: &[(usize, usize, f32)],
     rows: &[(usize, usize, f32)],
     exclude: Option<&Mask>,
-    stride: usize,
 ) -> [RobustScale; 3] {
     let w = columns.len();
     let gw = model.grid_w;
     let mut histograms: [ResidualHistogram; 3] = Default::default();
-    for (y, &(j0, j1, fy)) in rows.iter().enumerate().step_by(stride) {
+    for (y, &(j0, j1, fy)) in rows.iter().enumerate().step_by(2) {
         for c in 0..3 {
             let grid = &model.values[c];
             let plane = &planes[c].as_raw()[y * w..(y + 1) * w];
-            for (x, &(i0, i1, fx)) in columns.iter().enumerate().step_by(stride) {
+            for (x, &(i0, i1, fx)) in columns.iter().enumerate().step_by(2) {
                 if exclude.is_some_and(|m| m.as_bytes()[y * w + x] != 0) {
                     continue;
                 }
