@@ -84,14 +84,28 @@ seed_option=(--seed "$SEED")
 root="$(pwd)"
 schemathesis_bin="$(cd "$VENV/bin" && pwd)/schemathesis"
 mkdir -p target/schemathesis
+run_schemathesis() {
+  (cd target/schemathesis && SCHEMATHESIS_HOOKS=hooks PYTHONPATH="$root/tests/schemathesis${PYTHONPATH:+:$PYTHONPATH}" \
+    "$schemathesis_bin" run "http://$addr/openapi.json" \
+    --checks all --exclude-checks positive_data_acceptance \
+    --max-examples "$MAX_EXAMPLES" "${seed_option[@]}" \
+    --workers 2 --request-timeout 60 --max-failures 20 --generation-database none \
+    --suppress-health-check too_slow,filter_too_much \
+    --report junit --report-dir report) 2>&1 | tee "$work/schemathesis.out"
+  return "${PIPESTATUS[0]}"
+}
 status=0
-(cd target/schemathesis && SCHEMATHESIS_HOOKS=hooks PYTHONPATH="$root/tests/schemathesis${PYTHONPATH:+:$PYTHONPATH}" \
-  "$schemathesis_bin" run "http://$addr/openapi.json" \
-  --checks all --exclude-checks positive_data_acceptance \
-  --max-examples "$MAX_EXAMPLES" "${seed_option[@]}" \
-  --workers 2 --request-timeout 60 --max-failures 20 --generation-database none \
-  --suppress-health-check too_slow,filter_too_much \
-  --report junit --report-dir report) || status=$?
+run_schemathesis || status=$?
+# Hypothesis, inside schemathesis, now and then fails to describe one of its own filter lambdas
+# ("AST constructor recursion depth mismatch", a Runtime Error of the tool with no request sent
+# and no check failed; seen once in 2026-12 with hypothesis 6.177). Only that error, and only
+# once, is run again; any failed check or other error stands.
+if [ "$status" -ne 0 ] && grep -q "AST constructor recursion depth mismatch" "$work/schemathesis.out" \
+  && ! grep -q "= FAILURES =" "$work/schemathesis.out"; then
+  echo "schemathesis hit hypothesis's lambda-description error (a tool error, no check failed): running it once more"
+  status=0
+  run_schemathesis || status=$?
+fi
 
 # What the server answered, by route and status, from its one log line per request.
 python3 - "$log" <<'PY'
