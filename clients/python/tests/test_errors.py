@@ -4,7 +4,7 @@ GraspdError with the README's status and code, the server's detail and the reque
 from __future__ import annotations
 
 import pickle
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import pytest
@@ -16,10 +16,14 @@ from graspd_client import Client, GraspdError
 SQUARE = [((-1.0, 0.0), (1.0, 0.0)), ((1.0, 0.0), (-1.0, 0.0)), ((0.0, 1.0), (0.0, -1.0))]
 
 
-@pytest.fixture(scope="module")
-def client(url: str) -> Client:
-    # retries=0: a 4xx is never retried anyway; this keeps each case one request.
-    return Client(url, timeout=30.0, retries=0)
+@pytest.fixture
+def client(url: str) -> Iterator[Client]:
+    # retries=0: a 4xx is never retried anyway; this keeps each case one request. One client (one
+    # connection) per case: the server refuses some requests before reading their bodies and then
+    # drops the connection, and a pooled connection reused by the next case could be the dropped
+    # one ("Server disconnected without sending a response", seen once in CI).
+    with Client(url, timeout=30.0, retries=0) as client:
+        yield client
 
 
 def refused(call: Callable[..., object], status: int, code: str, *args: Any, **kwargs: Any) -> GraspdError:
