@@ -68,11 +68,10 @@ pub const MIN_DIFFERENCE_GREY: f64 = 8.0;
 pub const NOISE_SIGMAS: f64 = 4.5;
 
 /// A cell whose mean is within this many thresholds of the morphological model is taken as
-/// surface and keeps its own mean: the mean follows a curved surface where the opening shaves it
-/// flat. Known limit: the shave grows as curvature times (S/2)^2, and a surface curved enough to be
-/// shaved by more than this (a back-lit plate falling off 12 % to its edges at S = 120 px; 6 % is
-/// followed) gives false blobs in its brightest part; a larger tolerance would swallow faint
-/// objects on textured tables (the desk test's ring and pencil at 1.5).
+/// surface in the first adoption round and keeps its own mean: the mean follows a curved surface
+/// where the opening shaves it flat (the shave grows as curvature times (S/2)^2). Cells shaved by
+/// more are filled in from the adopted ones and adopted in the later rounds; a larger tolerance
+/// would swallow faint objects on textured tables (the desk test's ring and pencil at 1.5).
 pub const ADOPT_THRESHOLDS: f64 = 1.0;
 
 /// Rounds of adopting surface cells: the first against the morphology within the adoption
