@@ -177,7 +177,7 @@ declare_params! {
         max_objects: usize = 32, integer(1 <= n <= 100000);
         /// segmented objects touching the image's (or roi's) edge: background (`drop`) or objects (`keep`)
         border_objects: BorderObjects = BorderObjects::Drop, choice;
-        /// segmented components made of touching compact parts (coins, nuts, balls): cut at the necks between them (`on`) or kept as one object (`off`); a client's labels are never cut
+        /// segmented components made of touching parts: cut into parts of different colours (colour pictures) and at the necks between compact parts (coins, nuts, balls) (`on`), or kept as one object (`off`); a client's labels are never cut
         split_touching: SplitTouching = SplitTouching::On, choice;
         /// Coulomb friction coefficient mu at the fingertips (cone half-angle atan(mu))
         friction: f64 = 0.5, number(0 < x <= 100);

@@ -4,12 +4,14 @@
 //! object), a reference picture of the empty scene ([`reference`]), or the segmentation of the
 //! picture itself (`segmentation`: the colour photo against a model of its support surface,
 //! [`surface`], or Otsu or Canny on grey, in `mask`). [`objects`] turns them into objects: the
-//! components at least `min_area_px` large (holes filled), segmented ones made of touching round
-//! parts cut into them ([`split`], unless `split_touching=off`), border-touching segmented ones
+//! components at least `min_area_px` large (holes filled), segmented ones made of touching parts
+//! cut into them (by colour on the colour routes, [`colour_split`], then at the necks between
+//! round parts, [`split`]; unless `split_touching=off`), border-touching segmented ones
 //! dropped unless `border_objects=keep`, numbered by area (largest first), then the selection
 //! (`at`, `objects=largest`, `max_objects`). Other front ends (depth, stereo) plug in by producing
 //! a binary mask or a label image and calling the same selection.
 
+pub mod colour_split;
 pub mod morphology;
 pub mod noise;
 pub mod objects;
@@ -104,7 +106,19 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
     let candidates = match segmented.binary {
         Ok(binary) => {
             let blobs = crate::mask::component::components_filled(&binary, params.min_area_px);
+            let colour = input.background.is_some() || route == Segmentation::Surface;
             let blobs = match params.split_touching {
+                SplitTouching::On if colour => {
+                    let rgb = segmented.window.crop(&input.picture.rgb);
+                    let blobs = colour_split::split_by_colour(
+                        blobs,
+                        &binary,
+                        &rgb,
+                        params.blur_sigma,
+                        params.min_area_px,
+                    );
+                    split::split_touching(blobs, &binary, params.min_area_px)
+                }
                 SplitTouching::On => split::split_touching(blobs, &binary, params.min_area_px),
                 SplitTouching::Off => blobs,
             };

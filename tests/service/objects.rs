@@ -497,3 +497,42 @@ async fn touching_coins_are_split_unless_split_touching_is_off() {
     );
     t.shutdown().await;
 }
+
+/// A 240 x 180 grey table (with a little deterministic grain) holding a red box and a blue disc
+/// that touch.
+fn box_and_can_png() -> Vec<u8> {
+    let rgb = image::RgbImage::from_fn(240, 180, |x, y| {
+        let (fx, fy) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+        let grain = ((x * 7 + y * 13) % 5) as u8;
+        if (40.0..110.0).contains(&fx) && (50.0..130.0).contains(&fy) {
+            image::Rgb([200 + grain, 40, 35])
+        } else if (fx - 140.0).powi(2) + (fy - 90.0).powi(2) <= 30.0 * 30.0 {
+            image::Rgb([40, 60 + grain, 190])
+        } else {
+            image::Rgb([150 + grain, 140, 125])
+        }
+    });
+    encode(image::DynamicImage::ImageRgb8(rgb), image::ImageFormat::Png)
+}
+
+#[tokio::test]
+async fn touching_parts_of_different_colours_are_two_objects_unless_split_touching_is_off() {
+    let t = start(settings()).await;
+    let query = "/v1/plan?max_valid=0&best=1";
+    let (status, split) = post_png_json(&t, query, box_and_can_png()).await;
+    assert_eq!(status, 200, "{split}");
+    let (status, whole) = post_png_json(&t, &format!("{query}&split_touching=off"), box_and_can_png()).await;
+    assert_eq!(status, 200, "{whole}");
+    assert_eq!((objects(&split).len(), objects(&whole).len()), (2, 1));
+    // The box (70 x 80 = 5600 px) is the larger part and the disc (pi 30^2 = 2827 px) the
+    // other; the cut follows the colour boundary to within a few pixels of its length.
+    let areas: Vec<f64> = objects(&split)
+        .iter()
+        .map(|o| o["area_px"].as_f64().expect("an area"))
+        .collect();
+    assert!(
+        (areas[0] - 5600.0).abs() < 200.0 && (areas[1] - 2827.0).abs() < 200.0,
+        "{areas:?}"
+    );
+    t.shutdown().await;
+}
