@@ -59,7 +59,7 @@ pub fn plan_case_params(options: u8) -> PlanParams {
             Objects::Largest
         },
         finger_radius_px: 2.0,
-        min_area_px: 16.0,
+        min_area_px: Some(16.0),
         best: 3,
         max_rejected: 20,
         max_triplets: PLAN_MAX_TRIPLETS,
@@ -335,11 +335,9 @@ pub fn check_params(p: &PlanParams) {
         p.merge_angle_deg,
         (0.0..90.0).contains(&p.merge_angle_deg),
     );
-    within(
-        "min_area_px",
-        p.min_area_px,
-        (1.0..=1e12).contains(&p.min_area_px),
-    );
+    if let Some(area) = p.min_area_px {
+        within("min_area_px", area, (1.0..=1e12).contains(&area));
+    }
     within("friction", p.friction, p.friction > 0.0 && p.friction <= 100.0);
     if let Some(span) = p.max_hand_span_px {
         within("max_hand_span_px", span, span > 0.0 && span <= 1e6);

@@ -151,10 +151,11 @@ pub fn object_mask(
             };
             format!("{source} has no object pixel in {place}")
         })?;
-        if (component.filled_area_px as f64) < params.min_area_px {
+        let min_area_px = params.min_area_in(window.width, window.height);
+        if (component.filled_area_px as f64) < min_area_px {
             return Err(format!(
-                "the largest component has {} px (holes filled), below min_area_px = {}",
-                component.filled_area_px, params.min_area_px
+                "the largest component has {} px (holes filled), below min_area_px = {min_area_px}",
+                component.filled_area_px
             ));
         }
         if component::touches_border(&component.mask) {

@@ -165,8 +165,8 @@ declare_params! {
         fit_tolerance_px: f64 = 2.0, number(0.1 <= x <= 1000);
         /// neighbouring segments may merge when their directions differ by less than this, degrees
         merge_angle_deg: f64 = 5.0, number(0 <= x < 90);
-        /// smallest object, px^2 (holes filled): smaller components are not objects
-        min_area_px: f64 = 64.0, number(1 <= x <= 1e12);
+        /// smallest object, px^2 (holes filled): smaller components are not objects (by default a thousandth of the image or roi, so that a photo's specks, seams and cables are not objects at any resolution)
+        min_area_px: Option<f64> = None, number(1 <= x <= 1e12), none = "0.1 % of the image (or roi), at least 64";
         /// region of interest: only pixels in [x0, x1) x [y0, y1) can be object (clipped to the image)
         roi: Option<Roi> = None, parsed, none = "whole image";
         /// which objects are planned: every one found, or only the largest
@@ -217,7 +217,20 @@ impl ParamValue<'_> {
     }
 }
 
+/// The default smallest object, as a share of the image (or roi) area.
+pub const MIN_AREA_SHARE: f64 = 0.001;
+
+/// The default smallest object is never smaller than this, px^2.
+pub const MIN_AREA_FLOOR_PX: f64 = 64.0;
+
 impl PlanParams {
+    /// The smallest object in a window of `width` x `height` px: `min_area_px` when given, else
+    /// [`MIN_AREA_SHARE`] of the window's area and at least [`MIN_AREA_FLOOR_PX`].
+    pub fn min_area_in(&self, width: u32, height: u32) -> f64 {
+        self.min_area_px
+            .unwrap_or_else(|| (MIN_AREA_SHARE * f64::from(width) * f64::from(height)).max(MIN_AREA_FLOOR_PX))
+    }
+
     /// Names of all parameters, comma separated (for error messages).
     pub fn known_names() -> String {
         known_names(PARAMETERS)
@@ -348,7 +361,7 @@ mod tests {
             assert_eq!(p, PlanParams::default(), "{} = {shown}", spec.name);
             checked += 1;
         }
-        assert_eq!(checked, 16, "every parameter but the six unset options");
+        assert_eq!(checked, 15, "every parameter but the seven unset options");
     }
 
     #[test]

@@ -105,21 +105,17 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
     let mut warnings = segmented.warnings;
     let candidates = match segmented.binary {
         Ok(binary) => {
-            let blobs = crate::mask::component::components_filled(&binary, params.min_area_px);
+            let min_area_px = params.min_area_in(segmented.window.width, segmented.window.height);
+            let blobs = crate::mask::component::components_filled(&binary, min_area_px);
             let colour = input.background.is_some() || route == Segmentation::Surface;
             let blobs = match params.split_touching {
                 SplitTouching::On if colour => {
                     let rgb = segmented.window.crop(&input.picture.rgb);
-                    let blobs = colour_split::split_by_colour(
-                        blobs,
-                        &binary,
-                        &rgb,
-                        params.blur_sigma,
-                        params.min_area_px,
-                    );
-                    split::split_touching(blobs, &binary, params.min_area_px)
+                    let blobs =
+                        colour_split::split_by_colour(blobs, &binary, &rgb, params.blur_sigma, min_area_px);
+                    split::split_touching(blobs, &binary, min_area_px)
                 }
-                SplitTouching::On => split::split_touching(blobs, &binary, params.min_area_px),
+                SplitTouching::On => split::split_touching(blobs, &binary, min_area_px),
                 SplitTouching::Off => blobs,
             };
             blobs.into_iter().map(|blob| (blob, None)).collect()

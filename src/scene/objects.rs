@@ -92,7 +92,7 @@ pub(crate) fn label_blobs(
             .into_iter()
             .rev()
             .max_by_key(|b| b.filled_area_px)
-            .filter(|b| b.filled_area_px as f64 >= params.min_area_px)
+            .filter(|b| b.filled_area_px as f64 >= params.min_area_in(window.width, window.height))
         else {
             continue;
         };
@@ -164,7 +164,7 @@ pub(crate) fn select(
             "no_object_found",
             format!(
                 "{from} of at least min_area_px = {} px in {place}{border}",
-                params.min_area_px
+                params.min_area_in(window.width, window.height)
             ),
         ));
     }

@@ -33,10 +33,14 @@ pub fn encode(image: DynamicImage, format: ImageFormat) -> Vec<u8> {
     out.into_inner()
 }
 
-/// Plan a PNG-encoded drawing of one shape with the given parameter pairs on top of the defaults:
-/// its only object.
+/// Plan a PNG-encoded drawing of one shape with the given parameter pairs on top of the defaults
+/// and `split_touching=off` (a star's lobes on narrow necks look like touching parts): its only
+/// object.
 pub fn plan_png(image: &GrayImage, pairs: &[(&str, &str)]) -> SceneObject {
-    let params = PlanParams::from_pairs(pairs.iter().copied()).expect("test parameters are valid");
+    let mut params = PlanParams::from_pairs(pairs.iter().copied()).expect("test parameters are valid");
+    if !pairs.iter().any(|(name, _)| *name == "split_touching") {
+        params.split_touching = graspd::params::SplitTouching::Off;
+    }
     let db = plan_bytes(&png_bytes(image), None, &params, &DecodeLimits::default())
         .expect("a drawn shape plans")
         .database;

@@ -25,7 +25,6 @@ fn params() -> PlanParams {
 /// returns the scores.
 fn evaluate(title: &str, folders: &[SceneFolder]) -> Vec<(String, SceneScore, SceneScore)> {
     let params = params();
-    let min_area_px = params.min_area_px as usize;
     let mut rows = Vec::new();
     let (mut ours_total, mut base_total) = (Totals::default(), Totals::default());
     let mut table = format!("{title}\n{}\n", table_header());
@@ -36,6 +35,8 @@ fn evaluate(title: &str, folders: &[SceneFolder]) -> Vec<(String, SceneScore, Sc
         let rgb = image::open(folder.rgb_path())
             .unwrap_or_else(|e| panic!("{}: {e}", folder.name))
             .to_rgb8();
+        // The baseline keeps components as large as the pipeline's smallest object.
+        let min_area_px = params.min_area_in(rgb.width(), rgb.height()) as usize;
         let base = SceneScore::new(&baseline_objects(&rgb, min_area_px), &[], &labels, folder.partial);
         table += &format!("{}\n", table_row(&folder.name, &ours, &base));
         ours_total.add(&ours);
@@ -53,14 +54,13 @@ const TARGET: f64 = 0.9;
 /// What each drawn scene reaches today, as (precision, recall) floors: the scenes that meet the
 /// target hold it, the others may not fall below today's figures while the front end is improved
 /// towards it: the desk's red lighter on the orange wood is under the wood grain's texture
-/// threshold, and the grey wrench and nut of ten_objects come out in pieces. The printed table
-/// gives the figures.
+/// threshold. The printed table gives the figures.
 const FLOORS: &[(&str, f64, f64)] = &[
     ("backlit_plate", TARGET, TARGET),
     ("coins_cloth", TARGET, TARGET),
     ("desk", TARGET, 0.8),
     ("reference_cell", TARGET, TARGET),
-    ("ten_objects", 0.75, TARGET),
+    ("ten_objects", TARGET, TARGET),
     ("tote", TARGET, TARGET),
 ];
 
@@ -116,16 +116,14 @@ fn on_the_shared_real_scenes_our_objects_score_above_the_baseline() {
         ours.add(o);
         base.add(b);
     }
-    // The target is "clearly above" (+CLEAR_MARGIN_F1); today's figures are far from it on these
-    // cluttered desks (objects wider than the surface window, tables as textured as the parts).
     println!(
         "pooled F1: ours {:.3}, baseline {:.3} (target: at least +{CLEAR_MARGIN_F1})",
         ours.f1(),
         base.f1()
     );
     assert!(
-        ours.f1() > base.f1(),
-        "pooled F1: ours {:.3}, baseline {:.3}",
+        ours.f1() >= base.f1() + CLEAR_MARGIN_F1,
+        "pooled F1: ours {:.3}, baseline {:.3}: not clearly above (+{CLEAR_MARGIN_F1})",
         ours.f1(),
         base.f1()
     );

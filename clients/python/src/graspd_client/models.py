@@ -254,7 +254,8 @@ class PlanParams:
     polarity: str
     fit_tolerance_px: float
     merge_angle_deg: float
-    min_area_px: float
+    #: Smallest object, px^2; ``None``: the server's default, 0.1 % of the image (or roi), at least 64.
+    min_area_px: float | None
     #: ``all`` (every object found) or ``largest``.
     objects: str
     #: Most objects planned (beyond it the largest are kept, with a warning).
@@ -300,7 +301,7 @@ class PlanParams:
             polarity=_s(d, "polarity", path),
             fit_tolerance_px=_f(d, "fit_tolerance_px", path),
             merge_angle_deg=_f(d, "merge_angle_deg", path),
-            min_area_px=_f(d, "min_area_px", path),
+            min_area_px=_opt_f(d, "min_area_px", path),
             objects=_s(d, "objects", path),
             max_objects=_i(d, "max_objects", path),
             border_objects=_s(d, "border_objects", path),
