@@ -495,7 +495,7 @@ pub fn surface_mask(rgb: &RgbImage, settings: &SurfaceSettings) -> SurfaceOutcom
     // morphology is biased by the grain it did not average out) before the boxes are taken.
     let first = choose_morphology(&mut model, &planes, &columns, &rows, radius_cells);
     model.adopt_surface_cells(ADOPT_THRESHOLDS * threshold_for(pooled(&first)));
-    let first = residual_scales(&planes, &model, &columns, &rows, None);
+    let first = residual_scales(&planes, &model.values, model.grid_w, &columns, &rows, None);
     recentre(&mut model, &first);
     let distances = box_distances_sq(&planes, &model, &columns, &rows);
     // Only the pixels to leave out of the re-fit: dilated by the edge radius below, so the plain
@@ -514,7 +514,14 @@ pub fn surface_mask(rgb: &RgbImage, settings: &SurfaceSettings) -> SurfaceOutcom
     // pixels have neither bias.
     let excluded = morphology::dilate(&mask, edge_radius);
     model.refit(&planes, &excluded);
-    let second = residual_scales(&planes, &model, &columns, &rows, Some(&excluded));
+    let second = residual_scales(
+        &planes,
+        &model.values,
+        model.grid_w,
+        &columns,
+        &rows,
+        Some(&excluded),
+    );
     recentre(&mut model, &second);
     let distances = box_distances_sq(&planes, &model, &columns, &rows);
     let noise = pooled(&second);
@@ -545,13 +552,13 @@ fn choose_morphology(
     rows: &[(usize, usize, f32)],
     radius_cells: usize,
 ) -> [RobustScale; 3] {
-    let mut best = residual_scales(planes, model, columns, rows, None);
+    let mut best = residual_scales(planes, &model.values, model.grid_w, columns, rows, None);
     let alternatives: [GridFilter; 2] = [morphology::open_then_close, morphology::alternating_close_open];
     for f in alternatives {
         let values: [Vec<f32>; 3] =
             std::array::from_fn(|c| f(&model.means[c], model.grid_w, model.grid_h, radius_cells));
         let previous = std::mem::replace(&mut model.values, values);
-        let scales = residual_scales(planes, model, columns, rows, None);
+        let scales = residual_scales(planes, &model.values, model.grid_w, columns, rows, None);
         if pooled(&scales) < pooled(&best) {
             best = scales;
         } else {
@@ -561,22 +568,22 @@ fn choose_morphology(
     best
 }
 
-/// Per channel, the median and MAD-sigma of pixel - bilinear model, over every second pixel of every
-/// second row (76 800 samples at 640 x 480: the sampling error of the MAD is ~0.3 %), leaving out
-/// the pixels of `exclude`.
+/// Per channel, the median and MAD-sigma of pixel - bilinear interpolation of `grids` (one value per
+/// cell, `gw` cells a row), over every second pixel of every second row (76 800 samples at
+/// 640 x 480: the sampling error of the MAD is ~0.3 %), leaving out the pixels of `exclude`.
 fn residual_scales(
     planes: &[GrayImage; 3],
-    model: &SurfaceModel,
+    grids: &[Vec<f32>; 3],
+    gw: usize,
     columns: &[(usize, usize, f32)],
     rows: &[(usize, usize, f32)],
     exclude: Option<&Mask>,
 ) -> [RobustScale; 3] {
     let w = columns.len();
-    let gw = model.grid_w;
     let mut histograms: [ResidualHistogram; 3] = Default::default();
     for (y, &(j0, j1, fy)) in rows.iter().enumerate().step_by(2) {
         for c in 0..3 {
-            let grid = &model.values[c];
+            let grid = &grids[c];
             let plane = &planes[c].as_raw()[y * w..(y + 1) * w];
             for (x, &(i0, i1, fx)) in columns.iter().enumerate().step_by(2) {
                 if exclude.is_some_and(|m| m.as_bytes()[y * w + x] != 0) {
