@@ -14,10 +14,11 @@
 //!    half the window. Closing first bridges bright parts spaced closer than S (coins on cloth);
 //!    so the dual (opening first) and the alternating sequential filter are computed too, and the
 //!    one the picture fits best is kept ([`choose_morphology`]). Cells within the noise
-//!    threshold of it keep their own mean (they follow a curved surface the morphology shaves
-//!    flat); the others are filled in from those, front by front and then
-//!    relaxed towards their harmonic interpolation (which continues a gradient of the light), and
-//!    a few more rounds adopt the cells within [`MIN_DIFFERENCE_GREY`] of the filled values;
+//!    threshold of it that are no bump over their neighbours keep their own mean (they follow a
+//!    curved surface the morphology shaves flat); from them the adoption grows, front by front, to
+//!    the cells that continue the line through two adopted cells beyond them (a hot spot's dome,
+//!    from its rim inwards); the others are filled in from the adopted ones, front by front, and
+//!    then relaxed towards their harmonic interpolation (which continues a gradient of the light);
 //! 3. the surface colour at a pixel is not one value but the box spanned by the four cells around it
 //!    (per channel, min and max of the 2 x 2 cell values that bilinear interpolation would blend).
 //!    Where the surface is smooth the box is a fraction of a grey level wide; across the plate's
@@ -28,7 +29,8 @@
 //! lighter and differently coloured objects all count, and a red part of the table's luminance is
 //! as visible as a black one. The noise is the image's own: sigma = the MAD-sigma of the signed
 //! residual against the bilinear model ([`noise`]), pooled over the channels, first over all pixels
-//! and then again with the pixels found to be object left out. A pixel is object when
+//! and then again with the pixels found to be object left out; the adoption's threshold (2.) takes
+//! it against the plain cell means instead, before there is a model. A pixel is object when
 //! D > T = max([`MIN_DIFFERENCE_GREY`], [`NOISE_SIGMAS`] sigma) (for Gaussian noise D^2 / sigma^2
 //! is chi-square with 3 degrees of freedom: P(D > 4.5 sigma) = 2.6e-4).
 //!
@@ -67,16 +69,21 @@ pub const MIN_DIFFERENCE_GREY: f64 = 8.0;
 /// Noise multiples a residual must exceed to be object.
 pub const NOISE_SIGMAS: f64 = 4.5;
 
-/// A cell whose mean is within this many thresholds of the morphological model is taken as
-/// surface in the first adoption round and keeps its own mean: the mean follows a curved surface
+/// The adoption tolerance in thresholds of the noise about the plain cell means: a cell whose mean
+/// is within it of the morphological model, and is no bump of more than it over the cells on both
+/// sides of it, is taken as surface and keeps its own mean: the mean follows a curved surface
 /// where the opening shaves it flat (the shave grows as curvature times (S/2)^2). Cells shaved by
-/// more are filled in from the adopted ones and adopted in the later rounds; a larger tolerance
-/// would swallow faint objects on textured tables (the desk test's ring and pencil at 1.5).
+/// more are adopted by the growth ([`GROWTH_SHARE`]) or filled in from the adopted ones; a larger
+/// tolerance would swallow faint objects on textured tables (the desk test's ring and pencil at
+/// 1.5, when the noise was taken about the morphology).
 pub const ADOPT_THRESHOLDS: f64 = 1.0;
 
-/// Rounds of adopting surface cells: the first against the morphology within the adoption
-/// tolerance, the later ones against the filled values within [`MIN_DIFFERENCE_GREY`].
-pub const ADOPT_ROUNDS: usize = 4;
+/// Share of the adoption tolerance within which a cell's mean must continue the line through the
+/// two adopted cells beyond it for the growth to adopt it ([`SurfaceModel::grow`]). On the drawn
+/// scenes 1/4 to 1/2 serve: at 3/4 the growth crept into the grey wrench and the desk's red lighter
+/// through their partly covered cells, at 1/8 it stopped short of a hot spot's middle and of the
+/// back-lit plate's blurred edges.
+pub const GROWTH_SHARE: f64 = 1.0 / 3.0;
 
 /// Sweeps of over-relaxation after each fill (80 x 60 cells at 640 x 480: a few hundred
 /// microseconds).
@@ -253,60 +260,129 @@ impl SurfaceModel {
         }
     }
 
-    /// Cells whose own mean is within `tolerance` (RGB distance) of the morphological model take
+    /// Cells whose own mean is within `tolerance` (RGB distance) of the morphological model, and
+    /// that are no bump of more than `tolerance` over their neighbours ([`Self::bumps_sq`]), take
     /// their mean: they are surface, and the mean follows a curved surface where the grid
-    /// morphology shaves it flat. The other cells (objects, and surface the morphology got wrong)
-    /// are filled from the adopted ones ([`Self::fill_from`]), so that a hot spot shaved by more
-    /// than the tolerance is continued from its adopted rim instead of keeping the shaved value.
-    /// Up to [`ADOPT_ROUNDS`] rounds; after the first, only within [`MIN_DIFFERENCE_GREY`] of the
-    /// filled values: adopting again at the full tolerance crept into the grey wrench through its
-    /// partly covered cells, each a little nearer the part than the last.
+    /// morphology shaves it flat. The bump test is for faint parts the morphology keeps: where the
+    /// light changes across the window by more than a part's contrast, a window beside the part
+    /// fits under it, and the grey wrench on the flank of ten_objects' hot spot kept its cells'
+    /// means (within a few grey) in the model. The adopted set then grows ([`Self::grow`]) within
+    /// [`GROWTH_SHARE`] of the tolerance (a hot spot shaved by more than the tolerance, adopted
+    /// from its rim inwards), and the other cells (objects, and surface the growth did not reach)
+    /// are filled from the adopted ones ([`Self::fill_from`]).
     fn adopt_surface_cells(&mut self, tolerance: f64) {
         let limit = (tolerance * tolerance) as f32;
         let cells = self.grid_w * self.grid_h;
-        let adopted: Vec<bool> = (0..cells)
+        let bumps_sq = self.bumps_sq();
+        let mut adopted: Vec<bool> = (0..cells)
             .map(|cell| {
                 let d2: f32 = (0..3)
                     .map(|c| (self.means[c][cell] - self.values[c][cell]).powi(2))
                     .sum();
-                d2 <= limit
+                d2 <= limit && bumps_sq[cell] <= limit
             })
             .collect();
         if !adopted.iter().any(|&a| a) {
             return;
         }
+        self.grow(&mut adopted, GROWTH_SHARE * tolerance);
         for (cell, _) in adopted.iter().enumerate().filter(|(_, a)| **a) {
             for c in 0..3 {
                 self.values[c][cell] = self.means[c][cell];
             }
         }
         self.fill_from(&adopted);
-        // Later rounds: cells within the smallest counted difference of the filled values join
-        // (the hot spot's middle, adopted from its rim inwards); a partly covered cell of a faint
-        // part differs from the filled surface by more, so the rounds do not creep into it.
-        let limit = (MIN_DIFFERENCE_GREY * MIN_DIFFERENCE_GREY) as f32;
-        let mut adopted = adopted;
-        for _ in 1..ADOPT_ROUNDS {
-            let mut grew = false;
-            for (cell, adopted) in adopted.iter_mut().enumerate() {
-                if *adopted {
-                    continue;
-                }
-                let d2: f32 = (0..3)
-                    .map(|c| (self.means[c][cell] - self.values[c][cell]).powi(2))
-                    .sum();
-                if d2 <= limit {
-                    *adopted = true;
-                    grew = true;
-                    for c in 0..3 {
-                        self.values[c][cell] = self.means[c][cell];
-                    }
-                }
-            }
-            if !grew {
+    }
+
+    /// Per cell, the squared height of the bump its mean makes over its neighbours: on each of the
+    /// four lines through the cell (the row, the column and the two diagonals) and in each channel,
+    /// where the mean lies above both neighbours on the line or below both, the smaller of the two
+    /// differences, else 0; summed over the channels, the largest over the lines. A part covers a
+    /// line of cells and the cells on either side of it differ the same way; a step of the
+    /// surface (the plate's edge, blurred into the cells beside it) rises on one side only, and a
+    /// smooth surface's bumps are its curvature over one cell, a fraction of a grey level.
+    fn bumps_sq(&self) -> Vec<f32> {
+        let (gw, gh) = (self.grid_w, self.grid_h);
+        let lines: [(isize, isize); 4] = [(1, 0), (0, 1), (1, 1), (1, -1)];
+        (0..gw * gh)
+            .map(|cell| {
+                let (x, y) = ((cell % gw) as isize, (cell / gw) as isize);
+                let inside =
+                    |x: isize, y: isize| (0..gw as isize).contains(&x) && (0..gh as isize).contains(&y);
+                lines
+                    .iter()
+                    .filter(|&&(dx, dy)| inside(x - dx, y - dy) && inside(x + dx, y + dy))
+                    .map(|&(dx, dy)| {
+                        let before = (y - dy) as usize * gw + (x - dx) as usize;
+                        let after = (y + dy) as usize * gw + (x + dx) as usize;
+                        self.means
+                            .iter()
+                            .map(|m| {
+                                let (a, b) = (m[cell] - m[before], m[cell] - m[after]);
+                                if a * b > 0.0 {
+                                    a.abs().min(b.abs()).powi(2)
+                                } else {
+                                    0.0
+                                }
+                            })
+                            .sum::<f32>()
+                    })
+                    .fold(0.0, f32::max)
+            })
+            .collect()
+    }
+
+    /// Adds to `adopted`, front by front until none joins, the cells whose mean is within
+    /// `tolerance` (RGB distance) of the line through two adopted cells beyond them, 2 a - b for
+    /// the neighbour a and the next cell b in any of the eight directions: a linear continuation
+    /// follows a hot spot's dome or a vignette (its error is the curvature over two cells), where
+    /// the harmonic fill of a region, which has no maximum inside it, sat 12 grey under a hot
+    /// spot. A part's partly covered cells leave the line by their coverage times the contrast.
+    fn grow(&self, adopted: &mut [bool], tolerance: f64) {
+        let limit = (tolerance * tolerance) as f32;
+        let (gw, gh) = (self.grid_w as isize, self.grid_h as isize);
+        let directions: [(isize, isize); 8] = [
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (1, -1),
+            (-1, 1),
+            (-1, -1),
+        ];
+        let mut open: Vec<usize> = (0..adopted.len()).filter(|&c| !adopted[c]).collect();
+        loop {
+            let joining: Vec<usize> = open
+                .iter()
+                .copied()
+                .filter(|&cell| {
+                    let (x, y) = ((cell as isize) % gw, (cell as isize) / gw);
+                    directions.iter().any(|&(dx, dy)| {
+                        let (bx, by) = (x + 2 * dx, y + 2 * dy);
+                        if !(0..gw).contains(&bx) || !(0..gh).contains(&by) {
+                            return false;
+                        }
+                        let a = ((y + dy) * gw + x + dx) as usize;
+                        let b = (by * gw + bx) as usize;
+                        adopted[a]
+                            && adopted[b]
+                            && self
+                                .means
+                                .iter()
+                                .map(|m| (m[cell] - (2.0 * m[a] - m[b])).powi(2))
+                                .sum::<f32>()
+                                <= limit
+                    })
+                })
+                .collect();
+            if joining.is_empty() {
                 break;
             }
-            self.fill_from(&adopted);
+            for &cell in &joining {
+                adopted[cell] = true;
+            }
+            open.retain(|&cell| !adopted[cell]);
         }
     }
 
@@ -491,10 +567,15 @@ pub fn surface_mask(rgb: &RgbImage, settings: &SurfaceSettings) -> SurfaceOutcom
     let columns = model.axis(w, model.grid_w);
     let rows = model.axis(h, model.grid_h);
 
+    // The adoption's tolerance from the noise about the plain cell means, which no model error
+    // inflates: about the morphology the MAD took in the parts it kept or shaved and the hot spot's
+    // top (4.5 grey on ten_objects against 1.1, 8.8 on the desk against 3.0), and a tolerance of
+    // 20 or 39 grey adopted the grey wrench and the desk's red lighter as surface.
+    let about_means = residual_scales(&planes, &model.means, model.grid_w, &columns, &rows, None);
+    choose_morphology(&mut model, &planes, &columns, &rows, radius_cells);
+    model.adopt_surface_cells(ADOPT_THRESHOLDS * threshold_for(pooled(&about_means)));
     // First pass: noise over all pixels; the model is shifted by the residual's median (the grid
     // morphology is biased by the grain it did not average out) before the boxes are taken.
-    let first = choose_morphology(&mut model, &planes, &columns, &rows, radius_cells);
-    model.adopt_surface_cells(ADOPT_THRESHOLDS * threshold_for(pooled(&first)));
     let first = residual_scales(&planes, &model.values, model.grid_w, &columns, &rows, None);
     recentre(&mut model, &first);
     let distances = box_distances_sq(&planes, &model, &columns, &rows);
@@ -539,33 +620,46 @@ pub fn surface_mask(rgb: &RgbImage, settings: &SurfaceSettings) -> SurfaceOutcom
 }
 
 /// Of the three grid morphologies, the one the picture fits best: the smallest pooled robust
-/// spread of pixel - model ([`residual_scales`]), which it leaves in `model`, returning those
-/// scales; ties keep the earlier. Each fails on its own scenes: closing first bridges bright
-/// parts spaced closer than the window (coins on cloth), opening first dark ones and removes a
-/// bright strip of plate between a dark part and a dark frame, and the alternating filter removes
-/// that strip too. Where one fails, a large share of the pixels differ from it, and the MAD grows
-/// (on the coins 27 grey for the closing first, against 1 for the others).
+/// spread of pixel - model ([`residual_scales`]), which it leaves in `model`; ties keep the
+/// earlier. Each fails on its own scenes: closing first bridges bright parts spaced closer than
+/// the window (coins on cloth), opening first dark ones and removes a bright strip of plate
+/// between a dark part and a dark frame, and the alternating filter removes that strip too. Where
+/// one fails, a large share of the pixels differ from it, and the MAD grows (on the coins 27 grey
+/// for the closing first, against 1 for the others).
 fn choose_morphology(
     model: &mut SurfaceModel,
     planes: &[GrayImage; 3],
     columns: &[(usize, usize, f32)],
     rows: &[(usize, usize, f32)],
     radius_cells: usize,
-) -> [RobustScale; 3] {
-    let mut best = residual_scales(planes, &model.values, model.grid_w, columns, rows, None);
+) {
+    let mut best = pooled(&residual_scales(
+        planes,
+        &model.values,
+        model.grid_w,
+        columns,
+        rows,
+        None,
+    ));
     let alternatives: [GridFilter; 2] = [morphology::open_then_close, morphology::alternating_close_open];
     for f in alternatives {
         let values: [Vec<f32>; 3] =
             std::array::from_fn(|c| f(&model.means[c], model.grid_w, model.grid_h, radius_cells));
         let previous = std::mem::replace(&mut model.values, values);
-        let scales = residual_scales(planes, &model.values, model.grid_w, columns, rows, None);
-        if pooled(&scales) < pooled(&best) {
-            best = scales;
+        let spread = pooled(&residual_scales(
+            planes,
+            &model.values,
+            model.grid_w,
+            columns,
+            rows,
+            None,
+        ));
+        if spread < best {
+            best = spread;
         } else {
             model.values = previous;
         }
     }
-    best
 }
 
 /// Per channel, the median and MAD-sigma of pixel - bilinear interpolation of `grids` (one value per
