@@ -50,17 +50,18 @@ fn evaluate(title: &str, folders: &[SceneFolder]) -> Vec<(String, SceneScore, Sc
 /// a real object.
 const TARGET: f64 = 0.9;
 
-/// What each drawn scene reaches today, as (precision, recall) floors: the scenes that meet the
-/// target hold it, the others may not fall below today's figures while the front end is improved
-/// towards it: the desk's red lighter on the orange wood is under the wood grain's texture
-/// threshold, and the grey wrench and nut of ten_objects come out in pieces. The printed table
-/// gives the figures.
+/// Each drawn scene's (precision, recall) floors: every scene meets the target and holds it, so
+/// the best-grasp check covers them all (the desk and ten_objects since the surface model's
+/// adoption takes its tolerance from the noise about the plain cell means, with the bump test and
+/// the growth: before, the desk's red lighter and ten_objects' grey wrench were adopted as
+/// surface). A scene that falls short again may get a floor under the target only with the reason
+/// here. The printed table gives the figures.
 const FLOORS: &[(&str, f64, f64)] = &[
     ("backlit_plate", TARGET, TARGET),
     ("coins_cloth", TARGET, TARGET),
-    ("desk", TARGET, 0.8),
+    ("desk", TARGET, TARGET),
     ("reference_cell", TARGET, TARGET),
-    ("ten_objects", 0.75, TARGET),
+    ("ten_objects", TARGET, TARGET),
     ("tote", TARGET, TARGET),
 ];
 
