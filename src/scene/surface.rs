@@ -269,29 +269,58 @@ impl SurfaceModel {
     /// means (within a few grey) in the model. The adopted set then grows ([`Self::grow`]) within
     /// [`GROWTH_SHARE`] of the tolerance (a hot spot shaved by more than the tolerance, adopted
     /// from its rim inwards), and the other cells (objects, and surface the growth did not reach)
-    /// are filled from the adopted ones ([`Self::fill_from`]).
+    /// are filled from the adopted ones ([`Self::fill_from`]); the cells the bump test alone
+    /// turned away are adopted if their mean is within `tolerance` of that fill, and the fill is
+    /// redone.
     fn adopt_surface_cells(&mut self, tolerance: f64) {
         let limit = (tolerance * tolerance) as f32;
         let cells = self.grid_w * self.grid_h;
+        let near = self.within(limit);
         let bumps_sq = self.bumps_sq();
-        let mut adopted: Vec<bool> = (0..cells)
-            .map(|cell| {
-                let d2: f32 = (0..3)
-                    .map(|c| (self.means[c][cell] - self.values[c][cell]).powi(2))
-                    .sum();
-                d2 <= limit && bumps_sq[cell] <= limit
-            })
+        let mut adopted: Vec<bool> = near
+            .iter()
+            .zip(&bumps_sq)
+            .map(|(&near, &bump_sq)| near && bump_sq <= limit)
             .collect();
         if !adopted.iter().any(|&a| a) {
             return;
         }
         self.grow(&mut adopted, GROWTH_SHARE * tolerance);
+        self.take_means(&adopted);
+        self.fill_from(&adopted);
+        // A second look at the cells the bump test turned away, against the filled surface: a hole
+        // in a part (the black ring's on ten_objects) is a bump over the part around it, and the
+        // growth does not cross the part to it; the fill from the surface outside it is within the
+        // tolerance of the hole's cells, not of a faint part's.
+        let filled = self.within(limit);
+        let again: Vec<bool> = (0..cells)
+            .map(|cell| adopted[cell] || (near[cell] && filled[cell]))
+            .collect();
+        if again != adopted {
+            self.take_means(&again);
+            self.fill_from(&again);
+        }
+    }
+
+    /// Per cell, whether its mean is within the squared RGB distance `limit_sq` of its value.
+    fn within(&self, limit_sq: f32) -> Vec<bool> {
+        (0..self.grid_w * self.grid_h)
+            .map(|cell| {
+                let d2: f32 = (0..3)
+                    .map(|c| (self.means[c][cell] - self.values[c][cell]).powi(2))
+                    .sum();
+                d2 <= limit_sq
+            })
+            .collect()
+    }
+
+    /// The `adopted` cells' values become their means.
+    fn take_means(&mut self, adopted: &[bool]) {
         for (cell, _) in adopted.iter().enumerate().filter(|(_, a)| **a) {
             for c in 0..3 {
                 self.values[c][cell] = self.means[c][cell];
             }
         }
-        self.fill_from(&adopted);
     }
 
     /// Per cell, the squared height of the bump its mean makes over its neighbours: on each of the
