@@ -826,24 +826,10 @@ pub(crate) mod tests {
     fn uneven_light_vignetting_and_grain_both_polarities_and_a_colour_of_the_tables_luminance() {
         let scene = test_scenes::desk(640, 480, 11);
         let outcome = surface_mask(&scene.rgb, &settings());
-        // Otsu's split of the residuals (`texture_threshold`, which keeps the drawn scenes' wood
-        // grain out) trims faint parts: the contrasted ones keep IoU 0.98+, the red part of the
-        // table's luminance 0.86, but the 12 px yellow pencil falls to 0.60, the coin to 0.77 and
-        // the grey ring is lost (all 0.9+ with the noise threshold alone). Floors per part while
-        // that trade is open; false blobs stay under 40 px.
-        let floors = [
-            ("dark cap", 0.95),
-            ("white box", 0.95),
-            ("red lighter", 0.85),
-            ("yellow pencil", 0.6),
-            ("coin", 0.75),
-            ("grey ring", 0.0),
-        ];
+        // Every part at IoU 0.9 or more: the grey ring 0.92, the coin and the 12 px yellow pencil
+        // 0.96, the others 0.99+. False blobs stay under 40 px.
+        let floor = 0.9;
         for object in &scene.objects {
-            let floor = floors
-                .iter()
-                .find(|(name, _)| *name == object.name)
-                .map_or(0.9, |f| f.1);
             let iou = test_scenes::local_iou(&outcome.mask, &object.truth, 6);
             assert!(iou >= floor, "{}: IoU {iou:.3} below {floor}", object.name);
         }
@@ -872,13 +858,11 @@ pub(crate) mod tests {
             .filter(|&(x, y)| near_edge(x, y) && outcome.mask.get(i64::from(x), i64::from(y)))
             .count();
         assert_eq!(seam, 0, "object pixels along the plate's edges");
-        // Every part found. Known limit: the plate falls off 12 % from its middle, more than the
-        // grid morphology follows, and the cells beside the bar in the middle, filled in from the
-        // adopted surface's rim, are off by more than the threshold: blocks join the bar (IoU
-        // 0.84; the other parts 0.99).
+        // Every part found, IoU 0.99 each: the plate falls off 12 % from its middle, more than the
+        // grid morphology follows, and the adopted cell means and their growth follow it.
+        let floor = 0.95;
         for object in &scene.objects {
             let iou = test_scenes::local_iou(&outcome.mask, &object.truth, 6);
-            let floor = if object.name == "bar" { 0.8 } else { 0.9 };
             assert!(iou >= floor, "{}: IoU {iou:.3} below {floor}", object.name);
         }
     }
