@@ -81,8 +81,9 @@ pub const ADOPT_THRESHOLDS: f64 = 1.0;
 /// Share of the adoption tolerance within which a cell's mean must continue the line through the
 /// two adopted cells beyond it for the growth to adopt it ([`SurfaceModel::grow`]). On the drawn
 /// scenes 1/4 to 1/2 serve: at 3/4 the growth crept into the grey wrench and the desk's red lighter
-/// through their partly covered cells, at 1/8 it stopped short of a hot spot's middle and of the
-/// back-lit plate's blurred edges.
+/// through their partly covered cells (precision 0.75 and recall 0.80 again), at 1/8 it stopped
+/// short of surface that the morphology had shaved (false blocks: the back-lit plate's precision
+/// 0.75, ten_objects' 0.67).
 pub const GROWTH_SHARE: f64 = 1.0 / 3.0;
 
 /// Sweeps of over-relaxation after each fill (80 x 60 cells at 640 x 480: a few hundred
