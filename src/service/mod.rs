@@ -7,7 +7,8 @@
 //! declarations, with [`openapi`](mod@openapi) adding what the declarations cannot say, and wraps them in the
 //! layers every request passes: [`request_id`] (tower-http's request-id layers, with a client's
 //! insane id dropped first), then [`front_door`] (API key, Content-Length limit, the request id in
-//! every problem body, metrics, one log line).
+//! every problem body, metrics, one log line). Outside them all, [`keep_alive`] reads off (bounded)
+//! the unread body of an answer sent early, or marks that answer `Connection: close`.
 //!
 //! [`state`] holds what the handlers share ([`AppState`]) and what the front door and the handlers
 //! hand each other in extensions. [`settings`] is every limit, layered from defaults, a TOML file,
@@ -25,6 +26,7 @@ pub mod admission;
 pub mod analyze;
 pub mod form;
 mod front_door;
+pub mod keep_alive;
 pub mod memory;
 mod metrics;
 mod openapi;

@@ -1,9 +1,10 @@
 //! The routes and the OpenAPI document from the same declarations, and the whole application:
 //! the routes, `/docs` and `/openapi.json`, problem+json fallbacks (404, 405, panics), and the
-//! layers every request passes, outermost first: request ids, the front door, the panic catcher,
-//! the body limit.
+//! layers every request passes, outermost first: keep-alive after early answers, request ids, the
+//! front door, the panic catcher, the body limit.
 
 use super::front_door::front_door;
+use super::keep_alive::keep_alive;
 use super::openapi::ApiDoc;
 use super::problem::ApiError;
 use super::request_id::{NewRequestId, drop_insane};
@@ -54,6 +55,11 @@ pub fn app(state: Arc<AppState>) -> Router {
         .method_not_allowed_fallback(method_not_allowed)
         .layer(
             ServiceBuilder::new()
+                // Outermost, so that it sees every answer sent before its body was read: the front
+                // door's 401 and 413, the handlers' refusals, the 404 and 405 fallbacks, panics.
+                .layer(axum::middleware::from_fn(move |request, next| {
+                    keep_alive(max_body_bytes, request, next)
+                }))
                 .layer(MapRequestLayer::new(drop_insane))
                 .layer(SetRequestIdLayer::x_request_id(NewRequestId))
                 .layer(PropagateRequestIdLayer::x_request_id())
