@@ -116,6 +116,43 @@ pub fn decode_labels(bytes: &[u8], limits: &DecodeLimits) -> Result<LabelImage, 
 }
 
 /// The checked decode shared by every reader: the image and the format sniffed from its bytes.
+/// A depth frame: one depth along the optical axis per pixel, m (0 = no data), row-major.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DepthFrame {
+    pub width: u32,
+    pub height: u32,
+    pub z_m: Vec<f32>,
+}
+
+impl DepthFrame {
+    /// Pixels with depth.
+    pub fn valid_count(&self) -> usize {
+        self.z_m.iter().filter(|&&z| z > 0.0).count()
+    }
+}
+
+/// A depth image: 16-bit grey (PNG or TIFF), each value times `scale_m` metres along the optical axis,
+/// 0 = no data. An 8-bit or colour image is refused (`invalid_depth`): its values cannot be
+/// distances at any useful resolution, and it is most often the colour image sent twice.
+pub fn decode_depth(bytes: &[u8], scale_m: f64, limits: &DecodeLimits) -> Result<DepthFrame, InputError> {
+    let (image, _) = decode_image(bytes, limits)?;
+    let (width, height) = (image.width(), image.height());
+    let DynamicImage::ImageLuma16(values) = image else {
+        return Err(InputError::InvalidDepth {
+            detail: format!(
+                "a depth image must be 16-bit grey (millimetres by default), not {:?}",
+                image.color()
+            ),
+        });
+    };
+    let z_m = values
+        .into_raw()
+        .into_iter()
+        .map(|v| (f64::from(v) * scale_m) as f32)
+        .collect();
+    Ok(DepthFrame { width, height, z_m })
+}
+
 fn decode_image(bytes: &[u8], limits: &DecodeLimits) -> Result<(DynamicImage, ImageFormat), InputError> {
     if bytes.is_empty() {
         return Err(InputError::EmptyImage);

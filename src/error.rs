@@ -92,6 +92,23 @@ pub enum InputError {
     #[error("invalid calibration: {detail}")]
     InvalidCalibration { detail: String },
 
+    #[error("invalid camera: {detail}")]
+    InvalidCamera { detail: String },
+
+    #[error("invalid depth image: {detail}")]
+    InvalidDepth { detail: String },
+
+    #[error(
+        "the depth image is {depth_width}x{depth_height} but the colour image is {image_width}x{image_height}: \
+         registered depth (one depth per colour pixel) is expected"
+    )]
+    DepthSizeMismatch {
+        depth_width: u32,
+        depth_height: u32,
+        image_width: u32,
+        image_height: u32,
+    },
+
     #[error(
         "the stereo pair's images differ in size: left {left_width}x{left_height}, right \
          {right_width}x{right_height}"
@@ -118,6 +135,9 @@ impl InputError {
             Self::BackgroundSizeMismatch { .. } => "background_size_mismatch",
             Self::InvalidCalibration { .. } => "invalid_calibration",
             Self::StereoSizeMismatch { .. } => "stereo_size_mismatch",
+            Self::InvalidCamera { .. } => "invalid_camera",
+            Self::InvalidDepth { .. } => "invalid_depth",
+            Self::DepthSizeMismatch { .. } => "depth_size_mismatch",
         }
     }
 

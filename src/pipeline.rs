@@ -76,6 +76,50 @@ pub fn plan_bytes_cancellable(
         picture: &picture,
         labels: labels.as_ref(),
         background: background.as_ref(),
+        depth: None,
+    };
+    let Some(mut database) = plan_scene(input, params, cancel)? else {
+        return Ok(None);
+    };
+    database.timings_ms.decode = decode_ms;
+    database.timings_ms.total += decode_ms;
+    Ok(Some(Plan {
+        gray: picture.gray,
+        database,
+    }))
+}
+
+/// The encoded parts of an RGB-D request.
+#[derive(Clone, Copy, Debug)]
+pub struct RgbdBytes<'a> {
+    pub color: &'a [u8],
+    /// 16-bit grey, `depth_scale_m` metres per unit, 0 = no data, registered to `color`.
+    pub depth: &'a [u8],
+    pub depth_scale_m: f64,
+    pub camera: crate::geometry::camera::Pinhole,
+    pub settings: crate::scene::depth::DepthSettings,
+}
+
+/// Decode an RGB-D frame and plan the objects standing on its support surface.
+pub fn plan_rgbd_cancellable(
+    parts: RgbdBytes<'_>,
+    params: &PlanParams,
+    limits: &DecodeLimits,
+    cancel: &Cancel,
+) -> Result<Option<Plan>, InputError> {
+    let started = Instant::now();
+    let picture = decode_picture(parts.color, limits)?;
+    let frame = crate::decode::decode_depth(parts.depth, parts.depth_scale_m, limits)?;
+    let decode_ms = elapsed_ms(started);
+    let input = SceneInput {
+        picture: &picture,
+        labels: None,
+        background: None,
+        depth: Some(crate::scene::DepthInput {
+            frame: &frame,
+            camera: parts.camera,
+            settings: parts.settings,
+        }),
     };
     let Some(mut database) = plan_scene(input, params, cancel)? else {
         return Ok(None);
@@ -243,6 +287,7 @@ pub fn plan_gray(
         picture: &picture,
         labels: labels.as_ref(),
         background: None,
+        depth: None,
     };
     let never = Cancel::default();
     plan_scene(input, params, &never).map(|db| db.expect("a flag nobody raises never cancels"))
@@ -432,6 +477,7 @@ pub fn plan_stereo_gray(
         picture: &picture,
         labels: None,
         background: None,
+        depth: None,
     };
     // One object is lifted: the largest (or the one under `at`), so only it is traced and fitted.
     let one = PlanParams {
@@ -497,7 +543,7 @@ pub fn plan_stereo_gray(
         match plane {
             Some(plane) => {
                 info.plane = Some(plane);
-                if let Some(centre) = plane.intersect(&calibration, object.features.centroid) {
+                if let Some(centre) = crate::lift::intersect(&plane, &calibration, object.features.centroid) {
                     let mpp = centre.z / calibration.fx;
                     info.depth_m = Some(centre.z);
                     info.metres_per_px = Some(mpp);

@@ -7,7 +7,9 @@
 //! shoelace sum in these coordinates; [`signed_area_displayed`] flips the sign so that "positive means
 //! counter-clockwise as displayed", which is the only orientation word the rest of the crate uses.
 
+pub mod camera;
 pub mod line_fit;
+pub mod plane;
 pub mod space;
 
 pub use space::{Point3, Vec3, Vec3Schema, unit};

@@ -12,6 +12,7 @@
 //! a binary mask or a label image and calling the same selection.
 
 pub mod colour_split;
+pub mod depth;
 pub mod morphology;
 pub mod noise;
 pub mod objects;
@@ -23,8 +24,10 @@ pub(crate) mod test_scenes;
 
 pub use objects::{Found, FoundObject};
 
-use crate::decode::{LabelImage, Picture};
+use crate::decode::{DepthFrame, LabelImage, Picture};
 use crate::error::{InputError, Warning};
+use crate::geometry::camera::Pinhole;
+use crate::mask::Mask;
 use crate::mask::{BinaryOutcome, Window, binary_mask};
 use crate::params::{PlanParams, Segmentation, SplitTouching};
 use image::RgbImage;
@@ -37,6 +40,16 @@ pub struct SceneInput<'a> {
     pub labels: Option<&'a LabelImage>,
     /// A picture of the empty scene from the same camera.
     pub background: Option<&'a RgbImage>,
+    /// A registered depth frame: objects are what stands on the support surface ([`depth`]).
+    pub depth: Option<DepthInput<'a>>,
+}
+
+/// A depth frame registered to the picture, its camera and the heights that count.
+#[derive(Clone, Copy, Debug)]
+pub struct DepthInput<'a> {
+    pub frame: &'a DepthFrame,
+    pub camera: Pinhole,
+    pub settings: depth::DepthSettings,
 }
 
 /// The objects of `input`, numbered and selected by `params`.
@@ -91,10 +104,21 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
         Segmentation::Auto => Segmentation::Otsu,
         chosen => chosen,
     };
-    let segmented = match (input.background, route) {
-        (Some(background), _) => colour_mask(input.picture, Some(background), params)?,
-        (None, Segmentation::Surface) => colour_mask(input.picture, None, params)?,
-        (None, _) => {
+    if let Some(d) = input.depth
+        && (d.frame.width, d.frame.height) != (width, height)
+    {
+        return Err(InputError::DepthSizeMismatch {
+            depth_width: d.frame.width,
+            depth_height: d.frame.height,
+            image_width: width,
+            image_height: height,
+        });
+    }
+    let segmented = match (input.depth, input.background, route) {
+        (Some(d), _, _) => depth_route(d, params)?,
+        (None, Some(background), _) => colour_mask(input.picture, Some(background), params)?,
+        (None, None, Segmentation::Surface) => colour_mask(input.picture, None, params)?,
+        (None, None, _) => {
             let grey = PlanParams {
                 segmentation: route,
                 ..params.clone()
@@ -107,7 +131,10 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
         Ok(binary) => {
             let min_area_px = params.min_area_in(segmented.window.width, segmented.window.height);
             let blobs = crate::mask::component::components_filled(&binary, min_area_px);
-            let colour = input.background.is_some() || route == Segmentation::Surface;
+            // The depth route cuts at depth jumps; colour boundaries alone cut print off its part
+            // there (shared RGB-D scenes: precision 0.66 -> 0.48 with them, recall 0.56 -> 0.70).
+            let colour =
+                input.depth.is_none() && (input.background.is_some() || route == Segmentation::Surface);
             let blobs = match params.split_touching {
                 SplitTouching::On if colour => {
                     let rgb = segmented.window.crop(&input.picture.rgb);
@@ -157,6 +184,26 @@ fn colour_mask(
     warnings.extend(outcome.warnings);
     Ok(BinaryOutcome {
         binary: Ok(outcome.mask),
+        window,
+        threshold: None,
+        warnings,
+    })
+}
+
+/// The depth route inside the roi: what stands on the frame's support plane.
+fn depth_route(input: DepthInput<'_>, params: &PlanParams) -> Result<BinaryOutcome, InputError> {
+    let (width, height) = (input.frame.width, input.frame.height);
+    let mut warnings = Vec::new();
+    let window = Window::resolve(params.roi, width, height, &mut warnings)?;
+    let outcome = depth::depth_mask(input.frame, &input.camera, &input.settings);
+    warnings.extend(outcome.warnings);
+    let mask = Mask::from_fn(window.width, window.height, |x, y| {
+        outcome
+            .mask
+            .get(i64::from(window.x0 + x), i64::from(window.y0 + y))
+    });
+    Ok(BinaryOutcome {
+        binary: Ok(mask),
         window,
         threshold: None,
         warnings,

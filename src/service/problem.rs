@@ -107,6 +107,13 @@ pub const CODES: &[(&str, u16, &str)] = &[
         422,
         "The left and right images differ in size",
     ),
+    ("invalid_camera", 422, "The camera intrinsics are invalid"),
+    ("invalid_depth", 422, "The depth image is not a 16-bit grey image"),
+    (
+        "depth_size_mismatch",
+        422,
+        "The depth and colour images differ in size",
+    ),
     ("invalid_contacts", 422, "The contacts cannot be analysed"),
     ("internal_error", 500, "Internal error"),
     ("overloaded", 503, "The server is at its plan limit; retry later"),
@@ -246,6 +253,14 @@ mod tests {
                 image_height: 4,
             },
             InputError::InvalidCalibration { detail: "x".into() },
+            InputError::InvalidCamera { detail: "x".into() },
+            InputError::InvalidDepth { detail: "x".into() },
+            InputError::DepthSizeMismatch {
+                depth_width: 1,
+                depth_height: 1,
+                image_width: 2,
+                image_height: 2,
+            },
             InputError::StereoSizeMismatch {
                 left_width: 1,
                 left_height: 1,

@@ -35,5 +35,6 @@ pub fn scene_input(picture: &graspd::decode::Picture) -> graspd::scene::SceneInp
         picture,
         labels: None,
         background: None,
+        depth: None,
     }
 }

@@ -7,6 +7,8 @@
 //! object count, precision, recall and mean IoU (`tests/common/scene_eval.rs` defines all of them).
 //! The fixed cells of the drawn set are planned twice: with their `background.png` (`+bg`) and
 //! without. Requests are the defaults with `max_valid=0`, as a cell that reads only `best` sends.
+//! The shared scenes with depth are also planned through the RGB-D route, beside the depth
+//! baseline (a RANSAC plane, 12 mm above it, depth edges cut, components).
 //! No timing: this is an accuracy benchmark (speed is `pipeline` and `service_load`'s).
 
 #[path = "../common/scene_eval.rs"]
@@ -14,8 +16,8 @@ mod scene_eval;
 
 use graspd::params::PlanParams;
 use scene_eval::{
-    Labels, SceneFolder, SceneScore, Totals, baseline_objects, plan_scene_folder, scene_folders,
-    table_header, table_row, totals_row,
+    Labels, SceneFolder, SceneScore, Totals, baseline_objects, depth_baseline_objects, folder_camera,
+    plan_rgbd_folder, plan_scene_folder, scene_folders, table_header, table_row, totals_row,
 };
 use std::path::{Path, PathBuf};
 
@@ -57,6 +59,34 @@ fn run(title: &str, folders: &[SceneFolder], params: &PlanParams) {
     println!("{}", totals_row("all", &ours_total, &base_total));
 }
 
+/// The RGB-D route on the folders with a `depth.png` and a camera, beside the depth baseline.
+fn run_rgbd(title: &str, folders: &[SceneFolder], params: &PlanParams) {
+    println!("\n{title}\n{}", table_header());
+    let (mut ours_total, mut base_total) = (Totals::default(), Totals::default());
+    for folder in folders {
+        let Some(camera) = folder_camera(folder).filter(|_| folder.dir.join("depth.png").is_file()) else {
+            continue;
+        };
+        let labels = Labels::read(&folder.dir.join("labels.png"));
+        let depth = image::open(folder.dir.join("depth.png"))
+            .unwrap_or_else(|e| panic!("{}: {e}", folder.name))
+            .to_luma16();
+        let min_area_px = params.min_area_in(depth.width(), depth.height()) as usize;
+        let base = SceneScore::new(
+            &depth_baseline_objects(&depth, &camera, min_area_px),
+            &[],
+            &labels,
+            folder.partial,
+        );
+        let planned = plan_rgbd_folder(folder, camera, params);
+        let ours = SceneScore::new(&planned.objects, &planned.best, &labels, folder.partial);
+        println!("{}", table_row(&folder.name, &ours, &base));
+        ours_total.add(&ours);
+        base_total.add(&base);
+    }
+    println!("{}", totals_row("all", &ours_total, &base_total));
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; there is nothing to filter.
     let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -70,6 +100,11 @@ fn main() {
     if Path::new(&shared).is_dir() {
         run(
             "../shared/data/scenes (real, colour images)",
+            &scene_folders(&shared),
+            &params,
+        );
+        run_rgbd(
+            "../shared/data/scenes (real, RGB-D route; baseline: plane + 12 mm + depth edges)",
             &scene_folders(&shared),
             &params,
         );

@@ -21,8 +21,10 @@
 
 use graspd::cancel::Cancel;
 use graspd::decode::DecodeLimits;
+use graspd::geometry::camera::Pinhole;
 use graspd::params::PlanParams;
-use graspd::pipeline::{PlanBytes, plan_bytes_cancellable};
+use graspd::pipeline::{PlanBytes, RgbdBytes, plan_bytes_cancellable, plan_rgbd_cancellable};
+use graspd::scene::depth::DepthSettings;
 use image::imageops::{self, FilterType};
 use image::{DynamicImage, GrayImage, Luma, RgbImage};
 use imageproc::distance_transform::Norm;
@@ -439,6 +441,11 @@ pub fn plan_scene_folder(folder: &SceneFolder, params: &PlanParams, with_backgro
         .unwrap_or_else(|e| panic!("{}: {e}", folder.name))
         .expect("a flag nobody raises never cancels")
         .database;
+    ours_of(&database)
+}
+
+/// Each object's polygon rasterised, and the scene-level best grasps' contacts.
+pub fn ours_of(database: &graspd::database::GraspDatabase) -> Ours {
     let (w, h) = (database.image.width, database.image.height);
     let objects = database
         .objects
@@ -454,6 +461,82 @@ pub fn plan_scene_folder(folder: &SceneFolder, params: &PlanParams, with_backgro
         .map(|g| g.grasp.contacts.each_ref().map(|c| [c.point.x, c.point.y]))
         .collect();
     Ours { objects, best }
+}
+
+/// A folder's camera (`camera.json`: fx, fy, cx, cy and notes), `None` without one.
+pub fn folder_camera(folder: &SceneFolder) -> Option<Pinhole> {
+    let text = std::fs::read_to_string(folder.dir.join("camera.json")).ok()?;
+    let json: serde_json::Value =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", folder.name));
+    Some(Pinhole::from_json(&json).unwrap_or_else(|e| panic!("{}: {e}", folder.name)))
+}
+
+/// Plans a folder's `rgb.png` with its `depth.png` (millimetres) and camera through the library's
+/// RGB-D entry point.
+pub fn plan_rgbd_folder(folder: &SceneFolder, camera: Pinhole, params: &PlanParams) -> Ours {
+    let read = |path: &Path| std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let color = read(&folder.rgb_path());
+    let depth = read(&folder.dir.join("depth.png"));
+    let parts = RgbdBytes {
+        color: &color,
+        depth: &depth,
+        depth_scale_m: 0.001,
+        camera,
+        settings: DepthSettings::default(),
+    };
+    let database = plan_rgbd_cancellable(parts, params, &DecodeLimits::default(), &Cancel::default())
+        .unwrap_or_else(|e| panic!("{}: {e}", folder.name))
+        .expect("a flag nobody raises never cancels")
+        .database;
+    ours_of(&database)
+}
+
+/// The depth baseline (what thirty lines of numpy do): the support plane by RANSAC (the library's
+/// fit, 1 cm band), pixels more than 12 mm above it, pixels whose depth differs from a
+/// 4-neighbour's by more than 2 cm cut out, 8-connected components of at least `min_area_px`.
+pub fn depth_baseline_objects(
+    depth: &image::ImageBuffer<Luma<u16>, Vec<u16>>,
+    camera: &Pinhole,
+    min_area_px: usize,
+) -> Vec<Vec<u32>> {
+    let (w, h) = depth.dimensions();
+    let z = |x: u32, y: u32| f64::from(depth.get_pixel(x, y)[0]) * 0.001;
+    let point = |x: u32, y: u32| camera.point_at_depth(f64::from(x) + 0.5, f64::from(y) + 0.5, z(x, y));
+    let samples: Vec<_> = (0..h)
+        .step_by(4)
+        .flat_map(|y| (0..w).step_by(4).map(move |x| (x, y)))
+        .filter(|&(x, y)| z(x, y) > 0.0)
+        .map(|(x, y)| point(x, y))
+        .collect();
+    let Some(plane) = graspd::geometry::plane::fit_plane(&samples, 0.01, 200) else {
+        return Vec::new();
+    };
+    let above = GrayImage::from_fn(w, h, |x, y| {
+        let zi = z(x, y);
+        let edge = [
+            (x.wrapping_sub(1), y),
+            (x + 1, y),
+            (x, y.wrapping_sub(1)),
+            (x, y + 1),
+        ]
+        .into_iter()
+        .filter(|&(nx, ny)| nx < w && ny < h)
+        .any(|(nx, ny)| z(nx, ny) > 0.0 && (z(nx, ny) - zi).abs() > 0.02);
+        Luma([255 * u8::from(zi > 0.0 && !edge && plane.height_m(&point(x, y)) > 0.012)])
+    });
+    let components = connected_components(&above, Connectivity::Eight, Luma([0u8]));
+    let count = components.pixels().map(|p| p[0]).max().unwrap_or(0) as usize;
+    let mut pixels = vec![Vec::new(); count + 1];
+    for (x, y, p) in components.enumerate_pixels() {
+        pixels[p[0] as usize].push(y * w + x);
+    }
+    let mut objects: Vec<Vec<u32>> = pixels
+        .into_iter()
+        .skip(1)
+        .filter(|p| p.len() >= min_area_px)
+        .collect();
+    objects.sort_by_key(|p| std::cmp::Reverse(p.len()));
+    objects
 }
 
 /// The baseline's objects (see the module doc), as pixel lists, largest first.

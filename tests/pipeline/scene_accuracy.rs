@@ -5,8 +5,9 @@
 
 use crate::helpers::data_dir;
 use crate::scene_eval::{
-    Labels, SceneFolder, SceneScore, Totals, baseline_objects, grasp_on_one_object, match_objects,
-    plan_scene_folder, rasterise_polygon, scene_folders, table_header, table_row, totals_row,
+    Labels, SceneFolder, SceneScore, Totals, baseline_objects, depth_baseline_objects, folder_camera,
+    grasp_on_one_object, match_objects, plan_rgbd_folder, plan_scene_folder, rasterise_polygon,
+    scene_folders, table_header, table_row, totals_row,
 };
 use graspd::params::PlanParams;
 use std::path::Path;
@@ -128,6 +129,54 @@ fn on_the_shared_real_scenes_our_objects_score_above_the_baseline() {
         "pooled F1: ours {:.3}, baseline {:.3}: not clearly above (+{CLEAR_MARGIN_F1})",
         ours.f1(),
         base.f1()
+    );
+}
+
+#[test]
+#[cfg_attr(
+    shared_data_missing,
+    ignore = "needs ../shared/data/scenes (after adding it to a clone built without it: touch build.rs)"
+)]
+fn on_the_shared_depth_scenes_the_depth_route_scores_above_the_depth_baseline() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/scenes");
+    let folders: Vec<SceneFolder> = scene_folders(&root)
+        .into_iter()
+        .filter(|f| f.dir.join("depth.png").is_file())
+        .collect();
+    assert_eq!(folders.len(), 16, "{}: 16 scenes with depth", root.display());
+    let params = params();
+    let (mut ours_total, mut base_total) = (Totals::default(), Totals::default());
+    let mut table = format!("../shared/data/scenes, RGB-D route\n{}\n", table_header());
+    for folder in &folders {
+        let camera = folder_camera(folder).unwrap_or_else(|| panic!("{}: no camera.json", folder.name));
+        let labels = Labels::read(&folder.dir.join("labels.png"));
+        let ours = plan_rgbd_folder(folder, camera, &params);
+        let ours = SceneScore::new(&ours.objects, &ours.best, &labels, folder.partial);
+        let depth = image::open(folder.dir.join("depth.png"))
+            .unwrap_or_else(|e| panic!("{}: {e}", folder.name))
+            .to_luma16();
+        let min_area_px = params.min_area_in(depth.width(), depth.height()) as usize;
+        let base = SceneScore::new(
+            &depth_baseline_objects(&depth, &camera, min_area_px),
+            &[],
+            &labels,
+            folder.partial,
+        );
+        table += &format!("{}\n", table_row(&folder.name, &ours, &base));
+        ours_total.add(&ours);
+        base_total.add(&base);
+    }
+    println!("{table}{}", totals_row("all", &ours_total, &base_total));
+    println!(
+        "pooled F1: ours {:.3}, depth baseline {:.3} (targets: precision and recall >= 0.8)",
+        ours_total.f1(),
+        base_total.f1()
+    );
+    assert!(
+        ours_total.f1() > base_total.f1(),
+        "pooled F1: ours {:.3}, depth baseline {:.3}",
+        ours_total.f1(),
+        base_total.f1()
     );
 }
 

@@ -1,0 +1,261 @@
+//! Object pixels of a depth frame: what stands on the support surface.
+//!
+//! 1. Points: every pixel with depth, back-projected through the pinhole camera (registered depth:
+//!    the colour image's pixels and intrinsics).
+//! 2. The support plane: RANSAC with a fixed seed, then least squares on its inliers
+//!    ([`fit_plane`]), on the points of every [`PLANE_STRIDE_PX`]-th pixel of every such row, with
+//!    an inlier band of [`plane_band_m`] (half the smallest height that counts, so that the table's
+//!    own noise stays in the band and the lowest parts out of it). RANSAC keeps the plane with
+//!    the most inliers: the largest plane in view, which a tabletop camera sees as the table.
+//! 3. Heights: h = n . X - c for the plane n . X = c with n facing the camera (positive towards
+//!    the camera); object pixels have `min_height_m` < h < `max_height_m`.
+//! 4. Depth jumps: a pixel whose depth differs from a 4-neighbour's by more than
+//!    [`jump_m`] (a fraction of the depth, as a sensor's noise and quantisation grow with it)
+//!    lies on an occluding edge and is not object, so that two parts touching in the picture but
+//!    at different depths (a box in front of another) come apart.
+//! 5. A 3 x 3 opening takes out single pixels of noise above the band.
+//!
+//! Pixels without depth (0: a sensor's shadow beside an edge, glass, black or shiny parts) are not
+//! object here; where they lie inside a part, the objects stage fills them as the part's holes.
+//! Components, splits, the border rule and `min_area_px` are the objects stage's, as for the colour
+//! routes.
+
+use super::morphology;
+use crate::decode::DepthFrame;
+use crate::error::Warning;
+use crate::geometry::camera::Pinhole;
+use crate::geometry::plane::{Plane, fit_plane};
+use crate::mask::Mask;
+
+/// What the depth scene step needs from the parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DepthSettings {
+    /// Smallest height above the support plane that is object, m.
+    pub min_height_m: f64,
+    /// Heights from this up are not object (a robot arm, a lamp), m.
+    pub max_height_m: f64,
+}
+
+impl Default for DepthSettings {
+    fn default() -> Self {
+        Self {
+            min_height_m: 0.01,
+            max_height_m: 1.0,
+        }
+    }
+}
+
+/// Sampling step of the plane fit's points, px (both directions).
+pub const PLANE_STRIDE_PX: usize = 4;
+
+/// RANSAC samples of the plane fit.
+pub const PLANE_ITERATIONS: usize = 300;
+
+/// Relative depth difference between 4-neighbours that is an occluding edge.
+pub const JUMP_SHARE: f64 = 0.03;
+
+/// The smallest depth difference between 4-neighbours that is an occluding edge, m.
+pub const MIN_JUMP_M: f64 = 0.015;
+
+/// The inlier band of the plane fit, m.
+pub fn plane_band_m(settings: &DepthSettings) -> f64 {
+    0.5 * settings.min_height_m
+}
+
+/// The depth difference between neighbours at depth `z_m` that is an occluding edge, m.
+pub fn jump_m(z_m: f64) -> f64 {
+    (JUMP_SHARE * z_m).max(MIN_JUMP_M)
+}
+
+/// The object mask of a depth frame and the support plane it stands on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DepthOutcome {
+    /// 1 = object pixel, at the frame's size.
+    pub mask: Mask,
+    /// The support plane (`None` when too few pixels have depth to fit one).
+    pub plane: Option<Plane>,
+    pub warnings: Vec<Warning>,
+}
+
+/// The support plane of `frame` (module doc, 2).
+pub fn support_plane(frame: &DepthFrame, camera: &Pinhole, settings: &DepthSettings) -> Option<Plane> {
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let mut points = Vec::new();
+    for y in (0..h).step_by(PLANE_STRIDE_PX) {
+        for x in (0..w).step_by(PLANE_STRIDE_PX) {
+            let z = frame.z_m[y * w + x];
+            if z > 0.0 {
+                points.push(camera.point_at_depth(x as f64 + 0.5, y as f64 + 0.5, f64::from(z)));
+            }
+        }
+    }
+    fit_plane(&points, plane_band_m(settings), PLANE_ITERATIONS)
+}
+
+/// The object pixels of `frame` (module doc).
+pub fn depth_mask(frame: &DepthFrame, camera: &Pinhole, settings: &DepthSettings) -> DepthOutcome {
+    let (width, height) = (frame.width, frame.height);
+    let (w, h) = (width as usize, height as usize);
+    let mut warnings = Vec::new();
+    let mut mask = Mask::new(width, height);
+    if frame.valid_count() == 0 {
+        warnings.push(Warning::new(
+            "no_depth",
+            "no pixel of the depth image has data (0 everywhere): no object can stand on a surface",
+        ));
+        return DepthOutcome {
+            mask,
+            plane: None,
+            warnings,
+        };
+    }
+    let Some(plane) = support_plane(frame, camera, settings) else {
+        warnings.push(Warning::new(
+            "no_support_plane",
+            "too few pixels have depth to fit the support plane",
+        ));
+        return DepthOutcome {
+            mask,
+            plane: None,
+            warnings,
+        };
+    };
+    let z = &frame.z_m;
+    let out = mask.as_bytes_mut();
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            let zi = z[i];
+            if zi <= 0.0 {
+                continue;
+            }
+            let p = camera.point_at_depth(x as f64 + 0.5, y as f64 + 0.5, f64::from(zi));
+            let height_m = plane.height_m(&p);
+            if height_m <= settings.min_height_m || height_m >= settings.max_height_m {
+                continue;
+            }
+            let jump = jump_m(f64::from(zi)) as f32;
+            let edge = [
+                (x > 0).then(|| i - 1),
+                (x + 1 < w).then(|| i + 1),
+                (y > 0).then(|| i - w),
+                (y + 1 < h).then(|| i + w),
+            ]
+            .into_iter()
+            .flatten()
+            .any(|n| z[n] > 0.0 && (z[n] - zi).abs() > jump);
+            out[i] = u8::from(!edge);
+        }
+    }
+    morphology::open3(&mut mask);
+    DepthOutcome {
+        mask,
+        plane: Some(plane),
+        warnings,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Vec3;
+
+    const CAMERA: Pinhole = Pinhole {
+        fx: 500.0,
+        fy: 500.0,
+        cx: 160.0,
+        cy: 120.0,
+    };
+
+    /// A 320 x 240 frame of a table tilted 30 degrees about the x axis, 1 m away at the centre,
+    /// with boxes standing on it: (u0, v0, u1, v1, height m) in pixels of the table's picture
+    /// (each box's top drawn at its height over the table along the table's normal).
+    fn frame(boxes: &[(u32, u32, u32, u32, f64)]) -> (DepthFrame, Vec3, f64) {
+        let tilt = 30f64.to_radians();
+        // Table: n . X = c, n facing the camera.
+        let n = Vec3::new(0.0, -tilt.cos(), -tilt.sin());
+        let c = n.dot(&Vec3::new(0.0, 0.0, 1.0));
+        let z_m = (0..240u32)
+            .flat_map(|v| (0..320u32).map(move |u| (u, v)))
+            .map(|(u, v)| {
+                let ray = CAMERA.ray(f64::from(u) + 0.5, f64::from(v) + 0.5);
+                let height = boxes
+                    .iter()
+                    .find(|b| (b.0..b.1).contains(&u) && (b.2..b.3).contains(&v))
+                    .map_or(0.0, |b| b.4);
+                // The plane lifted by `height` towards the camera: n . X = c + height.
+                ((c + height) / n.dot(&ray)) as f32
+            })
+            .collect();
+        (
+            DepthFrame {
+                width: 320,
+                height: 240,
+                z_m,
+            },
+            n,
+            c,
+        )
+    }
+
+    #[test]
+    fn the_table_is_the_plane_and_what_stands_on_it_is_object() {
+        let (depth, n, c) = frame(&[(40, 100, 60, 120, 0.05), (150, 200, 130, 200, 0.2)]);
+        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default());
+        let plane = outcome.plane.expect("a plane");
+        assert!(plane.normal.dot(&n) > 1.0 - 1e-9, "{:?}", plane.normal);
+        assert!((plane.offset_m - c).abs() < 1e-6, "{} vs {c}", plane.offset_m);
+        // Both boxes, less a pixel of jump at their edges; nothing of the table.
+        let inside = |u0: u32, u1: u32, v0: u32, v1: u32| {
+            (v0 + 2..v1 - 2)
+                .flat_map(|v| (u0 + 2..u1 - 2).map(move |u| (u, v)))
+                .all(|(u, v)| outcome.mask.get(i64::from(u), i64::from(v)))
+        };
+        assert!(inside(40, 100, 60, 120) && inside(150, 200, 130, 200));
+        let outside = (0..240i64)
+            .flat_map(|v| (0..320i64).map(move |u| (u, v)))
+            .filter(|&(u, v)| {
+                let in_box = |u0: i64, u1: i64, v0: i64, v1: i64| {
+                    (u0 - 1..u1 + 1).contains(&u) && (v0 - 1..v1 + 1).contains(&v)
+                };
+                !in_box(40, 100, 60, 120) && !in_box(150, 200, 130, 200) && outcome.mask.get(u, v)
+            })
+            .count();
+        assert_eq!(outside, 0);
+        assert!(outcome.warnings.is_empty());
+    }
+
+    #[test]
+    fn a_part_lower_than_the_smallest_height_is_table_and_an_empty_frame_warns() {
+        let (depth, _, _) = frame(&[(40, 100, 60, 120, 0.008)]);
+        assert_eq!(
+            depth_mask(&depth, &CAMERA, &DepthSettings::default())
+                .mask
+                .count(),
+            0
+        );
+        let low = DepthSettings {
+            min_height_m: 0.004,
+            ..DepthSettings::default()
+        };
+        assert!(depth_mask(&depth, &CAMERA, &low).mask.count() > 3000);
+        let empty = DepthFrame {
+            width: 4,
+            height: 3,
+            z_m: vec![0.0; 12],
+        };
+        let outcome = depth_mask(&empty, &CAMERA, &DepthSettings::default());
+        assert_eq!(outcome.plane, None);
+        assert_eq!(outcome.warnings[0].code, "no_depth");
+    }
+
+    #[test]
+    fn touching_boxes_at_different_depths_come_apart_at_the_jump() {
+        // Two boxes sharing a side in the picture, 5 cm and 20 cm tall: the side is a depth jump.
+        let (depth, _, _) = frame(&[(40, 100, 60, 120, 0.05), (100, 160, 60, 120, 0.2)]);
+        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default());
+        let column_99 = (62..118).filter(|&v| outcome.mask.get(99, v)).count();
+        let column_100 = (62..118).filter(|&v| outcome.mask.get(100, v)).count();
+        assert_eq!((column_99, column_100), (0, 0), "the shared side is cut");
+    }
+}
