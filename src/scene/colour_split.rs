@@ -17,7 +17,13 @@
 //!    longest boundary with, until none is left; so does a region whose boundary with one
 //!    neighbour is at least [`ENCLOSED_SHARE`] of its whole boundary (print reaching the outline
 //!    at a corner; two touching parts share a small part of their boundaries).
-//! 5. The component is replaced by its regions only when it has two or more; each region is a
+//! 5. With a depth frame (the RGB-D route), two neighbouring regions stay apart only where their
+//!    boundary is a change of depth too: fewer than [`DEPTH_AGREE_SHARE`] of its pixel pairs with
+//!    depth on both sides differing by more than [`DEPTH_STEP_M`] make it print on one part, and
+//!    the flattest such pair merges first. On the shared RGB-D scenes, without the colour split:
+//!    P 0.66, R 0.56; with it and no depth rule: 0.48 / 0.70 (print cut off its parts); with the
+//!    rule at 1 cm and 0.1: 0.68 / 0.59 (at 0.3: 0.67 / 0.57; at 0.05: 0.63 / 0.63).
+//! 6. The component is replaced by its regions only when it has two or more; each region is a
 //!    blob (holes filled) of at least the smallest part.
 //!
 //! The regions' union is the component: counts add up, nothing is lost or made. Applies on the
@@ -50,6 +56,16 @@ pub const SCALE_GREY_PX: f32 = 2500.0;
 /// A region whose boundary with one neighbour is at least this share of its whole boundary merges
 /// into it (print reaching the outline at one corner).
 pub const ENCLOSED_SHARE: f64 = 0.8;
+
+/// Boundary pixel pairs with depth on both sides, and those that are a change of depth.
+type Steps = (u32, u32);
+
+/// A boundary pixel pair whose depths differ by more than this is a change of depth, m.
+pub const DEPTH_STEP_M: f32 = 0.01;
+
+/// Two colour regions stay parts on the depth route only if at least this share of their boundary
+/// pairs with depth is a change of depth.
+pub const DEPTH_AGREE_SHARE: f64 = 0.1;
 
 /// A region's mean within this of the darkened surface colour is shadow (grey levels).
 pub const SHADOW_TOLERANCE_GREY: f64 = 12.0;
@@ -106,17 +122,20 @@ impl Forest {
 
 /// The blobs of `blobs` (window coordinates of `rgb`, the picture the segmentation saw), each made
 /// of touching parts of different colours replaced by its parts; `binary` is the segmentation the
-/// blobs came from; `blur_sigma_px` the low-pass of the colours compared.
+/// blobs came from; `blur_sigma_px` the low-pass of the colours compared. With `depth_m` (one
+/// depth per pixel of `rgb`, m, 0 = none), two regions stay parts only where their boundary is
+/// also a change of depth ([`DEPTH_STEP_M`], [`DEPTH_AGREE_SHARE`]).
 pub fn split_by_colour(
     blobs: Vec<Blob>,
     binary: &Mask,
     rgb: &RgbImage,
     blur_sigma_px: f64,
     min_area_px: f64,
+    depth_m: Option<&[f32]>,
 ) -> Vec<Blob> {
     let mut out = Vec::with_capacity(blobs.len());
     for blob in blobs {
-        match split_blob(&blob, binary, rgb, blur_sigma_px, min_area_px) {
+        match split_blob(&blob, binary, rgb, blur_sigma_px, min_area_px, depth_m) {
             Some(parts) => out.extend(parts),
             None => out.push(blob),
         }
@@ -148,6 +167,7 @@ fn split_blob(
     rgb: &RgbImage,
     blur_sigma_px: f64,
     min_area_px: f64,
+    depth_m: Option<&[f32]>,
 ) -> Option<Vec<Blob>> {
     let min_part = min_part_px(blob.filled_area_px, min_area_px);
     if blob.filled_area_px < 2 * min_part {
@@ -230,7 +250,15 @@ fn split_blob(
         })
         .collect();
     let surface = surface_colour(blob, binary, &planes, dx, dy);
-    merge_print(&mut region, bw, bh, &colours, surface);
+    let box_depth: Option<Vec<f32>> = depth_m.map(|z| {
+        let (ox, oy, w) = (
+            blob.origin.0 as usize,
+            blob.origin.1 as usize,
+            rgb.width() as usize,
+        );
+        (0..bw * bh).map(|i| z[(oy + i / bw) * w + ox + i % bw]).collect()
+    });
+    merge_print(&mut region, bw, bh, &colours, surface, box_depth.as_deref());
     let mut roots: Vec<u32> = region.iter().copied().filter(|&r| r != u32::MAX).collect();
     roots.sort_unstable();
     roots.dedup();
@@ -271,8 +299,18 @@ fn own_area(piece: &Blob, binary: &Mask) -> u64 {
 }
 
 /// Step 4 of the module doc: print merges into the part it lies on.
-fn merge_print(region: &mut [u32], bw: usize, bh: usize, colours: &[[f32; 3]], surface: Option<[f64; 3]>) {
+fn merge_print(
+    region: &mut [u32],
+    bw: usize,
+    bh: usize,
+    colours: &[[f32; 3]],
+    surface: Option<[f64; 3]>,
+    depth_m: Option<&[f32]>,
+) {
     loop {
+        // Per pair of neighbouring regions (lower root first): boundary pixel pairs with depth on
+        // both sides, and those of them that differ by more than DEPTH_STEP_M.
+        let mut steps: HashMap<(u32, u32), Steps> = HashMap::new();
         // Per region: boundary lengths to each neighbouring region, and whether it reaches the
         // outline (a 4-neighbour outside the component or the box).
         let mut shared: HashMap<u32, HashMap<u32, u32>> = HashMap::new();
@@ -296,6 +334,15 @@ fn merge_print(region: &mut [u32], bw: usize, bh: usize, colours: &[[f32; 3]], s
                         }
                         Some(other) if other != r => {
                             *shared.entry(r).or_default().entry(other).or_default() += 1;
+                            if let (Some(z), Some(n)) = (depth_m, n)
+                                && r < other
+                                && z[y * bw + x] > 0.0
+                                && z[n] > 0.0
+                            {
+                                let e = steps.entry((r, other)).or_default();
+                                e.0 += 1;
+                                e.1 += u32::from((z[y * bw + x] - z[n]).abs() > DEPTH_STEP_M);
+                            }
                         }
                         Some(_) => {}
                     }
@@ -338,6 +385,20 @@ fn merge_print(region: &mut [u32], bw: usize, bh: usize, colours: &[[f32; 3]], s
                     break;
                 }
             }
+        }
+        if merge.is_none() && depth_m.is_some() {
+            // Colour boundaries with no change of depth across them are print on one part: the
+            // flattest pair first.
+            let mut pairs: Vec<(&(u32, u32), &Steps)> = steps.iter().collect();
+            pairs.sort_unstable();
+            merge = pairs
+                .into_iter()
+                .filter(|&(_, &(n, jumps))| n > 0 && f64::from(jumps) < DEPTH_AGREE_SHARE * f64::from(n))
+                .min_by(|a, b| {
+                    let share = |&(n, j): &(u32, u32)| f64::from(j) / f64::from(n);
+                    share(a.1).total_cmp(&share(b.1))
+                })
+                .map(|(&(a, b), _)| (b, a));
         }
         let Some((from, into)) = merge else {
             return;
@@ -437,7 +498,7 @@ mod tests {
     fn parts(rgb: &RgbImage) -> (Vec<Blob>, Vec<Blob>) {
         let mask = surface_mask(rgb, &SurfaceSettings::default()).mask;
         let blobs = components_filled(&mask, MIN_AREA_PX);
-        let parts = split_by_colour(blobs.clone(), &mask, rgb, 1.4, MIN_AREA_PX);
+        let parts = split_by_colour(blobs.clone(), &mask, rgb, 1.4, MIN_AREA_PX, None);
         (blobs, parts)
     }
 
@@ -512,6 +573,33 @@ mod tests {
         };
         let (_, parts) = self::parts(&picture(&[&shaded]));
         assert_eq!(parts.len(), 1, "shading is not a boundary");
+    }
+
+    #[test]
+    fn with_depth_a_colour_boundary_cuts_only_where_the_depth_changes_across_it() {
+        let red = rect(30.0, 40.0, 100.0, 120.0, [200.0, 40.0, 35.0]);
+        let blue = disc(130.0, 80.0, 30.0, [40.0, 60.0, 190.0]);
+        let rgb = picture(&[&red, &blue]);
+        let mask = surface_mask(&rgb, &SurfaceSettings::default()).mask;
+        let blobs = components_filled(&mask, MIN_AREA_PX);
+        let depth = |can_m: f32| -> Vec<f32> {
+            (0..160u32)
+                .flat_map(|y| (0..200u32).map(move |x| (x, y)))
+                .map(|(x, y)| {
+                    if blue(f64::from(x) + 0.5, f64::from(y) + 0.5).is_some() {
+                        can_m
+                    } else {
+                        1.0
+                    }
+                })
+                .collect()
+        };
+        // The can 5 cm nearer than the box: two parts; at the box's depth (one face printed red and
+        // blue): one.
+        let nearer = depth(0.95);
+        let flat = depth(1.0);
+        let split = |z: &[f32]| split_by_colour(blobs.clone(), &mask, &rgb, 1.4, MIN_AREA_PX, Some(z)).len();
+        assert_eq!((split(&nearer), split(&flat)), (2, 1));
     }
 
     #[test]

@@ -131,15 +131,27 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
         Ok(binary) => {
             let min_area_px = params.min_area_in(segmented.window.width, segmented.window.height);
             let blobs = crate::mask::component::components_filled(&binary, min_area_px);
-            // The depth route cuts at depth jumps; colour boundaries alone cut print off its part
-            // there (shared RGB-D scenes: precision 0.66 -> 0.48 with them, recall 0.56 -> 0.70).
             let colour =
-                input.depth.is_none() && (input.background.is_some() || route == Segmentation::Surface);
+                input.depth.is_some() || input.background.is_some() || route == Segmentation::Surface;
+            // On the depth route a colour boundary cuts only where the depth changes across it too.
+            let window_depth: Option<Vec<f32>> = input.depth.map(|d| {
+                let w = segmented.window;
+                (0..w.height)
+                    .flat_map(|y| (0..w.width).map(move |x| (x, y)))
+                    .map(|(x, y)| d.frame.z_m[((w.y0 + y) * d.frame.width + w.x0 + x) as usize])
+                    .collect()
+            });
             let blobs = match params.split_touching {
                 SplitTouching::On if colour => {
                     let rgb = segmented.window.crop(&input.picture.rgb);
-                    let blobs =
-                        colour_split::split_by_colour(blobs, &binary, &rgb, params.blur_sigma, min_area_px);
+                    let blobs = colour_split::split_by_colour(
+                        blobs,
+                        &binary,
+                        &rgb,
+                        params.blur_sigma,
+                        min_area_px,
+                        window_depth.as_deref(),
+                    );
                     split::split_touching(blobs, &binary, min_area_px)
                 }
                 SplitTouching::On => split::split_touching(blobs, &binary, min_area_px),
