@@ -132,22 +132,14 @@ fn on_the_shared_real_scenes_our_objects_score_above_the_baseline() {
     );
 }
 
-#[test]
-#[cfg_attr(
-    shared_data_missing,
-    ignore = "needs ../shared/data/scenes (after adding it to a clone built without it: touch build.rs)"
-)]
-fn on_the_shared_depth_scenes_the_depth_route_scores_above_the_depth_baseline() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/scenes");
-    let folders: Vec<SceneFolder> = scene_folders(&root)
-        .into_iter()
-        .filter(|f| f.dir.join("depth.png").is_file())
-        .collect();
-    assert_eq!(folders.len(), 16, "{}: 16 scenes with depth", root.display());
+/// Plans every folder through the RGB-D route and the depth baseline, prints the table and
+/// returns the pooled totals (ours, baseline) with each scene's score.
+fn evaluate_rgbd(title: &str, folders: &[SceneFolder]) -> (Totals, Totals, Vec<(String, SceneScore)>) {
     let params = params();
     let (mut ours_total, mut base_total) = (Totals::default(), Totals::default());
-    let mut table = format!("../shared/data/scenes, RGB-D route\n{}\n", table_header());
-    for folder in &folders {
+    let mut rows = Vec::new();
+    let mut table = format!("{title}\n{}\n", table_header());
+    for folder in folders {
         let camera = folder_camera(folder).unwrap_or_else(|| panic!("{}: no camera.json", folder.name));
         let labels = Labels::read(&folder.dir.join("labels.png"));
         let ours = plan_rgbd_folder(folder, camera, &params);
@@ -165,8 +157,55 @@ fn on_the_shared_depth_scenes_the_depth_route_scores_above_the_depth_baseline() 
         table += &format!("{}\n", table_row(&folder.name, &ours, &base));
         ours_total.add(&ours);
         base_total.add(&base);
+        rows.push((folder.name.clone(), ours));
     }
     println!("{table}{}", totals_row("all", &ours_total, &base_total));
+    (ours_total, base_total, rows)
+}
+
+/// The rendered RGB-D scenes' (precision, recall) floors at today's figures, under the target of
+/// 0.9 where the route falls short: the table's tall white box comes out with a second piece, and
+/// of the touching group (a can in front of two red boxes, a white box against the can) only one
+/// part is cut out (the can and the white box touch at one depth, where the colour split needs a
+/// depth change to agree).
+const RGBD_FLOORS: &[(&str, f64, f64)] = &[
+    ("table", 0.8, TARGET),
+    ("tote", TARGET, TARGET),
+    ("touching", 0.5, 0.25),
+];
+
+#[test]
+fn on_our_rendered_rgbd_scenes_the_parts_hold_their_floors() {
+    let folders = scene_folders(&data_dir().join("rgbd_scenes"));
+    assert_eq!(folders.len(), 3, "tests/data/rgbd_scenes holds three scenes");
+    let (_, _, rows) = evaluate_rgbd("tests/data/rgbd_scenes, RGB-D route", &folders);
+    for (name, score) in &rows {
+        let precision = score.precision().unwrap_or(0.0);
+        let &(_, min_precision, min_recall) = RGBD_FLOORS
+            .iter()
+            .find(|(n, _, _)| n == name)
+            .unwrap_or_else(|| panic!("{name} has no floor"));
+        assert!(
+            precision >= min_precision && score.recall() >= min_recall,
+            "{name}: precision {precision:.2}, recall {:.2} (floors {min_precision}, {min_recall})",
+            score.recall()
+        );
+    }
+}
+
+#[test]
+#[cfg_attr(
+    shared_data_missing,
+    ignore = "needs ../shared/data/scenes (after adding it to a clone built without it: touch build.rs)"
+)]
+fn on_the_shared_depth_scenes_the_depth_route_scores_above_the_depth_baseline() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/scenes");
+    let folders: Vec<SceneFolder> = scene_folders(&root)
+        .into_iter()
+        .filter(|f| f.dir.join("depth.png").is_file())
+        .collect();
+    assert_eq!(folders.len(), 16, "{}: 16 scenes with depth", root.display());
+    let (ours_total, base_total, _) = evaluate_rgbd("../shared/data/scenes, RGB-D route", &folders);
     println!(
         "pooled F1: ours {:.3}, depth baseline {:.3} (targets: precision and recall >= 0.8)",
         ours_total.f1(),
