@@ -22,10 +22,12 @@
 
 use super::morphology;
 use crate::decode::DepthFrame;
-use crate::error::Warning;
+use crate::error::{InputError, Warning};
 use crate::geometry::camera::Pinhole;
 use crate::geometry::plane::{Plane, fit_plane};
 use crate::mask::Mask;
+use crate::params::declare::declare_params;
+use serde::Serialize;
 
 /// What the depth scene step needs from the parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,6 +44,60 @@ impl Default for DepthSettings {
             min_height_m: 0.01,
             max_height_m: 1.0,
         }
+    }
+}
+
+/// The parameters of an RGB-D request beside the planar ones: each declared once, like
+/// [`crate::params::PARAMETERS`], and routed by name with [`is_rgbd_parameter`].
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct RgbdParams {
+    pub depth_scale_m: f64,
+    pub min_height_m: f64,
+    pub max_height_m: f64,
+}
+
+impl Default for RgbdParams {
+    fn default() -> Self {
+        let depth = DepthSettings::default();
+        Self {
+            depth_scale_m: 0.001,
+            min_height_m: depth.min_height_m,
+            max_height_m: depth.max_height_m,
+        }
+    }
+}
+
+declare_params! {
+    impl RgbdParams, table RGBD_PARAMETERS {
+        /// metres per unit of the 16-bit depth image (0.001: millimetres)
+        depth_scale_m: f64 => depth_scale_m, number(0 < x <= 10);
+        /// smallest height above the support plane that is object, m
+        min_height_m: f64 => min_height_m, number(0 < x <= 10);
+        /// heights from this up are not object (an arm, a lamp), m
+        max_height_m: f64 => max_height_m, number(0 < x <= 100);
+    }
+}
+
+/// Whether `name` belongs to [`RGBD_PARAMETERS`].
+pub fn is_rgbd_parameter(name: &str) -> bool {
+    RGBD_PARAMETERS.iter().any(|p| p.name == name)
+}
+
+impl RgbdParams {
+    /// The heights of the scene step (`max_height_m` above `min_height_m`, checked after all
+    /// `set` calls).
+    pub fn settings(&self) -> Result<DepthSettings, InputError> {
+        if self.max_height_m <= self.min_height_m {
+            return Err(InputError::invalid(
+                "max_height_m",
+                self.max_height_m,
+                format!("a number above min_height_m = {}", self.min_height_m),
+            ));
+        }
+        Ok(DepthSettings {
+            min_height_m: self.min_height_m,
+            max_height_m: self.max_height_m,
+        })
     }
 }
 

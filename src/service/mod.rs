@@ -31,6 +31,7 @@ mod openapi;
 mod operations;
 pub mod plan;
 pub mod problem;
+pub mod rgbd;
 mod request_id;
 mod router;
 mod schema;

@@ -42,7 +42,11 @@ pub(super) fn finish(api: &mut utoipa::openapi::OpenApi) {
     }
     // The stereo endpoints take the same names in the query string as in their `params` part.
     type Table = &'static [crate::params::Spec];
-    let stereo_tables: [(&str, &[Table]); 2] = [
+    let stereo_tables: [(&str, &[Table]); 3] = [
+        (
+            "/v1/plan/rgbd",
+            &[crate::params::PARAMETERS, crate::scene::depth::RGBD_PARAMETERS],
+        ),
         (
             "/v1/plan/stereo",
             &[crate::params::PARAMETERS, crate::stereo::STEREO_PARAMETERS],
@@ -58,6 +62,11 @@ pub(super) fn finish(api: &mut utoipa::openapi::OpenApi) {
         }
     }
     for (path, formats, description) in [
+        (
+            "/v1/plan/rgbd",
+            plan::FORMATS,
+            "`json` (default) or `png` (the overlay of the colour image); without it, `Accept: image/png` asks for the overlay",
+        ),
         (
             "/v1/plan/stereo",
             plan::FORMATS,

@@ -8,7 +8,7 @@ use super::openapi::ApiDoc;
 use super::problem::ApiError;
 use super::request_id::{NewRequestId, drop_insane};
 use super::state::AppState;
-use super::{analyze, operations, plan, stereo};
+use super::{analyze, operations, plan, rgbd, stereo};
 use axum::Router;
 use axum::extract::{DefaultBodyLimit, Request};
 use axum::http::Method;
@@ -28,6 +28,7 @@ fn routes(state: Arc<AppState>) -> (Router, utoipa::openapi::OpenApi) {
     let (router, mut api) = OpenApiRouter::with_openapi(ApiDoc::openapi())
         .routes(routes!(plan::plan))
         .routes(routes!(stereo::plan_stereo))
+        .routes(routes!(rgbd::plan_rgbd))
         .routes(routes!(stereo::disparity))
         .routes(routes!(analyze::analyze_contacts))
         .routes(routes!(operations::healthz))

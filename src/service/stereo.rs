@@ -205,7 +205,11 @@ fn parse_calibration(bytes: &Bytes) -> Result<Calibration, ApiError> {
     }
 }
 
-async fn read_form(state: &Arc<AppState>, request: Request, allowed: &[&str]) -> Result<Form, ApiError> {
+pub(super) async fn read_form(
+    state: &Arc<AppState>,
+    request: Request,
+    allowed: &[&str],
+) -> Result<Form, ApiError> {
     if media_type(request.headers()).as_deref() != Some("multipart/form-data") {
         return Err(ApiError::new(
             "unsupported_media_type",

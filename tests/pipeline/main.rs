@@ -15,4 +15,5 @@ mod scene_accuracy;
 mod scene_eval;
 mod shapes;
 mod test_images;
+mod test_rgbd_scenes;
 mod test_scenes;

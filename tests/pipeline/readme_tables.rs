@@ -3,6 +3,7 @@
 //! pipeline readme` rewrites them from the declarations.
 
 use graspd::params::{PARAMETERS, Spec, markdown_table};
+use graspd::scene::depth::RGBD_PARAMETERS;
 use graspd::stereo::STEREO_PARAMETERS;
 
 const HEADER: &str = "| parameter | default | allowed | meaning |";
@@ -45,7 +46,11 @@ fn table_range(readme: &str, first: &str) -> Option<std::ops::Range<usize>> {
 
 #[test]
 fn readme_parameter_tables_are_the_declarations() {
-    let tables: [(&str, &[Spec]); 2] = [("planar", PARAMETERS), ("stereo", STEREO_PARAMETERS)];
+    let tables: [(&str, &[Spec]); 3] = [
+        ("planar", PARAMETERS),
+        ("stereo", STEREO_PARAMETERS),
+        ("RGB-D", RGBD_PARAMETERS),
+    ];
     let mut readme = std::fs::read_to_string(readme_path()).expect("README.md");
     let update = std::env::var_os("UPDATE_README").is_some();
     let mut differences = Vec::new();

@@ -811,6 +811,9 @@ const TESTED_ELSEWHERE: &[(&str, &str)] = &[
         "stereo_size_mismatch",
         "stereo::bad_pairs_and_calibrations_get_their_4xx",
     ),
+    ("invalid_camera", "rgbd::bad_rgbd_requests_get_their_4xx"),
+    ("invalid_depth", "rgbd::bad_rgbd_requests_get_their_4xx"),
+    ("depth_size_mismatch", "rgbd::bad_rgbd_requests_get_their_4xx"),
     (
         "unauthorized",
         "operations::with_keys_configured_only_a_valid_bearer_key_plans_and_the_cell_is_in_the_metrics",

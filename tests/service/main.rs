@@ -6,6 +6,7 @@ mod endpoints;
 mod helpers;
 mod objects;
 mod openapi;
+mod rgbd;
 mod operations;
 #[path = "../stereo/scene.rs"]
 mod scene;
