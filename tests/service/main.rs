@@ -7,6 +7,7 @@ mod helpers;
 mod keep_alive;
 mod objects;
 mod openapi;
+mod rgbd;
 mod operations;
 #[path = "../stereo/scene.rs"]
 mod scene;
