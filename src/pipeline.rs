@@ -78,15 +78,26 @@ pub fn plan_bytes_cancellable(
         background: background.as_ref(),
         depth: None,
     };
+    let database = plan_decoded(input, decode_ms, params, cancel)?;
+    Ok(database.map(|database| Plan {
+        gray: picture.gray,
+        database,
+    }))
+}
+
+/// [`plan_scene`] of decoded parts, with the decoding's time counted in the timings.
+fn plan_decoded(
+    input: SceneInput<'_>,
+    decode_ms: f64,
+    params: &PlanParams,
+    cancel: &Cancel,
+) -> Result<Option<GraspDatabase>, InputError> {
     let Some(mut database) = plan_scene(input, params, cancel)? else {
         return Ok(None);
     };
     database.timings_ms.decode = decode_ms;
     database.timings_ms.total += decode_ms;
-    Ok(Some(Plan {
-        gray: picture.gray,
-        database,
-    }))
+    Ok(Some(database))
 }
 
 /// The encoded parts of an RGB-D request.
@@ -121,12 +132,8 @@ pub fn plan_rgbd_cancellable(
             settings: parts.settings,
         }),
     };
-    let Some(mut database) = plan_scene(input, params, cancel)? else {
-        return Ok(None);
-    };
-    database.timings_ms.decode = decode_ms;
-    database.timings_ms.total += decode_ms;
-    Ok(Some(Plan {
+    let database = plan_decoded(input, decode_ms, params, cancel)?;
+    Ok(database.map(|database| Plan {
         gray: picture.gray,
         database,
     }))

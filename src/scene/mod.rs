@@ -133,17 +133,17 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
             let blobs = crate::mask::component::components_filled(&binary, min_area_px);
             let colour =
                 input.depth.is_some() || input.background.is_some() || route == Segmentation::Surface;
-            // On the depth route a colour boundary cuts only where the depth changes across it too.
-            let window_depth: Option<Vec<f32>> = input.depth.map(|d| {
-                let w = segmented.window;
-                (0..w.height)
-                    .flat_map(|y| (0..w.width).map(move |x| (x, y)))
-                    .map(|(x, y)| d.frame.z_m[((w.y0 + y) * d.frame.width + w.x0 + x) as usize])
-                    .collect()
-            });
             let blobs = match params.split_touching {
                 SplitTouching::On if colour => {
                     let rgb = segmented.window.crop(&input.picture.rgb);
+                    // On the depth route a colour boundary cuts only where the depth changes across it too.
+                    let window_depth: Option<Vec<f32>> = input.depth.map(|d| {
+                        let w = segmented.window;
+                        (0..w.height)
+                            .flat_map(|y| (0..w.width).map(move |x| (x, y)))
+                            .map(|(x, y)| d.frame.z_m[((w.y0 + y) * d.frame.width + w.x0 + x) as usize])
+                            .collect()
+                    });
                     let blobs = colour_split::split_by_colour(
                         blobs,
                         &binary,

@@ -16,8 +16,8 @@ mod scene_eval;
 
 use graspd::params::PlanParams;
 use scene_eval::{
-    Labels, SceneFolder, SceneScore, Totals, baseline_objects, depth_baseline_objects, folder_camera,
-    plan_rgbd_folder, plan_scene_folder, scene_folders, table_header, table_row, totals_row,
+    Labels, SceneFolder, SceneScore, Totals, baseline_objects, folder_camera, plan_scene_folder,
+    scene_folders, score_rgbd_folder, table_header, table_row, totals_row,
 };
 use std::path::{Path, PathBuf};
 
@@ -67,19 +67,7 @@ fn run_rgbd(title: &str, folders: &[SceneFolder], params: &PlanParams) {
         let Some(camera) = folder_camera(folder).filter(|_| folder.dir.join("depth.png").is_file()) else {
             continue;
         };
-        let labels = Labels::read(&folder.dir.join("labels.png"));
-        let depth = image::open(folder.dir.join("depth.png"))
-            .unwrap_or_else(|e| panic!("{}: {e}", folder.name))
-            .to_luma16();
-        let min_area_px = params.min_area_in(depth.width(), depth.height()) as usize;
-        let base = SceneScore::new(
-            &depth_baseline_objects(&depth, &camera, min_area_px),
-            &[],
-            &labels,
-            folder.partial,
-        );
-        let planned = plan_rgbd_folder(folder, camera, params);
-        let ours = SceneScore::new(&planned.objects, &planned.best, &labels, folder.partial);
+        let (ours, base) = score_rgbd_folder(folder, camera, params);
         println!("{}", table_row(&folder.name, &ours, &base));
         ours_total.add(&ours);
         base_total.add(&base);

@@ -491,6 +491,29 @@ pub fn plan_rgbd_folder(folder: &SceneFolder, camera: Pinhole, params: &PlanPara
     ours_of(&database)
 }
 
+/// One RGB-D folder scored: ours through [`plan_rgbd_folder`] and the depth baseline with the same
+/// smallest object, both against `labels.png`.
+pub fn score_rgbd_folder(
+    folder: &SceneFolder,
+    camera: Pinhole,
+    params: &PlanParams,
+) -> (SceneScore, SceneScore) {
+    let labels = Labels::read(&folder.dir.join("labels.png"));
+    let planned = plan_rgbd_folder(folder, camera, params);
+    let ours = SceneScore::new(&planned.objects, &planned.best, &labels, folder.partial);
+    let depth = image::open(folder.dir.join("depth.png"))
+        .unwrap_or_else(|e| panic!("{}: {e}", folder.name))
+        .to_luma16();
+    let min_area_px = params.min_area_in(depth.width(), depth.height()) as usize;
+    let base = SceneScore::new(
+        &depth_baseline_objects(&depth, &camera, min_area_px),
+        &[],
+        &labels,
+        folder.partial,
+    );
+    (ours, base)
+}
+
 /// The depth baseline (what thirty lines of numpy do): the support plane by RANSAC (the library's
 /// fit, 1 cm band), pixels more than 12 mm above it, pixels whose depth differs from a
 /// 4-neighbour's by more than 2 cm cut out, 8-connected components of at least `min_area_px`.

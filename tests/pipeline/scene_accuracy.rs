@@ -5,9 +5,9 @@
 
 use crate::helpers::data_dir;
 use crate::scene_eval::{
-    Labels, SceneFolder, SceneScore, Totals, baseline_objects, depth_baseline_objects, folder_camera,
-    grasp_on_one_object, match_objects, plan_rgbd_folder, plan_scene_folder, rasterise_polygon,
-    scene_folders, table_header, table_row, totals_row,
+    Labels, SceneFolder, SceneScore, Totals, baseline_objects, folder_camera, grasp_on_one_object,
+    match_objects, plan_scene_folder, rasterise_polygon, scene_folders, score_rgbd_folder, table_header,
+    table_row, totals_row,
 };
 use graspd::params::PlanParams;
 use std::path::Path;
@@ -141,19 +141,7 @@ fn evaluate_rgbd(title: &str, folders: &[SceneFolder]) -> (Totals, Totals, Vec<(
     let mut table = format!("{title}\n{}\n", table_header());
     for folder in folders {
         let camera = folder_camera(folder).unwrap_or_else(|| panic!("{}: no camera.json", folder.name));
-        let labels = Labels::read(&folder.dir.join("labels.png"));
-        let ours = plan_rgbd_folder(folder, camera, &params);
-        let ours = SceneScore::new(&ours.objects, &ours.best, &labels, folder.partial);
-        let depth = image::open(folder.dir.join("depth.png"))
-            .unwrap_or_else(|e| panic!("{}: {e}", folder.name))
-            .to_luma16();
-        let min_area_px = params.min_area_in(depth.width(), depth.height()) as usize;
-        let base = SceneScore::new(
-            &depth_baseline_objects(&depth, &camera, min_area_px),
-            &[],
-            &labels,
-            folder.partial,
-        );
+        let (ours, base) = score_rgbd_folder(folder, camera, &params);
         table += &format!("{}\n", table_row(&folder.name, &ours, &base));
         ours_total.add(&ours);
         base_total.add(&base);
