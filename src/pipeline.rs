@@ -14,6 +14,7 @@ use crate::decode::{DecodeLimits, LabelImage, Picture, decode_gray, decode_label
 use crate::error::InputError;
 use crate::geometry::Vec2;
 use crate::grasps::{GraspPlan, ObjectFrame, plan_grasps_until};
+use crate::lift::{DepthTolerance, DepthView, ObjectGeometry, ObjectOutline, Plane, SceneGeometry};
 use crate::params::PlanParams;
 use crate::polygon::{Polygon, approximate};
 use crate::regions::{RegionSet, grasping_regions};
@@ -78,21 +79,22 @@ pub fn plan_bytes_cancellable(
         background: background.as_ref(),
         depth: None,
     };
-    let database = plan_decoded(input, decode_ms, params, cancel)?;
+    let database = plan_decoded(input, LiftSettings::default(), decode_ms, params, cancel)?;
     Ok(database.map(|database| Plan {
         gray: picture.gray,
         database,
     }))
 }
 
-/// [`plan_scene`] of decoded parts, with the decoding's time counted in the timings.
+/// [`plan_scene_lifted`] of decoded parts, with the decoding's time counted in the timings.
 fn plan_decoded(
     input: SceneInput<'_>,
+    lift: LiftSettings,
     decode_ms: f64,
     params: &PlanParams,
     cancel: &Cancel,
 ) -> Result<Option<GraspDatabase>, InputError> {
-    let Some(mut database) = plan_scene(input, params, cancel)? else {
+    let Some(mut database) = plan_scene_lifted(input, lift, params, cancel)? else {
         return Ok(None);
     };
     database.timings_ms.decode = decode_ms;
@@ -109,6 +111,8 @@ pub struct RgbdBytes<'a> {
     pub depth_scale_m: f64,
     pub camera: crate::geometry::camera::Pinhole,
     pub settings: crate::scene::depth::DepthSettings,
+    /// The fingertip's radius, m: each object is planned with it in pixels at its depth.
+    pub finger_radius_m: Option<f64>,
 }
 
 /// Decode an RGB-D frame and plan the objects standing on its support surface.
@@ -132,7 +136,11 @@ pub fn plan_rgbd_cancellable(
             settings: parts.settings,
         }),
     };
-    let database = plan_decoded(input, decode_ms, params, cancel)?;
+    let lift = LiftSettings {
+        tolerance: DepthTolerance::RGBD,
+        finger_radius_m: parts.finger_radius_m,
+    };
+    let database = plan_decoded(input, lift, decode_ms, params, cancel)?;
     Ok(database.map(|database| Plan {
         gray: picture.gray,
         database,
@@ -148,6 +156,8 @@ pub struct Vision {
     pub counts: SceneCounts,
     pub timings: Timings,
     pub warnings: Vec<Warning>,
+    /// The plane the objects stand on, when they were found by depth.
+    pub support_plane: Option<Plane>,
 }
 
 /// One object as the vision stages describe it.
@@ -161,6 +171,9 @@ pub struct VisionObject {
     pub regions: RegionSet,
     /// rho: the largest distance from the centre of mass to a polygon vertex, px.
     pub torque_scale_px: f64,
+    /// The finger radius its regions were found with, px (`finger_radius_px`, or a metric radius
+    /// at the object's depth).
+    pub finger_radius_px: f64,
     /// This object's contour, polygon and regions stages, ms.
     pub timings: Timings,
     pub warnings: Vec<Warning>,
@@ -195,6 +208,7 @@ pub fn vision(input: SceneInput<'_>, params: &PlanParams) -> Result<Vision, Inpu
         objects,
         timings,
         warnings: found.warnings,
+        support_plane: found.support_plane,
     })
 }
 
@@ -247,6 +261,7 @@ fn object_vision(found: FoundObject, params: &PlanParams) -> Option<VisionObject
         polygon,
         regions,
         torque_scale_px,
+        finger_radius_px: params.finger_radius_px,
         timings,
         warnings,
     })
@@ -300,20 +315,124 @@ pub fn plan_gray(
     plan_scene(input, params, &never).map(|db| db.expect("a flag nobody raises never cancels"))
 }
 
+/// How a plan with depth lifts its objects into 3-D.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LiftSettings {
+    pub tolerance: DepthTolerance,
+    /// The fingertip's radius, m: each object is planned with it in pixels at its depth.
+    pub finger_radius_m: Option<f64>,
+}
+
+impl Default for LiftSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: DepthTolerance::RGBD,
+            finger_radius_m: None,
+        }
+    }
+}
+
 /// The vision stages, then every triplet of grasping regions of every object; `Ok(None)` when
-/// cancelled.
+/// cancelled. With depth, the objects are lifted into 3-D with the default [`LiftSettings`].
 pub fn plan_scene(
     input: SceneInput<'_>,
     params: &PlanParams,
     cancel: &Cancel,
 ) -> Result<Option<GraspDatabase>, InputError> {
+    plan_scene_lifted(input, LiftSettings::default(), params, cancel)
+}
+
+/// [`plan_scene`], and with depth each object measured ([`crate::lift`]: top plane, height, size,
+/// its finger radius in pixels) before its grasps are planned, and its grasps lifted after.
+pub fn plan_scene_lifted(
+    input: SceneInput<'_>,
+    lift: LiftSettings,
+    params: &PlanParams,
+    cancel: &Cancel,
+) -> Result<Option<GraspDatabase>, InputError> {
     let started = Instant::now();
-    let seen = vision(input, params)?;
+    let mut seen = vision(input, params)?;
+    let view = input.depth.map(|d| DepthView {
+        frame: d.frame,
+        camera: d.camera,
+        tolerance: lift.tolerance,
+        min_height_m: d.settings.min_height_m,
+    });
+    let stage = Instant::now();
+    let geometry = view.map(|view| measure_vision(&mut seen, &view, lift.finger_radius_m));
+    let measure_ms = elapsed_ms(stage);
+    let support_plane = seen.support_plane;
     let Some(mut database) = plan_vision(seen, params, cancel) else {
         return Ok(None);
     };
+    if let (Some(view), Some(objects)) = (view, geometry) {
+        let stage = Instant::now();
+        lift_database(&mut database, &view, support_plane, objects, params.best);
+        database.timings_ms.lift = Some(measure_ms + elapsed_ms(stage));
+    }
     database.timings_ms.total = elapsed_ms(started);
     Ok(Some(database))
+}
+
+/// Measure every object of `seen` in 3-D (in parallel), and find the grasping regions again of
+/// those whose finger radius in pixels changes at their depth.
+pub fn measure_vision(
+    seen: &mut Vision,
+    view: &DepthView<'_>,
+    finger_radius_m: Option<f64>,
+) -> Vec<ObjectGeometry> {
+    let support = seen.support_plane;
+    seen.objects
+        .par_iter_mut()
+        .map(|o| {
+            let outline = ObjectOutline {
+                id: o.id,
+                outline: &o.contour.points,
+                bbox: o.features.bbox,
+                centroid: o.features.centroid,
+                major_axis_px: o.features.major_axis_px,
+                minor_axis_px: o.features.minor_axis_px,
+            };
+            let geometry = crate::lift::measure_object(
+                view,
+                support.as_ref(),
+                outline,
+                finger_radius_m,
+                o.finger_radius_px,
+            );
+            if geometry.finger_radius_px != o.finger_radius_px {
+                let stage = Instant::now();
+                o.finger_radius_px = geometry.finger_radius_px;
+                o.regions = object_regions(o.id, &o.polygon, o.finger_radius_px, &mut o.warnings);
+                o.timings.regions += elapsed_ms(stage);
+            }
+            geometry
+        })
+        .collect()
+}
+
+/// Lift every listed grasp of the database's objects with their geometry, rank the scene's best
+/// again from the lifted lists, and attach the scene's 3-D part.
+pub fn lift_database(
+    database: &mut GraspDatabase,
+    view: &DepthView<'_>,
+    support_plane: Option<Plane>,
+    mut geometry: Vec<ObjectGeometry>,
+    best: usize,
+) {
+    // Objects without a polygon are not planned: their geometry goes with them.
+    geometry.retain(|g| database.objects.iter().any(|o| o.id == g.id));
+    database.objects.par_iter_mut().for_each(|object| {
+        if let Some(g) = geometry.iter().find(|g| g.id == object.id) {
+            crate::lift::lift_grasps(&mut object.grasps, view, support_plane.as_ref(), g);
+        }
+    });
+    database.best = crate::database::scene_best(&database.objects, best);
+    database.scene = Some(SceneGeometry {
+        camera: view.camera,
+        support_plane,
+        objects: geometry,
+    });
 }
 
 /// Every object's grasps (in parallel), the objects' databases, and the scene's best grasps.
@@ -324,11 +443,23 @@ pub fn plan_vision(seen: Vision, params: &PlanParams, cancel: &Cancel) -> Option
         mut counts,
         mut timings,
         mut warnings,
+        support_plane: _,
     } = seen;
     let planned: Vec<(VisionObject, GraspPlan, f64)> = objects
         .into_par_iter()
         .map(|o| {
             let stage = Instant::now();
+            // An object measured in 3-D may have its own finger radius in pixels.
+            let own;
+            let params = if o.finger_radius_px == params.finger_radius_px {
+                params
+            } else {
+                own = PlanParams {
+                    finger_radius_px: o.finger_radius_px,
+                    ..params.clone()
+                };
+                &own
+            };
             let frame = ObjectFrame {
                 com: o.features.centroid,
                 rho: o.torque_scale_px,
@@ -391,6 +522,7 @@ pub fn plan_vision(seen: Vision, params: &PlanParams, cancel: &Cancel) -> Option
         counts,
         timings_ms: timings,
         warnings,
+        scene: None,
     })
 }
 
@@ -429,9 +561,10 @@ pub fn disparity_bytes(
     crate::stereo::disparity_map(&left, &right, &stereo.disparity)
 }
 
-/// Decode a rectified pair and plan in 3-D: segment the left image, compute disparity on the
-/// object's box plus a margin, fit its top plane, plan (with `finger_radius_m` converted to pixels
-/// at the object's depth when given), and lift the contacts. `Ok(None)` when cancelled.
+/// Decode a rectified pair and plan in 3-D: the disparity of the whole frame (or of `roi` and a
+/// margin), its depth, the objects standing on the support plane, each planned (with
+/// `finger_radius_m` converted to pixels at its depth when given) and lifted. `Ok(None)` when
+/// cancelled.
 pub fn plan_stereo_bytes(
     left: &[u8],
     right: &[u8],
@@ -470,152 +603,109 @@ pub fn plan_stereo_gray(
     cancel: &Cancel,
 ) -> Result<Option<(crate::database::StereoDatabase, crate::stereo::DisparityMap)>, InputError> {
     use crate::database::{StereoDatabase, StereoInfo, StereoTimings};
-    use crate::lift::{fit_plane, lift_grasps, object_points};
     crate::stereo::disparity::check_same_size(left, right)?;
     stereo.validate()?;
     let calibration = calibration.validated()?;
     let started = Instant::now();
     let mut timings = StereoTimings::default();
-    let mut warnings = Vec::new();
 
     let stage = Instant::now();
+    let (w, h) = left.dimensions();
+    let roi = match params.roi {
+        Some(r) => {
+            let m = stereo.roi_margin_px;
+            crate::params::Roi {
+                x0: r.x0.saturating_sub(m).min(w),
+                y0: r.y0.saturating_sub(m).min(h),
+                x1: r.x1.saturating_add(m).min(w),
+                y1: r.y1.saturating_add(m).min(h),
+            }
+        }
+        None => crate::params::Roi {
+            x0: 0,
+            y0: 0,
+            x1: w,
+            y1: h,
+        },
+    };
+    // Only measured disparities become depth: the background fill of /v1/disparity would stand
+    // the background's depth inside the objects.
+    let measured = crate::stereo::DisparityParams {
+        fill_invalid: false,
+        ..stereo.disparity.clone()
+    };
+    let disparity = crate::stereo::disparity_map_roi(left, right, &measured, roi)?;
+    let frame = crate::stereo::depth_frame(&disparity, &calibration);
+    timings.disparity = elapsed_ms(stage);
+
     let picture = Picture::from_gray(left);
     let input = SceneInput {
         picture: &picture,
         labels: None,
         background: None,
-        depth: None,
+        depth: Some(crate::scene::DepthInput {
+            frame: &frame,
+            camera: calibration.pinhole(),
+            settings: crate::scene::depth::DepthSettings::default(),
+        }),
     };
-    // One object is lifted: the largest (or the one under `at`), so only it is traced and fitted.
-    let one = PlanParams {
-        objects: crate::params::Objects::Largest,
-        ..params.clone()
+    let lift = LiftSettings {
+        tolerance: DepthTolerance::stereo(calibration.fx, calibration.baseline_m),
+        finger_radius_m: stereo.finger_radius_m,
     };
-    let mut seen = vision(input, &one)?;
-    timings.segmentation = elapsed_ms(stage);
-
-    let stage = Instant::now();
-    let (w, h) = left.dimensions();
-    let mut disparity = crate::stereo::DisparityMap::invalid(w, h);
+    let Some(mut database) = plan_scene_lifted(input, lift, params, cancel)? else {
+        return Ok(None);
+    };
+    let t = database.timings_ms;
+    timings.segmentation = t.mask + t.contour + t.polygon + t.regions;
+    timings.lift = t.lift.unwrap_or(0.0);
+    timings.planning = t.planning;
+    // The stereo part describes the first planned object (the largest, or the one under `at`), as
+    // the scene part describes every one.
+    let first = database.scene.as_ref().and_then(|s| s.objects.first()).cloned();
     let mut info = StereoInfo {
         calibration,
         params: stereo.clone(),
-        disparity_roi: None,
-        coverage: 0.0,
-        object_pixels: 0,
-        plane: None,
-        depth_m: None,
-        metres_per_px: None,
-        major_axis_m: None,
-        minor_axis_m: None,
-        finger_radius_px: params.finger_radius_px,
+        disparity_roi: Some(roi.into()),
+        coverage: first.as_ref().map_or(0.0, |g| g.coverage),
+        object_pixels: first.as_ref().map_or(0, |g| g.pixels),
+        plane: first.as_ref().and_then(|g| g.top_plane),
+        depth_m: first.as_ref().and_then(|g| g.depth_m),
+        metres_per_px: first.as_ref().and_then(|g| g.metres_per_px),
+        major_axis_m: first.as_ref().and_then(|g| g.major_axis_m),
+        minor_axis_m: first.as_ref().and_then(|g| g.minor_axis_m),
+        finger_radius_px: first
+            .as_ref()
+            .map_or(params.finger_radius_px, |g| g.finger_radius_px),
         timings_ms: timings,
     };
-    let mut plan_params = params.clone();
-    if let Some(object) = seen.objects.first() {
-        let [x0, y0, x1, y1] = object.features.bbox;
-        let m = stereo.roi_margin_px;
-        let roi = crate::params::Roi {
-            x0: x0.saturating_sub(m),
-            y0: y0.saturating_sub(m),
-            x1: x1.saturating_add(m).min(w),
-            y1: y1.saturating_add(m).min(h),
-        };
-        info.disparity_roi = Some(roi.into());
-        // Only measured disparities go into the plane fit and the coverage: the background fill
-        // of /v1/disparity would put the background's depth inside the object.
-        let measured = crate::stereo::DisparityParams {
-            fill_invalid: false,
-            ..stereo.disparity.clone()
-        };
-        disparity = crate::stereo::disparity_map_roi(left, right, &measured, roi)?;
-        timings.disparity = elapsed_ms(stage);
-
-        let stage = Instant::now();
-        let (points, inside) = object_points(
-            &disparity,
-            &calibration,
-            &object.contour.points,
-            object.features.bbox,
-        );
-        info.object_pixels = inside;
-        info.coverage = points.len() as f64 / inside.max(1) as f64;
-        let mut depths: Vec<f64> = points.iter().map(|p| p.z).collect();
-        depths.sort_by(f64::total_cmp);
-        let plane = depths.get(depths.len() / 2).and_then(|&z| {
-            // One pixel of disparity at the median depth: dZ = Z^2 / (f B).
-            let tolerance_m = z * z / (calibration.fx * calibration.baseline_m);
-            fit_plane(&points, tolerance_m, 200)
-        });
-        match plane {
-            Some(plane) => {
-                info.plane = Some(plane);
-                if let Some(centre) = crate::lift::intersect(&plane, &calibration, object.features.centroid) {
-                    let mpp = centre.z / calibration.fx;
-                    info.depth_m = Some(centre.z);
-                    info.metres_per_px = Some(mpp);
-                    info.major_axis_m = Some(object.features.major_axis_px * mpp);
-                    info.minor_axis_m = Some(object.features.minor_axis_px * mpp);
-                    if let Some(fr_m) = stereo.finger_radius_m {
-                        plan_params.finger_radius_px = (fr_m / mpp).clamp(1e-3, 1e4);
-                    }
-                }
-            }
-            None => warnings.push(Warning::new(
+    if let Some(g) = &first
+        && g.top_plane.is_none()
+    {
+        database.warnings.push(
+            Warning::new(
                 "no_top_plane",
                 format!(
-                    "no plane could be fitted to the object's {} stereo points (coverage {:.1} % of {} px): \
-                     the 3-D fields are null",
-                    points.len(),
-                    100.0 * info.coverage,
-                    inside
+                    "no plane could be fitted to object {}'s {} stereo points (coverage {:.1} % of {} px): \
+                     its contacts are lifted by their local depth alone",
+                    g.id,
+                    g.depth_pixels,
+                    100.0 * g.coverage,
+                    g.pixels
                 ),
-            )),
-        }
-        timings.lift = elapsed_ms(stage);
-    } else {
-        warnings.push(Warning::new(
-            "no_top_plane",
-            "no object was found in the left image",
-        ));
+            )
+            .about(g.id),
+        );
     }
     if stereo.finger_radius_m.is_some() && info.metres_per_px.is_none() {
-        warnings.push(Warning::new(
+        database.warnings.push(Warning::new(
             "finger_radius_m_unused",
             format!(
-                "finger_radius_m needs the object's depth, which is unknown: planned with finger_radius_px = {}",
+                "finger_radius_m needs an object's depth, which is unknown: planned with finger_radius_px = {}",
                 params.finger_radius_px
             ),
         ));
     }
-    info.finger_radius_px = plan_params.finger_radius_px;
-
-    let stage = Instant::now();
-    if plan_params.finger_radius_px != params.finger_radius_px
-        && let Some(object) = seen.objects.first_mut()
-    {
-        object.regions = object_regions(
-            object.id,
-            &object.polygon,
-            plan_params.finger_radius_px,
-            &mut object.warnings,
-        );
-    }
-    let Some(mut database) = plan_vision(seen, &plan_params, cancel) else {
-        return Ok(None);
-    };
-    timings.planning = elapsed_ms(stage);
-    let stage = Instant::now();
-    if let Some(plane) = &info.plane {
-        for object in &mut database.objects {
-            lift_grasps(&mut object.grasps, plane, &calibration);
-        }
-        for best in &mut database.best {
-            crate::lift::lift_grasp(&mut best.grasp, plane, &calibration);
-        }
-    }
-    timings.lift += elapsed_ms(stage);
-    database.warnings.extend(warnings);
     timings.total = elapsed_ms(started);
     info.timings_ms = timings;
     Ok(Some((

@@ -5,6 +5,8 @@
 //! (16-bit grey, millimetres, 0 = no data, registered to rgb), `labels.png` (8-bit grey, 0 =
 //! background, k = the k-th part's visible pixels) and `camera.json` (fx, fy, cx, cy).
 
+// The truth queries (distances to parts, the table's plane) serve the tests, not this writer.
+#[allow(dead_code)]
 mod render;
 
 use std::path::PathBuf;

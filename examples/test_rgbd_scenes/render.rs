@@ -98,6 +98,14 @@ fn table_frame(scene: &Scene) -> (V3, V3, V3, V3) {
     (scale([0.0, 0.0, 1.0], scene.distance_m), ex, ey, up)
 }
 
+/// Table-frame `v` in the frame of a box at (x, y) turned by `yaw`: a point when `shift`, else a
+/// direction.
+fn box_frame(x: f64, y: f64, yaw: f64, v: V3, shift: bool) -> V3 {
+    let (c, s) = (yaw.cos(), yaw.sin());
+    let (px, py) = if shift { (v[0] - x, v[1] - y) } else { (v[0], v[1]) };
+    [c * px + s * py, -s * px + c * py, v[2]]
+}
+
 /// The nearest hit of a ray (table-frame origin `o` and direction `d`) with a solid: (t, normal).
 fn hit(solid: &Solid, o: V3, d: V3) -> Option<(f64, V3)> {
     match *solid {
@@ -109,10 +117,7 @@ fn hit(solid: &Solid, o: V3, d: V3) -> Option<(f64, V3)> {
             yaw,
         } => {
             let (c, s) = (yaw.cos(), yaw.sin());
-            let rot = |v: V3, shift: bool| {
-                let (px, py) = if shift { (v[0] - x, v[1] - y) } else { (v[0], v[1]) };
-                [c * px + s * py, -s * px + c * py, v[2]]
-            };
+            let rot = |v: V3, shift: bool| box_frame(x, y, yaw, v, shift);
             let (lo_o, lo_d) = (rot(o, true), rot(d, false));
             let (lo, hi) = ([-half[0], -half[1], 0.0], [half[0], half[1], height]);
             let (mut t0, mut t1, mut axis) = (f64::NEG_INFINITY, f64::INFINITY, 0usize);
@@ -164,6 +169,57 @@ fn hit(solid: &Solid, o: V3, d: V3) -> Option<(f64, V3)> {
             best
         }
     }
+}
+
+/// Distance from table-frame point `p` to the surface of `solid`, m (the absolute value of its
+/// signed distance field).
+fn surface_distance(solid: &Solid, p: V3) -> f64 {
+    let outside_inside = |d: &[f64]| {
+        let outside = d.iter().map(|v| v.max(0.0).powi(2)).sum::<f64>().sqrt();
+        let inside = d.iter().copied().fold(f64::NEG_INFINITY, f64::max).min(0.0);
+        (outside + inside).abs()
+    };
+    match *solid {
+        Solid::Box {
+            x,
+            y,
+            half,
+            height,
+            yaw,
+        } => {
+            let q = box_frame(x, y, yaw, p, true);
+            let q = [q[0], q[1], q[2] - 0.5 * height];
+            outside_inside(&[
+                q[0].abs() - half[0],
+                q[1].abs() - half[1],
+                q[2].abs() - 0.5 * height,
+            ])
+        }
+        Solid::Cylinder { x, y, radius, height } => {
+            let r = (p[0] - x).hypot(p[1] - y);
+            outside_inside(&[r - radius, (p[2] - 0.5 * height).abs() - 0.5 * height])
+        }
+    }
+}
+
+/// Distance from camera-frame point `p` (m) to the surface of the part labelled `label`, m.
+pub fn part_distance_m(scene: &Scene, label: u8, p: V3) -> f64 {
+    let (origin, ex, ey, up) = table_frame(scene);
+    let q = [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]];
+    let in_table = [dot(q, ex), dot(q, ey), dot(q, up)];
+    let part = scene
+        .parts
+        .iter()
+        .filter(|part| part.labelled)
+        .nth(usize::from(label) - 1)
+        .expect("a label of the scene");
+    surface_distance(&part.solid, in_table)
+}
+
+/// The table's plane in the camera frame: unit normal towards the camera and offset, n . X = c.
+pub fn table_plane(scene: &Scene) -> (V3, f64) {
+    let (origin, _, _, up) = table_frame(scene);
+    (up, dot(up, origin))
 }
 
 /// Ray-cast the scene.

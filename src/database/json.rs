@@ -57,6 +57,9 @@ pub fn database_json(db: &GraspDatabase, extra: &[(&str, &dyn ErasedField)]) -> 
     field(&mut out, "counts", &db.counts, false)?;
     field(&mut out, "timings_ms", &db.timings_ms, false)?;
     field(&mut out, "warnings", &db.warnings, false)?;
+    if let Some(scene) = &db.scene {
+        field(&mut out, "scene", scene, false)?;
+    }
     for (name, value) in extra {
         key(&mut out, name, false);
         value.write_json(&mut out)?;

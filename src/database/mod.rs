@@ -87,6 +87,9 @@ pub struct Timings {
     pub regions: f64,
     /// Friction cones, force closure and the placement search over all triplets.
     pub planning: f64,
+    /// Plans with depth: measuring the objects in 3-D and lifting their grasps (wall clock).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lift: Option<f64>,
     pub total: f64,
 }
 
@@ -172,6 +175,10 @@ pub struct GraspDatabase {
     pub counts: SceneCounts,
     pub timings_ms: Timings,
     pub warnings: Vec<Warning>,
+    /// The 3-D part of a plan made with depth (RGB-D, stereo): the camera, the support plane and
+    /// each object's top plane, height and size. Absent from plans of a picture alone.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scene: Option<crate::lift::SceneGeometry>,
 }
 
 impl GraspDatabase {
@@ -187,6 +194,7 @@ impl GraspDatabase {
             counts: SceneCounts::default(),
             timings_ms: Timings::default(),
             warnings,
+            scene: None,
         }
     }
 

@@ -148,6 +148,7 @@ fn scene_of(objects: Vec<SceneObject>, width: u32, height: u32) -> GraspDatabase
         counts,
         timings_ms: Timings::default(),
         warnings: Vec::new(),
+        scene: None,
     }
 }
 

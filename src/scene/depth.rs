@@ -54,6 +54,7 @@ pub struct RgbdParams {
     pub depth_scale_m: f64,
     pub min_height_m: f64,
     pub max_height_m: f64,
+    pub finger_radius_m: Option<f64>,
 }
 
 impl Default for RgbdParams {
@@ -63,6 +64,7 @@ impl Default for RgbdParams {
             depth_scale_m: 0.001,
             min_height_m: depth.min_height_m,
             max_height_m: depth.max_height_m,
+            finger_radius_m: None,
         }
     }
 }
@@ -75,6 +77,8 @@ declare_params! {
         min_height_m: f64 => min_height_m, number(0 < x <= 10);
         /// heights from this up are not object (an arm, a lamp), m
         max_height_m: f64 => max_height_m, number(0 < x <= 100);
+        /// fingertip radius, m: each object planned with it in pixels at its own depth
+        finger_radius_m: Option<f64> => finger_radius_m, number(0 < x <= 10), none = "use finger_radius_px";
     }
 }
 

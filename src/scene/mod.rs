@@ -17,6 +17,7 @@ pub mod morphology;
 pub mod noise;
 pub mod objects;
 pub mod reference;
+pub mod refine;
 pub mod split;
 pub mod surface;
 #[cfg(test)]
@@ -114,8 +115,13 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
             image_height: height,
         });
     }
+    let mut support_plane = None;
     let segmented = match (input.depth, input.background, route) {
-        (Some(d), _, _) => depth_route(d, params)?,
+        (Some(d), _, _) => {
+            let (outcome, plane) = depth_route(d, params)?;
+            support_plane = plane;
+            outcome
+        }
         (None, Some(background), _) => colour_mask(input.picture, Some(background), params)?,
         (None, None, Segmentation::Surface) => colour_mask(input.picture, None, params)?,
         (None, None, _) => {
@@ -128,14 +134,19 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
     };
     let mut warnings = segmented.warnings;
     let candidates = match segmented.binary {
-        Ok(binary) => {
+        Ok(mut binary) => {
             let min_area_px = params.min_area_in(segmented.window.width, segmented.window.height);
-            let blobs = crate::mask::component::components_filled(&binary, min_area_px);
+            let mut blobs = crate::mask::component::components_filled(&binary, min_area_px);
             let colour =
                 input.depth.is_some() || input.background.is_some() || route == Segmentation::Surface;
-            let blobs = match params.split_touching {
-                SplitTouching::On if colour => {
-                    let rgb = segmented.window.crop(&input.picture.rgb);
+            let rgb = colour.then(|| segmented.window.crop(&input.picture.rgb));
+            if let (Some(rgb), Some(_)) = (&rgb, input.depth) {
+                // Depth edges are blurred; the picture's are where the object's border is seen.
+                blobs = refine::refine_to_colour(blobs, &binary, rgb, min_area_px);
+                binary = refine::union(&blobs, binary.width(), binary.height());
+            }
+            let blobs = match (params.split_touching, rgb) {
+                (SplitTouching::On, Some(rgb)) => {
                     // On the depth route a colour boundary cuts only where the depth changes across it too.
                     let window_depth: Option<Vec<f32>> = input.depth.map(|d| {
                         let w = segmented.window;
@@ -154,14 +165,16 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
                     );
                     split::split_touching(blobs, &binary, min_area_px)
                 }
-                SplitTouching::On => split::split_touching(blobs, &binary, min_area_px),
-                SplitTouching::Off => blobs,
+                (SplitTouching::On, None) => split::split_touching(blobs, &binary, min_area_px),
+                (SplitTouching::Off, _) => blobs,
             };
             blobs.into_iter().map(|blob| (blob, None)).collect()
         }
         Err(reason) => {
             warnings.push(Warning::new("no_object_found", reason));
-            return Ok(Found::nothing(warnings, segmented.threshold));
+            let mut found = Found::nothing(warnings, segmented.threshold);
+            found.support_plane = support_plane;
+            return Ok(found);
         }
     };
     let mut found = objects::select(
@@ -174,6 +187,7 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
         height,
     );
     found.threshold = segmented.threshold;
+    found.support_plane = support_plane;
     Ok(found)
 }
 
@@ -202,8 +216,11 @@ fn colour_mask(
     })
 }
 
-/// The depth route inside the roi: what stands on the frame's support plane.
-fn depth_route(input: DepthInput<'_>, params: &PlanParams) -> Result<BinaryOutcome, InputError> {
+/// The depth route inside the roi: what stands on the frame's support plane, and the plane.
+fn depth_route(
+    input: DepthInput<'_>,
+    params: &PlanParams,
+) -> Result<(BinaryOutcome, Option<crate::geometry::plane::Plane>), InputError> {
     let (width, height) = (input.frame.width, input.frame.height);
     let mut warnings = Vec::new();
     let window = Window::resolve(params.roi, width, height, &mut warnings)?;
@@ -214,10 +231,11 @@ fn depth_route(input: DepthInput<'_>, params: &PlanParams) -> Result<BinaryOutco
             .mask
             .get(i64::from(window.x0 + x), i64::from(window.y0 + y))
     });
-    Ok(BinaryOutcome {
+    let outcome_binary = BinaryOutcome {
         binary: Ok(mask),
         window,
         threshold: None,
         warnings,
-    })
+    };
+    Ok((outcome_binary, outcome.plane))
 }

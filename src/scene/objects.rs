@@ -31,6 +31,8 @@ pub struct Found {
     pub border_dropped: usize,
     /// The grey threshold used (Otsu level), when one was used.
     pub threshold: Option<u8>,
+    /// The plane the objects stand on, when they were found by depth.
+    pub support_plane: Option<crate::geometry::plane::Plane>,
     pub warnings: Vec<Warning>,
 }
 
@@ -213,6 +215,7 @@ pub(crate) fn select(
         found,
         border_dropped,
         threshold: None,
+        support_plane: None,
         warnings,
     }
 }

@@ -96,6 +96,7 @@ pub async fn plan_rgbd(State(state): State<Arc<AppState>>, request: Request) -> 
             depth_scale_m: rgbd.depth_scale_m,
             camera,
             settings,
+            finger_radius_m: rgbd.finger_radius_m,
         };
         let Some(mut plan) = plan_rgbd_cancellable(parts, &params, &limits, cancel)? else {
             return Ok(None);

@@ -55,6 +55,16 @@ impl Calibration {
     }
 
     /// Depth Z, m, of disparity `d_px` (`None` when d + doffs <= 0: at or beyond infinity).
+    /// The left camera's intrinsics.
+    pub fn pinhole(&self) -> crate::geometry::camera::Pinhole {
+        crate::geometry::camera::Pinhole {
+            fx: self.fx,
+            fy: self.fy,
+            cx: self.cx,
+            cy: self.cy,
+        }
+    }
+
     pub fn depth_m(&self, d_px: f64) -> Option<f64> {
         let denom = d_px + self.doffs_px;
         (denom > 0.0).then(|| self.fx * self.baseline_m / denom)

@@ -231,6 +231,29 @@ pub fn disparity_map(
     })
 }
 
+/// The depth of every valid disparity of `map`, m along the optical axis (0 where there is none,
+/// or where the disparity puts the point at or beyond infinity).
+pub fn depth_frame(map: &DisparityMap, calibration: &super::Calibration) -> crate::decode::DepthFrame {
+    let z_m = map
+        .disparity
+        .iter()
+        .map(|&d| {
+            if d < 0.0 {
+                return 0.0;
+            }
+            calibration
+                .depth_m(f64::from(d))
+                .filter(|z| z.is_finite() && *z < f64::from(f32::MAX))
+                .map_or(0.0, |z| z as f32)
+        })
+        .collect();
+    crate::decode::DepthFrame {
+        width: map.width,
+        height: map.height,
+        z_m,
+    }
+}
+
 /// The disparity of the left pixels inside `roi` (clipped to the image), in a full-size map that is
 /// invalid elsewhere. The matcher runs on the rows of `roi` and on its columns extended to the left
 /// by the largest disparity, so every pixel of `roi` sees its whole search range; the caller adds a

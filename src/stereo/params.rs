@@ -14,7 +14,7 @@ use serde::Serialize;
 pub struct StereoParams {
     pub finger_radius_m: Option<f64>,
     pub disparity: DisparityParams,
-    /// Margin around the object's bounding box within which disparity is computed, px.
+    /// Margin around `roi` within which disparity is computed, px (context for the matcher).
     pub roi_margin_px: u32,
 }
 
@@ -50,7 +50,7 @@ declare_params! {
         speckle_window_px: u32 => disparity.speckle_window_px, integer(0 <= n <= 1000000);
         /// pixels left without a disparity take the farther disparity bounding them in their row (false: only measured pixels)
         fill_invalid: bool => disparity.fill_invalid, flag;
-        /// margin around the object's box for the disparity, px
+        /// margin around `roi` for the disparity, px
         roi_margin_px: u32 => roi_margin_px, integer(0 <= n <= 10000);
     }
 }

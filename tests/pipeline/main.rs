@@ -8,6 +8,7 @@ mod helpers;
 mod oracle;
 mod properties;
 mod readme_tables;
+mod rgbd_lift;
 mod scene;
 mod scene_accuracy;
 // Shared with the scenes bench; one copy for this binary, used by `scene` and `scene_accuracy`.

@@ -2,7 +2,7 @@
 //! each file under `tests/data/rgbd_scenes/<name>/` holds exactly its rendering.
 
 #[path = "../../examples/test_rgbd_scenes/render.rs"]
-mod render;
+pub mod render;
 
 use crate::helpers::data_dir;
 

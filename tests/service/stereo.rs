@@ -396,7 +396,8 @@ async fn the_stereo_overlay_comes_with_format_png_or_accept_image_png() {
     t.shutdown().await;
 }
 
-/// Stereo plans one object: the largest, or the one under `at` (issue 14), in the planar shape.
+/// Stereo plans every object standing on the support plane, or the one under `at` (issue 14), in
+/// the planar shape with the scene part.
 #[tokio::test]
 async fn stereo_at_plans_the_object_under_the_pixel_or_warns_when_there_is_none() {
     let t = start(settings()).await;
@@ -425,10 +426,15 @@ async fn stereo_at_plans_the_object_under_the_pixel_or_warns_when_there_is_none(
         .iter()
         .filter_map(|w| w["code"].as_str())
         .collect();
-    assert!(
-        codes.contains(&"no_object_at") && codes.contains(&"no_top_plane"),
-        "{codes:?}"
-    );
+    assert!(codes.contains(&"no_object_at"), "{codes:?}");
     assert!(none["stereo"]["plane"].is_null());
+    assert!(none["scene"]["support_plane"]["normal"].is_array(), "{none}");
+    assert!(
+        none["scene"]["objects"]
+            .as_array()
+            .expect("scene objects")
+            .is_empty()
+    );
+    assert_eq!(at["scene"]["objects"][0]["id"], at["objects"][0]["id"]);
     t.shutdown().await;
 }

@@ -97,11 +97,21 @@ fn a_metric_finger_radius_is_planned_in_pixels_at_the_object_depth() {
     .unwrap();
     let mpp = db.stereo.metres_per_px.unwrap();
     assert!((db.stereo.finger_radius_px - 0.005 / mpp).abs() < 1e-9);
-    assert_eq!(db.database.params.finger_radius_px, db.stereo.finger_radius_px);
+    // The request's radius is echoed; each object carries the one it was planned with.
+    assert_eq!(
+        db.database.params.finger_radius_px,
+        PlanParams::default().finger_radius_px
+    );
+    let scene = db.database.scene.as_ref().expect("a scene part");
+    assert_eq!(scene.objects[0].finger_radius_px, db.stereo.finger_radius_px);
+    assert_ne!(
+        scene.objects[0].finger_radius_px,
+        PlanParams::default().finger_radius_px
+    );
 }
 
 #[test]
-fn a_pair_without_depth_warns_that_no_plane_was_fitted() {
+fn a_pair_without_depth_plans_nothing_and_says_so() {
     let mut left = GrayImage::new(120, 80);
     for y in 20..60 {
         for x in 30..90 {
@@ -120,21 +130,15 @@ fn a_pair_without_depth_warns_that_no_plane_was_fitted() {
     )
     .unwrap()
     .unwrap();
-    // Identical images: every disparity is 0, at infinity for doffs = 0, so no point has a depth.
+    // Identical images: every disparity is 0, at infinity for doffs = 0, so no pixel has a depth
+    // and nothing stands on a surface.
     assert!(db.stereo.plane.is_none());
-    assert!(db.database.warnings.iter().any(|w| w.code == "no_top_plane"));
-    let object = db
-        .database
-        .objects
-        .first()
-        .expect("the bright rectangle is an object");
-    assert!(!object.grasps.best.is_empty());
     assert!(
-        object
-            .grasps
-            .best
-            .iter()
-            .chain(db.database.best.iter().map(|b| &b.grasp))
-            .all(|g| g.approach.is_none() && g.contacts[0].point_m.is_none())
+        db.database.warnings.iter().any(|w| w.code == "no_depth"),
+        "{:?}",
+        db.database.warnings
     );
+    assert!(db.database.objects.is_empty() && db.database.best.is_empty());
+    let scene = db.database.scene.as_ref().expect("a scene part");
+    assert!(scene.support_plane.is_none() && scene.objects.is_empty());
 }

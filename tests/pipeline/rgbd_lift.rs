@@ -1,0 +1,128 @@
+//! The 3-D lift of RGB-D plans against the truth of our rendered scenes: the support plane against
+//! the table's, the approach along the table's normal, and the 3-D contacts of every object that
+//! matches a part on that part's surface.
+
+use crate::helpers::data_dir;
+use crate::scene_eval::{Labels, match_objects, ours_of};
+use crate::test_rgbd_scenes::render;
+use graspd::cancel::Cancel;
+use graspd::decode::DecodeLimits;
+use graspd::geometry::Vec3;
+use graspd::geometry::camera::Pinhole;
+use graspd::params::PlanParams;
+use graspd::pipeline::{RgbdBytes, plan_rgbd_cancellable};
+use graspd::scene::depth::DepthSettings;
+
+/// Farthest a 3-D contact may lie from its part's surface, m.
+const CONTACT_TOLERANCE_M: f64 = 0.003;
+
+/// Smallest IoU with its part of an object whose contacts are measured: below it the object is
+/// a piece of a part (a box's side cut from its top) or several, and its outline is not the
+/// part's, which the scene-accuracy test counts.
+const SEGMENTED_IOU: f64 = 0.8;
+
+fn plan(name: &str, params: &PlanParams) -> graspd::database::GraspDatabase {
+    let dir = data_dir().join("rgbd_scenes").join(name);
+    let read = |file: &str| std::fs::read(dir.join(file)).unwrap_or_else(|e| panic!("{name}/{file}: {e}"));
+    let camera: serde_json::Value = serde_json::from_slice(&read("camera.json")).expect("camera JSON");
+    let (color, depth) = (read("rgb.png"), read("depth.png"));
+    let parts = RgbdBytes {
+        color: &color,
+        depth: &depth,
+        depth_scale_m: 0.001,
+        camera: Pinhole::from_json(&camera).expect("camera"),
+        settings: DepthSettings::default(),
+        finger_radius_m: None,
+    };
+    plan_rgbd_cancellable(parts, params, &DecodeLimits::default(), &Cancel::default())
+        .expect("plannable")
+        .expect("not cancelled")
+        .database
+}
+
+#[test]
+fn on_our_rendered_rgbd_scenes_the_3d_contacts_lie_on_their_parts_within_3_mm() {
+    let params = PlanParams {
+        max_valid: Some(0),
+        best: 5,
+        ..PlanParams::default()
+    };
+    let mut failures = Vec::new();
+    for scene in render::scenes() {
+        let db = plan(scene.name, &params);
+        let geometry = db.scene.as_ref().expect("an RGB-D plan has a scene part");
+        let support = geometry.support_plane.expect("the table is fitted");
+        let (table_n, table_c) = render::table_plane(&scene);
+        let table_n = Vec3::from(table_n);
+        let tilt_deg = support.normal.dot(&table_n).clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(
+            tilt_deg < 1.0,
+            "{}: support plane {tilt_deg} deg off (tolerance 1 deg)",
+            scene.name
+        );
+        assert!(
+            (support.offset_m - table_c).abs() < 0.003,
+            "{}: support offset {} vs {table_c} m (tolerance 3 mm)",
+            scene.name,
+            support.offset_m
+        );
+        assert_eq!(geometry.objects.len(), db.objects.len(), "{}", scene.name);
+        let labels = Labels::read(&data_dir().join("rgbd_scenes").join(scene.name).join("labels.png"));
+        let matches = match_objects(&ours_of(&db).objects, &labels);
+        let mut distances = Vec::new();
+        for m in matches.iter().filter(|m| m.iou >= SEGMENTED_IOU) {
+            let object = &db.objects[m.object];
+            for g in &object.grasps.best {
+                let approach = g.approach.expect("an approach");
+                assert!(
+                    approach.dot(&table_n) < -0.95,
+                    "{}: the approach {approach:?} does not point into the table (tolerance 18 deg)",
+                    scene.name
+                );
+                for c in g.contacts.iter() {
+                    let p = c.point_m.expect("a 3-D contact");
+                    distances.push(render::part_distance_m(&scene, m.label as u8, [p.x, p.y, p.z]));
+                    let n = c.normal.expect("a 3-D normal");
+                    assert!((n.norm() - 1.0).abs() < 1e-9, "unit normal (tolerance 1e-9)");
+                    assert!(
+                        n.dot(&approach).abs() < 1e-9,
+                        "the normal is across the approach (tolerance 1e-9)"
+                    );
+                }
+            }
+        }
+        // The scene's best are its objects' best, lifted the same way.
+        for b in &db.best {
+            let own = db.object(b.object).expect("the object of a best grasp");
+            assert!(
+                own.grasps.best.contains(&b.grasp),
+                "{}: scene best lifted as its object's",
+                scene.name
+            );
+        }
+        assert!(
+            !distances.is_empty(),
+            "{}: grasps were planned on matched objects",
+            scene.name
+        );
+        distances.sort_by(f64::total_cmp);
+        let (median, max) = (distances[distances.len() / 2], distances[distances.len() - 1]);
+        println!(
+            "{}: {} of {} objects segmented (IoU >= {SEGMENTED_IOU}), {} contacts on them: distance to \
+             their part median {:.2} mm, max {:.2} mm",
+            scene.name,
+            matches.iter().filter(|m| m.iou >= SEGMENTED_IOU).count(),
+            db.objects.len(),
+            distances.len(),
+            median * 1e3,
+            max * 1e3
+        );
+        if max > CONTACT_TOLERANCE_M {
+            failures.push(format!("{}: {:.2} mm", scene.name, max * 1e3));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "3-D contacts off their parts (tolerance 3 mm): {failures:?}"
+    );
+}
