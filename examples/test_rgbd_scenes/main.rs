@@ -3,7 +3,9 @@
 //!
 //! For each scene, `tests/data/rgbd_scenes/<name>/`: `rgb.png` (8-bit RGB, 640 x 480), `depth.png`
 //! (16-bit grey, millimetres, 0 = no data, registered to rgb), `labels.png` (8-bit grey, 0 =
-//! background, k = the k-th part's visible pixels) and `camera.json` (fx, fy, cx, cy).
+//! background, k = the k-th part's visible pixels) and `camera.json` (fx, fy, cx, cy); and the same
+//! scene as a rectified textured stereo pair, `tests/data/stereo_scenes/<name>/`: `left.png`,
+//! `right.png` (8-bit grey) and `calibration.json` (fx, fy, cx, cy, baseline_m, doffs_px).
 
 // The truth queries (distances to parts, the table's plane) serve the tests, not this writer.
 #[allow(dead_code)]
@@ -27,6 +29,18 @@ fn main() {
             serde_json::to_string_pretty(&camera).expect("JSON") + "\n",
         )
         .expect("camera.json");
+        let stereo_dir = root.join("../stereo_scenes").join(scene.name);
+        std::fs::create_dir_all(&stereo_dir).unwrap_or_else(|e| panic!("{}: {e}", stereo_dir.display()));
+        let (left, right) = render::render_stereo(&scene);
+        left.save(stereo_dir.join("left.png")).expect("left.png");
+        right.save(stereo_dir.join("right.png")).expect("right.png");
+        let calibration = serde_json::json!({"fx": render::FX, "fy": render::FY, "cx": render::CX,
+            "cy": render::CY, "baseline_m": render::STEREO_BASELINE_M, "doffs_px": 0.0});
+        std::fs::write(
+            stereo_dir.join("calibration.json"),
+            serde_json::to_string_pretty(&calibration).expect("JSON") + "\n",
+        )
+        .expect("calibration.json");
         println!(
             "{}: {} labelled parts",
             scene.name,

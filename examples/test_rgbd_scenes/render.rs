@@ -222,23 +222,21 @@ pub fn table_plane(scene: &Scene) -> (V3, f64) {
     (up, dot(up, origin))
 }
 
-/// Ray-cast the scene.
-pub fn render(scene: &Scene) -> Frame {
-    let (origin, ex, ey, up) = table_frame(scene);
-    let to_table = |v: V3| [dot(v, ex), dot(v, ey), dot(v, up)];
-    let camera_in_table = to_table(scale(origin, -1.0));
-    let light = {
-        let l = [0.3, -0.4, 1.0];
-        let n = dot(l, l).sqrt();
-        scale(l, 1.0 / n)
-    };
-    let mut noise = Noise(scene.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
-    let (w, h) = (WIDTH_PX as usize, HEIGHT_PX as usize);
-    let mut z_m = vec![0.0f64; w * h];
-    let mut label = vec![0u8; w * h];
-    let mut rgb = RgbImage::new(WIDTH_PX, HEIGHT_PX);
+/// What a camera at camera-frame `eye` (m, the scene's camera translated) sees through pixel
+/// position (u, v): the distance t along the ray (z = 1, so the depth from the eye), the surface's
+/// normal and base colour, its label and the table-frame point.
+struct Seen {
+    t: f64,
+    normal: V3,
+    colour: V3,
+    label: u8,
+    point: V3,
+}
+
+/// The label of each part (0 for unlabelled walls, k for the k-th labelled part).
+fn labels_of(scene: &Scene) -> Vec<u8> {
     let mut k = 0u8;
-    let labels_of: Vec<u8> = scene
+    scene
         .parts
         .iter()
         .map(|p| {
@@ -249,26 +247,99 @@ pub fn render(scene: &Scene) -> Frame {
                 0
             }
         })
-        .collect();
+        .collect()
+}
+
+fn cast(scene: &Scene, labels: &[u8], eye: V3, u: f64, v: f64) -> Option<Seen> {
+    let (origin, ex, ey, up) = table_frame(scene);
+    let to_table = |v: V3| [dot(v, ex), dot(v, ey), dot(v, up)];
+    let camera_in_table = to_table(add(eye, scale(origin, -1.0)));
+    let ray = [(u - CX) / FX, (v - CY) / FY, 1.0];
+    let d = to_table(ray);
+    // The table (z = 0 in its frame).
+    let mut nearest: Option<(f64, V3, V3, u8)> = None;
+    if d[2] < 0.0 {
+        let t = -camera_in_table[2] / d[2];
+        let p = add(camera_in_table, scale(d, t));
+        let grain = 0.06 * ((p[0] * 90.0).sin() * (p[1] * 7.0).cos());
+        nearest = Some((t, [0.0, 0.0, 1.0], [0.62 + grain, 0.55 + grain, 0.45 + grain], 0));
+    }
+    for (part, &l) in scene.parts.iter().zip(labels) {
+        if let Some((t, n)) = hit(&part.solid, camera_in_table, d)
+            && nearest.is_none_or(|(bt, ..)| t < bt)
+        {
+            nearest = Some((t, n, part.colour, l));
+        }
+    }
+    nearest.map(|(t, normal, colour, label)| Seen {
+        t,
+        normal,
+        colour,
+        label,
+        point: add(camera_in_table, scale(d, t)),
+    })
+}
+
+/// The light's direction, table frame.
+fn light() -> V3 {
+    let l = [0.3, -0.4, 1.0];
+    let n = dot(l, l).sqrt();
+    scale(l, 1.0 / n)
+}
+
+/// The baseline of the rendered stereo pairs, m: the right camera is the scene's camera moved
+/// this far along its x axis (a rectified pair, doffs 0).
+pub const STEREO_BASELINE_M: f64 = 0.12;
+
+/// A 0..1 value per 4 mm cell of the table frame: the texture every surface of a stereo pair
+/// carries (a matcher needs one; the RGB-D frames' flat colours would leave the parts blank).
+fn texture(p: V3) -> f64 {
+    let cell = |x: f64| (x / 0.004).floor() as i64 as u64;
+    let mut h = cell(p[0]).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ cell(p[1]).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ cell(p[2]).wrapping_mul(0x1656_67B1_9E37_79F9);
+    h ^= h >> 29;
+    h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    h ^= h >> 32;
+    (h & 0xFFFF) as f64 / 65535.0
+}
+
+/// A rectified grey stereo pair of the scene: the left camera is the scene's camera, the right
+/// one [`STEREO_BASELINE_M`] along its x axis; each surface's lit colour as luminance times a
+/// texture of 4 mm cells fixed to the surface, with a grey level of noise per image.
+pub fn render_stereo(scene: &Scene) -> (GrayImage, GrayImage) {
+    let light = light();
+    let labels = labels_of(scene);
+    let mut noise = Noise(scene.seed.wrapping_mul(0xD6E8_FEB8_6659_FD93) | 1);
+    let mut view = |eye: V3| {
+        GrayImage::from_fn(WIDTH_PX, HEIGHT_PX, |u, v| {
+            let grey =
+                cast(scene, &labels, eye, f64::from(u) + 0.5, f64::from(v) + 0.5).map_or(0.0, |seen| {
+                    let shade = 0.35 + 0.65 * dot(seen.normal, light).max(0.0);
+                    let luminance = 0.3 * seen.colour[0] + 0.59 * seen.colour[1] + 0.11 * seen.colour[2];
+                    255.0 * luminance * shade * (0.55 + 0.45 * texture(seen.point))
+                });
+            Luma([(grey + noise.normal()).round().clamp(0.0, 255.0) as u8])
+        })
+    };
+    let left = view([0.0; 3]);
+    let right = view([STEREO_BASELINE_M, 0.0, 0.0]);
+    (left, right)
+}
+
+/// Ray-cast the scene.
+pub fn render(scene: &Scene) -> Frame {
+    let light = light();
+    let mut noise = Noise(scene.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let (w, h) = (WIDTH_PX as usize, HEIGHT_PX as usize);
+    let mut z_m = vec![0.0f64; w * h];
+    let mut label = vec![0u8; w * h];
+    let mut rgb = RgbImage::new(WIDTH_PX, HEIGHT_PX);
+    let labels = labels_of(scene);
     for v in 0..h {
         for u in 0..w {
-            let ray = [(u as f64 + 0.5 - CX) / FX, (v as f64 + 0.5 - CY) / FY, 1.0];
-            let d = to_table(ray);
-            // The table (z = 0 in its frame).
-            let mut nearest: Option<(f64, V3, V3, u8)> = None;
-            if d[2] < 0.0 {
-                let t = -camera_in_table[2] / d[2];
-                let p = add(camera_in_table, scale(d, t));
-                let grain = 0.06 * ((p[0] * 90.0).sin() * (p[1] * 7.0).cos());
-                nearest = Some((t, [0.0, 0.0, 1.0], [0.62 + grain, 0.55 + grain, 0.45 + grain], 0));
-            }
-            for (part, &l) in scene.parts.iter().zip(&labels_of) {
-                if let Some((t, n)) = hit(&part.solid, camera_in_table, d)
-                    && nearest.is_none_or(|(bt, ..)| t < bt)
-                {
-                    nearest = Some((t, n, part.colour, l));
-                }
-            }
+            let nearest = cast(scene, &labels, [0.0; 3], u as f64 + 0.5, v as f64 + 0.5)
+                .map(|seen| (seen.t, seen.normal, seen.colour, seen.label));
             let i = v * w + u;
             if let Some((t, n, colour, l)) = nearest {
                 // t is along `ray`, whose z is 1: the depth is t.
@@ -321,6 +392,37 @@ fn part(solid: Solid, colour: V3) -> Part {
         solid,
         colour,
         labelled: true,
+    }
+}
+
+/// Ten separated parts on a table, 35 degrees from its normal at 0.8 m: the RGB-D cost
+/// benchmark's frame (rendered when it runs, not committed).
+pub fn ten_objects() -> Scene {
+    let boxes = |x, y, a, b, height, yaw| Solid::Box {
+        x,
+        y,
+        half: [a, b],
+        height,
+        yaw,
+    };
+    let can = |x, y, radius, height| Solid::Cylinder { x, y, radius, height };
+    Scene {
+        name: "ten_objects",
+        tilt_deg: 35.0,
+        distance_m: 0.8,
+        seed: 4,
+        parts: vec![
+            part(boxes(-0.24, -0.12, 0.04, 0.03, 0.05, 0.2), [0.8, 0.2, 0.15]),
+            part(boxes(-0.08, -0.13, 0.03, 0.05, 0.03, -0.4), [0.2, 0.6, 0.25]),
+            part(can(0.08, -0.12, 0.03, 0.08), [0.2, 0.3, 0.8]),
+            part(boxes(0.24, -0.1, 0.05, 0.025, 0.04, 0.6), [0.9, 0.85, 0.8]),
+            part(can(-0.22, 0.03, 0.025, 0.06), [0.85, 0.7, 0.2]),
+            part(boxes(-0.06, 0.02, 0.045, 0.035, 0.07, 0.1), [0.55, 0.25, 0.6]),
+            part(can(0.1, 0.03, 0.02, 0.1), [0.3, 0.7, 0.7]),
+            part(boxes(0.25, 0.05, 0.03, 0.03, 0.06, -0.2), [0.15, 0.15, 0.2]),
+            part(boxes(-0.15, 0.17, 0.06, 0.02, 0.03, 0.0), [0.95, 0.5, 0.1]),
+            part(can(0.12, 0.18, 0.035, 0.05), [0.6, 0.6, 0.6]),
+        ],
     }
 }
 

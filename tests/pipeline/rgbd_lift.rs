@@ -126,3 +126,55 @@ fn on_our_rendered_rgbd_scenes_the_3d_contacts_lie_on_their_parts_within_3_mm() 
         "3-D contacts off their parts (tolerance 3 mm): {failures:?}"
     );
 }
+
+/// The cost benchmark's frame (`cargo bench --bench rgbd_speed`) is what it claims: ten parts, each
+/// found and lifted.
+#[test]
+fn the_rgbd_cost_benchmarks_ten_parts_are_each_found() {
+    let scene = render::ten_objects();
+    let frame = render::render(&scene);
+    let encode = |image: image::DynamicImage| {
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        image.write_to(&mut bytes, image::ImageFormat::Png).expect("PNG");
+        bytes.into_inner()
+    };
+    let color = encode(image::DynamicImage::ImageRgb8(frame.rgb.clone()));
+    let depth = encode(image::DynamicImage::ImageLuma16(frame.depth_mm.clone()));
+    let parts = RgbdBytes {
+        color: &color,
+        depth: &depth,
+        depth_scale_m: 0.001,
+        camera: Pinhole {
+            fx: render::FX,
+            fy: render::FY,
+            cx: render::CX,
+            cy: render::CY,
+        },
+        settings: DepthSettings::default(),
+        finger_radius_m: None,
+    };
+    let params = PlanParams {
+        max_valid: Some(0),
+        best: 3,
+        ..PlanParams::default()
+    };
+    let db = plan_rgbd_cancellable(parts, &params, &DecodeLimits::default(), &Cancel::default())
+        .expect("plannable")
+        .expect("not cancelled")
+        .database;
+    let labels = Labels::from_values(
+        frame.labels.width(),
+        frame.labels.height(),
+        frame.labels.as_raw().iter().map(|&v| u16::from(v)).collect(),
+    );
+    let matches = match_objects(&ours_of(&db).objects, &labels);
+    assert_eq!(labels.instances(), 10);
+    assert_eq!(matches.len(), 10, "{} objects planned", db.objects.len());
+    assert_eq!(db.objects.len(), 10);
+    assert_eq!(db.best.len(), 3);
+    assert!(
+        db.best
+            .iter()
+            .all(|b| b.grasp.contacts.iter().all(|c| c.point_m.is_some()))
+    );
+}

@@ -1,5 +1,6 @@
-//! The committed RGB-D test scenes are what `cargo run --example test_rgbd_scenes` renders now:
-//! each file under `tests/data/rgbd_scenes/<name>/` holds exactly its rendering.
+//! The committed RGB-D test scenes and stereo pairs are what `cargo run --example test_rgbd_scenes`
+//! renders now: each file under `tests/data/rgbd_scenes/<name>/` and
+//! `tests/data/stereo_scenes/<name>/` holds exactly its rendering.
 
 #[path = "../../examples/test_rgbd_scenes/render.rs"]
 pub mod render;
@@ -44,5 +45,23 @@ fn the_committed_rgbd_scenes_are_the_renderings() {
             .filter(|&k| frame.labels.pixels().any(|p| p[0] == k))
             .count();
         assert_eq!(seen, labelled, "{}: every part in view", scene.name);
+        let stereo = data_dir().join("stereo_scenes").join(scene.name);
+        let (left, right) = render::render_stereo(&scene);
+        for (file, rendered) in [("left.png", left), ("right.png", right)] {
+            let committed = image::open(stereo.join(file))
+                .unwrap_or_else(|e| {
+                    panic!(
+                        "stereo {}/{file}: {e} (cargo run --example test_rgbd_scenes)",
+                        scene.name
+                    )
+                })
+                .to_luma8();
+            assert!(committed == rendered, "stereo {}/{file} differs", scene.name);
+        }
+        let calibration: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(stereo.join("calibration.json")).expect("calibration.json"),
+        )
+        .expect("JSON");
+        assert_eq!(calibration["baseline_m"], render::STEREO_BASELINE_M);
     }
 }
