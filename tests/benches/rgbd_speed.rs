@@ -16,9 +16,9 @@ mod server;
 #[allow(dead_code)]
 mod render;
 
-use server::{percentile, start_server, stop_server};
+use server::{percentile, sequential_client, start_server, stop_server};
 use std::io::Cursor;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 const WARMUP: usize = 5;
 const REQUESTS: usize = 41;
@@ -76,14 +76,7 @@ fn main() {
     let camera = serde_json::json!({"fx": render::FX, "fy": render::FY, "cx": render::CX, "cy": render::CY})
         .to_string();
     let (child, addr) = start_server();
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .expect("runtime");
-    let client = reqwest::Client::builder()
-        .timeout(Duration::from_secs(60))
-        .build()
-        .expect("client");
+    let (runtime, client) = sequential_client();
     println!(
         "rgbd_speed: the rendered {} frame (640 x 480, {} parts), {REQUESTS} requests per case after {WARMUP} warm-up, one at a time, {QUERY}",
         scene.name,

@@ -12,8 +12,8 @@
 #[path = "server.rs"]
 mod server;
 
-use server::{percentile, start_server, stop_server};
-use std::time::{Duration, Instant};
+use server::{percentile, sequential_client, start_server, stop_server};
+use std::time::Instant;
 
 const WARMUP: usize = 5;
 const REQUESTS: usize = 41;
@@ -100,14 +100,7 @@ fn main() {
         });
     let png = std::fs::read(&image).unwrap_or_else(|e| panic!("{image}: {e}"));
     let (child, addr) = start_server();
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .expect("runtime");
-    let client = reqwest::Client::builder()
-        .timeout(Duration::from_secs(60))
-        .build()
-        .expect("client");
+    let (runtime, client) = sequential_client();
     println!("scene_speed: {image}, {REQUESTS} requests per case after {WARMUP} warm-up, one at a time");
     println!(
         "{:<32} {:>10} {:>10} {:>8} {:>8} {:>12}",

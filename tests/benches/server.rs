@@ -36,6 +36,20 @@ pub fn start_server() -> (Child, String) {
     (child, addr)
 }
 
+/// A one-thread runtime and a client with a 60 s timeout: what the one-request-at-a-time
+/// benchmarks drive the server with.
+pub fn sequential_client() -> (tokio::runtime::Runtime, reqwest::Client) {
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
+    let client = reqwest::Client::builder()
+        .timeout(std::time::Duration::from_secs(60))
+        .build()
+        .expect("client");
+    (runtime, client)
+}
+
 /// Stop the server with SIGTERM (it drains) and reap it.
 pub fn stop_server(mut server: Child) {
     let _ = Command::new("kill")
