@@ -646,12 +646,12 @@ pub fn plan_stereo_gray(
         depth: Some(crate::scene::DepthInput {
             frame: &frame,
             camera: calibration.pinhole(),
-            settings: crate::scene::depth::DepthSettings::default(),
+            settings: stereo.depth.settings()?,
         }),
     };
     let lift = LiftSettings {
         tolerance: DepthTolerance::stereo(calibration.fx, calibration.baseline_m),
-        finger_radius_m: stereo.finger_radius_m,
+        finger_radius_m: stereo.depth.finger_radius_m,
     };
     let Some(mut database) = plan_scene_lifted(input, lift, params, cancel)? else {
         return Ok(None);
@@ -697,7 +697,7 @@ pub fn plan_stereo_gray(
             .about(g.id),
         );
     }
-    if stereo.finger_radius_m.is_some() && info.metres_per_px.is_none() {
+    if stereo.depth.finger_radius_m.is_some() && info.metres_per_px.is_none() {
         database.warnings.push(Warning::new(
             "finger_radius_m_unused",
             format!(

@@ -47,47 +47,44 @@ impl Default for DepthSettings {
     }
 }
 
-/// The parameters of an RGB-D request beside the planar ones: each declared once, like
-/// [`crate::params::PARAMETERS`], and routed by name with [`is_rgbd_parameter`].
+/// The parameters of every plan made with depth (RGB-D and stereo) beside the planar ones: each
+/// declared once, like [`crate::params::PARAMETERS`], and routed by name with
+/// [`is_depth_parameter`].
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
-pub struct RgbdParams {
-    pub depth_scale_m: f64,
+pub struct DepthParams {
+    pub finger_radius_m: Option<f64>,
     pub min_height_m: f64,
     pub max_height_m: f64,
-    pub finger_radius_m: Option<f64>,
 }
 
-impl Default for RgbdParams {
+impl Default for DepthParams {
     fn default() -> Self {
         let depth = DepthSettings::default();
         Self {
-            depth_scale_m: 0.001,
+            finger_radius_m: None,
             min_height_m: depth.min_height_m,
             max_height_m: depth.max_height_m,
-            finger_radius_m: None,
         }
     }
 }
 
 declare_params! {
-    impl RgbdParams, table RGBD_PARAMETERS {
-        /// metres per unit of the 16-bit depth image (0.001: millimetres)
-        depth_scale_m: f64 => depth_scale_m, number(0 < x <= 10);
+    impl DepthParams, table DEPTH_PARAMETERS {
+        /// fingertip radius, m: each object planned with it in pixels at its own depth
+        finger_radius_m: Option<f64> => finger_radius_m, number(0 < x <= 10), none = "use finger_radius_px";
         /// smallest height above the support plane that is object, m
         min_height_m: f64 => min_height_m, number(0 < x <= 10);
         /// heights from this up are not object (an arm, a lamp), m
         max_height_m: f64 => max_height_m, number(0 < x <= 100);
-        /// fingertip radius, m: each object planned with it in pixels at its own depth
-        finger_radius_m: Option<f64> => finger_radius_m, number(0 < x <= 10), none = "use finger_radius_px";
     }
 }
 
-/// Whether `name` belongs to [`RGBD_PARAMETERS`].
-pub fn is_rgbd_parameter(name: &str) -> bool {
-    RGBD_PARAMETERS.iter().any(|p| p.name == name)
+/// Whether `name` belongs to [`DEPTH_PARAMETERS`].
+pub fn is_depth_parameter(name: &str) -> bool {
+    DEPTH_PARAMETERS.iter().any(|p| p.name == name)
 }
 
-impl RgbdParams {
+impl DepthParams {
     /// The heights of the scene step (`max_height_m` above `min_height_m`, checked after all
     /// `set` calls).
     pub fn settings(&self) -> Result<DepthSettings, InputError> {
@@ -103,6 +100,30 @@ impl RgbdParams {
             max_height_m: self.max_height_m,
         })
     }
+}
+
+/// The parameter of an RGB-D request alone (beside [`DEPTH_PARAMETERS`] and the planar ones).
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct RgbdParams {
+    pub depth_scale_m: f64,
+}
+
+impl Default for RgbdParams {
+    fn default() -> Self {
+        Self { depth_scale_m: 0.001 }
+    }
+}
+
+declare_params! {
+    impl RgbdParams, table RGBD_PARAMETERS {
+        /// metres per unit of the 16-bit depth image (0.001: millimetres)
+        depth_scale_m: f64 => depth_scale_m, number(0 < x <= 10);
+    }
+}
+
+/// Whether `name` belongs to [`RGBD_PARAMETERS`].
+pub fn is_rgbd_parameter(name: &str) -> bool {
+    RGBD_PARAMETERS.iter().any(|p| p.name == name)
 }
 
 /// Sampling step of the plane fit's points, px (both directions).

@@ -45,11 +45,19 @@ pub(super) fn finish(api: &mut utoipa::openapi::OpenApi) {
     let stereo_tables: [(&str, &[Table]); 3] = [
         (
             "/v1/plan/rgbd",
-            &[crate::params::PARAMETERS, crate::scene::depth::RGBD_PARAMETERS],
+            &[
+                crate::params::PARAMETERS,
+                crate::scene::depth::DEPTH_PARAMETERS,
+                crate::scene::depth::RGBD_PARAMETERS,
+            ],
         ),
         (
             "/v1/plan/stereo",
-            &[crate::params::PARAMETERS, crate::stereo::STEREO_PARAMETERS],
+            &[
+                crate::params::PARAMETERS,
+                crate::scene::depth::DEPTH_PARAMETERS,
+                crate::stereo::STEREO_PARAMETERS,
+            ],
         ),
         ("/v1/disparity", &[crate::stereo::STEREO_PARAMETERS]),
     ];

@@ -16,7 +16,7 @@ use crate::database::GraspDatabase;
 use crate::geometry::camera::Pinhole;
 use crate::params::PlanParams;
 use crate::pipeline::{RgbdBytes, plan_rgbd_cancellable};
-use crate::scene::depth::{RgbdParams, is_rgbd_parameter};
+use crate::scene::depth::{DepthParams, RgbdParams, is_depth_parameter, is_rgbd_parameter};
 use axum::extract::{Request, State};
 use axum::response::Response;
 use std::sync::Arc;
@@ -35,8 +35,8 @@ pub struct RgbdForm {
     depth: Vec<u8>,
     /// The colour camera's intrinsics: JSON `{fx, fy, cx, cy}` or a ROS CameraInfo (`K` or `k`).
     camera: String,
-    /// Optional JSON object of parameters: the planar ones and the RGB-D ones (`depth_scale_m`,
-    /// `min_height_m`, `max_height_m`).
+    /// Optional JSON object of parameters: the planar ones, the depth ones (`finger_radius_m`,
+    /// `min_height_m`, `max_height_m`) and `depth_scale_m`.
     params: Option<serde_json::Value>,
 }
 
@@ -78,14 +78,17 @@ pub async fn plan_rgbd(State(state): State<Arc<AppState>>, request: Request) -> 
     let json = form.params()?;
     let mut params = PlanParams::default();
     let mut rgbd = RgbdParams::default();
+    let mut depth_params = DepthParams::default();
     merge_params(&query, json.as_ref(), |name, value| {
         if is_rgbd_parameter(name) {
             rgbd.set(name, value)
+        } else if is_depth_parameter(name) {
+            depth_params.set(name, value)
         } else {
             params.set(name, value)
         }
     })?;
-    let settings = rgbd.settings()?;
+    let settings = depth_params.settings()?;
     let params = state.ceiling(params, names_parameter(&query, json.as_ref(), "max_triplets"))?;
     let bytes_in = color.len() + depth.len();
     let limits = state.decode_limits();
@@ -96,7 +99,7 @@ pub async fn plan_rgbd(State(state): State<Arc<AppState>>, request: Request) -> 
             depth_scale_m: rgbd.depth_scale_m,
             camera,
             settings,
-            finger_radius_m: rgbd.finger_radius_m,
+            finger_radius_m: depth_params.finger_radius_m,
         };
         let Some(mut plan) = plan_rgbd_cancellable(parts, &params, &limits, cancel)? else {
             return Ok(None);

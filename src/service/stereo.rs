@@ -180,8 +180,8 @@ fn route(
     name: &str,
     value: ParamValue<'_>,
 ) -> Result<(), crate::error::InputError> {
-    if is_stereo_parameter(name) {
-        stereo.set(name, value)
+    if is_stereo_parameter(name) || crate::scene::depth::is_depth_parameter(name) {
+        stereo.set_with_depth(name, value)
     } else {
         params.set(name, value)
     }

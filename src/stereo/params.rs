@@ -7,12 +7,16 @@
 use super::disparity::DisparityParams;
 use crate::error::InputError;
 use crate::params::declare::declare_params;
+use crate::scene::depth::DepthParams;
 use serde::Serialize;
 
 /// Validated stereo parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct StereoParams {
-    pub finger_radius_m: Option<f64>,
+    /// The depth parameters (declared in [`crate::scene::depth::DEPTH_PARAMETERS`], shared with
+    /// RGB-D): `finger_radius_m`, `min_height_m`, `max_height_m`.
+    #[serde(flatten)]
+    pub depth: DepthParams,
     pub disparity: DisparityParams,
     /// Margin around `roi` within which disparity is computed, px (context for the matcher).
     pub roi_margin_px: u32,
@@ -21,7 +25,7 @@ pub struct StereoParams {
 impl Default for StereoParams {
     fn default() -> Self {
         Self {
-            finger_radius_m: None,
+            depth: DepthParams::default(),
             disparity: DisparityParams::default(),
             roi_margin_px: 24,
         }
@@ -30,8 +34,6 @@ impl Default for StereoParams {
 
 declare_params! {
     impl StereoParams, table STEREO_PARAMETERS {
-        /// fingertip radius in metres, converted to pixels at the object's depth
-        finger_radius_m: Option<f64> => finger_radius_m, number(0 < x <= 10), none = "use finger_radius_px";
         /// smallest disparity searched, px
         min_disparity: u32 => disparity.min_disparity, integer(0 <= n <= 2048);
         /// how many disparities are searched
@@ -61,9 +63,24 @@ pub fn is_stereo_parameter(name: &str) -> bool {
 }
 
 impl StereoParams {
-    /// Check the combination (p2 >= p1 and the rest), after all `set` calls.
+    /// Set a parameter of [`STEREO_PARAMETERS`] or of the depth table by name.
+    pub fn set_with_depth(
+        &mut self,
+        name: &str,
+        value: crate::params::ParamValue<'_>,
+    ) -> Result<(), InputError> {
+        if crate::scene::depth::is_depth_parameter(name) {
+            self.depth.set(name, value)
+        } else {
+            self.set(name, value)
+        }
+    }
+
+    /// Check the combinations (p2 >= p1, max_height_m > min_height_m and the rest), after all
+    /// `set` calls.
     pub fn validate(&self) -> Result<(), InputError> {
-        self.disparity.validate()
+        self.disparity.validate()?;
+        self.depth.settings().map(|_| ())
     }
 }
 
@@ -76,7 +93,6 @@ mod tests {
     fn every_stereo_parameter_parses_and_routes() {
         let mut p = StereoParams::default();
         for (name, value) in [
-            ("finger_radius_m", "0.01"),
             ("min_disparity", "2"),
             ("num_disparities", "96"),
             ("block_size", "5"),
@@ -91,7 +107,16 @@ mod tests {
             assert!(is_stereo_parameter(name));
             p.set(name, ParamValue::Text(value)).unwrap();
         }
-        assert_eq!(p.finger_radius_m, Some(0.01));
+        // The depth parameters are the depth table's, shared with RGB-D.
+        assert!(!is_stereo_parameter("finger_radius_m"));
+        p.set_with_depth("finger_radius_m", ParamValue::Text("0.01"))
+            .unwrap();
+        p.set_with_depth("min_height_m", ParamValue::Text("0.02"))
+            .unwrap();
+        assert_eq!(
+            (p.depth.finger_radius_m, p.depth.min_height_m),
+            (Some(0.01), 0.02)
+        );
         assert_eq!((p.disparity.num_disparities, p.disparity.block_size), (96, 5));
         assert!(!p.disparity.fill_invalid);
         p.validate().unwrap();
@@ -111,7 +136,7 @@ mod tests {
             assert_eq!(p, StereoParams::default(), "{} = {shown}", spec.name);
             checked += 1;
         }
-        assert_eq!(checked, STEREO_PARAMETERS.len() - 1, "all but finger_radius_m");
+        assert_eq!(checked, STEREO_PARAMETERS.len());
         let p2 = StereoParams::default()
             .set("p2", ParamValue::Text("4001"))
             .unwrap_err();
@@ -146,6 +171,7 @@ mod tests {
         for (name, value) in [
             ("finger_radius_m", "0"),
             ("finger_radius_m", "NaN"),
+            ("max_height_m", "0"),
             ("block_size", "4"),
             ("fill_invalid", "2"),
             ("num_disparities", "0"),
@@ -153,7 +179,7 @@ mod tests {
             ("roi_margin_px", "-1"),
         ] {
             let err = StereoParams::default()
-                .set(name, ParamValue::Text(value))
+                .set_with_depth(name, ParamValue::Text(value))
                 .unwrap_err();
             assert_eq!(err.code(), "invalid_parameter");
             assert!(err.to_string().contains(name), "{err}");

@@ -3,7 +3,7 @@
 //! pipeline readme` rewrites them from the declarations.
 
 use graspd::params::{PARAMETERS, Spec, markdown_table};
-use graspd::scene::depth::RGBD_PARAMETERS;
+use graspd::scene::depth::{DEPTH_PARAMETERS, RGBD_PARAMETERS};
 use graspd::stereo::STEREO_PARAMETERS;
 
 const HEADER: &str = "| parameter | default | allowed | meaning |";
@@ -46,9 +46,10 @@ fn table_range(readme: &str, first: &str) -> Option<std::ops::Range<usize>> {
 
 #[test]
 fn readme_parameter_tables_are_the_declarations() {
-    let tables: [(&str, &[Spec]); 3] = [
+    let tables: [(&str, &[Spec]); 4] = [
         ("planar", PARAMETERS),
         ("stereo", STEREO_PARAMETERS),
+        ("depth", DEPTH_PARAMETERS),
         ("RGB-D", RGBD_PARAMETERS),
     ];
     let mut readme = std::fs::read_to_string(readme_path()).expect("README.md");

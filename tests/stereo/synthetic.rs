@@ -84,7 +84,7 @@ fn a_metric_finger_radius_is_planned_in_pixels_at_the_object_depth() {
     let (left, right) = (scene.render(0.0), scene.render(CAL.baseline_m));
     let mut stereo = StereoParams::default();
     stereo.disparity.num_disparities = 96;
-    stereo.finger_radius_m = Some(0.005);
+    stereo.depth.finger_radius_m = Some(0.005);
     let (db, _) = plan_stereo_gray(
         &left,
         &right,
