@@ -57,7 +57,19 @@ pub async fn check(config: &AgentConfig) -> Vec<Probe> {
     });
 
     let service = match config.api_key().map_err(|e| e.to_string()).and_then(|key| {
-        GraspdClient::new(&config.service, &config.calibration, &config.scene, key).map_err(|e| e.to_string())
+        let base_from_camera = config
+            .hand_eye
+            .base_from_camera
+            .isometry()
+            .map_err(|e| e.to_string())?;
+        GraspdClient::new(
+            &config.service,
+            config.calibration.as_ref(),
+            &config.scene,
+            &base_from_camera,
+            key,
+        )
+        .map_err(|e| e.to_string())
     }) {
         Ok(client) => client
             .health()

@@ -11,7 +11,10 @@ use thiserror::Error;
 #[serde(deny_unknown_fields)]
 pub struct AgentConfig {
     pub service: ServiceConfig,
-    pub calibration: Calibration,
+    /// The rectified stereo head; the stereo cameras need it, an `rgbd_replay` camera takes none
+    /// (its intrinsics come with its frames).
+    #[serde(default)]
+    pub calibration: Option<Calibration>,
     pub camera: CameraConfig,
     pub hand_eye: HandEye,
     pub hand: HandConfig,
@@ -61,10 +64,15 @@ pub struct ServiceConfig {
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SceneConfig {
-    /// `[x, y]`, px in the left image: grasp the object nearest this point (by the distance to its
-    /// outline, 0 inside). Without it, the scene's best grasp.
+    /// `[x, y]`, px in the left (or colour) image: grasp the object nearest this point (by the
+    /// distance to its outline, 0 inside). Without it (and without `target_m`), the scene's best grasp.
     #[serde(default)]
     pub target: Option<[f64; 2]>,
+    /// `[x, y, z]`, m in the robot base frame: grasp the object whose 3-D centroid (the answer's
+    /// `scene.objects[].centroid_m`, mapped by `base_from_camera`) is nearest this point. Not with
+    /// `target`.
+    #[serde(default)]
+    pub target_m: Option<[f64; 3]>,
     /// A picture of the empty table, tray or tote from the left camera (same size as its frames),
     /// sent as the `background` part of the object search on `/v1/plan` with every frame.
     #[serde(default)]
@@ -124,6 +132,22 @@ pub enum CameraConfig {
         #[serde(default = "default_snapshot_timeout_ms")]
         timeout_ms: u64,
     },
+    /// A folder of recorded RGB-D frames, looped: each colour PNG (a file name with `color` or
+    /// `rgb` in it) with the 16-bit depth PNG of the same folder whose name has `depth` there
+    /// instead, and the colour camera's intrinsics (see [`crate::camera::rgbd_replay`]).
+    RgbdReplay {
+        folder: PathBuf,
+        /// The intrinsics JSON (`{fx, fy, cx, cy}` or a ROS CameraInfo with `K`) of every frame.
+        /// Default: the `camera.json` beside each frame, else the folder's own.
+        #[serde(default)]
+        camera_json: Option<PathBuf>,
+        /// Metres per depth unit. Default 0.001 (millimetres).
+        #[serde(default = "default_depth_scale_m")]
+        depth_scale_m: f64,
+        /// Frames per second. Default 5.
+        #[serde(default = "default_rate_hz")]
+        rate_hz: f64,
+    },
     /// V4L2 cameras (Linux; the source needs `--features v4l2`): two devices (`left_device`,
     /// `right_device`) or one side-by-side device (`device`, `width` counts both halves).
     V4l2 {
@@ -145,6 +169,13 @@ pub enum CameraConfig {
         #[serde(default = "default_rate_hz")]
         rate_hz: f64,
     },
+}
+
+impl CameraConfig {
+    /// Whether frames are colour + depth (planned on `/v1/plan/rgbd`) rather than stereo pairs.
+    pub fn is_rgbd(&self) -> bool {
+        matches!(self, CameraConfig::RgbdReplay { .. })
+    }
 }
 
 /// The raw pixel layouts the V4L2 source converts to 8-bit grey, named by their V4L2 fourcc.
@@ -179,6 +210,9 @@ impl PixelFormat {
 
 fn default_rate_hz() -> f64 {
     5.0
+}
+fn default_depth_scale_m() -> f64 {
+    0.001
 }
 fn default_snapshot_timeout_ms() -> u64 {
     2_000
@@ -410,10 +444,25 @@ impl AgentConfig {
     }
 
     fn resolve_relative_paths(&mut self, base: &Path) {
-        if let CameraConfig::Replay { folder, .. } = &mut self.camera
-            && folder.is_relative()
-        {
-            *folder = base.join(&*folder);
+        match &mut self.camera {
+            CameraConfig::Replay { folder, .. } => {
+                if folder.is_relative() {
+                    *folder = base.join(&*folder);
+                }
+            }
+            CameraConfig::RgbdReplay {
+                folder, camera_json, ..
+            } => {
+                if folder.is_relative() {
+                    *folder = base.join(&*folder);
+                }
+                if let Some(path) = camera_json
+                    && path.is_relative()
+                {
+                    *path = base.join(&*path);
+                }
+            }
+            CameraConfig::Http { .. } | CameraConfig::V4l2 { .. } => {}
         }
         if self.journal.path.is_relative() {
             self.journal.path = base.join(&self.journal.path);
@@ -467,22 +516,75 @@ impl AgentConfig {
                 ),
             );
         }
-        let c = &self.calibration;
-        for (key, v) in [("fx", c.fx), ("fy", c.fy), ("baseline_m", c.baseline_m)] {
-            if !(v.is_finite() && v > 0.0) {
+        match (self.camera.is_rgbd(), &self.calibration) {
+            (false, None) => {
                 return invalid(
-                    &format!("calibration.{key}"),
-                    format!("{v} must be positive and finite"),
+                    "calibration",
+                    "a stereo camera (replay, http, v4l2) needs the [calibration] of its rectified head"
+                        .into(),
                 );
             }
-        }
-        for (key, v) in [("cx", c.cx), ("cy", c.cy), ("doffs_px", c.doffs_px)] {
-            if !v.is_finite() {
-                return invalid(&format!("calibration.{key}"), format!("{v} must be finite"));
+            (true, Some(_)) => {
+                return invalid(
+                    "calibration",
+                    "an rgbd_replay camera takes its intrinsics from its camera json, not [calibration]: remove the table"
+                        .into(),
+                );
+            }
+            (true, None) => {}
+            (false, Some(c)) => {
+                for (key, v) in [("fx", c.fx), ("fy", c.fy), ("baseline_m", c.baseline_m)] {
+                    if !(v.is_finite() && v > 0.0) {
+                        return invalid(
+                            &format!("calibration.{key}"),
+                            format!("{v} must be positive and finite"),
+                        );
+                    }
+                }
+                for (key, v) in [("cx", c.cx), ("cy", c.cy), ("doffs_px", c.doffs_px)] {
+                    if !v.is_finite() {
+                        return invalid(&format!("calibration.{key}"), format!("{v} must be finite"));
+                    }
+                }
             }
         }
         let rate_hz = match &self.camera {
             CameraConfig::Replay { rate_hz, .. } => *rate_hz,
+            CameraConfig::RgbdReplay {
+                depth_scale_m,
+                rate_hz,
+                ..
+            } => {
+                if !(depth_scale_m.is_finite() && *depth_scale_m > 0.0 && *depth_scale_m <= 1.0) {
+                    return invalid(
+                        "camera.depth_scale_m",
+                        format!("{depth_scale_m} m per depth unit must be in (0, 1]"),
+                    );
+                }
+                if let Some(name) = s.params.keys().find(|name| {
+                    crate::planner::STEREO_PARAMETER_NAMES.contains(&name.as_str())
+                        && *name != "finger_radius_m"
+                }) {
+                    return invalid(
+                        &format!("service.params.{name}"),
+                        "a stereo matcher parameter: /v1/plan/rgbd takes none (the depth comes with the frame)".into(),
+                    );
+                }
+                if s.params.contains_key("depth_scale_m") {
+                    return invalid(
+                        "service.params.depth_scale_m",
+                        "the depth's scale belongs to the camera: set [camera] depth_scale_m instead".into(),
+                    );
+                }
+                if self.scene.background.is_some() {
+                    return invalid(
+                        "scene.background",
+                        "/v1/plan/rgbd takes no background picture (the depth finds the objects): remove it"
+                            .into(),
+                    );
+                }
+                *rate_hz
+            }
             CameraConfig::V4l2 {
                 left_device,
                 right_device,
@@ -593,6 +695,27 @@ impl AgentConfig {
                 "scene.target",
                 format!("{target:?} must be a pixel [x, y] with finite x, y >= 0"),
             );
+        }
+        if let Some(target_m) = self.scene.target_m {
+            if self.scene.target.is_some() {
+                return invalid(
+                    "scene.target_m",
+                    "give target (a pixel) or target_m (a base-frame point), not both".into(),
+                );
+            }
+            if self.scene.background.is_some() {
+                return invalid(
+                    "scene.background",
+                    "the background serves the object search of a pixel target; target_m chooses from the 3-D answer's scene part: remove it"
+                        .into(),
+                );
+            }
+            if !target_m.iter().all(|v| v.is_finite()) {
+                return invalid(
+                    "scene.target_m",
+                    format!("{target_m:?} must be a base-frame point [x, y, z] of finite metres"),
+                );
+            }
         }
         if let Some(var) = &s.api_key_env
             && var.is_empty()
@@ -790,6 +913,116 @@ mod tests {
         );
         let err = AgentConfig::parse(&text).expect_err("at in params");
         assert!(err.to_string().contains("service.params.at"), "{err}");
+    }
+
+    /// MINIMAL with an `rgbd_replay` camera (`camera` lines) and no `[calibration]`.
+    fn rgbd(camera: &str) -> String {
+        let without_calibration = MINIMAL.replace(
+            "[calibration]\n        fx = 500.0\n        fy = 500.0\n        cx = 320.0\n        cy = 240.0\n        baseline_m = 0.06\n",
+            "",
+        );
+        assert!(!without_calibration.contains("[calibration]"));
+        without_calibration.replace("kind = \"replay\"\n        folder = \"frames\"", camera)
+    }
+
+    #[test]
+    fn an_rgbd_replay_camera_needs_no_calibration_and_its_paths_are_taken_from_the_config_folder() {
+        let config = AgentConfig::parse(&rgbd("kind = \"rgbd_replay\"\nfolder = \"rgbd\"")).expect("rgbd");
+        assert_eq!(config.calibration, None);
+        assert!(config.camera.is_rgbd());
+        assert_eq!(
+            config.camera,
+            CameraConfig::RgbdReplay {
+                folder: "rgbd".into(),
+                camera_json: None,
+                depth_scale_m: 0.001,
+                rate_hz: 5.0,
+            }
+        );
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("agent.toml");
+        let text = rgbd(
+            "kind = \"rgbd_replay\"\nfolder = \"rgbd\"\ncamera_json = \"k.json\"\ndepth_scale_m = 0.0001\nrate_hz = 2.0",
+        );
+        std::fs::write(&path, text).expect("write config");
+        let config = AgentConfig::load(&path).expect("load");
+        let CameraConfig::RgbdReplay {
+            folder,
+            camera_json,
+            depth_scale_m,
+            ..
+        } = &config.camera
+        else {
+            panic!("{:?}", config.camera);
+        };
+        assert_eq!(folder, &dir.path().join("rgbd"));
+        assert_eq!(camera_json.as_deref(), Some(dir.path().join("k.json").as_path()));
+        assert_eq!(*depth_scale_m, 0.0001);
+    }
+
+    #[test]
+    fn a_calibration_for_rgbd_none_for_stereo_or_a_bad_depth_scale_is_refused() {
+        let with_calibration = MINIMAL.replace(
+            "kind = \"replay\"\n        folder = \"frames\"",
+            "kind = \"rgbd_replay\"\nfolder = \"rgbd\"",
+        );
+        let err = AgentConfig::parse(&with_calibration).expect_err("calibration with rgbd");
+        assert!(
+            err.to_string()
+                .contains("takes its intrinsics from its camera json"),
+            "{err}"
+        );
+        let err = AgentConfig::parse(&rgbd("kind = \"replay\"\nfolder = \"frames\""))
+            .expect_err("stereo without calibration");
+        assert!(err.to_string().contains("needs the [calibration]"), "{err}");
+        for scale in ["0.0", "-0.001", "nan", "2.0"] {
+            let text = rgbd(&format!(
+                "kind = \"rgbd_replay\"\nfolder = \"rgbd\"\ndepth_scale_m = {scale}"
+            ));
+            let err = AgentConfig::parse(&text).expect_err("bad scale");
+            assert!(err.to_string().contains("camera.depth_scale_m"), "{scale}: {err}");
+        }
+    }
+
+    #[test]
+    fn an_rgbd_camera_refuses_stereo_parameters_its_scale_in_params_and_a_background() {
+        let camera = "kind = \"rgbd_replay\"\nfolder = \"rgbd\"";
+        let with_params = |params: &str| {
+            rgbd(camera).replace(
+                "url = \"http://127.0.0.1:8080\"",
+                &format!("url = \"http://127.0.0.1:8080\"\nparams = {{ {params} }}"),
+            )
+        };
+        let err = AgentConfig::parse(&with_params("num_disparities = 64")).expect_err("stereo parameter");
+        assert!(
+            err.to_string().contains("service.params.num_disparities"),
+            "{err}"
+        );
+        let err = AgentConfig::parse(&with_params("depth_scale_m = 0.001")).expect_err("scale in params");
+        assert!(err.to_string().contains("set [camera] depth_scale_m"), "{err}");
+        AgentConfig::parse(&with_params("friction = 0.5, best = 3")).expect("planar parameters");
+        let text = format!("{}\n[scene]\nbackground = \"empty.png\"\n", rgbd(camera));
+        let err = AgentConfig::parse(&text).expect_err("background");
+        assert!(err.to_string().contains("takes no background"), "{err}");
+    }
+
+    #[test]
+    fn target_m_is_a_finite_base_point_given_alone() {
+        let config = AgentConfig::parse(&format!("{MINIMAL}\n[scene]\ntarget_m = [0.45, -0.05, 0.02]\n"))
+            .expect("target_m");
+        assert_eq!(config.scene.target_m, Some([0.45, -0.05, 0.02]));
+        let both = format!("{MINIMAL}\n[scene]\ntarget = [1.0, 2.0]\ntarget_m = [0.4, 0.0, 0.0]\n");
+        let err = AgentConfig::parse(&both).expect_err("both targets");
+        assert!(err.to_string().contains("not both"), "{err}");
+        let inf = format!("{MINIMAL}\n[scene]\ntarget_m = [0.4, inf, 0.0]\n");
+        let err = AgentConfig::parse(&inf).expect_err("inf");
+        assert!(err.to_string().contains("scene.target_m"), "{err}");
+        let short = format!("{MINIMAL}\n[scene]\ntarget_m = [0.4, 0.0]\n");
+        assert!(AgentConfig::parse(&short).is_err());
+        let with_background =
+            format!("{MINIMAL}\n[scene]\ntarget_m = [0.4, 0.0, 0.0]\nbackground = \"e.png\"\n");
+        let err = AgentConfig::parse(&with_background).expect_err("background");
+        assert!(err.to_string().contains("scene.background"), "{err}");
     }
 
     #[test]

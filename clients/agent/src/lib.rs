@@ -1,12 +1,14 @@
-//! graspd-agent: the on-robot control loop that turns stereo frames into hand motions.
+//! graspd-agent: the on-robot control loop that turns stereo or RGB-D frames into hand motions.
 //!
 //! The loop, in order:
-//! 1. a [`camera::FrameSource`] captures rectified stereo pairs, each with a sequence number and a
-//!    capture timestamp; a capture task publishes only the newest one (latest frame wins);
-//! 2. the [`planner::GraspdClient`] sends the newest pair to `POST /v1/plan/stereo` with the calibration
-//!    of the config, asking for the object nearest the configured target ([`target`]: `at`, else an
-//!    object search on `/v1/plan`, with the empty scene's picture when configured) or the scene's
-//!    best, retrying with exponential backoff and jitter while the service is unreachable;
+//! 1. a [`camera::FrameSource`] captures rectified stereo pairs (or colour + registered depth),
+//!    each with a sequence number and a capture timestamp; a capture task publishes only the newest
+//!    one (latest frame wins);
+//! 2. the [`planner::GraspdClient`] sends the newest frame to `POST /v1/plan/stereo` with the
+//!    calibration of the config (or to `POST /v1/plan/rgbd` with the frame's intrinsics), asking for
+//!    the object nearest the configured target ([`target`]: a pixel, by `at`, else an object search;
+//!    a base-frame point, by the answer's 3-D scene part) or the scene's best, retrying with
+//!    exponential backoff and jitter while the service is unreachable;
 //! 3. [`safety::select`] walks the scene's `best` in order (the chosen object's grasps), lifts each
 //!    grasp into the robot base frame
 //!    ([`geometry`]), and returns the first one that passes every check as a [`safety::CheckedGrasp`]

@@ -1,25 +1,30 @@
-//! The planning client: one stereo frame -> `POST /v1/plan/stereo` -> a parsed grasp database, with
-//! timeouts, errors classified for retrying, and the backoff schedule the control loop sleeps on.
+//! The planning client: one frame -> `POST /v1/plan/stereo` (a stereo pair) or `POST /v1/plan/rgbd`
+//! (colour + depth) -> a parsed grasp database, with timeouts, errors classified for retrying, and
+//! the backoff schedule the control loop sleeps on.
 //!
 //! It asks for what the agent reads: the scene's `best` (as many as `best` says), so `max_valid=0`,
 //! `max_rejected=0` and `rank_by=epsilon` unless the config says otherwise (the service then boxes
 //! only the listed grasps). Which object ([`Choice`]): with no `[scene]` settings, the scene's best
-//! of one stereo request. With a `target` inside the frame and no background, the stereo request
+//! of one 3-D request. With a pixel `target` inside the frame and no background, the 3-D request
 //! asks `at=target` first; when no object is there (`no_object_at`), or the target is outside the
 //! frame, or a `background` is configured (the stereo endpoint takes no background part yet), an
-//! object search on `/v1/plan` (the left image, its background, the planar parameters) lists the
-//! objects, [`crate::target`] picks the nearest to the target (or, without one, the object of the
-//! search's best grasp), and the stereo request asks `at` a pixel deep inside it.
+//! object search lists the objects (stereo: `/v1/plan` of the left image, its background, the
+//! planar parameters; RGB-D: the RGB-D request without `at`, which plans every object standing on
+//! the support plane), [`crate::target`] picks the nearest to the target (or, without one, the
+//! object of the search's best grasp), and the 3-D request asks `at` a pixel deep inside it. With a
+//! base-frame `target_m`: the 3-D request without `at` first, the object of its `scene` part whose
+//! centroid lies nearest the point in the base frame, then the 3-D request with `at` inside it.
 //!
 //! Backoff is exponential with "equal jitter": after n consecutive failures the ceiling is
 //! c_n = min(max, initial * 2^n) and the delay is uniform in [c_n / 2, c_n]. Half the ceiling keeps
 //! a floor (no hot loop), the other half spreads robots that failed together (no thundering herd).
 //! A `Retry-After` from the service raises the delay to at least what it asks for.
 
-use crate::camera::StereoFrame;
+use crate::camera::{Frame, FrameImages};
 use crate::config::{Calibration, SceneConfig, ServiceConfig};
-use crate::target::{interior_pixel, nearest_object};
+use crate::target::{interior_pixel, nearest_in_base, nearest_object, project_to_pixel};
 use crate::wire::{GraspDatabase, Problem};
+use nalgebra::{Isometry3, Point3};
 use serde::Serialize;
 use serde_json::{Map, Value};
 use std::time::{Duration, Instant};
@@ -61,8 +66,29 @@ pub enum Choice {
     },
     /// No target, a background: the object of the search's best grasp, planned with `at` inside it.
     SearchBest { object: u64, at: [u32; 2] },
+    /// `target_m`: the object of the scene part whose base-frame centroid is nearest the point
+    /// (`distance_m` away), planned with `at` inside it.
+    NearestInBase {
+        object: u64,
+        distance_m: f64,
+        at: [u32; 2],
+    },
     /// The object search found no object.
     NoObject,
+}
+
+/// What the agent aims at (from `[scene]`).
+#[derive(Clone, Debug, PartialEq)]
+enum Target {
+    /// The scene's best.
+    None,
+    /// A pixel of the left (or colour) image.
+    Pixel([f64; 2]),
+    /// A point of the robot base frame, and the hand-eye pose that maps centroids there.
+    Base {
+        point_base_m: Point3<f64>,
+        base_from_camera: Isometry3<f64>,
+    },
 }
 
 /// A database the service returned for one frame.
@@ -139,12 +165,13 @@ pub struct GraspdClient {
     http: reqwest::Client,
     base_url: String,
     api_key: Option<String>,
-    calibration_json: String,
-    /// The `params` of the stereo request: the config's, plus the lean defaults.
+    /// The stereo head's calibration, JSON; None for an RGB-D camera.
+    calibration_json: Option<String>,
+    /// The `params` of the 3-D requests: the config's, plus the lean defaults.
     stereo_params: Map<String, Value>,
-    /// The `params` of the object search: the planar ones of `stereo_params`.
+    /// The `params` of the object search on `/v1/plan`: the planar ones of `stereo_params`.
     search_params: Map<String, Value>,
-    target: Option<[f64; 2]>,
+    target: Target,
     background_png: Option<Vec<u8>>,
     request_timeout_ms: u64,
 }
@@ -156,10 +183,13 @@ fn pixel_in_frame(target: [f64; 2], width: u32, height: u32) -> Option<[u32; 2]>
 }
 
 impl GraspdClient {
+    /// `calibration`: the stereo head's (None for an RGB-D camera); `base_from_camera` maps the
+    /// scene's centroids for `target_m`.
     pub fn new(
         service: &ServiceConfig,
-        calibration: &Calibration,
+        calibration: Option<&Calibration>,
         scene: &SceneConfig,
+        base_from_camera: &Isometry3<f64>,
         api_key: Option<String>,
     ) -> Result<Self, PlanError> {
         let build = |detail: String| PlanError::Build { detail };
@@ -169,7 +199,9 @@ impl GraspdClient {
             .user_agent(concat!("graspd-agent/", env!("CARGO_PKG_VERSION")))
             .build()
             .map_err(|e| build(e.to_string()))?;
-        let calibration_json = serde_json::to_string(calibration).map_err(|e| build(e.to_string()))?;
+        let calibration_json = calibration
+            .map(|c| serde_json::to_string(c).map_err(|e| build(e.to_string())))
+            .transpose()?;
         let mut stereo_params =
             match serde_json::to_value(&service.params).map_err(|e| build(e.to_string()))? {
                 Value::Object(map) => map,
@@ -201,7 +233,14 @@ impl GraspdClient {
             calibration_json,
             stereo_params,
             search_params,
-            target: scene.target,
+            target: match (scene.target, scene.target_m) {
+                (Some(pixel), _) => Target::Pixel(pixel),
+                (None, Some(point)) => Target::Base {
+                    point_base_m: Point3::from(point),
+                    base_from_camera: *base_from_camera,
+                },
+                (None, None) => Target::None,
+            },
             background_png,
             request_timeout_ms: service.request_timeout_ms,
         })
@@ -232,7 +271,7 @@ impl GraspdClient {
     }
 
     /// Plan one frame: choose the object (see the module doc) and plan it in 3-D.
-    pub async fn plan(&self, frame: &StereoFrame) -> Result<Plan, PlanError> {
+    pub async fn plan(&self, frame: &Frame) -> Result<Plan, PlanError> {
         let sent = Instant::now();
         let pid = std::process::id();
         let seq = frame.seq;
@@ -244,20 +283,66 @@ impl GraspdClient {
             requests,
             latency: sent.elapsed(),
         };
-        let target_pixel = self
-            .target
-            .and_then(|t| pixel_in_frame(t, frame.width_px, frame.height_px));
+        let no_object = |mut answer: Answer, requests: u32| {
+            // Nothing to grasp: the search's answer (no object, so no grasp) is the plan.
+            answer.database.best.clear();
+            finish(answer, Choice::NoObject, requests)
+        };
+        if let Target::Base {
+            point_base_m,
+            base_from_camera,
+        } = &self.target
+        {
+            let search = self
+                .plan_3d(frame, None, format!("agent-scene-{pid}-{seq}"))
+                .await?;
+            let Some(scene) = &search.database.scene else {
+                return Err(PlanError::Undecodable {
+                    detail: "the answer has no `scene` part: [scene] target_m needs a graspd that \
+                             reports the objects' 3-D centroids"
+                        .into(),
+                });
+            };
+            let chosen =
+                nearest_in_base(&scene.objects, point_base_m, base_from_camera).and_then(|(o, d)| {
+                    let planned = search.database.objects.iter().find(|p| p.id == o.id);
+                    let projected = || {
+                        let camera = scene.camera.as_ref()?;
+                        project_to_pixel(camera, o.centroid_m?, frame.width_px, frame.height_px)
+                    };
+                    planned
+                        .and_then(interior_pixel)
+                        .or_else(projected)
+                        .map(|at| (o.id, d, at))
+                });
+            let Some((object, distance_m, at)) = chosen else {
+                return Ok(no_object(search, 1));
+            };
+            let answer = self
+                .plan_3d(frame, Some(at), format!("agent-object-{pid}-{seq}"))
+                .await?;
+            let choice = Choice::NearestInBase {
+                object,
+                distance_m,
+                at,
+            };
+            return Ok(finish(answer, choice, 2));
+        }
+        let pixel_target = match self.target {
+            Target::Pixel(pixel) => Some(pixel),
+            _ => None,
+        };
         let mut requests = 0;
         if self.background_png.is_none() {
-            if self.target.is_none() {
+            let Some(target) = pixel_target else {
                 let answer = self
-                    .stereo(frame, None, format!("agent-frame-{pid}-{seq}"))
+                    .plan_3d(frame, None, format!("agent-frame-{pid}-{seq}"))
                     .await?;
                 return Ok(finish(answer, Choice::SceneBest, 1));
-            }
-            if let Some(at) = target_pixel {
+            };
+            if let Some(at) = pixel_in_frame(target, frame.width_px, frame.height_px) {
                 let answer = self
-                    .stereo(frame, Some(at), format!("agent-frame-{pid}-{seq}"))
+                    .plan_3d(frame, Some(at), format!("agent-frame-{pid}-{seq}"))
                     .await?;
                 requests += 1;
                 if !answer.database.objects.is_empty() {
@@ -268,7 +353,7 @@ impl GraspdClient {
         let search = self.search(frame, format!("agent-scene-{pid}-{seq}")).await?;
         requests += 1;
         let objects = &search.database.objects;
-        let chosen = match self.target {
+        let chosen = match pixel_target {
             Some(target) => nearest_object(objects, target).map(|(o, d)| (o, Some(d))),
             None => search
                 .database
@@ -279,13 +364,10 @@ impl GraspdClient {
                 .map(|o| (o, None)),
         };
         let Some((object, at)) = chosen.and_then(|(o, d)| interior_pixel(o).map(|at| ((o.id, d), at))) else {
-            // Nothing to grasp: the search's answer (no object, so no grasp) is the plan.
-            let mut answer = search;
-            answer.database.best.clear();
-            return Ok(finish(answer, Choice::NoObject, requests));
+            return Ok(no_object(search, requests));
         };
         let answer = self
-            .stereo(frame, Some(at), format!("agent-object-{pid}-{seq}"))
+            .plan_3d(frame, Some(at), format!("agent-object-{pid}-{seq}"))
             .await?;
         requests += 1;
         let choice = match object {
@@ -299,10 +381,11 @@ impl GraspdClient {
         Ok(finish(answer, choice, requests))
     }
 
-    /// `POST /v1/plan/stereo` of the frame, with `at` when given.
-    async fn stereo(
+    /// The frame's 3-D request, with `at` when given: `/v1/plan/stereo` of a pair (with the
+    /// config's calibration), `/v1/plan/rgbd` of colour + depth (with the frame's intrinsics).
+    async fn plan_3d(
         &self,
-        frame: &StereoFrame,
+        frame: &Frame,
         at: Option<[u32; 2]>,
         request_id: String,
     ) -> Result<Answer, PlanError> {
@@ -311,18 +394,45 @@ impl GraspdClient {
         if let Some([x, y]) = at {
             params.insert("at".into(), Value::from(vec![x, y]));
         }
-        let form = Form::new()
-            .part("left", png_part(&frame.left_png, "left.png")?)
-            .part("right", png_part(&frame.right_png, "right.png")?)
-            .part("calibration", json_part(self.calibration_json.clone())?)
-            .part("params", json_part(Value::Object(params).to_string())?);
-        self.send("/v1/plan/stereo", form, request_id).await
+        match &frame.images {
+            FrameImages::Stereo { left_png, right_png } => {
+                let calibration = self.calibration_json.clone().ok_or_else(|| PlanError::Build {
+                    detail: "a stereo frame needs the [calibration] of its head".into(),
+                })?;
+                let form = Form::new()
+                    .part("left", png_part(left_png, "left.png")?)
+                    .part("right", png_part(right_png, "right.png")?)
+                    .part("calibration", json_part(calibration)?)
+                    .part("params", json_part(Value::Object(params).to_string())?);
+                self.send("/v1/plan/stereo", form, request_id).await
+            }
+            FrameImages::Rgbd {
+                color_png,
+                depth_png,
+                camera_json,
+                depth_scale_m,
+            } => {
+                // The depth's scale is the camera's (the config refuses it in service.params).
+                params.insert("depth_scale_m".into(), Value::from(*depth_scale_m));
+                let form = Form::new()
+                    .part("color", png_part(color_png, "color.png")?)
+                    .part("depth", png_part(depth_png, "depth.png")?)
+                    .part("camera", json_part(camera_json.to_string())?)
+                    .part("params", json_part(Value::Object(params).to_string())?);
+                self.send("/v1/plan/rgbd", form, request_id).await
+            }
+        }
     }
 
-    /// `POST /v1/plan` of the left image (and the background): the objects and the scene's best.
-    async fn search(&self, frame: &StereoFrame, request_id: String) -> Result<Answer, PlanError> {
+    /// The object search: `/v1/plan` of the left image (and the background) for a stereo frame;
+    /// the RGB-D request without `at` (every object on the support plane) for colour + depth.
+    async fn search(&self, frame: &Frame, request_id: String) -> Result<Answer, PlanError> {
         use reqwest::multipart::Form;
-        let mut form = Form::new().part("image", png_part(&frame.left_png, "left.png")?);
+        let left_png = match &frame.images {
+            FrameImages::Stereo { left_png, .. } => left_png,
+            FrameImages::Rgbd { .. } => return self.plan_3d(frame, None, request_id).await,
+        };
+        let mut form = Form::new().part("image", png_part(left_png, "left.png")?);
         if let Some(background) = &self.background_png {
             form = form.part("background", png_part(background, "background.png")?);
         }
@@ -550,8 +660,14 @@ mod tests {
             baseline_m: 0.1,
             doffs_px: 0.0,
         };
-        let client =
-            GraspdClient::new(&service, &calibration, &SceneConfig::default(), None).expect("client");
+        let client = GraspdClient::new(
+            &service,
+            Some(&calibration),
+            &SceneConfig::default(),
+            &Isometry3::identity(),
+            None,
+        )
+        .expect("client");
         let names = |m: &Map<String, Value>| {
             let mut names: Vec<String> = m.keys().cloned().collect();
             names.sort();
@@ -577,10 +693,17 @@ mod tests {
             ["friction", "max_rejected", "max_valid", "rank_by"]
         );
         let missing = SceneConfig {
-            target: None,
             background: Some("/nonexistent/empty.png".into()),
+            ..SceneConfig::default()
         };
-        let err = GraspdClient::new(&service, &calibration, &missing, None).expect_err("no background file");
+        let err = GraspdClient::new(
+            &service,
+            Some(&calibration),
+            &missing,
+            &Isometry3::identity(),
+            None,
+        )
+        .expect_err("no background file");
         assert!(
             err.to_string()
                 .contains("scene.background /nonexistent/empty.png"),

@@ -6,7 +6,7 @@
 //! Planning failures back off (see [`crate::planner::Backoff`]) and the next attempt takes whatever
 //! frame is newest then, so a service that was down is planned against fresh frames, not a backlog.
 
-use crate::camera::{self, FrameSource, StereoFrame};
+use crate::camera::{self, Frame, FrameSource};
 use crate::config::{AgentConfig, ConfigError};
 use crate::hand::once::OncePerFrame;
 use crate::hand::protocol::GraspCommand;
@@ -75,8 +75,9 @@ pub fn parts_from_config(config: &AgentConfig) -> Result<Parts, RunError> {
     let source = camera::from_config(&config.camera)?;
     let client = GraspdClient::new(
         &config.service,
-        &config.calibration,
+        config.calibration.as_ref(),
         &config.scene,
+        &config.hand_eye.base_from_camera.isometry()?,
         config.api_key()?,
     )?;
     let driver = hand::driver_from_config(&config.hand)?;
@@ -170,7 +171,7 @@ pub async fn spawn(parts: Parts, status_listen: Option<SocketAddr>) -> Result<Ru
 
 fn spawn_capture(
     mut source: Box<dyn FrameSource>,
-    frames: watch::Sender<Option<StereoFrame>>,
+    frames: watch::Sender<Option<Frame>>,
     status: Arc<Status>,
 ) -> tokio::task::JoinHandle<()> {
     tokio::spawn(async move {
@@ -211,7 +212,7 @@ pub async fn run_until(parts: Parts, shutdown: impl Future<Output = ()> + Send) 
         "start",
         json!({"source": source.describe(), "hand": hand.describe(), "pid": std::process::id()}),
     );
-    let (frames_tx, mut frames) = watch::channel::<Option<StereoFrame>>(None);
+    let (frames_tx, mut frames) = watch::channel::<Option<Frame>>(None);
     let capture = spawn_capture(source, frames_tx, status.clone());
     tokio::pin!(shutdown);
     let mut last_planned_seq: Option<u64> = None;

@@ -13,8 +13,15 @@
 //! that at most 64 x 64 are tried, the one inside the polygon farthest from its outline. Deep
 //! inside, it is an object pixel although the polygon only approximates the pixels; without a
 //! polygon, the box's centre pixel.
+//!
+//! A target in 3-D (`target_m`, a point of the robot base frame): the object of the answer's scene
+//! part whose centroid, mapped into the base frame (p_base = base_from_camera * centroid_m), lies
+//! nearest the point by Euclidean distance; objects without a centroid are skipped, ties go to the
+//! lower id. Its pixel for `at` is the interior pixel of its outline when the answer planned it,
+//! else the projection of its centroid through the scene's intrinsics.
 
-use crate::wire::SceneObject;
+use crate::wire::{Intrinsics, SceneObject, SceneObject3d};
+use nalgebra::{Isometry3, Point3};
 
 /// Most pixel centres tried per axis by [`interior_pixel`].
 const SAMPLES_PER_AXIS: u32 = 64;
@@ -104,6 +111,37 @@ pub fn interior_pixel(object: &SceneObject) -> Option<[u32; 2]> {
         }
     }
     Some(deepest.map_or(centre, |(pixel, _)| pixel))
+}
+
+/// The scene object whose base-frame centroid is nearest `target_base_m`, and that distance (m).
+pub fn nearest_in_base<'a>(
+    objects: &'a [SceneObject3d],
+    target_base_m: &Point3<f64>,
+    base_from_camera: &Isometry3<f64>,
+) -> Option<(&'a SceneObject3d, f64)> {
+    objects
+        .iter()
+        .filter_map(|o| {
+            let c = o.centroid_m?;
+            if !c.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            let in_base = base_from_camera * Point3::from(c);
+            Some((o, (in_base - target_base_m).norm()))
+        })
+        .min_by(|(a, da), (b, db)| da.total_cmp(db).then(a.id.cmp(&b.id)))
+}
+
+/// The pixel a camera-frame point projects to (u = fx x / z + cx), when it lies in front of the
+/// camera and inside a `width` x `height` image.
+pub fn project_to_pixel(camera: &Intrinsics, point_m: [f64; 3], width: u32, height: u32) -> Option<[u32; 2]> {
+    let [x, y, z] = point_m;
+    if !(z.is_finite() && z > 0.0) {
+        return None;
+    }
+    let u = (camera.fx * x / z + camera.cx).floor();
+    let v = (camera.fy * y / z + camera.cy).floor();
+    (u >= 0.0 && v >= 0.0 && u < f64::from(width) && v < f64::from(height)).then_some([u as u32, v as u32])
 }
 
 #[cfg(test)]
@@ -200,6 +238,67 @@ mod tests {
         assert!(inside_polygon(p, &l.contour.vertices), "{p:?}");
         // At least 5.5 px from the outline: as deep as a 12 px thick limb allows, to a pixel.
         assert!(outline_gap(p, &l.contour.vertices) >= 5.0, "{p:?}");
+    }
+
+    fn solid(id: u64, centroid_m: Option<[f64; 3]>) -> SceneObject3d {
+        SceneObject3d {
+            id,
+            centroid_m,
+            ..SceneObject3d::default()
+        }
+    }
+
+    #[test]
+    fn the_nearest_object_in_the_base_frame_is_measured_after_the_hand_eye_transform() {
+        use nalgebra::{Translation3, UnitQuaternion};
+        // Camera 0.6 m above the base looking down (roll pi): camera (x, y, z) -> base (x + 0.4, -y, 0.6 - z).
+        let base_from_camera = Isometry3::from_parts(
+            Translation3::new(0.4, 0.0, 0.6),
+            UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0),
+        );
+        let objects = [
+            solid(0, Some([0.1, 0.1, 0.55])),  // base (0.50, -0.10, 0.05)
+            solid(1, None),                    // no depth on it: skipped
+            solid(2, Some([0.1, -0.1, 0.55])), // base (0.50, 0.10, 0.05)
+        ];
+        let target = Point3::new(0.5, 0.08, 0.0);
+        let (o, d) = nearest_in_base(&objects, &target, &base_from_camera).expect("nearest");
+        assert_eq!(o.id, 2);
+        // sqrt(0.02^2 + 0.05^2), to 1e-12 m.
+        assert!(
+            (d - (0.02f64.powi(2) + 0.05f64.powi(2)).sqrt()).abs() < 1e-12,
+            "{d}"
+        );
+        // Read as camera coordinates (no transform), object 0 would be nearer (y 0.1 against -0.1):
+        // the pick is made in the base frame.
+        let (o, _) = nearest_in_base(&objects, &target, &Isometry3::identity()).expect("nearest");
+        assert_eq!(o.id, 0);
+    }
+
+    #[test]
+    fn equally_near_objects_go_to_the_lower_id_and_no_centroid_means_no_choice() {
+        let objects = [solid(3, Some([1.0, 0.0, 0.0])), solid(1, Some([-1.0, 0.0, 0.0]))];
+        let (o, _) = nearest_in_base(&objects, &Point3::origin(), &Isometry3::identity()).expect("nearest");
+        assert_eq!(o.id, 1);
+        assert!(nearest_in_base(&[solid(0, None)], &Point3::origin(), &Isometry3::identity()).is_none());
+        let nan = [solid(0, Some([f64::NAN, 0.0, 1.0]))];
+        assert!(nearest_in_base(&nan, &Point3::origin(), &Isometry3::identity()).is_none());
+    }
+
+    #[test]
+    fn a_centroid_projects_to_its_pixel_only_in_front_of_the_camera_and_inside_the_image() {
+        let camera = Intrinsics {
+            fx: 500.0,
+            fy: 500.0,
+            cx: 320.0,
+            cy: 240.0,
+        };
+        assert_eq!(
+            project_to_pixel(&camera, [0.1, -0.05, 1.0], 640, 480),
+            Some([370, 215])
+        );
+        assert_eq!(project_to_pixel(&camera, [0.1, 0.0, -1.0], 640, 480), None);
+        assert_eq!(project_to_pixel(&camera, [1.0, 0.0, 1.0], 640, 480), None);
     }
 
     proptest! {

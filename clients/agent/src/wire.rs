@@ -22,8 +22,74 @@ pub struct GraspDatabase {
     pub best: Vec<Grasp>,
     #[serde(default)]
     pub stereo: Option<serde_json::Value>,
+    /// The scene in 3-D (RGB-D and stereo answers): the support plane and each object's centroid,
+    /// height and top plane. What `[scene] target_m` chooses from.
+    #[serde(default)]
+    pub scene: Option<Scene>,
     #[serde(default)]
     pub warnings: Vec<Warning>,
+}
+
+/// The answer's `scene` part. Every field optional: the agent reads what is there.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+pub struct Scene {
+    /// The intrinsics the 3-D values were computed with.
+    #[serde(default)]
+    pub camera: Option<Intrinsics>,
+    #[serde(default)]
+    pub support_plane: Option<Plane>,
+    #[serde(default)]
+    pub objects: Vec<SceneObject3d>,
+}
+
+/// Pinhole intrinsics, px.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+pub struct Intrinsics {
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+}
+
+/// A plane `normal . X = offset_m` in the camera's optical frame.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+pub struct Plane {
+    #[serde(default)]
+    pub normal: Option<[f64; 3]>,
+    #[serde(default)]
+    pub offset_m: Option<f64>,
+    #[serde(default)]
+    pub rms_m: Option<f64>,
+    #[serde(default)]
+    pub inliers: Option<u64>,
+}
+
+/// One object of the scene part, by the same `id` as in `objects`.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+pub struct SceneObject3d {
+    pub id: u64,
+    /// Centroid of its 3-D points in the camera's optical frame, m; None without depth on it.
+    #[serde(default)]
+    pub centroid_m: Option<[f64; 3]>,
+    /// Height of its top above the support plane, m.
+    #[serde(default)]
+    pub height_m: Option<f64>,
+    #[serde(default)]
+    pub top_plane: Option<Plane>,
+    #[serde(default)]
+    pub depth_m: Option<f64>,
+    #[serde(default)]
+    pub metres_per_px: Option<f64>,
+    #[serde(default)]
+    pub major_axis_m: Option<f64>,
+    #[serde(default)]
+    pub minor_axis_m: Option<f64>,
+    #[serde(default)]
+    pub finger_radius_px: Option<f64>,
+    #[serde(default)]
+    pub pixels: Option<u64>,
+    #[serde(default)]
+    pub depth_pixels: Option<u64>,
 }
 
 impl GraspDatabase {
@@ -152,6 +218,35 @@ mod tests {
         assert_eq!(g.approach, Some([0.0, 0.0, 1.0]));
         assert_eq!(g.contacts[0].point_m, Some([0.1, 0.2, 0.5]));
         assert!(db.stereo.is_some());
+    }
+
+    #[test]
+    fn the_scene_part_is_read_with_every_field_optional() {
+        let text = r#"{"scene":{"camera":{"fx":525,"fy":525,"cx":319.5,"cy":239.5},
+            "support_plane":{"normal":[0,-0.6,-0.8],"offset_m":-0.9,"rms_m":0.001,"inliers":900},
+            "objects":[{"id":0,"centroid_m":[0.01,0.02,0.8],"height_m":0.05,"top_plane":null,
+            "depth_m":0.78,"metres_per_px":0.0015,"major_axis_m":0.1,"minor_axis_m":0.05,
+            "finger_radius_px":4.0,"pixels":3000,"depth_pixels":2900,"future":1},
+            {"id":1,"centroid_m":null}]}}"#;
+        let db: GraspDatabase = serde_json::from_str(text).expect("parse");
+        let scene = db.scene.expect("scene part");
+        assert_eq!(scene.camera.map(|c| c.fx), Some(525.0));
+        assert_eq!(scene.support_plane.and_then(|p| p.inliers), Some(900));
+        assert_eq!(scene.objects[0].centroid_m, Some([0.01, 0.02, 0.8]));
+        assert_eq!(scene.objects[0].depth_pixels, Some(2900));
+        assert_eq!(
+            scene.objects[1],
+            SceneObject3d {
+                id: 1,
+                ..SceneObject3d::default()
+            }
+        );
+        let bare: GraspDatabase = serde_json::from_str(r#"{"scene":{}}"#).expect("parse");
+        assert_eq!(bare.scene, Some(Scene::default()));
+        assert_eq!(
+            serde_json::from_str::<GraspDatabase>("{}").expect("parse").scene,
+            None
+        );
     }
 
     #[test]

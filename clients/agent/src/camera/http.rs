@@ -2,7 +2,7 @@
 //! or one side-by-side camera. The capture time is when the requests went out: a snapshot camera
 //! exposes on request, so that is closer to the exposure than the arrival of the bytes.
 
-use super::{FrameError, FrameSource, Pacer, StereoFrame, pngs};
+use super::{Frame, FrameError, FrameImages, FrameSource, Pacer, pngs};
 use crate::BoxFuture;
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
@@ -59,7 +59,7 @@ impl HttpSource {
 }
 
 impl FrameSource for HttpSource {
-    fn next_frame(&mut self) -> BoxFuture<'_, Result<StereoFrame, FrameError>> {
+    fn next_frame(&mut self) -> BoxFuture<'_, Result<Frame, FrameError>> {
         Box::pin(async move {
             self.pacer.tick().await;
             let captured_at = SystemTime::now();
@@ -97,12 +97,14 @@ impl FrameSource for HttpSource {
             };
             let seq = self.next_seq;
             self.next_seq += 1;
-            Ok(StereoFrame {
+            Ok(Frame {
                 seq,
                 captured_at,
                 captured_mono,
-                left_png: Arc::new(left_png),
-                right_png: Arc::new(right_png),
+                images: FrameImages::Stereo {
+                    left_png: Arc::new(left_png),
+                    right_png: Arc::new(right_png),
+                },
                 width_px,
                 height_px,
                 origin,

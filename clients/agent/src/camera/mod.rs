@@ -1,9 +1,10 @@
-//! Frame sources: anything that yields rectified stereo pairs, each stamped with a sequence number and
-//! its capture time. One small trait, one file per source.
+//! Frame sources: anything that yields frames to plan (rectified stereo pairs, or colour + depth),
+//! each stamped with a sequence number and its capture time. One small trait, one file per source.
 
 pub mod pngs;
 pub mod pixels;
 pub mod replay;
+pub mod rgbd_replay;
 pub mod http;
 #[cfg(feature = "v4l2")]
 pub mod v4l2;
@@ -14,17 +15,45 @@ use std::sync::Arc;
 use std::time::{Instant, SystemTime};
 use thiserror::Error;
 
-/// One rectified stereo pair, PNG encoded, as it will be sent to the service.
+/// The pictures of one frame, PNG encoded, as they will be sent to the service.
 #[derive(Clone, Debug)]
-pub struct StereoFrame {
+pub enum FrameImages {
+    /// A rectified stereo pair: `POST /v1/plan/stereo` with the config's calibration.
+    Stereo {
+        left_png: Arc<Vec<u8>>,
+        right_png: Arc<Vec<u8>>,
+    },
+    /// A colour image and the depth registered to it: `POST /v1/plan/rgbd`.
+    Rgbd {
+        color_png: Arc<Vec<u8>>,
+        /// 16-bit grey, `depth_scale_m` metres per unit, 0 = no data.
+        depth_png: Arc<Vec<u8>>,
+        /// The colour camera's intrinsics, JSON (`{fx, fy, cx, cy}` or a ROS CameraInfo).
+        camera_json: Arc<String>,
+        depth_scale_m: f64,
+    },
+}
+
+impl FrameImages {
+    /// The picture planned in and shown to `at`: the left image, or the colour image.
+    pub fn planar_png(&self) -> &Arc<Vec<u8>> {
+        match self {
+            FrameImages::Stereo { left_png, .. } => left_png,
+            FrameImages::Rgbd { color_png, .. } => color_png,
+        }
+    }
+}
+
+/// One frame: its pictures, its size, and when it was captured.
+#[derive(Clone, Debug)]
+pub struct Frame {
     /// Counts captures of this source from 0, never repeats within a run (a replay loop keeps counting).
     pub seq: u64,
     /// Wall-clock capture time (journal, logs).
     pub captured_at: SystemTime,
     /// Monotonic capture time: plan ages are measured from it.
     pub captured_mono: Instant,
-    pub left_png: Arc<Vec<u8>>,
-    pub right_png: Arc<Vec<u8>>,
+    pub images: FrameImages,
     pub width_px: u32,
     pub height_px: u32,
     /// Where it came from (file name, URL), for the journal.
@@ -44,9 +73,9 @@ pub enum FrameError {
     },
 }
 
-/// A source of stereo frames. `next_frame` waits for the next capture (pacing is the source's job).
+/// A source of frames. `next_frame` waits for the next capture (pacing is the source's job).
 pub trait FrameSource: Send {
-    fn next_frame(&mut self) -> BoxFuture<'_, Result<StereoFrame, FrameError>>;
+    fn next_frame(&mut self) -> BoxFuture<'_, Result<Frame, FrameError>>;
     /// A one-line description for logs and `check`.
     fn describe(&self) -> String;
 }
@@ -59,6 +88,17 @@ pub fn from_config(config: &CameraConfig) -> Result<Box<dyn FrameSource>, FrameE
             rate_hz,
             layout,
         } => Ok(Box::new(replay::ReplaySource::open(folder, *rate_hz, *layout)?)),
+        CameraConfig::RgbdReplay {
+            folder,
+            camera_json,
+            depth_scale_m,
+            rate_hz,
+        } => Ok(Box::new(rgbd_replay::RgbdReplaySource::open(
+            folder,
+            camera_json.as_deref(),
+            *depth_scale_m,
+            *rate_hz,
+        )?)),
         CameraConfig::Http {
             left_url,
             right_url,

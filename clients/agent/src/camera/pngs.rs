@@ -24,6 +24,27 @@ pub fn png_size(bytes: &[u8]) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
+/// Whether the PNG's IHDR says 16-bit grey (colour type 0, bit depth 16): the depth format of
+/// `/v1/plan/rgbd`. Err with what it is otherwise (e.g. "8-bit RGB").
+pub fn check_gray16(bytes: &[u8]) -> Result<(), String> {
+    png_size(bytes)?;
+    let (bit_depth, color_type) = (bytes[24], bytes[25]);
+    if (bit_depth, color_type) == (16, 0) {
+        return Ok(());
+    }
+    let color = match color_type {
+        0 => "grey",
+        2 => "RGB",
+        3 => "palette",
+        4 => "grey + alpha",
+        6 => "RGBA",
+        _ => "unknown colour type",
+    };
+    Err(format!(
+        "{bit_depth}-bit {color}; a depth frame must be 16-bit grey"
+    ))
+}
+
 /// A decoded 8-bit image: `channels` interleaved samples per pixel, rows top to bottom.
 struct Decoded {
     width: u32,
@@ -160,6 +181,23 @@ mod tests {
         assert_eq!((l, r), (vec![1, 2, 5, 6], vec![3, 4, 7, 8]));
         let err = split_halves(&[1, 2, 3], 4, 1, 1).expect_err("short");
         assert!(err.contains("has 3 bytes, expected 4"), "{err}");
+    }
+
+    #[test]
+    fn only_16_bit_grey_passes_as_depth() {
+        let gray8 = encode_gray8(2, 2, &[0; 4]).expect("encode");
+        let err = check_gray16(&gray8).expect_err("8-bit");
+        assert!(err.contains("8-bit grey"), "{err}");
+        let mut gray16 = Vec::new();
+        let mut encoder = png::Encoder::new(&mut gray16, 2, 1);
+        encoder.set_color(png::ColorType::Grayscale);
+        encoder.set_depth(png::BitDepth::Sixteen);
+        let mut writer = encoder.write_header().expect("header");
+        writer.write_image_data(&[0, 1, 2, 3]).expect("data");
+        writer.finish().expect("finish");
+        assert_eq!(check_gray16(&gray16), Ok(()));
+        let rgb = encode8(1, 1, png::ColorType::Rgb, &[1, 2, 3]).expect("encode");
+        assert!(check_gray16(&rgb).expect_err("rgb").contains("8-bit RGB"));
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! `side_by_side`: every `*.png` is one frame, left half then right half. Frames play in file-name order
 //! and are loaded once at open (a replay folder is small). Sequence numbers keep counting across loops.
 
-use super::{FrameError, FrameSource, Pacer, StereoFrame, pngs};
+use super::{Frame, FrameError, FrameImages, FrameSource, Pacer, pngs};
 use crate::BoxFuture;
 use crate::config::Layout;
 use std::path::{Path, PathBuf};
@@ -14,8 +14,7 @@ use std::time::{Instant, SystemTime};
 
 #[derive(Debug)]
 struct Recorded {
-    left_png: Arc<Vec<u8>>,
-    right_png: Arc<Vec<u8>>,
+    images: FrameImages,
     width_px: u32,
     height_px: u32,
     origin: String,
@@ -37,7 +36,7 @@ fn unavailable(folder: &Path, detail: impl Into<String>) -> FrameError {
     }
 }
 
-fn pngs_under(folder: &Path) -> Result<Vec<PathBuf>, FrameError> {
+pub(super) fn pngs_under(folder: &Path) -> Result<Vec<PathBuf>, FrameError> {
     let mut out = Vec::new();
     let mut stack = vec![folder.to_path_buf()];
     while let Some(dir) = stack.pop() {
@@ -92,8 +91,10 @@ impl ReplaySource {
                         return Err(malformed(format!("left is {lw} x {lh} px, right {rw} x {rh} px")));
                     }
                     frames.push(Recorded {
-                        left_png: Arc::new(left_png),
-                        right_png: Arc::new(right_png),
+                        images: FrameImages::Stereo {
+                            left_png: Arc::new(left_png),
+                            right_png: Arc::new(right_png),
+                        },
                         width_px: lw,
                         height_px: lh,
                         origin,
@@ -114,8 +115,10 @@ impl ReplaySource {
                             detail,
                         })?;
                     frames.push(Recorded {
-                        left_png: Arc::new(left_png),
-                        right_png: Arc::new(right_png),
+                        images: FrameImages::Stereo {
+                            left_png: Arc::new(left_png),
+                            right_png: Arc::new(right_png),
+                        },
                         width_px: w,
                         height_px: h,
                         origin,
@@ -146,19 +149,18 @@ impl ReplaySource {
 }
 
 impl FrameSource for ReplaySource {
-    fn next_frame(&mut self) -> BoxFuture<'_, Result<StereoFrame, FrameError>> {
+    fn next_frame(&mut self) -> BoxFuture<'_, Result<Frame, FrameError>> {
         Box::pin(async move {
             self.pacer.tick().await;
             let recorded = &self.frames[self.next_index % self.frames.len()];
             self.next_index = (self.next_index + 1) % self.frames.len();
             let seq = self.next_seq;
             self.next_seq += 1;
-            Ok(StereoFrame {
+            Ok(Frame {
                 seq,
                 captured_at: SystemTime::now(),
                 captured_mono: Instant::now(),
-                left_png: recorded.left_png.clone(),
-                right_png: recorded.right_png.clone(),
+                images: recorded.images.clone(),
                 width_px: recorded.width_px,
                 height_px: recorded.height_px,
                 origin: recorded.origin.clone(),

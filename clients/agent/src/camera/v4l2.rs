@@ -6,7 +6,7 @@
 //! Capture time: the buffer's timestamp when the driver stamps it on CLOCK_MONOTONIC (the age of the
 //! frame is then exact), else the wall clock when the buffer was dequeued.
 
-use super::{FrameError, FrameSource, Pacer, StereoFrame, pixels, pngs};
+use super::{Frame, FrameError, FrameImages, FrameSource, Pacer, pixels, pngs};
 use crate::BoxFuture;
 use crate::config::PixelFormat;
 use std::collections::VecDeque;
@@ -463,7 +463,7 @@ impl V4l2Source {
         })
     }
 
-    async fn capture(&mut self) -> Result<StereoFrame, FrameError> {
+    async fn capture(&mut self) -> Result<Frame, FrameError> {
         let partner_wait = self.partner_wait();
         let encode = |path: &Path, w: u32, h: u32, luma: &[u8]| {
             pngs::encode_gray8(w, h, luma).map_err(|detail| FrameError::Malformed {
@@ -540,12 +540,14 @@ impl V4l2Source {
         self.last_count = left.count;
         let seq = self.next_seq;
         self.next_seq += 1;
-        Ok(StereoFrame {
+        Ok(Frame {
             seq,
             captured_at: captured.1,
             captured_mono: captured.0,
-            left_png: Arc::new(left_png),
-            right_png: Arc::new(right_png),
+            images: FrameImages::Stereo {
+                left_png: Arc::new(left_png),
+                right_png: Arc::new(right_png),
+            },
             width_px,
             height_px,
             origin,
@@ -554,7 +556,7 @@ impl V4l2Source {
 }
 
 impl FrameSource for V4l2Source {
-    fn next_frame(&mut self) -> BoxFuture<'_, Result<StereoFrame, FrameError>> {
+    fn next_frame(&mut self) -> BoxFuture<'_, Result<Frame, FrameError>> {
         Box::pin(async move {
             self.pacer.tick().await;
             self.capture().await
