@@ -3,9 +3,11 @@
 //! One plate: the scene's best grasp reaches the hand. Three plates of different sizes: the grasp
 //! on the plate nearest the configured target (inside one: `at`; on the table: the object search
 //! and its nearest outline), and with the empty table's picture configured. The service and safety
-//! faults, against the same real server, are in `faults`.
+//! faults, against the same real server, are in `faults`; the agent on recorded RGB-D frames in
+//! `rgbd`.
 
 mod faults;
+mod rgbd;
 
 use graspd::service::settings::Settings;
 use graspd_agent::config::AgentConfig;

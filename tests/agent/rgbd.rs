@@ -1,0 +1,203 @@
+//! The agent on recorded RGB-D frames against the real graspd server: the committed rendered
+//! scenes of `tests/data/rgbd_scenes` (`cargo run --example test_rgbd_scenes`) replayed by an
+//! `rgbd_replay` camera, planned on `/v1/plan/rgbd`, the grasp sent to the sim-hand over TCP,
+//! journaled and acknowledged; and a base-frame `target_m` that picks its object from the answer's
+//! scene part.
+//!
+//! The robot base is the table's frame of the `table` scene (examples/test_rgbd_scenes/render.rs):
+//! origin where the optical axis meets the table, x along the image's x, y away from the camera,
+//! z up; the camera looks at it from 0.9 m along an axis tilted 50 deg from the table's normal.
+
+use super::{events, server, temp_dir};
+use graspd_agent::config::AgentConfig;
+use graspd_agent::hand::controller::{Behaviour, SimController};
+use graspd_agent::hand::protocol::GraspCommand;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+const TABLE_TILT_DEG: f64 = 50.0;
+const TABLE_DISTANCE_M: f64 = 0.9;
+
+fn rgbd_scenes() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/rgbd_scenes")
+}
+
+/// base_from_camera of the table scene as `quaternion_xyzw` and `translation_m`: the inverse of
+/// camera_from_table, whose columns are the table's x, y, up in the camera frame and whose
+/// translation is (0, 0, distance).
+fn table_pose() -> ([f64; 4], [f64; 3]) {
+    use graspd_agent::nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+    let t = TABLE_TILT_DEG.to_radians();
+    let columns = Matrix3::from_columns(&[
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(0.0, -t.cos(), t.sin()),
+        Vector3::new(0.0, -t.sin(), -t.cos()),
+    ]);
+    let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(columns));
+    let camera_from_table = Isometry3::from_parts(Translation3::new(0.0, 0.0, TABLE_DISTANCE_M), rotation);
+    let base_from_camera = camera_from_table.inverse();
+    let q = base_from_camera.rotation.into_inner().coords;
+    let p = base_from_camera.translation.vector;
+    ([q.x, q.y, q.z, q.w], [p.x, p.y, p.z])
+}
+
+fn rgbd_config(
+    dir: &Path,
+    frames: &Path,
+    service: std::net::SocketAddr,
+    hand: std::net::SocketAddr,
+    scene: &str,
+) -> AgentConfig {
+    let (q, t) = table_pose();
+    let text = format!(
+        r#"
+[service]
+url = "http://{service}"
+request_timeout_ms = 60000
+initial_backoff_ms = 50
+max_backoff_ms = 500
+params = {{ friction = 0.5, best = 3 }}
+[camera]
+kind = "rgbd_replay"
+folder = "{frames}"
+rate_hz = 4.0
+[hand_eye.base_from_camera]
+translation_m = {t:?}
+quaternion_xyzw = {q:?}
+[hand]
+driver = {{ kind = "tcp", address = "{hand}" }}
+max_aperture_m = 0.20
+standoff_m = 0.05
+[safety]
+max_plan_age_ms = 60000
+workspace_min_m = [-1.0, -1.0, -1.0]
+workspace_max_m = [1.0, 1.0, 1.0]
+[journal]
+path = "{journal}"
+{scene}
+"#,
+        frames = frames.display(),
+        journal = dir.join("journal.jsonl").display(),
+    );
+    AgentConfig::parse(&text).expect("rgbd e2e config")
+}
+
+/// Run the agent until the hand has acknowledged `acks` grasps (60 s at most); the grasps and
+/// the journal's path.
+async fn run_until_acked(
+    name: &str,
+    frames: &Path,
+    scene: &str,
+    acks: usize,
+) -> (Vec<GraspCommand>, PathBuf, tempfile::TempDir) {
+    let guard = temp_dir(name);
+    let dir = guard.path().to_path_buf();
+    let server = server().await;
+    let hand = SimController::spawn("127.0.0.1:0".parse().expect("addr"), Behaviour::default())
+        .await
+        .expect("sim-hand");
+    let cfg = rgbd_config(&dir, frames, server.addr, hand.addr(), scene);
+    let agent = graspd_agent::run::start(&cfg).await.expect("agent");
+    let journal = cfg.journal.path.clone();
+    let start = Instant::now();
+    while events(&journal, "ack").len() < acks && start.elapsed() < Duration::from_secs(60) {
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    agent.stop().await.expect("stop");
+    server.shutdown().await.expect("server stops");
+    (hand.grasps(), journal, guard)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_committed_rgbd_scene_is_planned_on_the_rgbd_route_and_its_grasp_acknowledged() {
+    let (grasps, journal, _guard) = run_until_acked("rgbd-scenes", &rgbd_scenes(), "", 3).await;
+    let decisions = events(&journal, "decision");
+    let acks = events(&journal, "ack");
+    assert!(
+        events(&journal, "plan_failed").is_empty(),
+        "{:?}",
+        events(&journal, "plan_failed")
+    );
+    assert!(
+        acks.len() >= 3,
+        "{} grasps acknowledged; decisions: {decisions:?}",
+        acks.len()
+    );
+    // The three scenes, each from its subfolder's rgb.png + depth.png + camera.json.
+    let requests = events(&journal, "plan_request");
+    let mut origins: Vec<&str> = requests.iter().filter_map(|r| r["origin"].as_str()).collect();
+    origins.sort_unstable();
+    origins.dedup();
+    assert_eq!(
+        origins,
+        ["table/rgb.png", "tote/rgb.png", "touching/rgb.png"],
+        "{requests:?}"
+    );
+    for ack in &acks {
+        let frame = &ack["frame"];
+        let command = events(&journal, "command")
+            .into_iter()
+            .find(|c| &c["frame"] == frame && c["grasp_id"] == ack["grasp_id"])
+            .unwrap_or_else(|| panic!("no command before the ack {ack}"));
+        let decision = decisions
+            .iter()
+            .find(|d| &d["frame"] == frame)
+            .expect("decision of the frame");
+        assert_eq!(decision["choice"]["by"], "scene_best", "{decision}");
+        assert_eq!(decision["requests"], 1, "{decision}");
+        assert_eq!(command["object"], decision["chosen_object"], "{decision}");
+    }
+    assert!(
+        grasps
+            .iter()
+            .all(|g| g.frame_id == "base" && g.fingers.len() == 3)
+    );
+}
+
+/// The table scene's parts in the table frame (m): (x, y, height) of each centre.
+const TALL_WHITE_BOX: [f64; 3] = [0.17, 0.1, 0.09];
+const RED_BOX: [f64; 3] = [-0.18, 0.05, 0.06];
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn target_m_grasps_the_part_whose_centroid_is_nearest_the_base_point() {
+    let frames = rgbd_scenes().join("table");
+    for (name, part) in [("white", TALL_WHITE_BOX), ("red", RED_BOX)] {
+        let [x, y, height] = part;
+        // A point just above the part's top, in the base (table) frame.
+        let scene = format!("[scene]\ntarget_m = [{x:?}, {y:?}, {:?}]", height + 0.02);
+        let (grasps, journal, _guard) =
+            run_until_acked(&format!("rgbd-target-{name}"), &frames, &scene, 1).await;
+        let decisions = events(&journal, "decision");
+        let g = grasps.first().unwrap_or_else(|| {
+            panic!(
+                "{name}: no grasp reached the hand; decisions {decisions:?}, failures {:?}",
+                events(&journal, "plan_failed")
+            )
+        });
+        let decision = decisions
+            .iter()
+            .find(|d| d["frame"] == g.frame_seq)
+            .expect("decision of the frame");
+        assert_eq!(decision["choice"]["by"], "nearest_in_base", "{decision}");
+        assert_eq!(decision["requests"], 2, "{decision}");
+        let object = &decision["choice"]["object"];
+        assert_eq!(&decision["chosen_object"], object, "{decision}");
+        assert_eq!(decision["objects"], serde_json::json!([object]), "{decision}");
+        // The centroid of the part's visible points lies within its half height and half
+        // diagonal (< 9 cm) of the target.
+        let distance_m = decision["choice"]["distance_m"].as_f64().expect("distance");
+        assert!(distance_m < 0.09, "{name}: {decision}");
+        // Every finger on that part: within 6 cm of its axis in the table plane, and between the
+        // table and its top (tolerance 1 cm).
+        for f in &g.fingers {
+            let [fx, fy, fz] = f.point_m;
+            let off_axis_m = (fx - x).hypot(fy - y);
+            assert!(
+                off_axis_m < 0.06 && (-0.01..=height + 0.01).contains(&fz),
+                "{name}: finger {:?} at {:?} is not on the part at ({x}, {y}); {decision}",
+                f.finger,
+                f.point_m
+            );
+        }
+    }
+}
