@@ -31,6 +31,23 @@ def png_gray8(width: int, height: int, rows: Sequence[bytes | bytearray]) -> byt
     )
 
 
+def png_gray16(width: int, height: int, value: int) -> bytes:
+    """A 16-bit greyscale PNG of one value (a depth image of ``value`` units everywhere)."""
+
+    def chunk(kind: bytes, body: bytes) -> bytes:
+        crc = zlib.crc32(kind + body) & 0xFFFFFFFF
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", crc)
+
+    row = b"\x00" + struct.pack(">H", value) * width
+    header = struct.pack(">IIBBBBB", width, height, 16, 0, 0, 0, 0)
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(row * height, 6))
+        + chunk(b"IEND", b"")
+    )
+
+
 def rectangle_png(width: int, height: int, box: tuple[int, int, int, int], value: int = 255) -> bytes:
     """Black image with the pixels x0 <= x < x1, y0 <= y < y1 set to ``value``."""
     x0, y0, x1, y1 = box

@@ -14,6 +14,9 @@ IMAGES = REPO / "tests" / "data" / "images"
 SPOON_PNG = IMAGES / "spoon.png"
 HAMMER_PNG = IMAGES / "hammer.png"
 SPOON_JPG = TESTS / "data" / "spoon.jpg"
+#: The rendered RGB-D scenes (cargo run --example test_rgbd_scenes): rgb.png, depth.png (16-bit,
+#: millimetres), labels.png (0 = background, k = part k) and camera.json in each.
+RGBD_SCENES = REPO / "tests" / "data" / "rgbd_scenes"
 
 #: Two cells with their keys (keys are at least 16 printable characters).
 KEY_A = "key-of-cell-a-0123456789"

@@ -8,8 +8,8 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 import pytest
-from imaging import CAL, Scene, rectangle_png
-from support import SPOON_PNG, Server
+from imaging import CAL, Scene, png_gray16, rectangle_png
+from support import RGBD_SCENES, SPOON_PNG, Server
 
 from graspd_client import Client, GraspdError
 
@@ -120,6 +120,32 @@ def test_a_calibration_with_a_negative_baseline_or_an_unknown_field_is_422(clien
     refused(client.plan_stereo, 422, "invalid_calibration", left, right, {**CAL, "baseline_m": -0.1})
     refused(client.plan_stereo, 422, "invalid_calibration", left, right, {**CAL, "skew": 0})
     refused(client.plan_stereo, 422, "invalid_calibration", left, right, "not a calibration")
+
+
+TABLE = RGBD_SCENES / "table"
+
+
+def test_a_depth_of_another_size_than_the_colour_is_422_depth_size_mismatch(client: Client) -> None:
+    camera = TABLE / "camera.json"
+    small = png_gray16(100, 80, 900)
+    e = refused(client.plan_rgbd, 422, "depth_size_mismatch", TABLE / "rgb.png", small, camera)
+    assert "100" in e.detail and "640" in e.detail
+
+
+def test_a_colour_or_8_bit_depth_is_422_invalid_depth(client: Client) -> None:
+    rgb, camera = TABLE / "rgb.png", TABLE / "camera.json"
+    refused(client.plan_rgbd, 422, "invalid_depth", rgb, rgb, camera)
+    refused(client.plan_rgbd, 422, "invalid_depth", rgb, rectangle_png(640, 480, (1, 1, 5, 5)), camera)
+
+
+def test_a_camera_that_is_not_json_lacks_a_number_or_has_a_zero_focal_length_is_422_invalid_camera(
+    client: Client,
+) -> None:
+    rgb, depth = TABLE / "rgb.png", TABLE / "depth.png"
+    good = {"fx": 525.0, "fy": 525.0, "cx": 319.5, "cy": 239.5}
+    no_cy = {"fx": 525.0, "fy": 525.0, "cx": 319.5}
+    for camera in ("not json", {**good, "fx": 0.0}, no_cy, {"K": [1, 2, 3]}):
+        refused(client.plan_rgbd, 422, "invalid_camera", rgb, depth, camera)
 
 
 def test_disparity_takes_stereo_parameters_only(client: Client) -> None:

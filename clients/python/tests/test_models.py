@@ -14,12 +14,17 @@ from typing import Any
 import httpx
 import pytest
 from imaging import png_gray8, rectangle_png
-from support import SPOON_JPG, SPOON_PNG
+from support import RGBD_SCENES, SPOON_JPG, SPOON_PNG
 
 from graspd_client import (
+    CameraIntrinsics,
     GraspDatabase,
     Health,
+    Plane,
     ResponseShapeError,
+    RgbdDatabase,
+    SceneInfo,
+    SceneObject3D,
     decode_gray,
     png_size,
     sniff_media_type,
@@ -132,6 +137,74 @@ def test_results_are_frozen_and_hashable(raw_database: dict[str, Any]) -> None:
     assert {grasp: "ok"}[grasp] == "ok"
     assert isinstance(db.objects, tuple) and isinstance(db.objects[0].segments, tuple)
     assert isinstance(grasp.contacts, tuple)
+
+
+@pytest.fixture(scope="module")
+def raw_rgbd(url: str) -> dict[str, Any]:
+    table = RGBD_SCENES / "table"
+    files = {
+        "color": ("rgb.png", (table / "rgb.png").read_bytes(), "image/png"),
+        "depth": ("depth.png", (table / "depth.png").read_bytes(), "image/png"),
+        "camera": (None, (table / "camera.json").read_bytes(), "application/json"),
+        "params": (None, b'{"max_valid": 0}', "application/json"),
+    }
+    response = httpx.post(f"{url}/v1/plan/rgbd", files=files, timeout=60.0)
+    assert response.status_code == 200, response.text
+    body: dict[str, Any] = response.json()
+    return body
+
+
+SCENE_PART = {
+    "camera": {"fx": 525.0, "fy": 525.0, "cx": 319.5, "cy": 239.5},
+    "support_plane": {"normal": [0.0, -0.77, -0.64], "offset_m": -0.58, "rms_m": 0.002, "inliers": 90000},
+    "objects": [
+        {
+            "id": 0,
+            "centroid_m": [0.01, 0.02, 0.85],
+            "height_m": 0.06,
+            "top_plane": None,
+            "depth_m": 0.84,
+            "metres_per_px": 0.0016,
+            "major_axis_m": 0.1,
+            "minor_axis_m": 0.07,
+            "finger_radius_px": 5.0,
+            "pixels": 3689,
+            "depth_pixels": 3500,
+            "grip": "soft",
+        },
+        {"id": 1, "centroid_m": None, "finger_radius_px": 4.0, "pixels": 12, "depth_pixels": 0},
+    ],
+}
+
+
+def test_the_rgbd_answer_reads_its_scene_part_with_every_field_optional(raw_rgbd: dict[str, Any]) -> None:
+    plain = RgbdDatabase.from_dict(raw_rgbd)
+    assert isinstance(plain, GraspDatabase) and plain.objects
+    with_scene = RgbdDatabase.from_dict({**raw_rgbd, "scene": SCENE_PART})
+    scene = with_scene.scene
+    assert isinstance(scene, SceneInfo)
+    assert scene.camera == CameraIntrinsics(fx=525.0, fy=525.0, cx=319.5, cy=239.5)
+    plane = Plane(normal=(0.0, -0.77, -0.64), offset_m=-0.58, rms_m=0.002, inliers=90000)
+    assert scene.support_plane == plane
+    first = scene.object_by_id(0)
+    assert first is not None and first.centroid_m == (0.01, 0.02, 0.85) and first.top_plane is None
+    assert first.extra == {"grip": "soft"}
+    assert scene.objects[1] == SceneObject3D(id=1, finger_radius_px=4.0, pixels=12, depth_pixels=0)
+    assert scene.object_by_id(7) is None
+    # The planar part is the same with or without the scene part; the scene part may be empty.
+    assert with_scene.objects == plain.objects and with_scene.best == plain.best
+    assert RgbdDatabase.from_dict({**raw_rgbd, "scene": {}}).scene == SceneInfo()
+    assert RgbdDatabase.from_dict({**raw_rgbd, "scene": None}).scene is None
+    hash(with_scene)
+
+
+def test_a_mistyped_scene_field_is_named_by_its_path(raw_rgbd: dict[str, Any]) -> None:
+    bad = copy.deepcopy(SCENE_PART)
+    bad["objects"][0]["centroid_m"] = [0.1, 0.2]  # type: ignore[index]
+    with pytest.raises(ResponseShapeError, match=r"database\.scene\.objects\[0\]\.centroid_m"):
+        RgbdDatabase.from_dict({**raw_rgbd, "scene": bad})
+    with pytest.raises(ResponseShapeError, match=r"database\.scene\.objects\[1\]\.id"):
+        RgbdDatabase.from_dict({**raw_rgbd, "scene": {"objects": [{"id": 0}, {"pixels": 3}]}})
 
 
 def test_the_png_reader_gives_the_size_and_the_pixels_of_a_grey_png() -> None:

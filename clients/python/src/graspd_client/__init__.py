@@ -7,11 +7,20 @@
 """
 
 from ._version import __version__
-from .client import DEFAULT_URL, CalibrationInput, Client, ContactInput, ImageInput, sniff_media_type
+from .client import (
+    DEFAULT_URL,
+    CalibrationInput,
+    CameraInput,
+    Client,
+    ContactInput,
+    ImageInput,
+    sniff_media_type,
+)
 from .errors import GraspdError, GraspdTransportError
 from .models import (
     AnalyzeResult,
     Calibration,
+    CameraIntrinsics,
     Contact,
     ContourInfo,
     Counts,
@@ -30,9 +39,12 @@ from .models import (
     Quality,
     Region,
     ResponseShapeError,
+    RgbdDatabase,
     SceneCounts,
     SceneGrasp,
+    SceneInfo,
     SceneObject,
+    SceneObject3D,
     Segment,
     StereoDatabase,
     StereoInfo,
@@ -47,6 +59,8 @@ __all__ = [
     "AnalyzeResult",
     "Calibration",
     "CalibrationInput",
+    "CameraInput",
+    "CameraIntrinsics",
     "Client",
     "Contact",
     "ContactInput",
@@ -73,9 +87,12 @@ __all__ = [
     "Quality",
     "Region",
     "ResponseShapeError",
+    "RgbdDatabase",
     "SceneCounts",
     "SceneGrasp",
+    "SceneInfo",
     "SceneObject",
+    "SceneObject3D",
     "Segment",
     "StereoDatabase",
     "StereoInfo",

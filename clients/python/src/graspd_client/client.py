@@ -37,10 +37,12 @@ from .errors import GraspdError, GraspdTransportError
 from .models import (
     AnalyzeResult,
     Calibration,
+    CameraIntrinsics,
     Contact,
     GraspDatabase,
     Health,
     ResponseShapeError,
+    RgbdDatabase,
     StereoDatabase,
 )
 from .png import PNG_SIGNATURE, DisparityMap, PngImage
@@ -54,6 +56,10 @@ ImageInput = bytes | bytearray | memoryview | str | os.PathLike[str] | IO[bytes]
 #: A calibration: a :class:`Calibration` or a mapping (sent as JSON), a ``str`` holding the text
 #: (JSON or a Middlebury ``calib.txt``), its ``bytes``, or a :class:`os.PathLike` file to read.
 CalibrationInput = Calibration | Mapping[str, Any] | str | bytes | os.PathLike[str]
+#: An RGB-D camera's intrinsics: a :class:`CameraIntrinsics` or a mapping (``fx, fy, cx, cy``, or a
+#: ROS CameraInfo with ``K``; sent as JSON), a ``str`` or ``bytes`` holding the JSON, or a
+#: :class:`os.PathLike` file to read (a ``camera.json``).
+CameraInput = CameraIntrinsics | Mapping[str, Any] | str | bytes | os.PathLike[str]
 #: A contact for ``analyze``: a :class:`Contact`, a mapping with ``point`` and ``inward_normal``,
 #: or a pair ``(point, inward_normal)``.
 ContactInput = Contact | Mapping[str, Any] | tuple[Sequence[float], Sequence[float]]
@@ -112,6 +118,23 @@ def _read_calibration(value: CalibrationInput) -> bytes:
     )
 
 
+def _read_camera(value: CameraInput) -> bytes:
+    if isinstance(value, CameraIntrinsics):
+        return json.dumps(value.to_dict()).encode()
+    if isinstance(value, Mapping):
+        return json.dumps(dict(value)).encode()
+    if isinstance(value, str):
+        return value.encode()
+    if isinstance(value, bytes):
+        return value
+    if isinstance(value, os.PathLike):
+        return Path(value).read_bytes()
+    raise TypeError(
+        f"camera: expected CameraIntrinsics, a mapping, JSON text, bytes or a path, "
+        f"not {type(value).__name__}"
+    )
+
+
 def _query_value(value: object) -> str:
     """A parameter as query-string text, the way the command line would spell it."""
     if isinstance(value, str):
@@ -152,8 +175,8 @@ def _merge(params: Mapping[str, Any] | None, more: Mapping[str, Any]) -> dict[st
 def _check_params(params: Mapping[str, Any]) -> dict[str, Any]:
     if "format" in params:
         raise TypeError(
-            "`format` is chosen by the method: plan()/plan_stereo() give JSON, "
-            "plan_overlay()/plan_stereo_overlay() the PNG, disparity(color=...) the map"
+            "`format` is chosen by the method: plan()/plan_stereo()/plan_rgbd() give JSON, "
+            "plan_overlay()/plan_stereo_overlay()/plan_rgbd_overlay() the PNG, disparity(color=...) the map"
         )
     # None means "the server's default": the parameter is not sent.
     return {k: v for k, v in params.items() if v is not None}
@@ -360,6 +383,43 @@ class Client:
         response = self._stereo(left, right, calibration, request_id, timeout, merged, True)
         return self._png(response)
 
+    def plan_rgbd(
+        self,
+        color: ImageInput,
+        depth: ImageInput,
+        camera: CameraInput,
+        *,
+        params: Mapping[str, Any] | None = None,
+        request_id: str | None = None,
+        timeout: float | None = None,
+        **more_params: Any,
+    ) -> RgbdDatabase:
+        """``POST /v1/plan/rgbd``: plan the objects standing on the support plane of a colour image
+        and the depth registered to it (16-bit grey PNG, ``depth_scale_m`` metres per unit,
+        millimetres by default, 0 = no data), with the colour camera's intrinsics. ``params``
+        holds planar and RGB-D parameters alike (``depth_scale_m``, ``min_height_m``,
+        ``max_height_m``, ``at``, ``best``, ...). Refusals of the frame itself: 422
+        ``depth_size_mismatch``, ``invalid_depth``, ``invalid_camera``."""
+        merged = _merge(params, more_params)
+        response = self._rgbd(color, depth, camera, request_id, timeout, merged, False)
+        return self._parse(response, RgbdDatabase.from_dict)
+
+    def plan_rgbd_overlay(
+        self,
+        color: ImageInput,
+        depth: ImageInput,
+        camera: CameraInput,
+        *,
+        params: Mapping[str, Any] | None = None,
+        request_id: str | None = None,
+        timeout: float | None = None,
+        **more_params: Any,
+    ) -> PngImage:
+        """``POST /v1/plan/rgbd`` with ``Accept: image/png``: the overlay of the colour image."""
+        merged = _merge(params, more_params)
+        response = self._rgbd(color, depth, camera, request_id, timeout, merged, True)
+        return self._png(response)
+
     def disparity(
         self,
         left: ImageInput,
@@ -543,6 +603,34 @@ class Client:
             "POST",
             "/v1/plan/stereo",
             query=[("format", "png")] if overlay else [],
+            files=files,
+            accept=_PNG_ACCEPT if overlay else _JSON_ACCEPT,
+            request_id=request_id,
+            timeout=timeout,
+        )
+
+    def _rgbd(
+        self,
+        color: ImageInput,
+        depth: ImageInput,
+        camera: CameraInput,
+        request_id: str | None,
+        timeout: float | None,
+        params: Mapping[str, Any],
+        overlay: bool,
+    ) -> httpx.Response:
+        sent = _check_params(params)
+        color_data = _read_image(color, "color")
+        depth_data = _read_image(depth, "depth")
+        files: list[tuple[str, tuple[str | None, bytes, str]]] = [
+            ("color", ("color", color_data, sniff_media_type(color_data))),
+            ("depth", ("depth", depth_data, sniff_media_type(depth_data))),
+            ("camera", (None, _read_camera(camera), "application/json")),
+        ]
+        self._add_params_part(files, sent)
+        return self._send(
+            "POST",
+            "/v1/plan/rgbd",
             files=files,
             accept=_PNG_ACCEPT if overlay else _JSON_ACCEPT,
             request_id=request_id,

@@ -769,9 +769,114 @@ class SceneCounts:
         )
 
 
+def _opt_plane(d: Mapping[str, Any], key: str, path: str) -> Plane | None:
+    value = d.get(key)
+    return None if value is None else Plane.from_dict(value, f"{path}.{key}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class CameraIntrinsics:
+    """A pinhole camera's intrinsics, px: what ``/v1/plan/rgbd`` takes as its ``camera`` part (a
+    mapping or a ROS CameraInfo with ``K`` work too) and what the ``scene`` part reports."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    extra: Mapping[str, Any] = _extra_field()
+
+    @classmethod
+    def from_dict(cls, value: Json, path: str = "camera") -> CameraIntrinsics:
+        d = _obj(value, path)
+        return cls(
+            fx=_f(d, "fx", path),
+            fy=_f(d, "fy", path),
+            cx=_f(d, "cx", path),
+            cy=_f(d, "cy", path),
+            extra=_extra(d, cls),
+        )
+
+    def to_dict(self) -> dict[str, float]:
+        return {"fx": self.fx, "fy": self.fy, "cx": self.cx, "cy": self.cy}
+
+
+@dataclass(frozen=True, kw_only=True)
+class SceneObject3D:
+    """One object of the ``scene`` part, by the same ``id`` as in ``objects``. Every field but
+    ``id`` may be None (no depth on the object, or a server that does not report it)."""
+
+    id: int
+    #: Centroid of its 3-D points in the camera's optical frame, m.
+    centroid_m: Vec3 | None = None
+    #: Height of its top above the support plane, m.
+    height_m: float | None = None
+    top_plane: Plane | None = None
+    depth_m: float | None = None
+    metres_per_px: float | None = None
+    major_axis_m: float | None = None
+    minor_axis_m: float | None = None
+    #: The finger radius it was planned with, px.
+    finger_radius_px: float | None = None
+    #: Its pixels, and how many of them have a depth.
+    pixels: int | None = None
+    depth_pixels: int | None = None
+    extra: Mapping[str, Any] = _extra_field()
+
+    @classmethod
+    def from_dict(cls, value: Json, path: str = "scene_object") -> SceneObject3D:
+        d = _obj(value, path)
+        return cls(
+            id=_i(d, "id", path),
+            centroid_m=_opt_vec3(d, "centroid_m", path),
+            height_m=_opt_f(d, "height_m", path),
+            top_plane=_opt_plane(d, "top_plane", path),
+            depth_m=_opt_f(d, "depth_m", path),
+            metres_per_px=_opt_f(d, "metres_per_px", path),
+            major_axis_m=_opt_f(d, "major_axis_m", path),
+            minor_axis_m=_opt_f(d, "minor_axis_m", path),
+            finger_radius_px=_opt_f(d, "finger_radius_px", path),
+            pixels=_opt_i(d, "pixels", path),
+            depth_pixels=_opt_i(d, "depth_pixels", path),
+            extra=_extra(d, cls),
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class SceneInfo:
+    """The ``scene`` part of an RGB-D (or stereo) answer: the camera, the support plane and each
+    object in 3-D. Every field may be absent (None, or no objects)."""
+
+    camera: CameraIntrinsics | None = None
+    #: The plane the objects stand on; None when none was found.
+    support_plane: Plane | None = None
+    objects: tuple[SceneObject3D, ...] = ()
+    extra: Mapping[str, Any] = _extra_field()
+
+    @classmethod
+    def from_dict(cls, value: Json, path: str = "scene") -> SceneInfo:
+        d = _obj(value, path)
+        camera = d.get("camera")
+        objects = d.get("objects")
+        op = f"{path}.objects"
+        return cls(
+            camera=None if camera is None else CameraIntrinsics.from_dict(camera, f"{path}.camera"),
+            support_plane=_opt_plane(d, "support_plane", path),
+            objects=()
+            if objects is None
+            else tuple(SceneObject3D.from_dict(o, f"{op}[{i}]") for i, o in enumerate(_as_list(objects, op))),
+            extra=_extra(d, cls),
+        )
+
+    def object_by_id(self, object_id: int) -> SceneObject3D | None:
+        """The scene object with this ``id`` (None when the part does not list it)."""
+        return next((o for o in self.objects if o.id == object_id), None)
+
+
 def _database_fields(d: Mapping[str, Any], path: str, request_id: str | None) -> dict[str, Any]:
     body_id = _opt_s(d, "request_id", path)
+    scene = d.get("scene")
     return {
+        "scene": None if scene is None else SceneInfo.from_dict(scene, f"{path}.scene"),
         "api_version": _s(d, "api_version", path),
         "image": ImageInfo.from_dict(_req(d, "image", path), f"{path}.image"),
         "params": PlanParams.from_dict(_req(d, "params", path), f"{path}.params"),
@@ -803,6 +908,8 @@ class GraspDatabase:
     timings_ms: Timings
     warnings: tuple[PlanWarning, ...]
     request_id: str | None = None
+    #: The scene in 3-D (RGB-D and stereo answers of servers that report it); None otherwise.
+    scene: SceneInfo | None = None
     extra: Mapping[str, Any] = _extra_field()
 
     @classmethod
@@ -1025,3 +1132,19 @@ class StereoDatabase(GraspDatabase):
             stereo=StereoInfo.from_dict(_req(d, "stereo", path), f"{path}.stereo"),
             extra=_extra(d, cls),
         )
+
+
+# --- RGB-D ---
+
+
+@dataclass(frozen=True, kw_only=True)
+class RgbdDatabase(GraspDatabase):
+    """The answer of ``/v1/plan/rgbd``: the planar database of the objects standing on the support
+    plane (ids, outlines and grasps in the colour image, as ``/v1/plan`` gives them), with the
+    ``scene`` part (:class:`SceneInfo`) when the server reports it. Contacts carry ``point_m`` and
+    ``normal``, grasps ``approach``, where the server lifts them to 3-D."""
+
+    @classmethod
+    def from_dict(cls, value: Json, request_id: str | None = None, path: str = "database") -> RgbdDatabase:
+        d = _obj(value, path)
+        return cls(**_database_fields(d, path, request_id), extra=_extra(d, cls))
