@@ -26,11 +26,34 @@ fn every_example_config_loads() {
         loaded,
         [
             "replay-sim-hand.toml",
+            "rgbd-replay-sim-hand.toml",
             "robot-http-cameras.toml",
             "serial-side-by-side.toml",
             "v4l2-stereo-pair.toml"
         ]
     );
+}
+
+#[tokio::test]
+async fn the_rgbd_example_replays_the_committed_table_scene_from_the_tables_own_frame() {
+    use graspd_agent::camera::{self, FrameImages};
+    use graspd_agent::nalgebra::{Point3, Vector3};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/rgbd-replay-sim-hand.toml");
+    let config = AgentConfig::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(config.calibration, None);
+    assert_eq!(config.scene.target_m, Some([0.17, 0.10, 0.11]));
+    let mut source = camera::from_config(&config.camera).expect("the table scene opens");
+    let frame = source.next_frame().await.expect("frame");
+    assert_eq!(frame.origin, "rgb.png");
+    assert!(matches!(frame.images, FrameImages::Rgbd { depth_scale_m, .. } if depth_scale_m == 0.001));
+    // The table scene's camera (examples/test_rgbd_scenes): 0.9 m along its optical axis to the
+    // table's origin, the axis tilted 50 deg from the table's normal, looking away (+y) and down.
+    let base_from_camera = config.hand_eye.base_from_camera.isometry().expect("pose");
+    let origin = base_from_camera * Point3::new(0.0, 0.0, 0.9);
+    assert!(origin.coords.norm() < 1e-6, "{origin:?}");
+    let t = 50f64.to_radians();
+    let axis = base_from_camera.rotation * Vector3::z();
+    assert!((axis - Vector3::new(0.0, t.sin(), -t.cos())).norm() < 1e-9, "{axis:?}");
 }
 
 #[test]
