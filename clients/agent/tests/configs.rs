@@ -53,7 +53,10 @@ async fn the_rgbd_example_replays_the_committed_table_scene_from_the_tables_own_
     assert!(origin.coords.norm() < 1e-6, "{origin:?}");
     let t = 50f64.to_radians();
     let axis = base_from_camera.rotation * Vector3::z();
-    assert!((axis - Vector3::new(0.0, t.sin(), -t.cos())).norm() < 1e-9, "{axis:?}");
+    assert!(
+        (axis - Vector3::new(0.0, t.sin(), -t.cos())).norm() < 1e-9,
+        "{axis:?}"
+    );
 }
 
 #[test]
