@@ -82,13 +82,14 @@ path = "{journal}"
     AgentConfig::parse(&text).expect("rgbd e2e config")
 }
 
-/// Run the agent until the hand has acknowledged `acks` grasps (60 s at most); the grasps and
-/// the journal's path.
-async fn run_until_acked(
+/// Run the agent until the journal has `count` lines of `event` (60 s at most); the grasps the
+/// hand received and the journal's path (in the returned folder).
+async fn run_until_journaled(
     name: &str,
     frames: &Path,
     scene: &str,
-    acks: usize,
+    event: &str,
+    count: usize,
 ) -> (Vec<GraspCommand>, PathBuf, tempfile::TempDir) {
     let guard = temp_dir(name);
     let dir = guard.path().to_path_buf();
@@ -100,7 +101,7 @@ async fn run_until_acked(
     let agent = graspd_agent::run::start(&cfg).await.expect("agent");
     let journal = cfg.journal.path.clone();
     let start = Instant::now();
-    while events(&journal, "ack").len() < acks && start.elapsed() < Duration::from_secs(60) {
+    while events(&journal, event).len() < count && start.elapsed() < Duration::from_secs(60) {
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
     agent.stop().await.expect("stop");
@@ -109,8 +110,39 @@ async fn run_until_acked(
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_committed_rgbd_scene_is_planned_on_the_rgbd_route_and_its_candidates_journaled() {
+    let (_, journal, _guard) = run_until_journaled("rgbd-route", &rgbd_scenes(), "", "decision", 3).await;
+    assert!(
+        events(&journal, "plan_failed").is_empty(),
+        "{:?}",
+        events(&journal, "plan_failed")
+    );
+    let requests = events(&journal, "plan_request");
+    let decisions = events(&journal, "decision");
+    assert!(decisions.len() >= 3, "{decisions:?}");
+    for decision in &decisions {
+        let origin = requests
+            .iter()
+            .find(|r| r["frame"] == decision["frame"])
+            .and_then(|r| r["origin"].as_str())
+            .expect("the decision's frame was requested");
+        // Each scene's parts (at least two each) planned, the scene's best examined as candidates,
+        // each naming a planned object.
+        let objects = decision["objects"].as_array().expect("objects");
+        assert!(objects.len() >= 2, "{origin}: {decision}");
+        let candidates = decision["candidates"].as_array().expect("candidates");
+        assert!(!candidates.is_empty(), "{origin}: {decision}");
+        assert!(
+            candidates.iter().all(|c| objects.contains(&c["object"])),
+            "{origin}: {decision}"
+        );
+        assert_eq!(decision["choice"]["by"], "scene_best", "{decision}");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn every_committed_rgbd_scene_is_planned_on_the_rgbd_route_and_its_grasp_acknowledged() {
-    let (grasps, journal, _guard) = run_until_acked("rgbd-scenes", &rgbd_scenes(), "", 3).await;
+    let (grasps, journal, _guard) = run_until_journaled("rgbd-scenes", &rgbd_scenes(), "", "ack", 3).await;
     let decisions = events(&journal, "decision");
     let acks = events(&journal, "ack");
     assert!(
@@ -166,7 +198,7 @@ async fn target_m_grasps_the_part_whose_centroid_is_nearest_the_base_point() {
         // A point just above the part's top, in the base (table) frame.
         let scene = format!("[scene]\ntarget_m = [{x:?}, {y:?}, {:?}]", height + 0.02);
         let (grasps, journal, _guard) =
-            run_until_acked(&format!("rgbd-target-{name}"), &frames, &scene, 1).await;
+            run_until_journaled(&format!("rgbd-target-{name}"), &frames, &scene, "ack", 1).await;
         let decisions = events(&journal, "decision");
         let g = grasps.first().unwrap_or_else(|| {
             panic!(
