@@ -186,19 +186,58 @@ async fn every_committed_rgbd_scene_is_planned_on_the_rgbd_route_and_its_grasp_a
     );
 }
 
-/// The table scene's parts in the table frame (m): (x, y, height) of each centre.
-const TALL_WHITE_BOX: [f64; 3] = [0.17, 0.1, 0.09];
-const RED_BOX: [f64; 3] = [-0.18, 0.05, 0.06];
+/// A box of the table scene (examples/test_rgbd_scenes/render.rs), table frame (m).
+struct Part {
+    name: &'static str,
+    centre: [f64; 2],
+    half: [f64; 2],
+    height_m: f64,
+    yaw_rad: f64,
+}
+
+const TALL_WHITE_BOX: Part = Part {
+    name: "tall white box",
+    centre: [0.17, 0.1],
+    half: [0.03, 0.03],
+    height_m: 0.09,
+    yaw_rad: 0.0,
+};
+const RED_BOX: Part = Part {
+    name: "red box",
+    centre: [-0.18, 0.05],
+    half: [0.05, 0.035],
+    height_m: 0.06,
+    yaw_rad: 0.3,
+};
+
+impl Part {
+    /// Whether a table-frame point lies in the box grown by `margin_m` on every side.
+    fn holds(&self, p: [f64; 3], margin_m: f64) -> bool {
+        let (c, s) = (self.yaw_rad.cos(), self.yaw_rad.sin());
+        let (dx, dy) = (p[0] - self.centre[0], p[1] - self.centre[1]);
+        let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
+        u.abs() <= self.half[0] + margin_m
+            && v.abs() <= self.half[1] + margin_m
+            && (-margin_m..=self.height_m + margin_m).contains(&p[2])
+    }
+}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn target_m_grasps_the_part_whose_centroid_is_nearest_the_base_point() {
     let frames = rgbd_scenes().join("table");
-    for (name, part) in [("white", TALL_WHITE_BOX), ("red", RED_BOX)] {
-        let [x, y, height] = part;
-        // A point just above the part's top, in the base (table) frame.
-        let scene = format!("[scene]\ntarget_m = [{x:?}, {y:?}, {:?}]", height + 0.02);
-        let (grasps, journal, _guard) =
-            run_until_journaled(&format!("rgbd-target-{name}"), &frames, &scene, "ack", 1).await;
+    for part in [TALL_WHITE_BOX, RED_BOX] {
+        let name = part.name;
+        let [x, y] = part.centre;
+        // A point 2 cm above the part's top, in the base (table) frame.
+        let scene = format!("[scene]\ntarget_m = [{x:?}, {y:?}, {:?}]", part.height_m + 0.02);
+        let (grasps, journal, _guard) = run_until_journaled(
+            &format!("rgbd-target-{}", name.replace(' ', "-")),
+            &frames,
+            &scene,
+            "ack",
+            1,
+        )
+        .await;
         let decisions = events(&journal, "decision");
         let g = grasps.first().unwrap_or_else(|| {
             panic!(
@@ -215,18 +254,16 @@ async fn target_m_grasps_the_part_whose_centroid_is_nearest_the_base_point() {
         let object = &decision["choice"]["object"];
         assert_eq!(&decision["chosen_object"], object, "{decision}");
         assert_eq!(decision["objects"], serde_json::json!([object]), "{decision}");
-        // The centroid of the part's visible points lies within its half height and half
-        // diagonal (< 9 cm) of the target.
+        // The centroid of the part's visible points lies within 6 cm of the target, 2 cm above
+        // the part's top (measured: 2.1 cm for the white box, 4.0 cm for the red one).
         let distance_m = decision["choice"]["distance_m"].as_f64().expect("distance");
-        assert!(distance_m < 0.09, "{name}: {decision}");
-        // Every finger on that part: within 6 cm of its axis in the table plane, and between the
-        // table and its top (tolerance 1 cm).
+        eprintln!("{name}: object {object}, centroid {distance_m:.4} m from target_m");
+        assert!(distance_m < 0.06, "{name}: {decision}");
+        // Every finger on that part: inside its box grown by 5 mm.
         for f in &g.fingers {
-            let [fx, fy, fz] = f.point_m;
-            let off_axis_m = (fx - x).hypot(fy - y);
             assert!(
-                off_axis_m < 0.06 && (-0.01..=height + 0.01).contains(&fz),
-                "{name}: finger {:?} at {:?} is not on the part at ({x}, {y}); {decision}",
+                part.holds(f.point_m, 0.005),
+                "{name}: finger {:?} at {:?} is not on the part; {decision}",
                 f.finger,
                 f.point_m
             );
