@@ -90,6 +90,9 @@ pub struct SceneObject3d {
     pub pixels: Option<u64>,
     #[serde(default)]
     pub depth_pixels: Option<u64>,
+    /// `depth_pixels / pixels`.
+    #[serde(default)]
+    pub coverage: Option<f64>,
 }
 
 impl GraspDatabase {
@@ -226,7 +229,7 @@ mod tests {
             "support_plane":{"normal":[0,-0.6,-0.8],"offset_m":-0.9,"rms_m":0.001,"inliers":900},
             "objects":[{"id":0,"centroid_m":[0.01,0.02,0.8],"height_m":0.05,"top_plane":null,
             "depth_m":0.78,"metres_per_px":0.0015,"major_axis_m":0.1,"minor_axis_m":0.05,
-            "finger_radius_px":4.0,"pixels":3000,"depth_pixels":2900,"future":1},
+            "finger_radius_px":4.0,"pixels":3000,"depth_pixels":2900,"coverage":0.97,"future":1},
             {"id":1,"centroid_m":null}]}}"#;
         let db: GraspDatabase = serde_json::from_str(text).expect("parse");
         let scene = db.scene.expect("scene part");
@@ -234,6 +237,7 @@ mod tests {
         assert_eq!(scene.support_plane.and_then(|p| p.inliers), Some(900));
         assert_eq!(scene.objects[0].centroid_m, Some([0.01, 0.02, 0.8]));
         assert_eq!(scene.objects[0].depth_pixels, Some(2900));
+        assert_eq!(scene.objects[0].coverage, Some(0.97));
         assert_eq!(
             scene.objects[1],
             SceneObject3d {

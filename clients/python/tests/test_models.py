@@ -170,6 +170,7 @@ SCENE_PART = {
             "finger_radius_px": 5.0,
             "pixels": 3689,
             "depth_pixels": 3500,
+            "coverage": 0.95,
             "grip": "soft",
         },
         {"id": 1, "centroid_m": None, "finger_radius_px": 4.0, "pixels": 12, "depth_pixels": 0},
@@ -188,7 +189,7 @@ def test_the_rgbd_answer_reads_its_scene_part_with_every_field_optional(raw_rgbd
     assert scene.support_plane == plane
     first = scene.object_by_id(0)
     assert first is not None and first.centroid_m == (0.01, 0.02, 0.85) and first.top_plane is None
-    assert first.extra == {"grip": "soft"}
+    assert first.extra == {"grip": "soft"} and first.coverage == 0.95
     assert scene.objects[1] == SceneObject3D(id=1, finger_radius_px=4.0, pixels=12, depth_pixels=0)
     assert scene.object_by_id(7) is None
     # The planar part is the same with or without the scene part; the scene part may be empty.

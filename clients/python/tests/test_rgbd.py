@@ -1,11 +1,13 @@
 """/v1/plan/rgbd through the client, on the rendered RGB-D scenes committed in
 tests/data/rgbd_scenes (a table with boxes and cylinders, a touching group, a tote; sensor-like
 depth noise and holes): the objects standing on the support plane planned, each scene-level best
-grasp on a labelled part, the camera given in each accepted form, and the RGB-D parameters sent."""
+grasp on a labelled part and lifted to 3-D, the scene part typed, the camera given in each accepted
+form, and the RGB-D parameters sent."""
 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -57,10 +59,22 @@ def test_each_rendered_scene_plans_parts_and_every_best_grasp_lies_on_a_labelled
         assert labels.at(int(owner.centroid[0]), int(owner.centroid[1])) != 0, (name, owner.id)
         for c in g.contacts:
             assert labelled_near(labels, c.point[0], c.point[1], 2), (name, g.object, c.point)
-    if db.scene is not None:
-        ids = {o.id for o in db.objects}
-        assert {o.id for o in db.scene.objects} >= ids
-        assert db.scene.camera == CameraIntrinsics.from_dict(json.loads(camera.read_text()))
+    # The scene part: the camera sent, the support plane facing the camera, every planned object
+    # in 3-D in front of it and standing on the plane (its height at least min_height_m = 1 cm).
+    scene = db.scene
+    assert scene is not None
+    assert scene.camera == CameraIntrinsics.from_dict(json.loads(camera.read_text()))
+    assert scene.support_plane is not None and scene.support_plane.normal[2] < 0
+    for o in db.objects:
+        solid = scene.object_by_id(o.id)
+        assert solid is not None and solid.centroid_m is not None, (name, o.id)
+        assert solid.height_m is not None and solid.height_m >= 0.01, (name, o.id, solid.height_m)
+        assert 0.3 < solid.centroid_m[2] < 1.5, (name, o.id, solid.centroid_m)
+    # Lifted grasps: unit approach, 3-D contacts 0.3 to 1.5 m in front of the camera.
+    for g in db.best:
+        assert g.approach is not None and abs(math.hypot(*g.approach) - 1.0) < 1e-9
+        for c in g.contacts:
+            assert c.point_m is not None and c.normal is not None and 0.3 < c.point_m[2] < 1.5
 
 
 def test_the_camera_as_intrinsics_mapping_text_path_or_camera_info_gives_the_same_plan(

@@ -820,6 +820,8 @@ class SceneObject3D:
     #: Its pixels, and how many of them have a depth.
     pixels: int | None = None
     depth_pixels: int | None = None
+    #: ``depth_pixels / pixels``.
+    coverage: float | None = None
     extra: Mapping[str, Any] = _extra_field()
 
     @classmethod
@@ -837,6 +839,7 @@ class SceneObject3D:
             finger_radius_px=_opt_f(d, "finger_radius_px", path),
             pixels=_opt_i(d, "pixels", path),
             depth_pixels=_opt_i(d, "depth_pixels", path),
+            coverage=_opt_f(d, "coverage", path),
             extra=_extra(d, cls),
         )
 
