@@ -2,7 +2,8 @@
 //! pair of known plates at a known pose, the agent with a replay source, the sim-hand over TCP.
 //! One plate: the scene's best grasp reaches the hand. Three plates of different sizes: the grasp
 //! on the plate nearest the configured target (inside one: `at`; on the table: the object search
-//! and its nearest outline), and with the empty table's picture configured. The service and safety
+//! and its nearest outline), with the empty table's picture configured, and nearest a base-frame
+//! point (`target_m`, by the answer's scene part). The service and safety
 //! faults, against the same real server, are in `faults`; the agent on recorded RGB-D frames in
 //! `rgbd`.
 
@@ -484,6 +485,27 @@ async fn with_the_empty_table_configured_and_no_target_the_search_best_plate_is_
     let object = decision["choice"]["object"].as_u64().expect("object") as usize;
     assert!(object < 3, "{decision}");
     assert_on_plate_outline_px(&fingers, object, &decision);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_base_frame_target_gets_the_grasp_on_the_plate_whose_centroid_is_nearest() {
+    // 2 cm above the middle of the smallest plate (object 2, left-image box 204..250 x 140..176 px
+    // at z 0.5 m): camera (0.0479, 0.0271, 0.5) m, base (0.448, -0.027, 0.10) m.
+    let knobs = Knobs {
+        plates: three_plates(),
+        scene: "target_m = [0.448, -0.027, 0.12]".into(),
+        ..Knobs::default()
+    };
+    let (decision, fingers) = first_grasp("target-m", knobs).await;
+    assert_eq!(decision["choice"]["by"], "nearest_in_base", "{decision}");
+    assert_eq!(decision["choice"]["object"], 2, "{decision}");
+    assert_eq!(
+        decision["requests"], 2,
+        "the stereo request of every object, then at inside the nearest: {decision}"
+    );
+    let distance_m = decision["choice"]["distance_m"].as_f64().expect("distance");
+    assert!(distance_m < 0.06, "{decision}");
+    assert_on_plate_outline_px(&fingers, 2, &decision);
 }
 
 /// The agent drops graspd's stereo parameters from its object search on `/v1/plan`: its list must
