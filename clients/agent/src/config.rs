@@ -79,6 +79,23 @@ pub struct SceneConfig {
     pub background: Option<PathBuf>,
 }
 
+/// The parameters of `/v1/plan/stereo` that `/v1/plan` does not take (graspd's
+/// `stereo::params::STEREO_PARAMETERS`; a contract test keeps the two in step): dropped from the
+/// object search.
+pub const STEREO_PARAMETER_NAMES: [&str; 11] = [
+    "finger_radius_m",
+    "min_disparity",
+    "num_disparities",
+    "block_size",
+    "p1",
+    "p2",
+    "uniqueness_pct",
+    "lr_max_diff",
+    "speckle_window_px",
+    "fill_invalid",
+    "roi_margin_px",
+];
+
 fn default_request_timeout_ms() -> u64 {
     10_000
 }
@@ -562,8 +579,7 @@ impl AgentConfig {
                     );
                 }
                 if let Some(name) = s.params.keys().find(|name| {
-                    crate::planner::STEREO_PARAMETER_NAMES.contains(&name.as_str())
-                        && *name != "finger_radius_m"
+                    STEREO_PARAMETER_NAMES.contains(&name.as_str()) && *name != "finger_radius_m"
                 }) {
                     return invalid(
                         &format!("service.params.{name}"),

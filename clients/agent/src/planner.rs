@@ -33,22 +33,9 @@ use thiserror::Error;
 /// The contract version the agent reads.
 pub const API_VERSION: &str = "2";
 
-/// The parameters of `/v1/plan/stereo` that `/v1/plan` does not take (graspd's
-/// `stereo::params::STEREO_PARAMETERS`; a contract test keeps the two in step): dropped from the
-/// object search.
-pub const STEREO_PARAMETER_NAMES: [&str; 11] = [
-    "finger_radius_m",
-    "min_disparity",
-    "num_disparities",
-    "block_size",
-    "p1",
-    "p2",
-    "uniqueness_pct",
-    "lr_max_diff",
-    "speckle_window_px",
-    "fill_invalid",
-    "roi_margin_px",
-];
+/// The stereo parameters, dropped from the object search (declared with the config, which refuses
+/// the matcher's ones for an RGB-D camera).
+pub use crate::config::STEREO_PARAMETER_NAMES;
 
 /// How the object of a plan was chosen (journaled with each decision).
 #[derive(Clone, Debug, PartialEq, Serialize)]
