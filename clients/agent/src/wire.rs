@@ -14,7 +14,7 @@ pub struct GraspDatabase {
     /// The service's request id: the agent's plan id.
     #[serde(default)]
     pub request_id: Option<String>,
-    /// The objects planned (stereo plans one: the largest, or the one under `at`).
+    /// The objects planned (every one found, or the one under `at`).
     #[serde(default)]
     pub objects: Vec<SceneObject>,
     /// The top grasps across the objects by score, best first.
