@@ -1,0 +1,272 @@
+//! The agent on recorded RGB-D frames against the real graspd server: the committed rendered
+//! scenes of `tests/data/rgbd_scenes` (`cargo run --example test_rgbd_scenes`) replayed by an
+//! `rgbd_replay` camera, planned on `/v1/plan/rgbd`, the grasp sent to the sim-hand over TCP,
+//! journaled and acknowledged; and a base-frame `target_m` that picks its object from the answer's
+//! scene part.
+//!
+//! The robot base is the table's frame of the `table` scene (examples/test_rgbd_scenes/render.rs):
+//! origin where the optical axis meets the table, x along the image's x, y away from the camera,
+//! z up; the camera looks at it from 0.9 m along an axis tilted 50 deg from the table's normal.
+
+use super::{events, server, temp_dir};
+use graspd_agent::config::AgentConfig;
+use graspd_agent::hand::controller::{Behaviour, SimController};
+use graspd_agent::hand::protocol::GraspCommand;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+const TABLE_TILT_DEG: f64 = 50.0;
+const TABLE_DISTANCE_M: f64 = 0.9;
+
+fn rgbd_scenes() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/rgbd_scenes")
+}
+
+/// base_from_camera of the table scene as `quaternion_xyzw` and `translation_m`: the inverse of
+/// camera_from_table, whose columns are the table's x, y, up in the camera frame and whose
+/// translation is (0, 0, distance).
+fn table_pose() -> ([f64; 4], [f64; 3]) {
+    use graspd_agent::nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+    let t = TABLE_TILT_DEG.to_radians();
+    let columns = Matrix3::from_columns(&[
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(0.0, -t.cos(), t.sin()),
+        Vector3::new(0.0, -t.sin(), -t.cos()),
+    ]);
+    let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(columns));
+    let camera_from_table = Isometry3::from_parts(Translation3::new(0.0, 0.0, TABLE_DISTANCE_M), rotation);
+    let base_from_camera = camera_from_table.inverse();
+    let q = base_from_camera.rotation.into_inner().coords;
+    let p = base_from_camera.translation.vector;
+    ([q.x, q.y, q.z, q.w], [p.x, p.y, p.z])
+}
+
+fn rgbd_config(
+    dir: &Path,
+    frames: &Path,
+    service: std::net::SocketAddr,
+    hand: std::net::SocketAddr,
+    scene: &str,
+) -> AgentConfig {
+    let (q, t) = table_pose();
+    let text = format!(
+        r#"
+[service]
+url = "http://{service}"
+request_timeout_ms = 60000
+initial_backoff_ms = 50
+max_backoff_ms = 500
+params = {{ friction = 0.5, best = 3 }}
+[camera]
+kind = "rgbd_replay"
+folder = "{frames}"
+rate_hz = 4.0
+[hand_eye.base_from_camera]
+translation_m = {t:?}
+quaternion_xyzw = {q:?}
+[hand]
+driver = {{ kind = "tcp", address = "{hand}" }}
+max_aperture_m = 0.20
+standoff_m = 0.05
+[safety]
+max_plan_age_ms = 60000
+workspace_min_m = [-1.0, -1.0, -1.0]
+workspace_max_m = [1.0, 1.0, 1.0]
+[journal]
+path = "{journal}"
+{scene}
+"#,
+        frames = frames.display(),
+        journal = dir.join("journal.jsonl").display(),
+    );
+    AgentConfig::parse(&text).expect("rgbd e2e config")
+}
+
+/// Run the agent until the journal has `count` lines of `event` (60 s at most); the grasps the
+/// hand received and the journal's path (in the returned folder).
+async fn run_until_journaled(
+    name: &str,
+    frames: &Path,
+    scene: &str,
+    event: &str,
+    count: usize,
+) -> (Vec<GraspCommand>, PathBuf, tempfile::TempDir) {
+    let guard = temp_dir(name);
+    let dir = guard.path().to_path_buf();
+    let server = server().await;
+    let hand = SimController::spawn("127.0.0.1:0".parse().expect("addr"), Behaviour::default())
+        .await
+        .expect("sim-hand");
+    let cfg = rgbd_config(&dir, frames, server.addr, hand.addr(), scene);
+    let agent = graspd_agent::run::start(&cfg).await.expect("agent");
+    let journal = cfg.journal.path.clone();
+    let start = Instant::now();
+    while events(&journal, event).len() < count && start.elapsed() < Duration::from_secs(60) {
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    agent.stop().await.expect("stop");
+    server.shutdown().await.expect("server stops");
+    (hand.grasps(), journal, guard)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_committed_rgbd_scene_is_planned_on_the_rgbd_route_and_its_candidates_journaled() {
+    let (_, journal, _guard) = run_until_journaled("rgbd-route", &rgbd_scenes(), "", "decision", 3).await;
+    assert!(
+        events(&journal, "plan_failed").is_empty(),
+        "{:?}",
+        events(&journal, "plan_failed")
+    );
+    let requests = events(&journal, "plan_request");
+    let decisions = events(&journal, "decision");
+    assert!(decisions.len() >= 3, "{decisions:?}");
+    for decision in &decisions {
+        let origin = requests
+            .iter()
+            .find(|r| r["frame"] == decision["frame"])
+            .and_then(|r| r["origin"].as_str())
+            .expect("the decision's frame was requested");
+        // Each scene's parts (at least two each) planned, the scene's best examined as candidates,
+        // each naming a planned object.
+        let objects = decision["objects"].as_array().expect("objects");
+        assert!(objects.len() >= 2, "{origin}: {decision}");
+        let candidates = decision["candidates"].as_array().expect("candidates");
+        assert!(!candidates.is_empty(), "{origin}: {decision}");
+        assert!(
+            candidates.iter().all(|c| objects.contains(&c["object"])),
+            "{origin}: {decision}"
+        );
+        assert_eq!(decision["choice"]["by"], "scene_best", "{decision}");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_committed_rgbd_scene_is_planned_on_the_rgbd_route_and_its_grasp_acknowledged() {
+    let (grasps, journal, _guard) = run_until_journaled("rgbd-scenes", &rgbd_scenes(), "", "ack", 3).await;
+    let decisions = events(&journal, "decision");
+    let acks = events(&journal, "ack");
+    assert!(
+        events(&journal, "plan_failed").is_empty(),
+        "{:?}",
+        events(&journal, "plan_failed")
+    );
+    assert!(
+        acks.len() >= 3,
+        "{} grasps acknowledged; decisions: {decisions:?}",
+        acks.len()
+    );
+    // The three scenes, each from its subfolder's rgb.png + depth.png + camera.json.
+    let requests = events(&journal, "plan_request");
+    let mut origins: Vec<&str> = requests.iter().filter_map(|r| r["origin"].as_str()).collect();
+    origins.sort_unstable();
+    origins.dedup();
+    assert_eq!(
+        origins,
+        ["table/rgb.png", "tote/rgb.png", "touching/rgb.png"],
+        "{requests:?}"
+    );
+    for ack in &acks {
+        let frame = &ack["frame"];
+        let command = events(&journal, "command")
+            .into_iter()
+            .find(|c| &c["frame"] == frame && c["grasp_id"] == ack["grasp_id"])
+            .unwrap_or_else(|| panic!("no command before the ack {ack}"));
+        let decision = decisions
+            .iter()
+            .find(|d| &d["frame"] == frame)
+            .expect("decision of the frame");
+        assert_eq!(decision["choice"]["by"], "scene_best", "{decision}");
+        assert_eq!(decision["requests"], 1, "{decision}");
+        assert_eq!(command["object"], decision["chosen_object"], "{decision}");
+    }
+    assert!(
+        grasps
+            .iter()
+            .all(|g| g.frame_id == "base" && g.fingers.len() == 3)
+    );
+}
+
+/// A box of the table scene (examples/test_rgbd_scenes/render.rs), table frame (m).
+struct Part {
+    name: &'static str,
+    centre: [f64; 2],
+    half: [f64; 2],
+    height_m: f64,
+    yaw_rad: f64,
+}
+
+const TALL_WHITE_BOX: Part = Part {
+    name: "tall white box",
+    centre: [0.17, 0.1],
+    half: [0.03, 0.03],
+    height_m: 0.09,
+    yaw_rad: 0.0,
+};
+const RED_BOX: Part = Part {
+    name: "red box",
+    centre: [-0.18, 0.05],
+    half: [0.05, 0.035],
+    height_m: 0.06,
+    yaw_rad: 0.3,
+};
+
+impl Part {
+    /// Whether a table-frame point lies in the box grown by `margin_m` on every side.
+    fn holds(&self, p: [f64; 3], margin_m: f64) -> bool {
+        let (c, s) = (self.yaw_rad.cos(), self.yaw_rad.sin());
+        let (dx, dy) = (p[0] - self.centre[0], p[1] - self.centre[1]);
+        let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
+        u.abs() <= self.half[0] + margin_m
+            && v.abs() <= self.half[1] + margin_m
+            && (-margin_m..=self.height_m + margin_m).contains(&p[2])
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn target_m_grasps_the_part_whose_centroid_is_nearest_the_base_point() {
+    let frames = rgbd_scenes().join("table");
+    for part in [TALL_WHITE_BOX, RED_BOX] {
+        let name = part.name;
+        let [x, y] = part.centre;
+        // A point 2 cm above the part's top, in the base (table) frame.
+        let scene = format!("[scene]\ntarget_m = [{x:?}, {y:?}, {:?}]", part.height_m + 0.02);
+        let (grasps, journal, _guard) = run_until_journaled(
+            &format!("rgbd-target-{}", name.replace(' ', "-")),
+            &frames,
+            &scene,
+            "ack",
+            1,
+        )
+        .await;
+        let decisions = events(&journal, "decision");
+        let g = grasps.first().unwrap_or_else(|| {
+            panic!(
+                "{name}: no grasp reached the hand; decisions {decisions:?}, failures {:?}",
+                events(&journal, "plan_failed")
+            )
+        });
+        let decision = decisions
+            .iter()
+            .find(|d| d["frame"] == g.frame_seq)
+            .expect("decision of the frame");
+        assert_eq!(decision["choice"]["by"], "nearest_in_base", "{decision}");
+        assert_eq!(decision["requests"], 2, "{decision}");
+        let object = &decision["choice"]["object"];
+        assert_eq!(&decision["chosen_object"], object, "{decision}");
+        assert_eq!(decision["objects"], serde_json::json!([object]), "{decision}");
+        // The centroid of the part's visible points lies within 6 cm of the target, 2 cm above
+        // the part's top (measured: 2.1 cm for the white box, 4.0 cm for the red one).
+        let distance_m = decision["choice"]["distance_m"].as_f64().expect("distance");
+        eprintln!("{name}: object {object}, centroid {distance_m:.4} m from target_m");
+        assert!(distance_m < 0.06, "{name}: {decision}");
+        // Every finger on that part: inside its box grown by 5 mm.
+        for f in &g.fingers {
+            assert!(
+                part.holds(f.point_m, 0.005),
+                "{name}: finger {:?} at {:?} is not on the part; {decision}",
+                f.finger,
+                f.point_m
+            );
+        }
+    }
+}
