@@ -508,16 +508,26 @@ async fn a_base_frame_target_gets_the_grasp_on_the_plate_whose_centroid_is_neare
     assert_on_plate_outline_px(&fingers, 2, &decision);
 }
 
-/// The agent drops graspd's stereo parameters from its object search on `/v1/plan`: its list must
-/// be graspd's.
+/// The agent drops graspd's stereo and depth parameters from its object search on `/v1/plan`: its
+/// lists must be graspd's.
 #[test]
-fn the_agents_stereo_parameter_names_are_graspds() {
-    let mut graspd: Vec<&str> = graspd::stereo::params::STEREO_PARAMETERS
-        .iter()
-        .map(|p| p.name)
-        .collect();
-    let mut agent = graspd_agent::planner::STEREO_PARAMETER_NAMES.to_vec();
-    graspd.sort_unstable();
-    agent.sort_unstable();
-    assert_eq!(agent, graspd);
+fn the_agents_stereo_and_depth_parameter_names_are_graspds() {
+    let names = |table: &[graspd::params::Spec]| {
+        let mut names: Vec<&str> = table.iter().map(|p| p.name).collect();
+        names.sort_unstable();
+        names
+    };
+    let sorted = |list: &[&'static str]| {
+        let mut list = list.to_vec();
+        list.sort_unstable();
+        list
+    };
+    assert_eq!(
+        sorted(&graspd_agent::planner::STEREO_PARAMETER_NAMES),
+        names(graspd::stereo::params::STEREO_PARAMETERS)
+    );
+    assert_eq!(
+        sorted(&graspd_agent::planner::DEPTH_PARAMETER_NAMES),
+        names(graspd::scene::depth::DEPTH_PARAMETERS)
+    );
 }

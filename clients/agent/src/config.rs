@@ -79,11 +79,10 @@ pub struct SceneConfig {
     pub background: Option<PathBuf>,
 }
 
-/// The parameters of `/v1/plan/stereo` that `/v1/plan` does not take (graspd's
-/// `stereo::params::STEREO_PARAMETERS`; a contract test keeps the two in step): dropped from the
-/// object search.
-pub const STEREO_PARAMETER_NAMES: [&str; 11] = [
-    "finger_radius_m",
+/// The stereo matcher's parameters of `/v1/plan/stereo`, which `/v1/plan` and `/v1/plan/rgbd` do
+/// not take (graspd's `stereo::params::STEREO_PARAMETERS`; a contract test keeps the two in step):
+/// dropped from the object search.
+pub const STEREO_PARAMETER_NAMES: [&str; 10] = [
     "min_disparity",
     "num_disparities",
     "block_size",
@@ -95,6 +94,11 @@ pub const STEREO_PARAMETER_NAMES: [&str; 11] = [
     "fill_invalid",
     "roi_margin_px",
 ];
+
+/// The depth parameters of `/v1/plan/stereo` and `/v1/plan/rgbd`, which `/v1/plan` does not take
+/// (graspd's `scene::depth::DEPTH_PARAMETERS`, kept in step by the same contract test): dropped
+/// from the object search too.
+pub const DEPTH_PARAMETER_NAMES: [&str; 3] = ["finger_radius_m", "min_height_m", "max_height_m"];
 
 fn default_request_timeout_ms() -> u64 {
     10_000
@@ -578,9 +582,11 @@ impl AgentConfig {
                         format!("{depth_scale_m} m per depth unit must be in (0, 1]"),
                     );
                 }
-                if let Some(name) = s.params.keys().find(|name| {
-                    STEREO_PARAMETER_NAMES.contains(&name.as_str()) && *name != "finger_radius_m"
-                }) {
+                if let Some(name) = s
+                    .params
+                    .keys()
+                    .find(|name| STEREO_PARAMETER_NAMES.contains(&name.as_str()))
+                {
                     return invalid(
                         &format!("service.params.{name}"),
                         "a stereo matcher parameter: /v1/plan/rgbd takes none (the depth comes with the frame)".into(),

@@ -35,7 +35,7 @@ pub const API_VERSION: &str = "2";
 
 /// The stereo parameters, dropped from the object search (declared with the config, which refuses
 /// the matcher's ones for an RGB-D camera).
-pub use crate::config::STEREO_PARAMETER_NAMES;
+pub use crate::config::{DEPTH_PARAMETER_NAMES, STEREO_PARAMETER_NAMES};
 
 /// How the object of a plan was chosen (journaled with each decision).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -203,7 +203,10 @@ impl GraspdClient {
         }
         let search_params = stereo_params
             .iter()
-            .filter(|(name, _)| !STEREO_PARAMETER_NAMES.contains(&name.as_str()))
+            .filter(|(name, _)| {
+                !STEREO_PARAMETER_NAMES.contains(&name.as_str())
+                    && !DEPTH_PARAMETER_NAMES.contains(&name.as_str())
+            })
             .map(|(k, v)| (k.clone(), v.clone()))
             .collect();
         let background_png = match &scene.background {
