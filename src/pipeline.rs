@@ -113,6 +113,9 @@ pub struct RgbdBytes<'a> {
     pub settings: crate::scene::depth::DepthSettings,
     /// The fingertip's radius, m: each object is planned with it in pixels at its depth.
     pub finger_radius_m: Option<f64>,
+    /// A depth image of the empty scene (same camera, size and scale): only what stands in front
+    /// of it is object.
+    pub background: Option<&'a [u8]>,
 }
 
 /// Decode an RGB-D frame and plan the objects standing on its support surface.
@@ -125,6 +128,10 @@ pub fn plan_rgbd_cancellable(
     let started = Instant::now();
     let picture = decode_picture(parts.color, limits)?;
     let frame = crate::decode::decode_depth(parts.depth, parts.depth_scale_m, limits)?;
+    let empty = parts
+        .background
+        .map(|b| crate::decode::decode_depth(b, parts.depth_scale_m, limits))
+        .transpose()?;
     let decode_ms = elapsed_ms(started);
     let input = SceneInput {
         picture: &picture,
@@ -134,6 +141,7 @@ pub fn plan_rgbd_cancellable(
             frame: &frame,
             camera: parts.camera,
             settings: parts.settings,
+            background: empty.as_ref(),
         }),
     };
     let lift = LiftSettings {
@@ -647,6 +655,7 @@ pub fn plan_stereo_gray(
             frame: &frame,
             camera: calibration.pinhole(),
             settings: stereo.depth.settings()?,
+            background: None,
         }),
     };
     let lift = LiftSettings {

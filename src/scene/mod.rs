@@ -13,6 +13,7 @@
 
 pub mod colour_split;
 pub mod depth;
+pub mod depth_background;
 pub mod morphology;
 pub mod noise;
 pub mod objects;
@@ -51,6 +52,9 @@ pub struct DepthInput<'a> {
     pub frame: &'a DepthFrame,
     pub camera: Pinhole,
     pub settings: depth::DepthSettings,
+    /// A depth frame of the empty scene from the same camera: only what stands in front of it is
+    /// object ([`depth_background`]).
+    pub background: Option<&'a DepthFrame>,
 }
 
 /// The objects of `input`, numbered and selected by `params`.
@@ -111,6 +115,16 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
         return Err(InputError::DepthSizeMismatch {
             depth_width: d.frame.width,
             depth_height: d.frame.height,
+            image_width: width,
+            image_height: height,
+        });
+    }
+    if let Some(b) = input.depth.and_then(|d| d.background)
+        && (b.width, b.height) != (width, height)
+    {
+        return Err(InputError::BackgroundSizeMismatch {
+            background_width: b.width,
+            background_height: b.height,
             image_width: width,
             image_height: height,
         });
@@ -224,7 +238,16 @@ fn depth_route(
     let (width, height) = (input.frame.width, input.frame.height);
     let mut warnings = Vec::new();
     let window = Window::resolve(params.roi, width, height, &mut warnings)?;
-    let outcome = depth::depth_mask(input.frame, &input.camera, &input.settings);
+    let mut outcome = depth::depth_mask(input.frame, &input.camera, &input.settings);
+    if let Some(empty) = input.background {
+        depth_background::keep_in_front(
+            &mut outcome.mask,
+            input.frame,
+            empty,
+            &input.camera,
+            input.settings.min_height_m,
+        );
+    }
     warnings.extend(outcome.warnings);
     let mask = Mask::from_fn(window.width, window.height, |x, y| {
         outcome

@@ -35,6 +35,10 @@ pub struct RgbdForm {
     depth: Vec<u8>,
     /// The colour camera's intrinsics: JSON `{fx, fy, cx, cy}` or a ROS CameraInfo (`K` or `k`).
     camera: String,
+    /// Optional depth image of the empty scene (same camera, size and scale): only what stands in
+    /// front of it by more than `min_height_m` along the viewing ray is object, so fixtures drop out.
+    #[schema(value_type = Option<Binary>)]
+    background: Option<Vec<u8>>,
     /// Optional JSON object of parameters: the planar ones, the depth ones (`finger_radius_m`,
     /// `min_height_m`, `max_height_m`) and `depth_scale_m`.
     params: Option<serde_json::Value>,
@@ -66,9 +70,15 @@ pub async fn plan_rgbd(State(state): State<Arc<AppState>>, request: Request) -> 
     let request_id = request_id(&request);
     let (query, format) = query_and_format(request.uri().query(), FORMATS)?;
     let overlay = wants_png(format, request.headers());
-    let mut form = read_form(&state, request, &["color", "depth", "camera", "params"]).await?;
+    let mut form = read_form(
+        &state,
+        request,
+        &["color", "depth", "camera", "background", "params"],
+    )
+    .await?;
     let color = form.required_image("color", "missing_part")?;
     let depth = form.required_image("depth", "missing_part")?;
+    let background = form.image("background")?;
     let camera = form
         .take("camera")
         .ok_or_else(|| ApiError::new("missing_part", "the multipart body has no `camera` part"))?;
@@ -90,7 +100,7 @@ pub async fn plan_rgbd(State(state): State<Arc<AppState>>, request: Request) -> 
     })?;
     let settings = depth_params.settings()?;
     let params = state.ceiling(params, names_parameter(&query, json.as_ref(), "max_triplets"))?;
-    let bytes_in = color.len() + depth.len();
+    let bytes_in = color.len() + depth.len() + background.as_ref().map_or(0, |b| b.len());
     let limits = state.decode_limits();
     run_admitted(&state, move |cancel| {
         let parts = RgbdBytes {
@@ -100,6 +110,7 @@ pub async fn plan_rgbd(State(state): State<Arc<AppState>>, request: Request) -> 
             camera,
             settings,
             finger_radius_m: depth_params.finger_radius_m,
+            background: background.as_deref(),
         };
         let Some(mut plan) = plan_rgbd_cancellable(parts, &params, &limits, cancel)? else {
             return Ok(None);

@@ -484,6 +484,7 @@ pub fn plan_rgbd_folder(folder: &SceneFolder, camera: Pinhole, params: &PlanPara
         camera,
         settings: DepthSettings::default(),
         finger_radius_m: None,
+        background: None,
     };
     let database = plan_rgbd_cancellable(parts, params, &DecodeLimits::default(), &Cancel::default())
         .unwrap_or_else(|e| panic!("{}: {e}", folder.name))

@@ -33,6 +33,7 @@ fn plan(name: &str, params: &PlanParams) -> graspd::database::GraspDatabase {
         camera: Pinhole::from_json(&camera).expect("camera"),
         settings: DepthSettings::default(),
         finger_radius_m: None,
+        background: None,
     };
     plan_rgbd_cancellable(parts, params, &DecodeLimits::default(), &Cancel::default())
         .expect("plannable")
@@ -152,6 +153,7 @@ fn the_rgbd_cost_benchmarks_ten_parts_are_each_found() {
         },
         settings: DepthSettings::default(),
         finger_radius_m: None,
+        background: None,
     };
     let params = PlanParams {
         max_valid: Some(0),

@@ -7,6 +7,9 @@ mod helpers;
 mod keep_alive;
 mod objects;
 mod openapi;
+#[path = "../../examples/test_rgbd_scenes/render.rs"]
+#[allow(dead_code)]
+mod render;
 mod rgbd;
 mod operations;
 #[path = "../stereo/scene.rs"]

@@ -2,6 +2,7 @@
 //! by `cargo run --example test_rgbd_scenes`) planned end to end, and every refusal with its code.
 
 use crate::helpers::*;
+use crate::render;
 use reqwest::multipart::Form;
 
 fn scene_file(scene: &str, file: &str) -> Vec<u8> {
@@ -38,6 +39,66 @@ async fn the_parts_of_a_rendered_table_are_planned_from_colour_and_depth() {
     );
     assert_eq!(db["best"].as_array().expect("best").len(), 3);
     assert_eq!(db["params"]["max_valid"], 0);
+    t.shutdown().await;
+}
+
+/// A fixture (the table scene's red box) in the empty scene's depth as in the frame: it drops out,
+/// every other part stays.
+#[tokio::test]
+async fn what_the_empty_scene_holds_is_not_an_object() {
+    let t = start(settings()).await;
+    let scene = render::scenes().into_iter().next().expect("the table scene");
+    assert_eq!(scene.name, "table");
+    let fixture_only = render::Scene {
+        parts: scene.parts[..1].to_vec(),
+        ..render::scenes().into_iter().next().expect("the table scene")
+    };
+    let frame = render::render(&scene);
+    let empty = render::render(&fixture_only);
+    let png16 = |image: &image::ImageBuffer<image::Luma<u16>, Vec<u16>>| {
+        encode(
+            image::DynamicImage::ImageLuma16(image.clone()),
+            image::ImageFormat::Png,
+        )
+    };
+    let color = encode(
+        image::DynamicImage::ImageRgb8(frame.rgb.clone()),
+        image::ImageFormat::Png,
+    );
+    let camera = String::from_utf8(scene_file("table", "camera.json")).expect("UTF-8");
+    let params = r#"{"max_valid": 0, "best": 3}"#;
+    let plan = |background: Option<Vec<u8>>| {
+        let mut form = rgbd_form(&color, &png16(&frame.depth_mm), &camera).text("params", params);
+        if let Some(b) = background {
+            form = form.part("background", png_part(b, "empty.png"));
+        }
+        post_form_json(&t, "/v1/plan/rgbd", form)
+    };
+    let (status, alone) = plan(None).await;
+    assert_eq!(status, 200, "{alone}");
+    let (status, against) = plan(Some(png16(&empty.depth_mm))).await;
+    assert_eq!(status, 200, "{against}");
+    // Label 1 is the fixture: no object of the answer against the empty scene has its centroid on it.
+    let on_fixture = |db: &serde_json::Value| {
+        db["objects"]
+            .as_array()
+            .expect("objects")
+            .iter()
+            .filter(|o| {
+                let c = &o["centroid"];
+                let (x, y) = (c[0].as_f64().unwrap() as u32, c[1].as_f64().unwrap() as u32);
+                frame.labels.get_pixel(x, y)[0] == 1
+            })
+            .count()
+    };
+    assert_eq!(
+        on_fixture(&alone),
+        1,
+        "the red box is an object without the empty scene"
+    );
+    assert_eq!(on_fixture(&against), 0, "and none against it");
+    let count = |db: &serde_json::Value| db["objects"].as_array().expect("objects").len();
+    assert_eq!(count(&against), count(&alone) - 1, "every other part stays");
     t.shutdown().await;
 }
 
@@ -114,6 +175,19 @@ async fn bad_rgbd_requests_get_their_4xx() {
                 .text("params", r#"{"min_height_m": 0.2, "max_height_m": 0.1}"#),
             422,
             "invalid_parameter",
+        ),
+        (
+            "empty scene's depth of another size",
+            rgbd_form(&color, &depth, &camera).part("background", png_part(small_depth.clone(), "empty.png")),
+            422,
+            "background_size_mismatch",
+        ),
+        (
+            "empty scene's depth in 8 bits",
+            rgbd_form(&color, &depth, &camera)
+                .part("background", png_part(flat_png(640, 480, 90), "empty.png")),
+            422,
+            "invalid_depth",
         ),
         (
             "unknown part",
