@@ -104,6 +104,17 @@ def test_the_depth_scale_is_sent_a_tenth_of_a_millimetre_flattens_the_parts_unde
     assert none.objects == () and none.best == ()
 
 
+def test_the_empty_scenes_depth_takes_out_what_it_holds(client: Client) -> None:
+    color, depth, camera = frame("table")
+    alone = client.plan_rgbd(color, depth, camera, max_valid=0)
+    assert alone.objects
+    # Against itself as the empty scene nothing stands in front: every part is a fixture.
+    against_itself = client.plan_rgbd(color, depth, camera, background=depth, max_valid=0)
+    assert against_itself.objects == () and against_itself.best == ()
+    # The support plane is still the table's.
+    assert against_itself.scene is not None and against_itself.scene.support_plane is not None
+
+
 def test_at_plans_only_the_object_under_the_pixel(client: Client) -> None:
     color, depth, camera = frame("table")
     scene = client.plan_rgbd(color, depth, camera, max_valid=0)

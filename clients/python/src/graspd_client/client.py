@@ -389,6 +389,7 @@ class Client:
         depth: ImageInput,
         camera: CameraInput,
         *,
+        background: ImageInput | None = None,
         params: Mapping[str, Any] | None = None,
         request_id: str | None = None,
         timeout: float | None = None,
@@ -398,10 +399,12 @@ class Client:
         and the depth registered to it (16-bit grey PNG, ``depth_scale_m`` metres per unit,
         millimetres by default, 0 = no data), with the colour camera's intrinsics. ``params``
         holds planar and RGB-D parameters alike (``depth_scale_m``, ``min_height_m``,
-        ``max_height_m``, ``at``, ``best``, ...). Refusals of the frame itself: 422
-        ``depth_size_mismatch``, ``invalid_depth``, ``invalid_camera``."""
+        ``max_height_m``, ``at``, ``best``, ...). ``background`` is an optional depth image of the
+        empty scene (same camera, size and scale): only what stands in front of it is object.
+        Refusals of the frame itself: 422 ``depth_size_mismatch``, ``invalid_depth``,
+        ``invalid_camera``, ``background_size_mismatch``."""
         merged = _merge(params, more_params)
-        response = self._rgbd(color, depth, camera, request_id, timeout, merged, False)
+        response = self._rgbd(color, depth, camera, background, request_id, timeout, merged, False)
         return self._parse(response, RgbdDatabase.from_dict)
 
     def plan_rgbd_overlay(
@@ -410,6 +413,7 @@ class Client:
         depth: ImageInput,
         camera: CameraInput,
         *,
+        background: ImageInput | None = None,
         params: Mapping[str, Any] | None = None,
         request_id: str | None = None,
         timeout: float | None = None,
@@ -417,7 +421,7 @@ class Client:
     ) -> PngImage:
         """``POST /v1/plan/rgbd`` with ``Accept: image/png``: the overlay of the colour image."""
         merged = _merge(params, more_params)
-        response = self._rgbd(color, depth, camera, request_id, timeout, merged, True)
+        response = self._rgbd(color, depth, camera, background, request_id, timeout, merged, True)
         return self._png(response)
 
     def disparity(
@@ -614,6 +618,7 @@ class Client:
         color: ImageInput,
         depth: ImageInput,
         camera: CameraInput,
+        background: ImageInput | None,
         request_id: str | None,
         timeout: float | None,
         params: Mapping[str, Any],
@@ -627,6 +632,9 @@ class Client:
             ("depth", ("depth", depth_data, sniff_media_type(depth_data))),
             ("camera", (None, _read_camera(camera), "application/json")),
         ]
+        if background is not None:
+            empty = _read_image(background, "background")
+            files.append(("background", ("background", empty, sniff_media_type(empty))))
         self._add_params_part(files, sent)
         return self._send(
             "POST",
