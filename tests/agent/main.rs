@@ -8,6 +8,9 @@
 //! `rgbd`.
 
 mod faults;
+#[path = "../../examples/test_rgbd_scenes/render.rs"]
+#[allow(dead_code)]
+mod render;
 mod rgbd;
 
 use graspd::service::settings::Settings;

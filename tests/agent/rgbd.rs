@@ -270,3 +270,57 @@ async fn target_m_grasps_the_part_whose_centroid_is_nearest_the_base_point() {
         }
     }
 }
+
+/// A fixed cell: the empty scene's depth holds the red box (a fixture). With `target_m` over the
+/// red box the agent grasps another part, never the fixture.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_the_empty_scenes_depth_a_fixture_under_the_target_is_never_grasped() {
+    let scene = crate::render::scenes()
+        .into_iter()
+        .next()
+        .expect("the table scene");
+    assert_eq!(scene.name, "table");
+    let fixture = crate::render::Scene {
+        parts: scene.parts[..1].to_vec(),
+        ..crate::render::scenes()
+            .into_iter()
+            .next()
+            .expect("the table scene")
+    };
+    let guard = temp_dir("rgbd-empty-depth");
+    let empty_depth = guard.path().join("empty-depth.png");
+    crate::render::render(&fixture)
+        .depth_mm
+        .save(&empty_depth)
+        .expect("empty-depth.png");
+    let [x, y] = RED_BOX.centre;
+    let scene_toml = format!(
+        "[scene]\ntarget_m = [{x:?}, {y:?}, {:?}]\nbackground = \"{}\"",
+        RED_BOX.height_m + 0.02,
+        empty_depth.display()
+    );
+    let (grasps, journal, _run) = run_until_journaled(
+        "rgbd-fixture",
+        &rgbd_scenes().join("table"),
+        &scene_toml,
+        "ack",
+        1,
+    )
+    .await;
+    let decisions = events(&journal, "decision");
+    let g = grasps.first().unwrap_or_else(|| {
+        panic!(
+            "no grasp reached the hand; decisions {decisions:?}, failures {:?}",
+            events(&journal, "plan_failed")
+        )
+    });
+    for f in &g.fingers {
+        assert!(
+            !RED_BOX.holds(f.point_m, 0.005),
+            "finger {:?} at {:?} is on the fixture; {decisions:?}",
+            f.finger,
+            f.point_m
+        );
+    }
+    drop(guard);
+}

@@ -74,7 +74,10 @@ pub struct SceneConfig {
     #[serde(default)]
     pub target_m: Option<[f64; 3]>,
     /// A picture of the empty table, tray or tote from the left camera (same size as its frames),
-    /// sent as the `background` part of the object search on `/v1/plan` with every frame.
+    /// sent as the `background` part of the object search on `/v1/plan` with every frame. For an
+    /// RGB-D camera, the empty scene's depth (16-bit grey PNG, the camera's size and scale), sent
+    /// as the `background` of every `/v1/plan/rgbd` request: only what stands in front of it is an
+    /// object.
     #[serde(default)]
     pub background: Option<PathBuf>,
 }
@@ -598,13 +601,6 @@ impl AgentConfig {
                         "the depth's scale belongs to the camera: set [camera] depth_scale_m instead".into(),
                     );
                 }
-                if self.scene.background.is_some() {
-                    return invalid(
-                        "scene.background",
-                        "/v1/plan/rgbd takes no background picture (the depth finds the objects): remove it"
-                            .into(),
-                    );
-                }
                 *rate_hz
             }
             CameraConfig::V4l2 {
@@ -725,7 +721,7 @@ impl AgentConfig {
                     "give target (a pixel) or target_m (a base-frame point), not both".into(),
                 );
             }
-            if self.scene.background.is_some() {
+            if self.scene.background.is_some() && !self.camera.is_rgbd() {
                 return invalid(
                     "scene.background",
                     "the background serves the object search of a pixel target; target_m chooses from the 3-D answer's scene part: remove it"
@@ -1007,7 +1003,7 @@ mod tests {
     }
 
     #[test]
-    fn an_rgbd_camera_refuses_stereo_parameters_its_scale_in_params_and_a_background() {
+    fn an_rgbd_camera_refuses_stereo_parameters_and_its_scale_in_params() {
         let camera = "kind = \"rgbd_replay\"\nfolder = \"rgbd\"";
         let with_params = |params: &str| {
             rgbd(camera).replace(
@@ -1023,9 +1019,12 @@ mod tests {
         let err = AgentConfig::parse(&with_params("depth_scale_m = 0.001")).expect_err("scale in params");
         assert!(err.to_string().contains("set [camera] depth_scale_m"), "{err}");
         AgentConfig::parse(&with_params("friction = 0.5, best = 3")).expect("planar parameters");
-        let text = format!("{}\n[scene]\nbackground = \"empty.png\"\n", rgbd(camera));
-        let err = AgentConfig::parse(&text).expect_err("background");
-        assert!(err.to_string().contains("takes no background"), "{err}");
+        // Its background is the empty scene's depth, with target_m too.
+        let text = format!(
+            "{}\n[scene]\nbackground = \"empty-depth.png\"\ntarget_m = [0.4, 0.0, 0.0]\n",
+            rgbd(camera)
+        );
+        AgentConfig::parse(&text).expect("an empty scene's depth");
     }
 
     #[test]

@@ -159,7 +159,10 @@ pub struct GraspdClient {
     /// The `params` of the object search on `/v1/plan`: the planar ones of `stereo_params`.
     search_params: Map<String, Value>,
     target: Target,
+    /// The empty scene's picture for the object search of a stereo frame.
     background_png: Option<Vec<u8>>,
+    /// The empty scene's depth (16-bit PNG), the `background` of every `/v1/plan/rgbd` request.
+    empty_depth_png: Option<Vec<u8>>,
     request_timeout_ms: u64,
 }
 
@@ -209,12 +212,22 @@ impl GraspdClient {
             })
             .map(|(k, v)| (k.clone(), v.clone()))
             .collect();
-        let background_png = match &scene.background {
+        let background = match &scene.background {
             Some(path) => Some(
                 std::fs::read(path)
                     .map_err(|e| build(format!("scene.background {}: {e}", path.display())))?,
             ),
             None => None,
+        };
+        // An RGB-D camera's background is the empty scene's depth, sent with every frame.
+        let (background_png, empty_depth_png) = if calibration.is_none() {
+            if let (Some(bytes), Some(path)) = (&background, &scene.background) {
+                crate::camera::pngs::check_gray16(bytes)
+                    .map_err(|e| build(format!("scene.background {}: {e}", path.display())))?;
+            }
+            (None, background)
+        } else {
+            (background, None)
         };
         Ok(Self {
             http,
@@ -232,6 +245,7 @@ impl GraspdClient {
                 (None, None) => Target::None,
             },
             background_png,
+            empty_depth_png,
             request_timeout_ms: service.request_timeout_ms,
         })
     }
@@ -404,11 +418,14 @@ impl GraspdClient {
             } => {
                 // The depth's scale is the camera's (the config refuses it in service.params).
                 params.insert("depth_scale_m".into(), Value::from(*depth_scale_m));
-                let form = Form::new()
+                let mut form = Form::new()
                     .part("color", png_part(color_png, "color.png")?)
                     .part("depth", png_part(depth_png, "depth.png")?)
-                    .part("camera", json_part(camera_json.to_string())?)
-                    .part("params", json_part(Value::Object(params).to_string())?);
+                    .part("camera", json_part(camera_json.to_string())?);
+                if let Some(empty) = &self.empty_depth_png {
+                    form = form.part("background", png_part(empty, "empty-depth.png")?);
+                }
+                let form = form.part("params", json_part(Value::Object(params).to_string())?);
                 self.send("/v1/plan/rgbd", form, request_id).await
             }
         }
