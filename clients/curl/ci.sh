@@ -102,7 +102,7 @@ if [ -f "$STEREO_PAIR/im0.png" ]; then
   STEREO_DIR="$STEREO_PAIR" "$CURL_DIR/stereo.sh" "$OPEN_URL" || result=1
   STEREO_DIR="$STEREO_PAIR" "$CURL_DIR/disparity.sh" "$OPEN_URL" || result=1
 else
-  echo "== no $STEREO_PAIR here (optional data): stereo ran on the spoon test image as both views only"
+  echo "== no $STEREO_PAIR here (optional data): stereo ran on the rendered stereo table only"
 fi
 
 # 2. Two cells with keys made for this run.
