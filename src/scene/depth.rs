@@ -11,16 +11,40 @@
 //!    the camera); object pixels have `min_height_m` < h < `max_height_m`.
 //! 4. Depth jumps: a pixel whose depth differs from a 4-neighbour's by more than
 //!    [`jump_m`] (a fraction of the depth, as a sensor's noise and quantisation grow with it)
-//!    lies on an occluding edge and is not object, so that two parts touching in the picture but
+//!    lies on an occluding edge and is cut, so that two parts touching in the picture but
 //!    at different depths (a box in front of another) come apart.
-//! 5. A 3 x 3 opening takes out single pixels of noise above the band.
+//! 5. Creases ([`super::crease`]): where two candidate surfaces meet in a concave fold sharper
+//!    than `CREASE_ANGLE_DEG` (two boxes face to face at one depth, a can on a block) the pixels
+//!    are cut too.
+//! 6. A 3 x 3 opening of what is left takes out single pixels of noise above the band; the
+//!    pieces left are labelled, the cut pixels given back to the piece that reaches them first,
+//!    and one pixel of every boundary between two pieces dropped ([`super::crease::regrow`],
+//!    [`super::crease::separate`]): each object keeps its pixels up to the cut, and the objects
+//!    stage sees separate components.
+//! 7. Support ([`super::support`]): a piece whose feet on the plane the camera sees through (the
+//!    plane does not reach under it: a far desk, a shelf, the floor beyond the table) is dropped.
+//!
+//! Measured on the 16 depth scenes of `../shared/data/scenes` (`cargo test --test pipeline
+//! scene_accuracy -- --nocapture`; matched / labelled, pooled P and R, `_partial` scenes recall
+//! only) and on the rendered scenes (table, tote, touching):
+//!
+//! | rules | shared scenes | rendered |
+//! |---|---|---|
+//! | 1-4, 6 (opening only, before) | 51/86, P 0.68, R 0.59 | 9/12, touching 1/4 |
+//! | + regrow and separate | 51/86, P 0.65, R 0.59 | 9/12 |
+//! | + support | 51/86, P 0.68, R 0.59 | 9/12 |
+//! | + creases at 60 deg (today) | 54/86, P 0.67, R 0.63 | 12/12, touching 4/4 |
+//! | creases at 40 deg / 90 deg | 55/86, P 0.53 / 51/86, P 0.68 | 12/12 / 12/12 |
+//!
+//! At 40 degrees the real scenes' creases that belong to one object (a drill's handle against
+//! its body, a mug's inside against its wall, glass with noisy depth) cut it apart.
 //!
 //! Pixels without depth (0: a sensor's shadow beside an edge, glass, black or shiny parts) are not
 //! object here; where they lie inside a part, the objects stage fills them as the part's holes.
 //! Components, splits, the border rule and `min_area_px` are the objects stage's, as for the colour
 //! routes.
 
-use super::morphology;
+use super::{crease, morphology, support};
 use crate::decode::DepthFrame;
 use crate::error::{InputError, Warning};
 use crate::geometry::camera::Pinhole;
@@ -177,7 +201,7 @@ pub fn depth_mask(frame: &DepthFrame, camera: &Pinhole, settings: &DepthSettings
         };
     };
     let z = &frame.z_m;
-    let out = mask.as_bytes_mut();
+    let mut candidate = vec![false; w * h];
     for y in 0..h {
         for x in 0..w {
             let i = y * w + x;
@@ -187,9 +211,19 @@ pub fn depth_mask(frame: &DepthFrame, camera: &Pinhole, settings: &DepthSettings
             }
             let p = camera.point_at_depth(x as f64 + 0.5, y as f64 + 0.5, f64::from(zi));
             let height_m = plane.height_m(&p);
-            if height_m <= settings.min_height_m || height_m >= settings.max_height_m {
+            candidate[i] = height_m > settings.min_height_m && height_m < settings.max_height_m;
+        }
+    }
+    let crease = crease::crease_pixels(z, w, h, camera, &candidate);
+    let mut cut = vec![false; w * h];
+    let out = mask.as_bytes_mut();
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            if !candidate[i] {
                 continue;
             }
+            let zi = z[i];
             let jump = jump_m(f64::from(zi)) as f32;
             let edge = [
                 (x > 0).then(|| i - 1),
@@ -200,10 +234,18 @@ pub fn depth_mask(frame: &DepthFrame, camera: &Pinhole, settings: &DepthSettings
             .into_iter()
             .flatten()
             .any(|n| z[n] > 0.0 && (z[n] - zi).abs() > jump);
-            out[i] = u8::from(!edge);
+            cut[i] = edge || crease[i];
+            out[i] = u8::from(!cut[i]);
         }
     }
     morphology::open3(&mut mask);
+    let kept: Vec<bool> = mask.as_bytes().iter().map(|&v| v != 0).collect();
+    let (pieces, count) = crease::regrow(&kept, &cut, w, h);
+    let mut pieces = crease::separate(&pieces, w, h);
+    support::drop_unsupported(&mut pieces, count, z, w, h, camera, &plane);
+    for (o, piece) in mask.as_bytes_mut().iter_mut().zip(pieces) {
+        *o = u8::from(piece != 0);
+    }
     DepthOutcome {
         mask,
         plane: Some(plane),
@@ -312,6 +354,9 @@ mod tests {
         let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default());
         let column_99 = (62..118).filter(|&v| outcome.mask.get(99, v)).count();
         let column_100 = (62..118).filter(|&v| outcome.mask.get(100, v)).count();
-        assert_eq!((column_99, column_100), (0, 0), "the shared side is cut");
+        // The cut pixels go back to their boxes but one column, which parts them.
+        assert_eq!((column_99, column_100), (56, 0), "the shared side is parted");
+        let blobs = crate::mask::component::components_filled(&outcome.mask, 64.0);
+        assert_eq!(blobs.len(), 2, "two objects");
     }
 }

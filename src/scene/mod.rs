@@ -12,12 +12,14 @@
 //! a binary mask or a label image and calling the same selection.
 
 pub mod colour_split;
+pub mod crease;
 pub mod depth;
 pub mod morphology;
 pub mod noise;
 pub mod objects;
 pub mod reference;
 pub mod split;
+pub mod support;
 pub mod surface;
 #[cfg(test)]
 pub(crate) mod test_scenes;

@@ -9,7 +9,8 @@
 //! without. Requests are the defaults with `max_valid=0`, as a cell that reads only `best` sends.
 //! The shared scenes with depth are also planned through the RGB-D route, beside the depth
 //! baseline (a RANSAC plane, 12 mm above it, depth edges cut, components).
-//! No timing: this is an accuracy benchmark (speed is `pipeline` and `service_load`'s).
+//! The RGB-D rows end with the scene step's time (the database's `timings_ms.mask`); the rest is
+//! an accuracy benchmark (speed is `pipeline` and `service_load`'s).
 
 #[path = "../common/scene_eval.rs"]
 mod scene_eval;
@@ -67,8 +68,11 @@ fn run_rgbd(title: &str, folders: &[SceneFolder], params: &PlanParams) {
         let Some(camera) = folder_camera(folder).filter(|_| folder.dir.join("depth.png").is_file()) else {
             continue;
         };
-        let (ours, base) = score_rgbd_folder(folder, camera, params);
-        println!("{}", table_row(&folder.name, &ours, &base));
+        let (ours, base, scene_ms) = score_rgbd_folder(folder, camera, params);
+        println!(
+            "{}  scene step {scene_ms:.1} ms",
+            table_row(&folder.name, &ours, &base)
+        );
         ours_total.add(&ours);
         base_total.add(&base);
     }

@@ -421,6 +421,8 @@ pub struct Ours {
     pub objects: Vec<Vec<u32>>,
     /// The contacts of the scene-level best grasps.
     pub best: Vec<[[f64; 2]; 3]>,
+    /// The scene step's time (the database's `timings_ms.mask`), ms.
+    pub scene_ms: f64,
 }
 
 /// Plans a scene's `rgb.png` through the library's entry point (decode included), with its
@@ -460,7 +462,11 @@ pub fn ours_of(database: &graspd::database::GraspDatabase) -> Ours {
         .iter()
         .map(|g| g.grasp.contacts.each_ref().map(|c| [c.point.x, c.point.y]))
         .collect();
-    Ours { objects, best }
+    Ours {
+        objects,
+        best,
+        scene_ms: database.timings_ms.mask,
+    }
 }
 
 /// A folder's camera (`camera.json`: fx, fy, cx, cy and notes), `None` without one.
@@ -492,12 +498,12 @@ pub fn plan_rgbd_folder(folder: &SceneFolder, camera: Pinhole, params: &PlanPara
 }
 
 /// One RGB-D folder scored: ours through [`plan_rgbd_folder`] and the depth baseline with the same
-/// smallest object, both against `labels.png`.
+/// smallest object, both against `labels.png`; and our scene step's time, ms.
 pub fn score_rgbd_folder(
     folder: &SceneFolder,
     camera: Pinhole,
     params: &PlanParams,
-) -> (SceneScore, SceneScore) {
+) -> (SceneScore, SceneScore, f64) {
     let labels = Labels::read(&folder.dir.join("labels.png"));
     let planned = plan_rgbd_folder(folder, camera, params);
     let ours = SceneScore::new(&planned.objects, &planned.best, &labels, folder.partial);
@@ -511,7 +517,7 @@ pub fn score_rgbd_folder(
         &labels,
         folder.partial,
     );
-    (ours, base)
+    (ours, base, planned.scene_ms)
 }
 
 /// The depth baseline (what thirty lines of numpy do): the support plane by RANSAC (the library's

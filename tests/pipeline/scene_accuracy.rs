@@ -141,8 +141,11 @@ fn evaluate_rgbd(title: &str, folders: &[SceneFolder]) -> (Totals, Totals, Vec<(
     let mut table = format!("{title}\n{}\n", table_header());
     for folder in folders {
         let camera = folder_camera(folder).unwrap_or_else(|| panic!("{}: no camera.json", folder.name));
-        let (ours, base) = score_rgbd_folder(folder, camera, &params);
-        table += &format!("{}\n", table_row(&folder.name, &ours, &base));
+        let (ours, base, scene_ms) = score_rgbd_folder(folder, camera, &params);
+        table += &format!(
+            "{}  scene step {scene_ms:.1} ms\n",
+            table_row(&folder.name, &ours, &base)
+        );
         ours_total.add(&ours);
         base_total.add(&base);
         rows.push((folder.name.clone(), ours));
@@ -152,15 +155,18 @@ fn evaluate_rgbd(title: &str, folders: &[SceneFolder]) -> (Totals, Totals, Vec<(
 }
 
 /// The rendered RGB-D scenes' (precision, recall) floors at today's figures, under the target of
-/// 0.9 where the route falls short: the table's tall white box comes out with a second piece, and
-/// of the touching group (a can in front of two red boxes, a white box against the can) only one
-/// part is cut out (the can and the white box touch at one depth, where the colour split needs a
-/// depth change to agree).
+/// 0.9 where the route falls short: the table's tall white box comes out with a second piece.
+/// The touching group (a can in front of two red boxes, a white box against the can, boxes face
+/// to face at one depth) comes apart at its depth jumps and creases (`scene::crease`).
 const RGBD_FLOORS: &[(&str, f64, f64)] = &[
     ("table", 0.8, TARGET),
     ("tote", TARGET, TARGET),
-    ("touching", 0.5, 0.25),
+    ("touching", TARGET, TARGET),
 ];
+
+/// The shared depth scenes' pooled (precision, recall) floors at today's figures (issue 15's
+/// target is 0.8 and 0.8; the printed table gives the figures).
+const SHARED_RGBD_FLOORS: (f64, f64) = (0.67, 0.62);
 
 #[test]
 fn on_our_rendered_rgbd_scenes_the_parts_hold_their_floors() {
@@ -204,6 +210,13 @@ fn on_the_shared_depth_scenes_the_depth_route_scores_above_the_depth_baseline() 
         "pooled F1: ours {:.3}, depth baseline {:.3}",
         ours_total.f1(),
         base_total.f1()
+    );
+    let (min_precision, min_recall) = SHARED_RGBD_FLOORS;
+    assert!(
+        ours_total.precision() >= min_precision && ours_total.recall() >= min_recall,
+        "pooled precision {:.3}, recall {:.3} (floors {min_precision}, {min_recall})",
+        ours_total.precision(),
+        ours_total.recall()
     );
 }
 
