@@ -12,10 +12,21 @@
 //! 2. Creases: along each image axis, the normals n_a at p - s e and n_b at p + s e and their
 //!    points X_a, X_b. The fold is concave when (n_b - n_a) . (X_b - X_a) < 0 (on a convex ridge
 //!    facing the camera the normals turn the way one walks, on a valley against it), and a crease
-//!    when the normals are also more than [`CREASE_ANGLE_DEG`] apart. Convex edges (a box's own
-//!    corners, a can's rim) are never cut; a smooth concave surface (a bowl's inside) turns by a
-//!    few degrees over a reach of 2 s, far below the angle.
-//! 3. Cut and regrow ([`cut_and_regrow`]): the pixels kept after the cuts are labelled as
+//!    when the normals are also more than [`CREASE_ANGLE_DEG`] apart, or more than
+//!    [`COLOUR_CREASE_ANGLE_DEG`] apart where the colours at p - s e and p + s e differ by at
+//!    least [`COLOUR_STEP_GREY`] (a softer fold is a boundary where a colour edge agrees: a jello
+//!    box on a wooden block, a banana against it). Convex edges (a box's own corners, a can's rim)
+//!    are never cut; a smooth concave surface (a bowl's inside) turns by a few degrees over a
+//!    reach of 2 s, far below either angle.
+//!
+//!    Chosen on the shared depth scenes (`cargo test --test pipeline scene_accuracy`, with the
+//!    rest of [`super::depth`]; matched of 86, pooled P, R): the plain angle alone, before the
+//!    depth-hole rule, at 40, 60 and 90 degrees: 55, 0.53, 0.64 / 54, 0.67, 0.63 / 51, 0.68,
+//!    0.59; with the hole rule at 60: 56, 0.68, 0.65; with colour at 35 degrees and 100 grey
+//!    levels: 61, 0.70, 0.71 (at 25 / 30 / 33 / 37 / 40 degrees: 57 / 58 / 61 / 60 / 59; at 60 /
+//!    80 / 120 / 140 grey levels: 59 / 60 / 61 / 58). The rendered scenes' 12 parts are found at
+//!    every setting from 40 degrees up.
+//! 3. Cut and regrow ([`regrow`], [`grow`], [`separate`]): the pixels kept after the cuts are labelled as
 //!    8-connected pieces; the cut pixels are then given back, each to the piece that reaches it
 //!    first in a breadth-first growth (4-neighbours) through the cut pixels; finally, of two
 //!    8-adjacent pixels of different pieces, the one of the larger label is dropped, so that no two
@@ -39,19 +50,29 @@ pub const MAX_REACH_PX: usize = 16;
 /// crease, degrees.
 pub const CREASE_ANGLE_DEG: f64 = 60.0;
 
+/// With the colour image, a concave fold whose normals are further apart than this is a crease
+/// too where the colour changes across it ([`COLOUR_STEP_GREY`]), degrees.
+pub const COLOUR_CREASE_ANGLE_DEG: f64 = 35.0;
+
+/// The Euclidean RGB distance between the two pixels whose normals are compared (a reach either
+/// side of the fold) that makes a softer fold a crease, grey levels.
+pub const COLOUR_STEP_GREY: f64 = 100.0;
+
 /// The reach at depth `z_m` for a focal length of `f_px`, px.
 pub fn reach_px(f_px: f64, z_m: f64) -> usize {
     ((NORMAL_REACH_M * f_px / z_m).round() as usize).clamp(MIN_REACH_PX, MAX_REACH_PX)
 }
 
 /// The crease pixels of a `width` x `height` depth frame `z_m` (module doc, 1 and 2): only where
-/// `candidate` holds (object pixels by height).
+/// `candidate` holds (object pixels by height); `colour`, the registered colour image, lets
+/// softer folds with a colour edge count.
 pub fn crease_pixels(
     z_m: &[f32],
     width: usize,
     height: usize,
     camera: &Pinhole,
     candidate: &[bool],
+    colour: Option<&image::RgbImage>,
 ) -> Vec<bool> {
     let n = width * height;
     let point = |i: usize| -> [f64; 3] {
@@ -116,6 +137,7 @@ pub fn crease_pixels(
         }
     }
     let cos_limit = CREASE_ANGLE_DEG.to_radians().cos();
+    let cos_colour = COLOUR_CREASE_ANGLE_DEG.to_radians().cos();
     let mut crease = vec![false; n];
     for y in 0..height {
         for x in 0..width {
@@ -139,8 +161,20 @@ pub fn crease_pixels(
                     return false;
                 };
                 let cos = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
-                if cos >= cos_limit {
+                if cos >= cos_colour {
                     return false;
+                }
+                if cos >= cos_limit {
+                    let Some(rgb) = colour else { return false };
+                    let ca = rgb.get_pixel((a % width) as u32, (a / width) as u32).0;
+                    let cb = rgb.get_pixel((b % width) as u32, (b / width) as u32).0;
+                    let d: f64 = (0..3)
+                        .map(|k| (f64::from(ca[k]) - f64::from(cb[k])).powi(2))
+                        .sum::<f64>()
+                        .sqrt();
+                    if d < COLOUR_STEP_GREY {
+                        return false;
+                    }
                 }
                 let (pa, pb) = (point(a), point(b));
                 let turn: f64 = (0..3).map(|k| (nb[k] - na[k]) * (pb[k] - pa[k])).sum();
@@ -181,9 +215,19 @@ pub fn regrow(kept: &[bool], cut: &[bool], width: usize, height: usize) -> (Vec<
             }
         }
     }
-    // Growth through the cut pixels, every piece at once (breadth first).
-    queue.extend((0..n).filter(|&i| label[i] != 0));
-    while let Some(i) = queue.pop_front() {
+    grow(&mut label, cut, width, height, usize::MAX);
+    (label, next)
+}
+
+/// The pieces of `label` grown into the pixels of `domain`, every piece at once (breadth first,
+/// 4-neighbours), at most `steps` pixels from where they were.
+pub fn grow(label: &mut [u32], domain: &[bool], width: usize, height: usize, steps: usize) {
+    let n = width * height;
+    let mut queue: VecDeque<(usize, usize)> = (0..n).filter(|&i| label[i] != 0).map(|i| (i, 0)).collect();
+    while let Some((i, d)) = queue.pop_front() {
+        if d >= steps {
+            continue;
+        }
         let (x, y) = (i % width, i / width);
         let neighbours = [
             (x > 0).then(|| i - 1),
@@ -192,13 +236,12 @@ pub fn regrow(kept: &[bool], cut: &[bool], width: usize, height: usize) -> (Vec<
             (y + 1 < height).then(|| i + width),
         ];
         for j in neighbours.into_iter().flatten() {
-            if cut[j] && label[j] == 0 {
+            if domain[j] && label[j] == 0 {
                 label[j] = label[i];
-                queue.push_back(j);
+                queue.push_back((j, d + 1));
             }
         }
     }
-    (label, next)
 }
 
 /// `label` with, of every two 8-adjacent pixels of different pieces, the one of the larger label
@@ -263,7 +306,7 @@ mod tests {
     #[test]
     fn a_valley_is_a_crease_that_parts_two_pieces_and_a_ridge_is_not() {
         let all = vec![true; 160 * 120];
-        let valley = crease_pixels(&fold(-1.0), 160, 120, &CAMERA, &all);
+        let valley = crease_pixels(&fold(-1.0), 160, 120, &CAMERA, &all, None);
         let columns = |c: &[bool]| -> Vec<usize> {
             let mut cols: Vec<usize> = (0..c.len()).filter(|&i| c[i]).map(|i| i % 160).collect();
             cols.sort_unstable();
@@ -284,8 +327,33 @@ mod tests {
         // Every pixel back but one column of the boundary.
         let lost = parted.iter().filter(|&&l| l == 0).count();
         assert_eq!(lost, 120, "one pixel per row parts the pieces");
-        let ridge = crease_pixels(&fold(1.0), 160, 120, &CAMERA, &all);
+        let ridge = crease_pixels(&fold(1.0), 160, 120, &CAMERA, &all, None);
         assert!(ridge.iter().all(|c| !c), "a convex edge is not cut");
+    }
+
+    #[test]
+    fn a_softer_valley_is_a_crease_only_where_the_colour_changes_across_it() {
+        // Each side tilted 22 degrees: normals 44 degrees apart, between the two angles.
+        let slope = 22f64.to_radians().tan();
+        let z: Vec<f32> = (0..120u32)
+            .flat_map(|_| 0..160u32)
+            .map(|u| {
+                let a = (f64::from(u) + 0.5 - CAMERA.cx) / CAMERA.fx;
+                (1.0 / (1.0 + slope * a.abs())) as f32
+            })
+            .collect();
+        let all = vec![true; 160 * 120];
+        let one_colour = image::RgbImage::from_pixel(160, 120, image::Rgb([120, 100, 80]));
+        let two_colours = image::RgbImage::from_fn(160, 120, |u, _| {
+            image::Rgb(if u < 80 { [200, 40, 30] } else { [60, 90, 200] })
+        });
+        let count = |c: Vec<bool>| c.iter().filter(|&&v| v).count();
+        assert_eq!(count(crease_pixels(&z, 160, 120, &CAMERA, &all, None)), 0);
+        assert_eq!(
+            count(crease_pixels(&z, 160, 120, &CAMERA, &all, Some(&one_colour))),
+            0
+        );
+        assert!(count(crease_pixels(&z, 160, 120, &CAMERA, &all, Some(&two_colours))) >= 120);
     }
 
     #[test]

@@ -14,14 +14,19 @@
 //!    lies on an occluding edge and is cut, so that two parts touching in the picture but
 //!    at different depths (a box in front of another) come apart.
 //! 5. Creases ([`super::crease`]): where two candidate surfaces meet in a concave fold sharper
-//!    than `CREASE_ANGLE_DEG` (two boxes face to face at one depth, a can on a block) the pixels
-//!    are cut too.
+//!    than `CREASE_ANGLE_DEG` (two boxes face to face at one depth, a can on a block), or sharper
+//!    than `COLOUR_CREASE_ANGLE_DEG` where the colour image changes across it, the pixels are cut
+//!    too.
 //! 6. A 3 x 3 opening of what is left takes out single pixels of noise above the band; the
 //!    pieces left are labelled, the cut pixels given back to the piece that reaches them first,
 //!    and one pixel of every boundary between two pieces dropped ([`super::crease::regrow`],
 //!    [`super::crease::separate`]): each object keeps its pixels up to the cut, and the objects
 //!    stage sees separate components.
-//! 7. Support ([`super::support`]): a piece whose feet on the plane the camera sees through (the
+//! 7. Depth holes: a pixel without depth within [`HOLE_REACH_PX`] 4-neighbour steps of a piece
+//!    joins the piece that reaches it first ([`super::crease::grow`]): the sensor's shadow band
+//!    beside an object's edge and the dropout on its dark or shiny rims are the object's (larger
+//!    holes inside a part the objects stage fills as the part's holes).
+//! 8. Support ([`super::support`]): a piece whose feet on the plane the camera sees through (the
 //!    plane does not reach under it: a far desk, a shelf, the floor beyond the table) is dropped.
 //!
 //! Measured on the 16 depth scenes of `../shared/data/scenes` (`cargo test --test pipeline
@@ -33,14 +38,18 @@
 //! | 1-4, 6 (opening only, before) | 51/86, P 0.68, R 0.59 | 9/12, touching 1/4 |
 //! | + regrow and separate | 51/86, P 0.65, R 0.59 | 9/12 |
 //! | + support | 51/86, P 0.68, R 0.59 | 9/12 |
-//! | + creases at 60 deg (today) | 54/86, P 0.67, R 0.63 | 12/12, touching 4/4 |
+//! | + creases at 60 deg | 54/86, P 0.67, R 0.63 | 12/12, touching 4/4 |
 //! | creases at 40 deg / 90 deg | 55/86, P 0.53 / 51/86, P 0.68 | 12/12 / 12/12 |
+//! | + depth holes within 2 px | 56/86, P 0.68, R 0.65 | 12/12 |
+//! | holes within 3 / 4 / 8 px | 56, 0.67, 0.65 / 57, 0.66, 0.66 / 57, 0.62, 0.66 | 12/12 |
+//! | holes within 3 px and heights from the band (5 mm) up within 2-3 px | 55/86, P 0.61, R 0.64 | |
+//! | + softer creases (35 deg) where the colour changes by 100 (today) | 61/86, P 0.70, R 0.71 | 12/12 |
 //!
 //! At 40 degrees the real scenes' creases that belong to one object (a drill's handle against
 //! its body, a mug's inside against its wall, glass with noisy depth) cut it apart.
 //!
-//! Pixels without depth (0: a sensor's shadow beside an edge, glass, black or shiny parts) are not
-//! object here; where they lie inside a part, the objects stage fills them as the part's holes.
+//! Other pixels without depth (0: glass, black or shiny parts) are not object here; where they
+//! lie inside a part, the objects stage fills them as the part's holes.
 //! Components, splits, the border rule and `min_area_px` are the objects stage's, as for the colour
 //! routes.
 
@@ -137,6 +146,9 @@ pub const JUMP_SHARE: f64 = 0.03;
 /// The smallest depth difference between 4-neighbours that is an occluding edge, m.
 pub const MIN_JUMP_M: f64 = 0.015;
 
+/// Pixels without depth this close to a piece (4-neighbour steps) join it, px.
+pub const HOLE_REACH_PX: usize = 2;
+
 /// The inlier band of the plane fit, m.
 pub fn plane_band_m(settings: &DepthSettings) -> f64 {
     0.5 * settings.min_height_m
@@ -173,7 +185,12 @@ pub fn support_plane(frame: &DepthFrame, camera: &Pinhole, settings: &DepthSetti
 }
 
 /// The object pixels of `frame` (module doc).
-pub fn depth_mask(frame: &DepthFrame, camera: &Pinhole, settings: &DepthSettings) -> DepthOutcome {
+pub fn depth_mask(
+    frame: &DepthFrame,
+    camera: &Pinhole,
+    settings: &DepthSettings,
+    colour: Option<&image::RgbImage>,
+) -> DepthOutcome {
     let (width, height) = (frame.width, frame.height);
     let (w, h) = (width as usize, height as usize);
     let mut warnings = Vec::new();
@@ -214,7 +231,7 @@ pub fn depth_mask(frame: &DepthFrame, camera: &Pinhole, settings: &DepthSettings
             candidate[i] = height_m > settings.min_height_m && height_m < settings.max_height_m;
         }
     }
-    let crease = crease::crease_pixels(z, w, h, camera, &candidate);
+    let crease = crease::crease_pixels(z, w, h, camera, &candidate, colour);
     let mut cut = vec![false; w * h];
     let out = mask.as_bytes_mut();
     for y in 0..h {
@@ -240,7 +257,10 @@ pub fn depth_mask(frame: &DepthFrame, camera: &Pinhole, settings: &DepthSettings
     }
     morphology::open3(&mut mask);
     let kept: Vec<bool> = mask.as_bytes().iter().map(|&v| v != 0).collect();
-    let (pieces, count) = crease::regrow(&kept, &cut, w, h);
+    let (mut pieces, count) = crease::regrow(&kept, &cut, w, h);
+    // Depth holes at the outline (a sensor's shadow beside an edge, dark or shiny rims).
+    let no_depth: Vec<bool> = z.iter().map(|&v| v <= 0.0).collect();
+    crease::grow(&mut pieces, &no_depth, w, h, HOLE_REACH_PX);
     let mut pieces = crease::separate(&pieces, w, h);
     support::drop_unsupported(&mut pieces, count, z, w, h, camera, &plane);
     for (o, piece) in mask.as_bytes_mut().iter_mut().zip(pieces) {
@@ -299,7 +319,7 @@ mod tests {
     #[test]
     fn the_table_is_the_plane_and_what_stands_on_it_is_object() {
         let (depth, n, c) = frame(&[(40, 100, 60, 120, 0.05), (150, 200, 130, 200, 0.2)]);
-        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default());
+        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None);
         let plane = outcome.plane.expect("a plane");
         assert!(plane.normal.dot(&n) > 1.0 - 1e-9, "{:?}", plane.normal);
         assert!((plane.offset_m - c).abs() < 1e-6, "{} vs {c}", plane.offset_m);
@@ -327,7 +347,7 @@ mod tests {
     fn a_part_lower_than_the_smallest_height_is_table_and_an_empty_frame_warns() {
         let (depth, _, _) = frame(&[(40, 100, 60, 120, 0.008)]);
         assert_eq!(
-            depth_mask(&depth, &CAMERA, &DepthSettings::default())
+            depth_mask(&depth, &CAMERA, &DepthSettings::default(), None)
                 .mask
                 .count(),
             0
@@ -336,22 +356,39 @@ mod tests {
             min_height_m: 0.004,
             ..DepthSettings::default()
         };
-        assert!(depth_mask(&depth, &CAMERA, &low).mask.count() > 3000);
+        assert!(depth_mask(&depth, &CAMERA, &low, None).mask.count() > 3000);
         let empty = DepthFrame {
             width: 4,
             height: 3,
             z_m: vec![0.0; 12],
         };
-        let outcome = depth_mask(&empty, &CAMERA, &DepthSettings::default());
+        let outcome = depth_mask(&empty, &CAMERA, &DepthSettings::default(), None);
         assert_eq!(outcome.plane, None);
         assert_eq!(outcome.warnings[0].code, "no_depth");
+    }
+
+    #[test]
+    fn pixels_without_depth_at_a_box_edge_are_the_box_s() {
+        let (mut depth, _, _) = frame(&[(40, 100, 60, 120, 0.05)]);
+        // The box's two left columns and the table's column beside them lose their depth.
+        for v in 0..240 {
+            for u in 39..42 {
+                depth.z_m[v * 320 + u] = 0.0;
+            }
+        }
+        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None);
+        let column = |u: i64| (62..118).filter(|&v| outcome.mask.get(u, v)).count();
+        // Columns 41 and 40 lie within HOLE_REACH_PX steps of the box's first column with depth
+        // (42); the table's 39, three steps out, does not.
+        assert_eq!((column(40), column(41)), (56, 56));
+        assert_eq!(column(39), 0, "the hole joins the box only within its reach");
     }
 
     #[test]
     fn touching_boxes_at_different_depths_come_apart_at_the_jump() {
         // Two boxes sharing a side in the picture, 5 cm and 20 cm tall: the side is a depth jump.
         let (depth, _, _) = frame(&[(40, 100, 60, 120, 0.05), (100, 160, 60, 120, 0.2)]);
-        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default());
+        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None);
         let column_99 = (62..118).filter(|&v| outcome.mask.get(99, v)).count();
         let column_100 = (62..118).filter(|&v| outcome.mask.get(100, v)).count();
         // The cut pixels go back to their boxes but one column, which parts them.

@@ -117,7 +117,7 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
         });
     }
     let segmented = match (input.depth, input.background, route) {
-        (Some(d), _, _) => depth_route(d, params)?,
+        (Some(d), _, _) => depth_route(d, &input.picture.rgb, params)?,
         (None, Some(background), _) => colour_mask(input.picture, Some(background), params)?,
         (None, None, Segmentation::Surface) => colour_mask(input.picture, None, params)?,
         (None, None, _) => {
@@ -205,11 +205,15 @@ fn colour_mask(
 }
 
 /// The depth route inside the roi: what stands on the frame's support plane.
-fn depth_route(input: DepthInput<'_>, params: &PlanParams) -> Result<BinaryOutcome, InputError> {
+fn depth_route(
+    input: DepthInput<'_>,
+    rgb: &RgbImage,
+    params: &PlanParams,
+) -> Result<BinaryOutcome, InputError> {
     let (width, height) = (input.frame.width, input.frame.height);
     let mut warnings = Vec::new();
     let window = Window::resolve(params.roi, width, height, &mut warnings)?;
-    let outcome = depth::depth_mask(input.frame, &input.camera, &input.settings);
+    let outcome = depth::depth_mask(input.frame, &input.camera, &input.settings, Some(rgb));
     warnings.extend(outcome.warnings);
     let mask = Mask::from_fn(window.width, window.height, |x, y| {
         outcome
