@@ -27,7 +27,9 @@
 //!    beside an object's edge and the dropout on its dark or shiny rims are the object's (larger
 //!    holes inside a part the objects stage fills as the part's holes).
 //! 8. Support ([`super::support`]): a piece whose feet on the plane the camera sees through (the
-//!    plane does not reach under it: a far desk, a shelf, the floor beyond the table) is dropped.
+//!    plane does not reach under it: a far desk, a shelf, the floor beyond the table), or that
+//!    does not rise to twice `min_height_m` anywhere (the support's own warp or far edge), is
+//!    dropped.
 //!
 //! Measured on the 16 depth scenes of `../shared/data/scenes` (`cargo test --test pipeline
 //! scene_accuracy -- --nocapture`; matched / labelled, pooled P and R, `_partial` scenes recall
@@ -43,7 +45,8 @@
 //! | + depth holes within 2 px | 56/86, P 0.68, R 0.65 | 12/12 |
 //! | holes within 3 / 4 / 8 px | 56, 0.67, 0.65 / 57, 0.66, 0.66 / 57, 0.62, 0.66 | 12/12 |
 //! | holes within 3 px and heights from the band (5 mm) up within 2-3 px | 55/86, P 0.61, R 0.64 | |
-//! | + softer creases (35 deg) where the colour changes by 100 (today) | 61/86, P 0.70, R 0.71 | 12/12 |
+//! | + softer creases (35 deg) where the colour changes by 100 | 61/86, P 0.70, R 0.71 | 12/12 |
+//! | + pieces below twice the smallest height dropped (today) | 61/86, P 0.72, R 0.71 | 12/12 |
 //!
 //! At 40 degrees the real scenes' creases that belong to one object (a drill's handle against
 //! its body, a mug's inside against its wall, glass with noisy depth) cut it apart.
@@ -262,7 +265,7 @@ pub fn depth_mask(
     let no_depth: Vec<bool> = z.iter().map(|&v| v <= 0.0).collect();
     crease::grow(&mut pieces, &no_depth, w, h, HOLE_REACH_PX);
     let mut pieces = crease::separate(&pieces, w, h);
-    support::drop_unsupported(&mut pieces, count, z, w, h, camera, &plane);
+    support::drop_unsupported(&mut pieces, count, z, w, h, camera, &plane, settings.min_height_m);
     for (o, piece) in mask.as_bytes_mut().iter_mut().zip(pieces) {
         *o = u8::from(piece != 0);
     }
