@@ -58,7 +58,8 @@ pub fn drop_unsupported(
     let mut tall = vec![0u64; count as usize + 1];
     let top_m = TOP_FACTOR * min_height_m;
     for (i, &l) in labels.iter().enumerate() {
-        if l == 0 {
+        // Pixels without depth (a piece's joined holes) say nothing of where it stands.
+        if l == 0 || z_m[i] <= 0.0 {
             continue;
         }
         let x = camera.point_at_depth(
