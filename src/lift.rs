@@ -16,7 +16,8 @@
 //!   centroid's ray meets the top plane (the centroid's z without one); metres per pixel
 //!   `depth_m / fx`.
 //! - A contact: the ray through its image point meets the surface where the depth near it says. The
-//!   depths of the object's pixels up to [`LOCAL_DEPTH_PX`] inward along the contact's normal (three
+//!   depths of the object's pixels up to [`LOCAL_DEPTH_PX`] inward along the contact's normal (up to
+//!   [`LOCAL_DEPTH_MAX_PX`] while fewer than four have a depth; three
 //!   lanes, one pixel apart) are fitted by a line in the distance t from the contact,
 //!   z = a + b t, and the contact lies at depth a. When a agrees with the top plane's depth on the
 //!   ray within the tolerance, the contact is on the top's rim and the plane's point is used (the
@@ -46,6 +47,10 @@ pub const HEIGHT_QUANTILE: f64 = 0.95;
 
 /// How far inward from a contact its local depth is read, px.
 pub const LOCAL_DEPTH_PX: u32 = 6;
+
+/// How far inward the local depth reads at most when the first [`LOCAL_DEPTH_PX`] have too few
+/// depths, px.
+pub const LOCAL_DEPTH_MAX_PX: u32 = 16;
 
 /// Fewest depth samples for a contact's local depth.
 const MIN_LOCAL_SAMPLES: usize = 4;
@@ -280,7 +285,12 @@ pub fn local_depth(
 ) -> Option<f64> {
     let tangent = Vec2::new(-inward.y, inward.x);
     let mut samples: Vec<(f64, f64)> = Vec::new();
-    for step in 1..=LOCAL_DEPTH_PX {
+    // Sensors lose depth along edges (a stereo matcher's window straddling them, a structured-light
+    // shadow): the reach grows until enough of the object's pixels are read.
+    for step in 1..=LOCAL_DEPTH_MAX_PX {
+        if step > LOCAL_DEPTH_PX && samples.len() >= MIN_LOCAL_SAMPLES {
+            break;
+        }
         for lane in [-1.0, 0.0, 1.0] {
             let q = point + inward * f64::from(step) + tangent * lane;
             let (x, y) = (q.x.floor(), q.y.floor());

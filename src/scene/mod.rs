@@ -12,6 +12,7 @@
 //! a binary mask or a label image and calling the same selection.
 
 pub mod colour_split;
+pub mod crease;
 pub mod depth;
 pub mod depth_background;
 pub mod morphology;
@@ -20,6 +21,7 @@ pub mod objects;
 pub mod reference;
 pub mod refine;
 pub mod split;
+pub mod support;
 pub mod surface;
 #[cfg(test)]
 pub(crate) mod test_scenes;
@@ -132,7 +134,7 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
     let mut support_plane = None;
     let segmented = match (input.depth, input.background, route) {
         (Some(d), _, _) => {
-            let (outcome, plane) = depth_route(d, params)?;
+            let (outcome, plane) = depth_route(d, &input.picture.rgb, params)?;
             support_plane = plane;
             outcome
         }
@@ -233,12 +235,13 @@ fn colour_mask(
 /// The depth route inside the roi: what stands on the frame's support plane, and the plane.
 fn depth_route(
     input: DepthInput<'_>,
+    rgb: &RgbImage,
     params: &PlanParams,
 ) -> Result<(BinaryOutcome, Option<crate::geometry::plane::Plane>), InputError> {
     let (width, height) = (input.frame.width, input.frame.height);
     let mut warnings = Vec::new();
     let window = Window::resolve(params.roi, width, height, &mut warnings)?;
-    let mut outcome = depth::depth_mask(input.frame, &input.camera, &input.settings);
+    let mut outcome = depth::depth_mask(input.frame, &input.camera, &input.settings, Some(rgb));
     if let Some(empty) = input.background {
         depth_background::keep_in_front(
             &mut outcome.mask,

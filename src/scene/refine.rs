@@ -215,7 +215,13 @@ fn refine_blob(blob: &Blob, binary: &Mask, rgb: &RgbImage, min_area_px: f64) -> 
     };
     best.origin = (best.origin.0 + x0, best.origin.1 + y0);
     let (bx, by) = best.origin;
-    best.touches_border = bx == 0 || by == 0 || bx + best.mask.width() >= ww || by + best.mask.height() >= wh;
+    // A part the frame cuts stays cut when its outline moves: the border rule reads the depth's
+    // component as well as the refined one.
+    best.touches_border = blob.touches_border
+        || bx == 0
+        || by == 0
+        || bx + best.mask.width() >= ww
+        || by + best.mask.height() >= wh;
     Ok(Some(best))
 }
 
