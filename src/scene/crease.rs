@@ -7,7 +7,7 @@
 //!    long enough that a sensor's millimetre noise tilts a normal by a few degrees only). The
 //!    tangents are t_u = X(p + s e_u) - X(p - s e_u) and t_v likewise (one-sided, X(p + s e) - X(p)
 //!    or X(p) - X(p - s e), where one end is missing), using only samples that are object
-//!    candidates whose depth is within [`super::depth::jump_m`] of p's (another surface is not a
+//!    candidates whose depth is within [`super::jump::jump_m`] of p's (another surface is not a
 //!    tangent); n = t_v x t_u, unit, turned to face the camera (n_z < 0).
 //! 2. Creases: along each image axis, the normals n_a at p - s e and n_b at p + s e and their
 //!    points X_a, X_b. The fold is concave when (n_b - n_a) . (X_b - X_a) < 0 (on a convex ridge
@@ -33,7 +33,7 @@
 //!    pieces touch and the objects stage sees them as separate components. A cut band a reach wide
 //!    thus costs each object one pixel of outline, not the band.
 
-use super::depth::jump_m;
+use super::jump::jump_m;
 use crate::geometry::camera::Pinhole;
 use std::collections::VecDeque;
 

@@ -10,7 +10,7 @@
 //! 3. Heights: h = n . X - c for the plane n . X = c with n facing the camera (positive towards
 //!    the camera); object pixels have `min_height_m` < h < `max_height_m`.
 //! 4. Depth jumps: a pixel whose depth differs from a 4-neighbour's by more than
-//!    [`jump_m`] (a fraction of the depth, as a sensor's noise and quantisation grow with it)
+//!    [`super::jump::jump_m`] (a fraction of the depth, as a sensor's noise and quantisation grow with it)
 //!    lies on an occluding edge and is cut, so that two parts touching in the picture but
 //!    at different depths (a box in front of another) come apart.
 //! 5. Creases ([`super::crease`]): where two candidate surfaces meet in a concave fold sharper
@@ -56,6 +56,7 @@
 //! Components, splits, the border rule and `min_area_px` are the objects stage's, as for the colour
 //! routes.
 
+use super::jump::jump_m;
 use super::{crease, morphology, support};
 use crate::decode::DepthFrame;
 use crate::error::{InputError, Warning};
@@ -168,23 +169,12 @@ pub const PLANE_STRIDE_PX: usize = 4;
 /// RANSAC samples of the plane fit.
 pub const PLANE_ITERATIONS: usize = 300;
 
-/// Relative depth difference between 4-neighbours that is an occluding edge.
-pub const JUMP_SHARE: f64 = 0.03;
-
-/// The smallest depth difference between 4-neighbours that is an occluding edge, m.
-pub const MIN_JUMP_M: f64 = 0.015;
-
 /// Pixels without depth this close to a piece (4-neighbour steps) join it, px.
 pub const HOLE_REACH_PX: usize = 2;
 
 /// The inlier band of the plane fit, m.
 pub fn plane_band_m(settings: &DepthSettings) -> f64 {
     0.5 * settings.min_height_m
-}
-
-/// The depth difference between neighbours at depth `z_m` that is an occluding edge, m.
-pub fn jump_m(z_m: f64) -> f64 {
-    (JUMP_SHARE * z_m).max(MIN_JUMP_M)
 }
 
 /// The object mask of a depth frame and the support plane it stands on.

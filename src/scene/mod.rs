@@ -15,6 +15,7 @@ pub mod colour_split;
 pub mod crease;
 pub mod depth;
 pub mod depth_background;
+pub mod jump;
 pub mod morphology;
 pub mod noise;
 pub mod objects;
