@@ -12,22 +12,75 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Instant, SystemTime};
 
+/// One recorded frame, loaded at open.
 #[derive(Debug)]
-struct Recorded {
-    images: FrameImages,
-    width_px: u32,
-    height_px: u32,
-    origin: String,
+pub(super) struct Recorded {
+    pub(super) images: FrameImages,
+    pub(super) width_px: u32,
+    pub(super) height_px: u32,
+    pub(super) origin: String,
 }
 
+/// Recorded frames played in a loop at a set rate: what every replay source does once its folder
+/// is read.
 #[derive(Debug)]
-pub struct ReplaySource {
+pub(super) struct Playback {
+    /// `replay`, `rgbd replay`: what [`Playback::describe`] calls it.
+    kind: &'static str,
     folder: PathBuf,
     frames: Vec<Recorded>,
     next_index: usize,
     next_seq: u64,
     pacer: Pacer,
 }
+
+impl Playback {
+    /// `frames` is not empty (each source refuses an empty folder with its own words).
+    pub(super) fn new(kind: &'static str, folder: &Path, frames: Vec<Recorded>, rate_hz: f64) -> Self {
+        Self {
+            kind,
+            folder: folder.to_path_buf(),
+            frames,
+            next_index: 0,
+            next_seq: 0,
+            pacer: Pacer::new(rate_hz),
+        }
+    }
+
+    pub(super) fn len(&self) -> usize {
+        self.frames.len()
+    }
+
+    /// The next frame, when the rate says; sequence numbers keep counting across loops.
+    pub(super) async fn next_frame(&mut self) -> Frame {
+        self.pacer.tick().await;
+        let recorded = &self.frames[self.next_index % self.frames.len()];
+        self.next_index = (self.next_index + 1) % self.frames.len();
+        let seq = self.next_seq;
+        self.next_seq += 1;
+        Frame {
+            seq,
+            captured_at: SystemTime::now(),
+            captured_mono: Instant::now(),
+            images: recorded.images.clone(),
+            width_px: recorded.width_px,
+            height_px: recorded.height_px,
+            origin: recorded.origin.clone(),
+        }
+    }
+
+    pub(super) fn describe(&self) -> String {
+        format!(
+            "{} of {} frames from {}",
+            self.kind,
+            self.frames.len(),
+            self.folder.display()
+        )
+    }
+}
+
+#[derive(Debug)]
+pub struct ReplaySource(Playback);
 
 fn unavailable(folder: &Path, detail: impl Into<String>) -> FrameError {
     FrameError::Unavailable {
@@ -129,51 +182,26 @@ impl ReplaySource {
         if frames.is_empty() {
             return Err(unavailable(folder, format!("no {layout:?} frames found")));
         }
-        Ok(Self {
-            folder: folder.to_path_buf(),
-            frames,
-            next_index: 0,
-            next_seq: 0,
-            pacer: Pacer::new(rate_hz),
-        })
+        Ok(Self(Playback::new("replay", folder, frames, rate_hz)))
     }
 
     /// How many recorded frames one loop plays.
     pub fn len(&self) -> usize {
-        self.frames.len()
+        self.0.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.frames.is_empty()
+        self.0.len() == 0
     }
 }
 
 impl FrameSource for ReplaySource {
     fn next_frame(&mut self) -> BoxFuture<'_, Result<Frame, FrameError>> {
-        Box::pin(async move {
-            self.pacer.tick().await;
-            let recorded = &self.frames[self.next_index % self.frames.len()];
-            self.next_index = (self.next_index + 1) % self.frames.len();
-            let seq = self.next_seq;
-            self.next_seq += 1;
-            Ok(Frame {
-                seq,
-                captured_at: SystemTime::now(),
-                captured_mono: Instant::now(),
-                images: recorded.images.clone(),
-                width_px: recorded.width_px,
-                height_px: recorded.height_px,
-                origin: recorded.origin.clone(),
-            })
-        })
+        Box::pin(async move { Ok(self.0.next_frame().await) })
     }
 
     fn describe(&self) -> String {
-        format!(
-            "replay of {} frames from {}",
-            self.frames.len(),
-            self.folder.display()
-        )
+        self.0.describe()
     }
 }
 

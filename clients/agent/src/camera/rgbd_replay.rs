@@ -14,32 +14,17 @@
 //! `camera` part unchanged. Frames play in path order, loaded once at open; sequence numbers keep
 //! counting across loops.
 
-use super::replay::pngs_under;
-use super::{Frame, FrameError, FrameImages, FrameSource, Pacer, pngs};
+use super::replay::{Playback, Recorded, pngs_under};
+use super::{Frame, FrameError, FrameImages, FrameSource, pngs};
 use crate::BoxFuture;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
-use std::time::{Instant, SystemTime};
 
 /// The words of a colour frame's file name, tried in this order; each is replaced by `depth`.
 const COLOR_WORDS: [&str; 2] = ["color", "rgb"];
 
 #[derive(Debug)]
-struct Recorded {
-    images: FrameImages,
-    width_px: u32,
-    height_px: u32,
-    origin: String,
-}
-
-#[derive(Debug)]
-pub struct RgbdReplaySource {
-    folder: PathBuf,
-    frames: Vec<Recorded>,
-    next_index: usize,
-    next_seq: u64,
-    pacer: Pacer,
-}
+pub struct RgbdReplaySource(Playback);
 
 fn unavailable(folder: &Path, detail: impl Into<String>) -> FrameError {
     FrameError::Unavailable {
@@ -191,51 +176,26 @@ impl RgbdReplaySource {
                 "no colour frames found (PNG file names with `color` or `rgb`, each with its `depth` partner)",
             ));
         }
-        Ok(Self {
-            folder: folder.to_path_buf(),
-            frames,
-            next_index: 0,
-            next_seq: 0,
-            pacer: Pacer::new(rate_hz),
-        })
+        Ok(Self(Playback::new("rgbd replay", folder, frames, rate_hz)))
     }
 
     /// How many recorded frames one loop plays.
     pub fn len(&self) -> usize {
-        self.frames.len()
+        self.0.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.frames.is_empty()
+        self.0.len() == 0
     }
 }
 
 impl FrameSource for RgbdReplaySource {
     fn next_frame(&mut self) -> BoxFuture<'_, Result<Frame, FrameError>> {
-        Box::pin(async move {
-            self.pacer.tick().await;
-            let recorded = &self.frames[self.next_index % self.frames.len()];
-            self.next_index = (self.next_index + 1) % self.frames.len();
-            let seq = self.next_seq;
-            self.next_seq += 1;
-            Ok(Frame {
-                seq,
-                captured_at: SystemTime::now(),
-                captured_mono: Instant::now(),
-                images: recorded.images.clone(),
-                width_px: recorded.width_px,
-                height_px: recorded.height_px,
-                origin: recorded.origin.clone(),
-            })
-        })
+        Box::pin(async move { Ok(self.0.next_frame().await) })
     }
 
     fn describe(&self) -> String {
-        format!(
-            "rgbd replay of {} frames from {}",
-            self.frames.len(),
-            self.folder.display()
-        )
+        self.0.describe()
     }
 }
 
