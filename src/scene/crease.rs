@@ -35,6 +35,7 @@
 
 use super::jump::jump_m;
 use crate::geometry::camera::Pinhole;
+use crate::geometry::{Point3, Vec3};
 use std::collections::VecDeque;
 
 /// The metric reach of a normal's tangents on each side, m.
@@ -75,13 +76,12 @@ pub fn crease_pixels(
     colour: Option<&image::RgbImage>,
 ) -> Vec<bool> {
     let n = width * height;
-    let point = |i: usize| -> [f64; 3] {
-        let p = camera.point_at_depth(
+    let point = |i: usize| -> Point3 {
+        camera.point_at_depth(
             (i % width) as f64 + 0.5,
             (i / width) as f64 + 0.5,
             f64::from(z_m[i]),
-        );
-        [p.x, p.y, p.z]
+        )
     };
     let reach: Vec<u8> = (0..n)
         .map(|i| {
@@ -92,7 +92,7 @@ pub fn crease_pixels(
             }
         })
         .collect();
-    let mut normals: Vec<Option<[f64; 3]>> = vec![None; n];
+    let mut normals: Vec<Option<Vec3>> = vec![None; n];
     for y in 0..height {
         for x in 0..width {
             let i = y * width + x;
@@ -103,7 +103,7 @@ pub fn crease_pixels(
             let z0 = z_m[i];
             let limit = jump_m(f64::from(z0)) as f32;
             let usable = |j: usize| candidate[j] && (z_m[j] - z0).abs() <= limit;
-            let tangent = |lo: Option<usize>, hi: Option<usize>| -> Option<[f64; 3]> {
+            let tangent = |lo: Option<usize>, hi: Option<usize>| -> Option<Vec3> {
                 let lo = lo.filter(|&j| usable(j));
                 let hi = hi.filter(|&j| usable(j));
                 let (a, b) = match (lo, hi) {
@@ -112,8 +112,7 @@ pub fn crease_pixels(
                     (None, Some(b)) => (i, b),
                     (None, None) => return None,
                 };
-                let (pa, pb) = (point(a), point(b));
-                Some([pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]])
+                Some(point(b) - point(a))
             };
             let tu = tangent((x >= s).then(|| i - s), (x + s < width).then(|| i + s));
             let tv = tangent(
@@ -123,17 +122,14 @@ pub fn crease_pixels(
             let (Some(tu), Some(tv)) = (tu, tv) else {
                 continue;
             };
-            let c = [
-                tv[1] * tu[2] - tv[2] * tu[1],
-                tv[2] * tu[0] - tv[0] * tu[2],
-                tv[0] * tu[1] - tv[1] * tu[0],
-            ];
-            let len = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+            let c = tv.cross(&tu);
+            let len = c.norm();
             if len <= 0.0 || !len.is_finite() {
                 continue;
             }
-            let sign = if c[2] > 0.0 { -1.0 } else { 1.0 };
-            normals[i] = Some(c.map(|v| sign * v / len));
+            // Towards the camera (negative z), whichever way the tangents turned.
+            let sign = if c.z > 0.0 { -1.0 } else { 1.0 };
+            normals[i] = Some(c * (sign / len));
         }
     }
     let cos_limit = CREASE_ANGLE_DEG.to_radians().cos();
@@ -160,7 +156,7 @@ pub fn crease_pixels(
                 let (Some(na), Some(nb)) = (normals[a], normals[b]) else {
                     return false;
                 };
-                let cos = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
+                let cos = na.dot(&nb);
                 if cos >= cos_colour {
                     return false;
                 }
@@ -176,8 +172,7 @@ pub fn crease_pixels(
                         return false;
                     }
                 }
-                let (pa, pb) = (point(a), point(b));
-                let turn: f64 = (0..3).map(|k| (nb[k] - na[k]) * (pb[k] - pa[k])).sum();
+                let turn = (nb - na).dot(&(point(b) - point(a)));
                 turn < 0.0
             });
         }
