@@ -94,16 +94,21 @@ impl Labels {
     pub fn read(path: &Path) -> Labels {
         let image = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let (width, height) = (image.width(), image.height());
-        let values: Vec<u16> = match image {
-            DynamicImage::ImageLuma8(gray) => gray.into_raw().into_iter().map(u16::from).collect(),
-            DynamicImage::ImageLuma16(gray) => gray.into_raw(),
+        match image {
+            DynamicImage::ImageLuma8(gray) => Labels::from_gray(&gray),
+            DynamicImage::ImageLuma16(gray) => Labels::from_values(width, height, gray.into_raw()),
             other => panic!(
                 "{}: labels must be 8- or 16-bit grey, not {:?}",
                 path.display(),
                 other.color()
             ),
-        };
-        Labels::from_values(width, height, values)
+        }
+    }
+
+    /// An 8-bit label image in memory (a renderer's).
+    pub fn from_gray(labels: &GrayImage) -> Labels {
+        let values = labels.as_raw().iter().map(|&v| u16::from(v)).collect();
+        Labels::from_values(labels.width(), labels.height(), values)
     }
 
     /// A label image from its row-major values.
@@ -483,20 +488,31 @@ pub fn plan_rgbd_folder(folder: &SceneFolder, camera: Pinhole, params: &PlanPara
     let read = |path: &Path| std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let color = read(&folder.rgb_path());
     let depth = read(&folder.dir.join("depth.png"));
+    ours_of(&plan_rgbd_bytes(&folder.name, &color, &depth, camera, params))
+}
+
+/// Plans encoded colour and 16-bit depth (millimetres) with the defaults of the depth parameters
+/// through the library's RGB-D entry point; `name` says which frame failed.
+pub fn plan_rgbd_bytes(
+    name: &str,
+    color: &[u8],
+    depth: &[u8],
+    camera: Pinhole,
+    params: &PlanParams,
+) -> graspd::database::GraspDatabase {
     let parts = RgbdBytes {
-        color: &color,
-        depth: &depth,
+        color,
+        depth,
         depth_scale_m: 0.001,
         camera,
         settings: DepthSettings::default(),
         finger_radius_m: None,
         background: None,
     };
-    let database = plan_rgbd_cancellable(parts, params, &DecodeLimits::default(), &Cancel::default())
-        .unwrap_or_else(|e| panic!("{}: {e}", folder.name))
+    plan_rgbd_cancellable(parts, params, &DecodeLimits::default(), &Cancel::default())
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
         .expect("a flag nobody raises never cancels")
-        .database;
-    ours_of(&database)
+        .database
 }
 
 /// One RGB-D folder scored: ours through [`plan_rgbd_folder`] and the depth baseline with the same

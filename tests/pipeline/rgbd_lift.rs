@@ -3,15 +3,11 @@
 //! matches a part on that part's surface.
 
 use crate::helpers::data_dir;
-use crate::scene_eval::{Labels, match_objects, ours_of};
+use crate::scene_eval::{Labels, match_objects, ours_of, plan_rgbd_bytes};
 use crate::test_rgbd_scenes::render;
-use graspd::cancel::Cancel;
-use graspd::decode::DecodeLimits;
 use graspd::geometry::Vec3;
 use graspd::geometry::camera::Pinhole;
 use graspd::params::PlanParams;
-use graspd::pipeline::{RgbdBytes, plan_rgbd_cancellable};
-use graspd::scene::depth::DepthSettings;
 
 /// Farthest a 3-D contact may lie from its part's surface, m.
 const CONTACT_TOLERANCE_M: f64 = 0.003;
@@ -25,20 +21,8 @@ fn plan(name: &str, params: &PlanParams) -> graspd::database::GraspDatabase {
     let dir = data_dir().join("rgbd_scenes").join(name);
     let read = |file: &str| std::fs::read(dir.join(file)).unwrap_or_else(|e| panic!("{name}/{file}: {e}"));
     let camera: serde_json::Value = serde_json::from_slice(&read("camera.json")).expect("camera JSON");
-    let (color, depth) = (read("rgb.png"), read("depth.png"));
-    let parts = RgbdBytes {
-        color: &color,
-        depth: &depth,
-        depth_scale_m: 0.001,
-        camera: Pinhole::from_json(&camera).expect("camera"),
-        settings: DepthSettings::default(),
-        finger_radius_m: None,
-        background: None,
-    };
-    plan_rgbd_cancellable(parts, params, &DecodeLimits::default(), &Cancel::default())
-        .expect("plannable")
-        .expect("not cancelled")
-        .database
+    let camera = Pinhole::from_json(&camera).expect("camera");
+    plan_rgbd_bytes(name, &read("rgb.png"), &read("depth.png"), camera, params)
 }
 
 #[test]
@@ -141,34 +125,19 @@ fn the_rgbd_cost_benchmarks_ten_parts_are_each_found() {
     };
     let color = encode(image::DynamicImage::ImageRgb8(frame.rgb.clone()));
     let depth = encode(image::DynamicImage::ImageLuma16(frame.depth_mm.clone()));
-    let parts = RgbdBytes {
-        color: &color,
-        depth: &depth,
-        depth_scale_m: 0.001,
-        camera: Pinhole {
-            fx: render::FX,
-            fy: render::FY,
-            cx: render::CX,
-            cy: render::CY,
-        },
-        settings: DepthSettings::default(),
-        finger_radius_m: None,
-        background: None,
+    let camera = Pinhole {
+        fx: render::FX,
+        fy: render::FY,
+        cx: render::CX,
+        cy: render::CY,
     };
     let params = PlanParams {
         max_valid: Some(0),
         best: 3,
         ..PlanParams::default()
     };
-    let db = plan_rgbd_cancellable(parts, &params, &DecodeLimits::default(), &Cancel::default())
-        .expect("plannable")
-        .expect("not cancelled")
-        .database;
-    let labels = Labels::from_values(
-        frame.labels.width(),
-        frame.labels.height(),
-        frame.labels.as_raw().iter().map(|&v| u16::from(v)).collect(),
-    );
+    let db = plan_rgbd_bytes(scene.name, &color, &depth, camera, &params);
+    let labels = Labels::from_gray(&frame.labels);
     let matches = match_objects(&ours_of(&db).objects, &labels);
     assert_eq!(labels.instances(), 10);
     assert_eq!(matches.len(), 10, "{} objects planned", db.objects.len());

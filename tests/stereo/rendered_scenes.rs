@@ -54,11 +54,7 @@ fn rendered_stereo_scenes_find_every_part_and_lift_contacts_onto_them() {
         .expect("not cancelled");
         let db = db.database;
         let frame = render::render(&scene);
-        let labels = Labels::from_values(
-            frame.labels.width(),
-            frame.labels.height(),
-            frame.labels.as_raw().iter().map(|&v| u16::from(v)).collect(),
-        );
+        let labels = Labels::from_gray(&frame.labels);
         let matches = match_objects(&ours_of(&db).objects, &labels);
         let geometry = db.scene.as_ref().expect("a scene part");
         let mut distances = Vec::new();
