@@ -74,6 +74,26 @@ pub struct Frame {
     pub labels: GrayImage,
 }
 
+impl Frame {
+    /// `rgb` as PNG bytes, as a client sends it.
+    pub fn color_png(&self) -> Vec<u8> {
+        png(image::DynamicImage::ImageRgb8(self.rgb.clone()))
+    }
+
+    /// `depth_mm` as 16-bit PNG bytes, as a client sends it.
+    pub fn depth_png(&self) -> Vec<u8> {
+        png(image::DynamicImage::ImageLuma16(self.depth_mm.clone()))
+    }
+}
+
+fn png(image: image::DynamicImage) -> Vec<u8> {
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image
+        .write_to(&mut bytes, image::ImageFormat::Png)
+        .expect("PNG in memory");
+    bytes.into_inner()
+}
+
 struct Noise(u64);
 impl Noise {
     fn uniform(&mut self) -> f64 {

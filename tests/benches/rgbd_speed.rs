@@ -17,7 +17,6 @@ mod server;
 mod render;
 
 use server::{percentile, sequential_client, start_server, stop_server};
-use std::io::Cursor;
 use std::time::Instant;
 
 const WARMUP: usize = 5;
@@ -66,13 +65,7 @@ async fn measure(send: impl Fn() -> reqwest::RequestBuilder) -> Figures {
 fn main() {
     let scene = render::ten_objects();
     let frame = render::render(&scene);
-    let encode = |image: &image::DynamicImage| {
-        let mut bytes = Cursor::new(Vec::new());
-        image.write_to(&mut bytes, image::ImageFormat::Png).expect("PNG");
-        bytes.into_inner()
-    };
-    let color = encode(&image::DynamicImage::ImageRgb8(frame.rgb.clone()));
-    let depth = encode(&image::DynamicImage::ImageLuma16(frame.depth_mm.clone()));
+    let (color, depth) = (frame.color_png(), frame.depth_png());
     let camera = serde_json::json!({"fx": render::FX, "fy": render::FY, "cx": render::CX, "cy": render::CY})
         .to_string();
     let (child, addr) = start_server();

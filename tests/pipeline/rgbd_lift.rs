@@ -118,13 +118,7 @@ fn on_our_rendered_rgbd_scenes_the_3d_contacts_lie_on_their_parts_within_3_mm() 
 fn the_rgbd_cost_benchmarks_ten_parts_are_each_found() {
     let scene = render::ten_objects();
     let frame = render::render(&scene);
-    let encode = |image: image::DynamicImage| {
-        let mut bytes = std::io::Cursor::new(Vec::new());
-        image.write_to(&mut bytes, image::ImageFormat::Png).expect("PNG");
-        bytes.into_inner()
-    };
-    let color = encode(image::DynamicImage::ImageRgb8(frame.rgb.clone()));
-    let depth = encode(image::DynamicImage::ImageLuma16(frame.depth_mm.clone()));
+    let (color, depth) = (frame.color_png(), frame.depth_png());
     let camera = Pinhole {
         fx: render::FX,
         fy: render::FY,

@@ -55,20 +55,11 @@ async fn what_the_empty_scene_holds_is_not_an_object() {
     };
     let frame = render::render(&scene);
     let empty = render::render(&fixture_only);
-    let png16 = |image: &image::ImageBuffer<image::Luma<u16>, Vec<u16>>| {
-        encode(
-            image::DynamicImage::ImageLuma16(image.clone()),
-            image::ImageFormat::Png,
-        )
-    };
-    let color = encode(
-        image::DynamicImage::ImageRgb8(frame.rgb.clone()),
-        image::ImageFormat::Png,
-    );
+    let color = frame.color_png();
     let camera = String::from_utf8(scene_file("table", "camera.json")).expect("UTF-8");
     let params = r#"{"max_valid": 0, "best": 3}"#;
     let plan = |background: Option<Vec<u8>>| {
-        let mut form = rgbd_form(&color, &png16(&frame.depth_mm), &camera).text("params", params);
+        let mut form = rgbd_form(&color, &frame.depth_png(), &camera).text("params", params);
         if let Some(b) = background {
             form = form.part("background", png_part(b, "empty.png"));
         }
@@ -76,7 +67,7 @@ async fn what_the_empty_scene_holds_is_not_an_object() {
     };
     let (status, alone) = plan(None).await;
     assert_eq!(status, 200, "{alone}");
-    let (status, against) = plan(Some(png16(&empty.depth_mm))).await;
+    let (status, against) = plan(Some(empty.depth_png())).await;
     assert_eq!(status, 200, "{against}");
     // Label 1 is the fixture: no object of the answer against the empty scene has its centroid on it.
     let on_fixture = |db: &serde_json::Value| {
