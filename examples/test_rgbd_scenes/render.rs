@@ -54,6 +54,9 @@ pub struct Part {
     pub colour: V3,
     /// Labelled (a part) or not (a tote's wall).
     pub labelled: bool,
+    /// Height of the solid's bottom over the table, m: 0 on the table, above it on another part
+    /// (a shelf's).
+    pub base_m: f64,
 }
 
 pub struct Scene {
@@ -233,7 +236,7 @@ pub fn part_distance_m(scene: &Scene, label: u8, p: V3) -> f64 {
         .filter(|part| part.labelled)
         .nth(usize::from(label) - 1)
         .expect("a label of the scene");
-    surface_distance(&part.solid, in_table)
+    surface_distance(&part.solid, [in_table[0], in_table[1], in_table[2] - part.base_m])
 }
 
 /// The table's plane in the camera frame: unit normal towards the camera and offset, n . X = c.
@@ -285,7 +288,12 @@ fn cast(scene: &Scene, labels: &[u8], eye: V3, u: f64, v: f64) -> Option<Seen> {
         nearest = Some((t, [0.0, 0.0, 1.0], [0.62 + grain, 0.55 + grain, 0.45 + grain], 0));
     }
     for (part, &l) in scene.parts.iter().zip(labels) {
-        if let Some((t, n)) = hit(&part.solid, camera_in_table, d)
+        let origin = [
+            camera_in_table[0],
+            camera_in_table[1],
+            camera_in_table[2] - part.base_m,
+        ];
+        if let Some((t, n)) = hit(&part.solid, origin, d)
             && nearest.is_none_or(|(bt, ..)| t < bt)
         {
             nearest = Some((t, n, part.colour, l));
@@ -412,6 +420,7 @@ fn part(solid: Solid, colour: V3) -> Part {
         solid,
         colour,
         labelled: true,
+        base_m: 0.0,
     }
 }
 
@@ -446,6 +455,49 @@ pub fn ten_objects() -> Scene {
     }
 }
 
+/// A shelf on the table (an unlabelled grey box 12 cm tall) with a red box standing on it (label
+/// 1), and a can on the table beside it (label 2): the support of the box is the shelf's top, not
+/// the table. Rendered by the tests that need it, not committed.
+pub fn shelf() -> Scene {
+    let boxes = |x, y, a, b, height| Solid::Box {
+        x,
+        y,
+        half: [a, b],
+        height,
+        yaw: 0.0,
+    };
+    let shelf_m = 0.12;
+    Scene {
+        name: "shelf",
+        tilt_deg: 40.0,
+        distance_m: 0.8,
+        seed: 5,
+        parts: vec![
+            Part {
+                solid: boxes(0.03, 0.04, 0.04, 0.03, 0.05),
+                colour: [0.8, 0.2, 0.15],
+                labelled: true,
+                base_m: shelf_m,
+            },
+            part(
+                Solid::Cylinder {
+                    x: -0.2,
+                    y: -0.06,
+                    radius: 0.035,
+                    height: 0.09,
+                },
+                [0.2, 0.3, 0.8],
+            ),
+            Part {
+                solid: boxes(0.05, 0.05, 0.14, 0.1, shelf_m),
+                colour: [0.55, 0.55, 0.5],
+                labelled: false,
+                base_m: 0.0,
+            },
+        ],
+    }
+}
+
 /// The scenes: separated boxes and cylinders on a table; a touching pair of boxes of different
 /// heights and a can against a box; parts in a tote (walls out of the picture at its edges).
 pub fn scenes() -> Vec<Scene> {
@@ -461,6 +513,7 @@ pub fn scenes() -> Vec<Scene> {
         solid: boxes(x, y, a, b, 0.15, 0.0),
         colour: [0.3, 0.35, 0.6],
         labelled: false,
+        base_m: 0.0,
     };
     vec![
         Scene {

@@ -171,7 +171,7 @@ declare_params! {
         roi: Option<Roi> = None, parsed, none = "whole image";
         /// which objects are planned: every one found, or only the largest
         objects: Objects = Objects::All, choice;
-        /// plan only the object under this pixel (a click, the agent's target); 422 outside the image
+        /// plan only the object under this pixel (a click, the agent's target; with depth, the support is the plane under it); 422 outside the image
         at: Option<Pixel> = None, parsed, none = "no pixel";
         /// most objects planned; beyond it the largest are kept, with a warning
         max_objects: usize = 32, integer(1 <= n <= 100000);

@@ -7,6 +7,15 @@
 //!    an inlier band of [`plane_band_m`] (half the smallest height that counts, so that the table's
 //!    own noise stays in the band and the lowest parts out of it). RANSAC keeps the plane with
 //!    the most inliers: the largest plane in view, which a tabletop camera sees as the table.
+//!    With `at` (the pixel of the object to plan), the support is the plane under that pixel's
+//!    point instead. The pixels standing on the largest plane that connect to `at` (the shelf and
+//!    what stands on it, a tote and its parts) get planes fitted one after another, each on the
+//!    points the earlier ones leave (at most [`MAX_SUPPORT_PLANES`]); of those within
+//!    [`SUPPORT_TILT_DEG`] of the largest that carry the point (it stands between `min_height_m`
+//!    and `max_height_m` above the plane and its foot there is not seen through,
+//!    [`super::support`]), the nearest below it is the support: a shelf, a tray or a tote's floor
+//!    above the table. With none (a part standing on the table, a click on the table), the largest
+//!    plane stays the support.
 //! 3. Heights: h = n . X - c for the plane n . X = c with n facing the camera (positive towards
 //!    the camera); object pixels have `min_height_m` < h < `max_height_m`.
 //! 4. Depth jumps: a pixel whose depth differs from a 4-neighbour's by more than
@@ -62,6 +71,7 @@ use crate::decode::DepthFrame;
 use crate::error::{InputError, Warning};
 use crate::geometry::camera::Pinhole;
 use crate::geometry::plane::{Plane, fit_plane};
+use crate::geometry::space::Point3;
 use crate::mask::Mask;
 use crate::params::declare::declare_params;
 use serde::Serialize;
@@ -187,8 +197,19 @@ pub struct DepthOutcome {
     pub warnings: Vec<Warning>,
 }
 
-/// The support plane of `frame` (module doc, 2).
-pub fn support_plane(frame: &DepthFrame, camera: &Pinhole, settings: &DepthSettings) -> Option<Plane> {
+/// Most planes examined, largest first, for the support under `at` (module doc, 2).
+pub const MAX_SUPPORT_PLANES: usize = 6;
+
+/// A plane can carry the object under `at` only within this angle of the largest plane, degrees:
+/// a shelf, a tray or a tote's floor, not a wall or a box's side.
+pub const SUPPORT_TILT_DEG: f64 = 35.0;
+
+/// The point at `at` takes the median depth of the pixels with depth this close to it (Chebyshev
+/// distance), px: a click on a depth hole or a pixel of sensor noise still has a point.
+pub const AT_REACH_PX: u32 = 3;
+
+/// The points of every [`PLANE_STRIDE_PX`]-th pixel of every such row that has depth.
+fn plane_points(frame: &DepthFrame, camera: &Pinhole) -> Vec<Point3> {
     let (w, h) = (frame.width as usize, frame.height as usize);
     let mut points = Vec::new();
     for y in (0..h).step_by(PLANE_STRIDE_PX) {
@@ -199,7 +220,129 @@ pub fn support_plane(frame: &DepthFrame, camera: &Pinhole, settings: &DepthSetti
             }
         }
     }
-    fit_plane(&points, plane_band_m(settings), PLANE_ITERATIONS)
+    points
+}
+
+/// The 3-D point at pixel `at`: its ray at the median depth within [`AT_REACH_PX`] (`None` when no
+/// pixel there has depth).
+fn point_at(frame: &DepthFrame, camera: &Pinhole, at: [u32; 2]) -> Option<Point3> {
+    let r = AT_REACH_PX;
+    let mut depths: Vec<f32> = (at[1].saturating_sub(r)..(at[1] + r + 1).min(frame.height))
+        .flat_map(|y| {
+            (at[0].saturating_sub(r)..(at[0] + r + 1).min(frame.width))
+                .map(move |x| frame.z_m[(y * frame.width + x) as usize])
+        })
+        .filter(|&z| z > 0.0)
+        .collect();
+    if depths.is_empty() {
+        return None;
+    }
+    depths.sort_by(f32::total_cmp);
+    let z = f64::from(depths[depths.len() / 2]);
+    Some(camera.point_at_depth(f64::from(at[0]) + 0.5, f64::from(at[1]) + 0.5, z))
+}
+
+/// The support plane of `frame` (module doc, 2): the largest plane, or with `at` the plane under
+/// that pixel's point; a warning when `at` has no depth (the largest plane is the support then).
+pub fn support_plane(
+    frame: &DepthFrame,
+    camera: &Pinhole,
+    settings: &DepthSettings,
+    at: Option<[u32; 2]>,
+) -> (Option<Plane>, Option<Warning>) {
+    let band = plane_band_m(settings);
+    let Some(largest) = fit_plane(&plane_points(frame, camera), band, PLANE_ITERATIONS) else {
+        return (None, None);
+    };
+    let Some(at) = at else {
+        return (Some(largest), None);
+    };
+    let Some(p) = point_at(frame, camera, at) else {
+        let warning = Warning::new(
+            "no_depth_at",
+            format!(
+                "no pixel within {AT_REACH_PX} px of at ({}, {}) has depth: the support is the largest plane",
+                at[0], at[1]
+            ),
+        );
+        return (Some(largest), Some(warning));
+    };
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let mut points = standing_points(frame, camera, settings, &largest, at);
+    let min_cos = SUPPORT_TILT_DEG.to_radians().cos();
+    // The nearest plane below the point that carries it: the smallest height above one.
+    let mut under: Option<(f64, Plane)> = None;
+    for _ in 0..MAX_SUPPORT_PLANES {
+        let Some(candidate) = fit_plane(&points, band, PLANE_ITERATIONS) else {
+            break;
+        };
+        let height_m = candidate.height_m(&p);
+        if candidate.normal.dot(&largest.normal) >= min_cos
+            && height_m > settings.min_height_m
+            && height_m < settings.max_height_m
+            && support::foot_seen_through(&p, &candidate, &frame.z_m, w, h, camera) != Some(true)
+            && under.is_none_or(|(lowest, _)| height_m < lowest)
+        {
+            under = Some((height_m, candidate));
+        }
+        points.retain(|q| candidate.height_m(q).abs() > band);
+    }
+    (Some(under.map_or(largest, |(_, plane)| plane)), None)
+}
+
+/// Every other pixel's point (both directions) of the 4-connected region, grown from `at`, of
+/// pixels standing on `largest` (between `min_height_m` and `max_height_m` over it): the stack the
+/// point at `at` belongs to (a shelf and what stands on it, a tote with its parts); empty when
+/// `at` itself does not stand on `largest`.
+fn standing_points(
+    frame: &DepthFrame,
+    camera: &Pinhole,
+    settings: &DepthSettings,
+    largest: &Plane,
+    at: [u32; 2],
+) -> Vec<Point3> {
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let point = |i: usize| {
+        let z = frame.z_m[i];
+        (z > 0.0).then(|| camera.point_at_depth((i % w) as f64 + 0.5, (i / w) as f64 + 0.5, f64::from(z)))
+    };
+    let stands = |q: &Point3| {
+        let height_m = largest.height_m(q);
+        height_m > settings.min_height_m && height_m < settings.max_height_m
+    };
+    let seed = at[1] as usize * w + at[0] as usize;
+    let mut seen = vec![false; w * h];
+    let mut stack = vec![seed];
+    seen[seed] = true;
+    let mut points = Vec::new();
+    while let Some(i) = stack.pop() {
+        // A seed without depth of its own (a hole within AT_REACH_PX of depth) still grows.
+        if let Some(q) = point(i) {
+            if !stands(&q) {
+                continue;
+            }
+            let (x, y) = (i % w, i / w);
+            if x % 2 == 0 && y % 2 == 0 {
+                points.push(q);
+            }
+        } else if i != seed {
+            continue;
+        }
+        let (x, y) = (i % w, i / w);
+        let neighbours = [
+            (x > 0).then(|| i - 1),
+            (x + 1 < w).then(|| i + 1),
+            (y > 0).then(|| i - w),
+            (y + 1 < h).then(|| i + w),
+        ];
+        for n in neighbours.into_iter().flatten() {
+            if !seen[n] {
+                seen[n] = true;
+                stack.push(n);
+            }
+        }
+    }
+    points
 }
 
 /// The object pixels of `frame` (module doc).
@@ -208,6 +351,7 @@ pub fn depth_mask(
     camera: &Pinhole,
     settings: &DepthSettings,
     colour: Option<&image::RgbImage>,
+    at: Option<[u32; 2]>,
 ) -> DepthOutcome {
     let (width, height) = (frame.width, frame.height);
     let (w, h) = (width as usize, height as usize);
@@ -224,7 +368,9 @@ pub fn depth_mask(
             warnings,
         };
     }
-    let Some(plane) = support_plane(frame, camera, settings) else {
+    let (plane, at_warning) = support_plane(frame, camera, settings, at);
+    warnings.extend(at_warning);
+    let Some(plane) = plane else {
         warnings.push(Warning::new(
             "no_support_plane",
             "too few pixels have depth to fit the support plane",
@@ -337,7 +483,7 @@ mod tests {
     #[test]
     fn the_table_is_the_plane_and_what_stands_on_it_is_object() {
         let (depth, n, c) = frame(&[(40, 100, 60, 120, 0.05), (150, 200, 130, 200, 0.2)]);
-        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None);
+        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None, None);
         let plane = outcome.plane.expect("a plane");
         assert!(plane.normal.dot(&n) > 1.0 - 1e-9, "{:?}", plane.normal);
         assert!((plane.offset_m - c).abs() < 1e-6, "{} vs {c}", plane.offset_m);
@@ -365,7 +511,7 @@ mod tests {
     fn a_part_lower_than_the_smallest_height_is_table_and_an_empty_frame_warns() {
         let (depth, _, _) = frame(&[(40, 100, 60, 120, 0.008)]);
         assert_eq!(
-            depth_mask(&depth, &CAMERA, &DepthSettings::default(), None)
+            depth_mask(&depth, &CAMERA, &DepthSettings::default(), None, None)
                 .mask
                 .count(),
             0
@@ -374,13 +520,13 @@ mod tests {
             min_height_m: 0.004,
             ..DepthSettings::default()
         };
-        assert!(depth_mask(&depth, &CAMERA, &low, None).mask.count() > 3000);
+        assert!(depth_mask(&depth, &CAMERA, &low, None, None).mask.count() > 3000);
         let empty = DepthFrame {
             width: 4,
             height: 3,
             z_m: vec![0.0; 12],
         };
-        let outcome = depth_mask(&empty, &CAMERA, &DepthSettings::default(), None);
+        let outcome = depth_mask(&empty, &CAMERA, &DepthSettings::default(), None, None);
         assert_eq!(outcome.plane, None);
         assert_eq!(outcome.warnings[0].code, "no_depth");
     }
@@ -394,7 +540,7 @@ mod tests {
                 depth.z_m[v * 320 + u] = 0.0;
             }
         }
-        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None);
+        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None, None);
         let column = |u: i64| (62..118).filter(|&v| outcome.mask.get(u, v)).count();
         // Columns 41 and 40 lie within HOLE_REACH_PX steps of the box's first column with depth
         // (42); the table's 39, three steps out, does not.
@@ -406,12 +552,66 @@ mod tests {
     fn touching_boxes_at_different_depths_come_apart_at_the_jump() {
         // Two boxes sharing a side in the picture, 5 cm and 20 cm tall: the side is a depth jump.
         let (depth, _, _) = frame(&[(40, 100, 60, 120, 0.05), (100, 160, 60, 120, 0.2)]);
-        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None);
+        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None, None);
         let column_99 = (62..118).filter(|&v| outcome.mask.get(99, v)).count();
         let column_100 = (62..118).filter(|&v| outcome.mask.get(100, v)).count();
         // The cut pixels go back to their boxes but one column, which parts them.
         assert_eq!((column_99, column_100), (56, 0), "the shared side is parted");
         let blobs = crate::mask::component::components_filled(&outcome.mask, 64.0);
         assert_eq!(blobs.len(), 2, "two objects");
+    }
+    #[test]
+    fn with_at_the_support_is_the_nearest_plane_under_the_point_there() {
+        // A platform 15 cm over the table with a 5 cm box standing on it (20 cm over the table).
+        let (depth, n, c) = frame(&[(130, 190, 100, 150, 0.20), (60, 260, 40, 200, 0.15)]);
+        let settings = DepthSettings::default();
+        let table = depth_mask(&depth, &CAMERA, &settings, None, None);
+        let plane = table.plane.expect("a plane");
+        assert!(
+            (plane.offset_m - c).abs() < 1e-6,
+            "the largest plane is the table"
+        );
+        assert!(table.mask.get(80, 60), "the platform is object over the table");
+        let on_platform = depth_mask(&depth, &CAMERA, &settings, None, Some([160, 125]));
+        let plane = on_platform.plane.expect("a plane");
+        assert!(plane.normal.dot(&n) > 1.0 - 1e-9, "{:?}", plane.normal);
+        assert!(
+            (plane.offset_m - (c + 0.15)).abs() < 1e-6,
+            "the platform's top carries the box: {} vs {}",
+            plane.offset_m,
+            c + 0.15
+        );
+        assert!(on_platform.warnings.is_empty(), "{:?}", on_platform.warnings);
+        // The box is object, less a pixel of jump at its edges; the platform and the table are not.
+        let mask = &on_platform.mask;
+        assert!((102..148).all(|v| (132..188).all(|u| mask.get(u, v))));
+        let outside = (0..240i64)
+            .flat_map(|v| (0..320i64).map(move |u| (u, v)))
+            .filter(|&(u, v)| !((129..191).contains(&u) && (99..151).contains(&v)) && mask.get(u, v))
+            .count();
+        assert_eq!(outside, 0);
+        // On the table, and on a part standing on the table, the table stays the support.
+        let on_table = depth_mask(&depth, &CAMERA, &settings, None, Some([20, 220]));
+        assert!((on_table.plane.expect("a plane").offset_m - c).abs() < 1e-6);
+        assert!(on_table.warnings.is_empty(), "{:?}", on_table.warnings);
+        let (lone, _, _) = frame(&[(130, 190, 100, 150, 0.05)]);
+        let on_part = depth_mask(&lone, &CAMERA, &settings, None, Some([160, 125]));
+        assert!((on_part.plane.expect("a plane").offset_m - c).abs() < 1e-6);
+    }
+
+    #[test]
+    fn at_on_a_hole_in_the_depth_keeps_the_largest_plane_and_warns() {
+        let (mut depth, _, c) = frame(&[(130, 190, 100, 150, 0.05)]);
+        for v in 110..140 {
+            for u in 140..180 {
+                depth.z_m[v * 320 + u] = 0.0;
+            }
+        }
+        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None, Some([160, 125]));
+        assert!((outcome.plane.expect("a plane").offset_m - c).abs() < 1e-6);
+        assert_eq!(outcome.warnings[0].code, "no_depth_at");
+        // Within AT_REACH_PX of depth the point is found: the box's own depth.
+        let near = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None, Some([160, 108]));
+        assert!(near.warnings.is_empty(), "{:?}", near.warnings);
     }
 }

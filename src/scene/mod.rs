@@ -242,7 +242,13 @@ fn depth_route(
     let (width, height) = (input.frame.width, input.frame.height);
     let mut warnings = Vec::new();
     let window = Window::resolve(params.roi, width, height, &mut warnings)?;
-    let mut outcome = depth::depth_mask(input.frame, &input.camera, &input.settings, Some(rgb));
+    let mut outcome = depth::depth_mask(
+        input.frame,
+        &input.camera,
+        &input.settings,
+        Some(rgb),
+        params.at.map(<[u32; 2]>::from),
+    );
     if let Some(empty) = input.background {
         depth_background::keep_in_front(
             &mut outcome.mask,

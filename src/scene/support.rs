@@ -70,21 +70,10 @@ pub fn drop_unsupported(
         let h = plane.height_m(&x);
         area[l as usize] += 1;
         tall[l as usize] += u64::from(h >= top_m);
-        let foot = Point3::from(x.coords - plane.normal * h);
-        let Some((u, v)) = camera.project(&foot) else {
-            continue;
-        };
-        if u < 0.0 || v < 0.0 || u >= width as f64 || v >= height as f64 {
-            continue;
-        }
-        let z_q = f64::from(z_m[v as usize * width + u as usize]);
-        if z_q <= 0.0 {
-            continue;
-        }
-        if z_q > foot.z + SEE_THROUGH_M {
-            seen_through[l as usize] += 1;
-        } else {
-            carried[l as usize] += 1;
+        match foot_seen_through(&x, plane, z_m, width, height, camera) {
+            Some(true) => seen_through[l as usize] += 1,
+            Some(false) => carried[l as usize] += 1,
+            None => {}
         }
     }
     let keep: Vec<bool> = (0..=count as usize)
@@ -99,6 +88,27 @@ pub fn drop_unsupported(
             *l = 0;
         }
     }
+}
+
+/// Whether the camera sees past the foot of `x` on `plane` (module doc): `Some(true)` when the
+/// depth at the foot's pixel is farther than the foot by more than [`SEE_THROUGH_M`], `Some(false)`
+/// when it is the support there or something nearer hides it, `None` when the foot is outside the
+/// picture, behind the camera, or on a pixel without depth.
+pub fn foot_seen_through(
+    x: &Point3,
+    plane: &Plane,
+    z_m: &[f32],
+    width: usize,
+    height: usize,
+    camera: &Pinhole,
+) -> Option<bool> {
+    let foot = Point3::from(x.coords - plane.normal * plane.height_m(x));
+    let (u, v) = camera.project(&foot)?;
+    if u < 0.0 || v < 0.0 || u >= width as f64 || v >= height as f64 {
+        return None;
+    }
+    let z_q = f64::from(z_m[v as usize * width + u as usize]);
+    (z_q > 0.0).then_some(z_q > foot.z + SEE_THROUGH_M)
 }
 
 #[cfg(test)]

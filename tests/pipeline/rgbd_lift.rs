@@ -143,3 +143,74 @@ fn the_rgbd_cost_benchmarks_ten_parts_are_each_found() {
             .all(|b| b.grasp.contacts.iter().all(|c| c.point_m.is_some()))
     );
 }
+
+/// `at` on a box standing on a shelf: the shelf's top is the support, the box alone is planned and
+/// lifted on it, its height over the shelf and its 3-D contacts on its surface within 3 mm.
+#[test]
+fn a_box_on_a_shelf_is_lifted_on_the_shelf_s_top_when_at_names_it() {
+    let scene = render::shelf();
+    let frame = render::render(&scene);
+    let labels = Labels::from_gray(&frame.labels);
+    let on_box: Vec<u32> = (0..frame.labels.len() as u32)
+        .filter(|&i| frame.labels.as_raw()[i as usize] == 1)
+        .collect();
+    let mean = |f: &dyn Fn(u32) -> u32| on_box.iter().map(|&i| f(i)).sum::<u32>() / on_box.len() as u32;
+    let at = graspd::params::Pixel {
+        x: mean(&|i| i % render::WIDTH_PX),
+        y: mean(&|i| i / render::WIDTH_PX),
+    };
+    let params = PlanParams {
+        max_valid: Some(0),
+        best: 5,
+        at: Some(at),
+        ..PlanParams::default()
+    };
+    let camera = Pinhole {
+        fx: render::FX,
+        fy: render::FY,
+        cx: render::CX,
+        cy: render::CY,
+    };
+    let db = plan_rgbd_bytes(
+        scene.name,
+        &frame.color_png(),
+        &frame.depth_png(),
+        camera,
+        &params,
+    );
+    let geometry = db.scene.as_ref().expect("a scene part");
+    let support = geometry.support_plane.expect("a support plane");
+    let (table_n, table_c) = render::table_plane(&scene);
+    let table_n = Vec3::from(table_n);
+    assert!(
+        support.normal.dot(&table_n) > 1f64.to_radians().cos(),
+        "{support:?}"
+    );
+    assert!(
+        (support.offset_m - (table_c + 0.12)).abs() < 0.003,
+        "support offset {} m, the shelf's top {} m (tolerance 3 mm)",
+        support.offset_m,
+        table_c + 0.12
+    );
+    let matches = match_objects(&ours_of(&db).objects, &labels);
+    assert_eq!(db.objects.len(), 1, "{:?}", db.warnings);
+    assert!(
+        matches.len() == 1 && matches[0].label == 1 && matches[0].iou >= SEGMENTED_IOU,
+        "{matches:?}"
+    );
+    let height_m = geometry.objects[0].height_m.expect("a height");
+    assert!(
+        (height_m - 0.05).abs() < 0.003,
+        "{height_m} m over the shelf (tolerance 3 mm)"
+    );
+    let grasps = &db.objects[0].grasps.best;
+    assert!(!grasps.is_empty(), "the box has grasps");
+    for g in grasps {
+        assert!(g.approach.expect("an approach").dot(&table_n) < -0.95);
+        for c in g.contacts.iter() {
+            let p = c.point_m.expect("a 3-D contact");
+            let d = render::part_distance_m(&scene, 1, [p.x, p.y, p.z]);
+            assert!(d < CONTACT_TOLERANCE_M, "a contact {:.2} mm off the box", d * 1e3);
+        }
+    }
+}

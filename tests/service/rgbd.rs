@@ -93,6 +93,74 @@ async fn what_the_empty_scene_holds_is_not_an_object() {
     t.shutdown().await;
 }
 
+/// `at` on a box standing on a shelf: the shelf's top is the support plane, and the box is planned
+/// alone on it with its own height over the shelf; without `at` the support is the table.
+#[tokio::test]
+async fn with_at_the_plane_under_the_part_there_is_the_support() {
+    let t = start(settings()).await;
+    let scene = render::shelf();
+    let frame = render::render(&scene);
+    let camera = String::from_utf8(scene_file("table", "camera.json")).expect("UTF-8");
+    let (normal, table_offset_m) = render::table_plane(&scene);
+    // The red box's pixels (label 1) and their mean.
+    let on_box: Vec<(u32, u32)> = frame
+        .labels
+        .enumerate_pixels()
+        .filter(|(_, _, l)| l[0] == 1)
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    assert!(on_box.len() > 1000, "{} px of the box in view", on_box.len());
+    let mean = |f: fn(&(u32, u32)) -> u32| on_box.iter().map(f).sum::<u32>() / on_box.len() as u32;
+    let (x, y) = (mean(|p| p.0), mean(|p| p.1));
+    let plan = |params: String| {
+        let form = rgbd_form(&frame.color_png(), &frame.depth_png(), &camera).text("params", params);
+        post_form_json(&t, "/v1/plan/rgbd", form)
+    };
+    let (status, db) = plan(format!(r#"{{"max_valid": 0, "best": 3, "at": "{x},{y}"}}"#)).await;
+    assert_eq!(status, 200, "{db}");
+    let support = &db["scene"]["support_plane"];
+    let n: Vec<f64> = (0..3)
+        .map(|k| support["normal"][k].as_f64().expect("normal"))
+        .collect();
+    let cos = (0..3).map(|k| n[k] * normal[k]).sum::<f64>();
+    // Parallel to the table within 1 degree, 12 cm nearer the camera within 5 mm.
+    assert!(cos > 1f64.to_radians().cos(), "normal {n:?} against {normal:?}");
+    let offset_m = support["offset_m"].as_f64().expect("offset");
+    assert!(
+        (offset_m - (table_offset_m + 0.12)).abs() < 0.005,
+        "support offset {offset_m} m, the shelf's top is at {}",
+        table_offset_m + 0.12
+    );
+    let objects = db["objects"].as_array().expect("objects");
+    assert_eq!(
+        objects.len(),
+        1,
+        "only the object at the pixel: {:?}",
+        db["warnings"]
+    );
+    let c = &objects[0]["centroid"];
+    let (cx, cy) = (c[0].as_f64().expect("x") as u32, c[1].as_f64().expect("y") as u32);
+    assert_eq!(frame.labels.get_pixel(cx, cy)[0], 1, "the object is the red box");
+    let height_m = db["scene"]["objects"][0]["height_m"].as_f64().expect("height");
+    assert!(
+        (height_m - 0.05).abs() < 0.005,
+        "the box stands {height_m} m over the shelf"
+    );
+    assert!(
+        !db["best"].as_array().expect("best").is_empty(),
+        "the box has grasps"
+    );
+    // Without `at` the table carries everything, the shelf included.
+    let (status, db) = plan(r#"{"max_valid": 0, "best": 3}"#.to_string()).await;
+    assert_eq!(status, 200, "{db}");
+    let offset_m = db["scene"]["support_plane"]["offset_m"].as_f64().expect("offset");
+    assert!(
+        (offset_m - table_offset_m).abs() < 0.005,
+        "support offset {offset_m} m"
+    );
+    t.shutdown().await;
+}
+
 #[tokio::test]
 async fn bad_rgbd_requests_get_their_4xx() {
     let t = start(settings()).await;
