@@ -67,7 +67,7 @@ pub enum Verdict {
         quality: Quality,
         /// Per finger, `[lo, hi]` along its region, px: each finger may sit anywhere in its range
         /// (independently of the others within theirs) and the grasp stays force-closure.
-        independent_range_px: [[f64; 2]; 3],
+        independent_range_px: Vec<[f64; 2]>,
     },
     /// No force-closure placement, for this reason; the contacts are the regions' midpoints.
     Rejected(Rejection),
@@ -81,11 +81,12 @@ pub struct Grasp {
     /// Position of the triplet in enumeration order (i < j < k over region ids): the same grasp
     /// has the same id in `valid` and `best`.
     pub id: usize,
-    pub regions: [usize; 3],
-    /// The fingers on `regions[0]`, `regions[1]`, `regions[2]`.
-    /// Boxed: grasps are moved through the parallel collect and the ranking, and three inline
-    /// contacts (about 600 bytes) would be copied at every move.
-    pub contacts: Box<[GraspContact; 3]>,
+    /// The regions of the fingers, one per finger, ascending.
+    pub regions: Vec<usize>,
+    /// The fingers on `regions[0]`, `regions[1]`, ... in that order. On the heap: grasps are
+    /// moved through the parallel collect and the ranking, and the contacts inline (about 200
+    /// bytes each) would be copied at every move.
+    pub contacts: Vec<GraspContact>,
     pub verdict: Verdict,
     /// Unit approach direction of the hand, camera frame: minus the top plane's normal, i.e. from
     /// the camera into the surface (stereo plans only).
@@ -354,8 +355,8 @@ fn valid_grasp(found: &Found, regions: &[Region], frame: ObjectFrame, params: &P
     let score = score(&p, params.rank_by);
     Grasp {
         id,
-        regions: t,
-        contacts: Box::new(contacts),
+        regions: t.to_vec(),
+        contacts: contacts.to_vec(),
         verdict: Verdict::Valid {
             focus: p.focus,
             quality: Quality {
@@ -364,7 +365,7 @@ fn valid_grasp(found: &Found, regions: &[Region], frame: ObjectFrame, params: &P
                 min_friction,
                 score,
             },
-            independent_range_px: p.independent_range_px,
+            independent_range_px: p.independent_range_px.to_vec(),
         },
         approach: None,
     }
@@ -380,16 +381,11 @@ fn rejected_grasp(
 ) -> Grasp {
     Grasp {
         id,
-        regions: t,
-        contacts: Box::new(std::array::from_fn(|i| {
-            contact_entry(
-                t[i],
-                &regions[t[i]],
-                0.5 * regions[t[i]].length_px,
-                frame,
-                params.friction,
-            )
-        })),
+        regions: t.to_vec(),
+        contacts: t
+            .iter()
+            .map(|&r| contact_entry(r, &regions[r], 0.5 * regions[r].length_px, frame, params.friction))
+            .collect(),
         verdict: Verdict::Rejected(reason),
         approach: None,
     }

@@ -384,18 +384,20 @@ mod tests {
                     min_friction: (!id.is_multiple_of(3)).then_some(1e-10),
                     score: x / 7.0,
                 },
-                independent_range_px: std::array::from_fn(|r| {
-                    let x = x + r as f64;
-                    [x - 1.0, x + 1.0]
-                }),
+                independent_range_px: (0..3)
+                    .map(|r| {
+                        let x = x + r as f64;
+                        [x - 1.0, x + 1.0]
+                    })
+                    .collect(),
             }
         } else {
             Verdict::Rejected(Rejection::ALL[id % Rejection::ALL.len()])
         };
         Grasp {
             id,
-            regions: [id, id + 1, id + 20],
-            contacts: Box::new(std::array::from_fn(|r| contact(r, x + r as f64, stereo))),
+            regions: vec![id, id + 1, id + 20],
+            contacts: (0..3).map(|r| contact(r, x + r as f64, stereo)).collect(),
             verdict,
             approach: stereo.then_some(Vec3::new(0.0, 0.1, -0.99)),
         }

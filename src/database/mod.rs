@@ -141,16 +141,16 @@ pub struct SceneCounts {
 /// The top `k` of every object's `best` (each object's top k suffices), by score, ties by object
 /// id then region ids.
 pub fn scene_best(objects: &[SceneObject], k: usize) -> Vec<SceneGrasp> {
-    let mut all: Vec<(f64, usize, [usize; 3], &Grasp)> = objects
+    let mut all: Vec<(f64, usize, &[usize], &Grasp)> = objects
         .iter()
         .flat_map(|o| {
             o.grasps.best.iter().map(move |g| {
                 let score = g.quality().map_or(f64::NEG_INFINITY, |q| q.score);
-                (score, o.id, g.regions, g)
+                (score, o.id, g.regions.as_slice(), g)
             })
         })
         .collect();
-    all.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    all.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(b.2)));
     all.into_iter()
         .take(k)
         .map(|(_, object, _, g)| SceneGrasp {

@@ -40,14 +40,16 @@ pub(crate) struct GraspContact {
     pub normal: Option<Vec3>,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub(crate) struct Grasp {
     /// Position of the triplet in enumeration order (i < j < k over region ids): the same grasp
     /// has the same id in `valid` and `best`.
     pub id: usize,
-    pub regions: [usize; 3],
+    /// One region per finger, ascending.
+    pub regions: Vec<usize>,
     pub force_closure: bool,
-    pub contacts: [GraspContact; 3],
+    /// One per finger, on `regions` in order.
+    pub contacts: Vec<GraspContact>,
     /// Where the three lines of action meet (the certificate); `null` for rejected grasps.
     pub focus: Option<Point2>,
     pub quality: Option<Quality>,
@@ -60,23 +62,30 @@ pub(crate) struct Grasp {
 }
 
 impl Grasp {
-    /// The wire form of `g` (plain copies: no allocation).
+    /// The wire form of `g`.
     pub(crate) fn of(g: &grasps::Grasp) -> Self {
         let (focus, quality, ranges, reason) = match &g.verdict {
             Verdict::Valid {
                 focus,
                 quality,
                 independent_range_px,
-            } => (Some(*focus), Some(*quality), Some(*independent_range_px), None),
+            } => (
+                Some(*focus),
+                Some(*quality),
+                Some(independent_range_px.as_slice()),
+                None,
+            ),
             Verdict::Rejected(reason) => (None, None, None, Some(*reason)),
         };
         Self {
             id: g.id,
-            regions: g.regions,
+            regions: g.regions.clone(),
             force_closure: g.is_valid(),
-            contacts: std::array::from_fn(|i| {
-                let c = &g.contacts[i];
-                GraspContact {
+            contacts: g
+                .contacts
+                .iter()
+                .enumerate()
+                .map(|(i, c)| GraspContact {
                     region: c.region,
                     point: c.point,
                     inward_normal: c.inward_normal,
@@ -85,8 +94,8 @@ impl Grasp {
                     cone: c.cone,
                     point_m: c.point_m,
                     normal: c.normal,
-                }
-            }),
+                })
+                .collect(),
             focus,
             quality,
             reason,

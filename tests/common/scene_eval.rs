@@ -245,8 +245,8 @@ pub fn match_objects(objects: &[Vec<u32>], labels: &Labels) -> Vec<Match> {
     matches
 }
 
-/// Whether the three contacts all lie within [`ON_OUTLINE_PX`] of one label's outline.
-pub fn grasp_on_one_object(contacts: &[[f64; 2]; 3], outlines: &[Vec<[f64; 2]>]) -> bool {
+/// Whether the contacts all lie within [`ON_OUTLINE_PX`] of one label's outline.
+pub fn grasp_on_one_object(contacts: &[[f64; 2]], outlines: &[Vec<[f64; 2]>]) -> bool {
     let limit = ON_OUTLINE_PX * ON_OUTLINE_PX;
     let near = |outline: &[[f64; 2]], c: &[f64; 2]| {
         outline
@@ -274,7 +274,7 @@ pub struct SceneScore {
 
 impl SceneScore {
     /// Scores returned masks and best-grasp contacts against the labels.
-    pub fn new(objects: &[Vec<u32>], best: &[[[f64; 2]; 3]], labels: &Labels, partial: bool) -> Self {
+    pub fn new(objects: &[Vec<u32>], best: &[Vec<[f64; 2]>], labels: &Labels, partial: bool) -> Self {
         let matches = match_objects(objects, labels);
         let outlines = if best.is_empty() {
             Vec::new()
@@ -425,7 +425,7 @@ pub struct Ours {
     /// Each returned object's polygon (`contour.vertices`), rasterised.
     pub objects: Vec<Vec<u32>>,
     /// The contacts of the scene-level best grasps.
-    pub best: Vec<[[f64; 2]; 3]>,
+    pub best: Vec<Vec<[f64; 2]>>,
     /// The scene step's time (the database's `timings_ms.mask`), ms.
     pub scene_ms: f64,
 }
@@ -465,7 +465,7 @@ pub fn ours_of(database: &graspd::database::GraspDatabase) -> Ours {
     let best = database
         .best
         .iter()
-        .map(|g| g.grasp.contacts.each_ref().map(|c| [c.point.x, c.point.y]))
+        .map(|g| g.grasp.contacts.iter().map(|c| [c.point.x, c.point.y]).collect())
         .collect();
     Ours {
         objects,

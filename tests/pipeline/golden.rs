@@ -154,21 +154,27 @@ fn assert_consistent_plan(path: &Path, params: &PlanParams) {
     for object in &db.objects {
         assert_consistent_object(&format!("{name} object {}", object.id), object, params.friction);
     }
-    let mut merged: Vec<(f64, usize, [usize; 3])> = db
+    let mut merged: Vec<(f64, usize, Vec<usize>)> = db
         .objects
         .iter()
         .flat_map(|o| {
             o.grasps
                 .valid
                 .iter()
-                .map(move |g| (g.quality().unwrap().score, o.id, g.regions))
+                .map(move |g| (g.quality().unwrap().score, o.id, g.regions.clone()))
         })
         .collect();
     merged.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let best: Vec<(f64, usize, [usize; 3])> = db
+    let best: Vec<(f64, usize, Vec<usize>)> = db
         .best
         .iter()
-        .map(|b| (b.grasp.quality().unwrap().score, b.object, b.grasp.regions))
+        .map(|b| {
+            (
+                b.grasp.quality().unwrap().score,
+                b.object,
+                b.grasp.regions.clone(),
+            )
+        })
         .collect();
     assert_eq!(best[..], merged[..best.len()], "{name}: the scene's best");
     assert_eq!(best.len(), merged.len().min(params.best), "{name}");

@@ -162,7 +162,7 @@ fn the_triplet_guard_keeps_the_longest_regions_and_warns() {
         .valid
         .iter()
         .chain(&db.grasps.rejected)
-        .flat_map(|g| g.regions)
+        .flat_map(|g| g.regions.iter().copied())
         .collect();
     let shortest_used = used
         .iter()
@@ -192,12 +192,17 @@ fn more_friction_never_loses_a_valid_triplet() {
             p(40.0, 180.0),
         ],
     ));
-    let valid_at = |mu: &str| -> BTreeSet<[usize; 3]> {
+    let valid_at = |mu: &str| -> BTreeSet<Vec<usize>> {
         let params = PlanParams::from_pairs([("friction", mu)]).unwrap();
         let db = plan_bytes(&image, None, &params, &DecodeLimits::default())
             .unwrap()
             .database;
-        only_object(db).grasps.valid.iter().map(|g| g.regions).collect()
+        only_object(db)
+            .grasps
+            .valid
+            .iter()
+            .map(|g| g.regions.clone())
+            .collect()
     };
     let (low, high) = (valid_at("0.15"), valid_at("0.6"));
     assert!(
