@@ -91,6 +91,33 @@ pub struct Grasp {
     /// Unit approach direction of the hand, camera frame: minus the top plane's normal, i.e. from
     /// the camera into the surface (stereo plans only).
     pub approach: Option<crate::geometry::Vec3>,
+    /// A two-finger grasp's jaw pose in 3-D (RGB-D and stereo plans only).
+    pub jaws: Option<JawPose>,
+}
+
+/// Where a parallel jaw closes, camera frame: from the two contacts' 3-D points.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct JawPose {
+    /// The midpoint of the two contacts, m.
+    #[schema(value_type = crate::geometry::Vec3Schema)]
+    pub center_m: crate::geometry::Point3,
+    /// Unit direction from the first contact to the second: the line the jaws close along.
+    #[schema(value_type = crate::geometry::Vec3Schema)]
+    pub closing_axis: crate::geometry::Vec3,
+    /// The distance between the contacts: the jaw opening at contact, m.
+    pub opening_m: f64,
+}
+
+impl JawPose {
+    /// The pose of jaws closing from `a` to `b` (`None` when the points coincide).
+    pub fn between(a: crate::geometry::Point3, b: crate::geometry::Point3) -> Option<Self> {
+        let opening_m = (b - a).norm();
+        Some(Self {
+            center_m: crate::geometry::Point3::from((a.coords + b.coords) * 0.5),
+            closing_axis: crate::geometry::unit(b - a)?,
+            opening_m,
+        })
+    }
 }
 
 impl Grasp {
@@ -368,6 +395,7 @@ fn valid_grasp(found: &Found, regions: &[Region], frame: ObjectFrame, params: &P
             independent_range_px: p.independent_range_px.to_vec(),
         },
         approach: None,
+        jaws: None,
     }
 }
 
@@ -388,5 +416,6 @@ fn rejected_grasp(
             .collect(),
         verdict: Verdict::Rejected(reason),
         approach: None,
+        jaws: None,
     }
 }

@@ -367,7 +367,8 @@ pub fn lift_direction(
     unit(d - normal * d.dot(&normal))
 }
 
-/// Give `grasp` its 3-D contacts, normals and approach on the object `geometry` describes.
+/// Give `grasp` its 3-D contacts, normals and approach on the object `geometry` describes, and a
+/// two-finger grasp its jaw pose.
 pub fn lift_grasp(
     grasp: &mut Grasp,
     view: &DepthView<'_>,
@@ -389,6 +390,13 @@ pub fn lift_grasp(
         };
     }
     grasp.approach = up.map(|n| -n);
+    grasp.jaws = match grasp.contacts.as_slice() {
+        [a, b] => a
+            .point_m
+            .zip(b.point_m)
+            .and_then(|(a, b)| crate::grasps::JawPose::between(a, b)),
+        _ => None,
+    };
 }
 
 /// Give every valid and best grasp of an object its 3-D fields.

@@ -220,6 +220,15 @@ impl<'a> Writer<'a> {
             out.extend_from_slice(b",\"approach\":");
             vec3(out, &a);
         }
+        if let Some(j) = &g.jaws {
+            out.extend_from_slice(b",\"jaws\":{\"center_m\":");
+            vec3(out, &j.center_m.coords);
+            out.extend_from_slice(b",\"closing_axis\":");
+            vec3(out, &j.closing_axis);
+            out.extend_from_slice(b",\"opening_m\":");
+            float(out, j.opening_m);
+            out.push(b'}');
+        }
         out.push(b'}');
     }
 
@@ -374,7 +383,9 @@ mod tests {
         }
     }
 
+    /// Even ids have three fingers, odd ones two (with a jaw pose in 3-D).
     fn grasp(id: usize, x: f64, valid: bool, stereo: bool) -> Grasp {
+        let fingers = if id.is_multiple_of(2) { 3 } else { 2 };
         let verdict = if valid {
             Verdict::Valid {
                 focus: Vec2::new(x * 3.0, 7.0),
@@ -384,7 +395,7 @@ mod tests {
                     min_friction: (!id.is_multiple_of(3)).then_some(1e-10),
                     score: x / 7.0,
                 },
-                independent_range_px: (0..3)
+                independent_range_px: (0..fingers)
                     .map(|r| {
                         let x = x + r as f64;
                         [x - 1.0, x + 1.0]
@@ -396,10 +407,15 @@ mod tests {
         };
         Grasp {
             id,
-            regions: vec![id, id + 1, id + 20],
-            contacts: (0..3).map(|r| contact(r, x + r as f64, stereo)).collect(),
+            regions: [id, id + 1, id + 20][..fingers].to_vec(),
+            contacts: (0..fingers).map(|r| contact(r, x + r as f64, stereo)).collect(),
             verdict,
             approach: stereo.then_some(Vec3::new(0.0, 0.1, -0.99)),
+            jaws: (stereo && fingers == 2).then_some(crate::grasps::JawPose {
+                center_m: crate::geometry::Point3::new(0.1, -0.2, 1.5),
+                closing_axis: Vec3::new(0.6, 0.0, -0.8),
+                opening_m: 0.0425,
+            }),
         }
     }
 

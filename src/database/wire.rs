@@ -59,6 +59,9 @@ pub(crate) struct Grasp {
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<Vec3Schema>)]
     pub approach: Option<Vec3>,
+    /// A two-finger grasp's jaw pose in 3-D (RGB-D and stereo plans only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jaws: Option<grasps::JawPose>,
 }
 
 impl Grasp {
@@ -100,6 +103,7 @@ impl Grasp {
             quality,
             reason,
             approach: g.approach,
+            jaws: g.jaws,
         }
     }
 }

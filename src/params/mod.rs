@@ -185,6 +185,10 @@ declare_params! {
         best: usize = 5, integer(0 <= n <= 10000);
         /// no two contacts farther apart than this, px (`hand_span_exceeded` otherwise)
         max_hand_span_px: Option<f64> = None, number(0 < x <= 1e6);
+        /// fingers of the hand: 3 (point fingers, every triplet of regions) or 2 (a parallel-jaw gripper, every pair of regions, closing from outside)
+        fingers: usize = 3, integer(2 <= n <= 3);
+        /// a parallel jaw's stroke: the widest opening at the contacts, px (`opening_exceeded` beyond; two fingers)
+        max_opening_px: Option<f64> = None, number(0 < x <= 1e6), none = "no limit";
         /// length of the drawn friction-cone edges, px
         cone_length_px: Option<f64> = None, number(0 < x <= 1e6), none = "major axis / 5";
         /// how many rejected triplets are listed (all are counted)

@@ -142,7 +142,7 @@ pub struct SearchSettings {
     pub prunes: Prunes,
 }
 
-/// Why a triplet has no grasp. Outcomes, not errors.
+/// Why a triplet (or, with two fingers, a pair) has no grasp. Outcomes, not errors.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Rejection {
@@ -156,16 +156,25 @@ pub enum Rejection {
     FingersTooClose,
     /// Force closure needs two contacts farther apart than `max_hand_span_px`.
     HandSpanExceeded,
+    /// Two fingers: no direction lies in one friction cone with its opposite in the other.
+    NotAntipodal,
+    /// Two fingers: every closing placement is wider than the jaw's stroke (`max_opening_px`).
+    OpeningExceeded,
+    /// Two fingers: the jaws cannot close onto the contacts from outside without cutting the object.
+    JawCollision,
 }
 
 impl Rejection {
     /// Every reason, in declaration order.
-    pub const ALL: [Rejection; 5] = [
+    pub const ALL: [Rejection; 8] = [
         Rejection::Degenerate,
         Rejection::NormalsCannotBalance,
         Rejection::NoForceClosure,
         Rejection::FingersTooClose,
         Rejection::HandSpanExceeded,
+        Rejection::NotAntipodal,
+        Rejection::OpeningExceeded,
+        Rejection::JawCollision,
     ];
 
     /// The wire name, as serde writes it (a test in `database::json` holds the two together).
@@ -176,6 +185,9 @@ impl Rejection {
             Rejection::NoForceClosure => "no_force_closure",
             Rejection::FingersTooClose => "fingers_too_close",
             Rejection::HandSpanExceeded => "hand_span_exceeded",
+            Rejection::NotAntipodal => "not_antipodal",
+            Rejection::OpeningExceeded => "opening_exceeded",
+            Rejection::JawCollision => "jaw_collision",
         }
     }
 }
