@@ -14,7 +14,11 @@
 //! - the independent range of each contact, the part of its region from `start + lo t` to
 //!   `start + hi t` (t the region's unit direction) where that finger may sit whatever the other
 //!   two do within theirs, as a thick bar; the contact as a dot on it; and the rank beside the
-//!   contact on the outer side ("1", or "2-4" for a contact shared by grasps 2, 3 and 4).
+//!   contact on the outer side ("1", or "2-4" for a contact shared by grasps 2, 3 and 4);
+//! - for a two-finger grasp, the parallel jaw: at each contact a pad [`JAW_LENGTH_RADII`] finger
+//!   radii long behind the contact along the closing line and two finger radii wide across it,
+//!   outlined (the top grasp's in white and wider), so that the closing direction and the room
+//!   the jaws need are seen.
 
 use super::canvas::{Canvas, PixelRect};
 use super::labels::{Label, best_label_rect, region_segment};
@@ -131,6 +135,54 @@ pub fn draw_focus(canvas: &mut Canvas, db: &ObjectView<'_>, colour: Rgb<u8>) -> 
         }
         let core_px = focus_core_radius_px(canvas, rank == 1);
         focus_marker(canvas, focus, core_px, finger_colour(rank), colour);
+        drawn += 1;
+    }
+    drawn
+}
+
+/// How far a drawn jaw pad reaches behind its contact, in finger radii.
+pub const JAW_LENGTH_RADII: f64 = 3.0;
+
+/// The finger radius the object was planned with, px: its own in a depth plan's scene part, else
+/// the request's.
+fn finger_radius_px(view: &ObjectView<'_>) -> f64 {
+    view.scene
+        .scene
+        .as_ref()
+        .and_then(|s| s.objects.iter().find(|o| o.id == view.object.id))
+        .map_or(view.scene.params.finger_radius_px, |o| o.finger_radius_px)
+}
+
+/// The outline of the pad of a jaw touching at `contact` and closing towards `other`: a rectangle
+/// two finger radii wide across the closing line and [`JAW_LENGTH_RADII`] long behind the contact
+/// (`None` when the contacts coincide).
+pub fn jaw_outline(contact: Point2, other: Point2, radius_px: f64) -> Option<[Point2; 4]> {
+    let u = (other - contact).normalized()?;
+    let across = Point2::new(-u.y, u.x) * radius_px;
+    let back = contact - u * (JAW_LENGTH_RADII * radius_px);
+    Some([contact + across, back + across, back - across, contact - across])
+}
+
+/// The jaws of the two-finger grasps among the ranked ones, the last rank first: rank 1 in
+/// `colour` at [`TOP_RANGE_WEIGHT`], the others in [`finger_colour`] at [`OTHER_RANGE_WEIGHT`].
+pub fn draw_jaws(canvas: &mut Canvas, view: &ObjectView<'_>, colour: Rgb<u8>) -> usize {
+    let style = canvas.style;
+    let radius_px = finger_radius_px(view);
+    let mut drawn = 0;
+    for (rank, grasp) in ranked_bottom_up(view) {
+        let [a, b] = grasp.contacts.as_slice() else {
+            continue;
+        };
+        let (pen, weight) = if rank == 1 {
+            (colour, TOP_RANGE_WEIGHT)
+        } else {
+            (finger_colour(rank), OTHER_RANGE_WEIGHT)
+        };
+        for (contact, other) in [(a.point, b.point), (b.point, a.point)] {
+            if let Some(outline) = jaw_outline(contact, other, radius_px) {
+                canvas.polygon_haloed(&outline, style.stroke_px(weight) / 2.0, pen);
+            }
+        }
         drawn += 1;
     }
     drawn

@@ -10,7 +10,7 @@
 use super::ObjectView;
 use super::canvas::{Canvas, PixelRect};
 use super::grasp_layers::{
-    OTHER_RANGE_WEIGHT, TOP_RANGE_WEIGHT, draw_best_grasps, draw_cones, draw_focus, draw_own_best,
+    OTHER_RANGE_WEIGHT, TOP_RANGE_WEIGHT, draw_best_grasps, draw_cones, draw_focus, draw_jaws, draw_own_best,
 };
 use super::labels::{Label, bbox_rect, best_label_rect, covered_area_px};
 use super::palette::{
@@ -48,6 +48,8 @@ pub enum Swatch {
     Cone,
     /// The focus marker.
     Focus,
+    /// Two jaw pads facing each other.
+    Jaw,
 }
 
 /// Draws one layer in `colour`; returns the number of items drawn (0 keeps it out of the legend).
@@ -158,6 +160,13 @@ pub const LAYERS: &[Layer] = &[
         swatch: Swatch::Focus,
         draw: draw_focus,
         count: None,
+    },
+    Layer {
+        label: "jaws",
+        colour: WHITE,
+        swatch: Swatch::Jaw,
+        draw: draw_jaws,
+        count: Some(|db: &GraspDatabase| db.best.iter().filter(|b| b.grasp.contacts.len() == 2).count()),
     },
     Layer {
         label: "own best",

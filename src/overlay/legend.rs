@@ -5,7 +5,7 @@
 //! labels on the picture; it is as wide as its longest line and as high as its lines.
 
 use super::canvas::{Canvas, PixelRect, Style, text_ink, text_size_px};
-use super::grasp_layers::{focus_core_radius_px, focus_marker};
+use super::grasp_layers::{focus_core_radius_px, focus_marker, jaw_outline};
 use super::labels::Label;
 use super::layers::{Layer, Swatch, TALLIES};
 use super::palette::WHITE;
@@ -187,6 +187,16 @@ fn draw_swatch(canvas: &mut Canvas, layer: &Layer, x: i64, mid_y: f64, swatch_wi
         Swatch::Focus => {
             let core_px = focus_core_radius_px(canvas, true).min(2.5 * s);
             focus_marker(canvas, mid, core_px, WHITE, layer.colour);
+        }
+        Swatch::Jaw => {
+            // Two small pads facing each other across the middle of the cell.
+            let gap = Point2::new(2.0 * s, 0.0);
+            let radius_px = 2.0 * s;
+            for (contact, other) in [(mid - gap, mid + gap), (mid + gap, mid - gap)] {
+                if let Some(outline) = jaw_outline(contact, other, radius_px) {
+                    canvas.polygon_haloed(&outline, style.line_width_px.min(s), layer.colour);
+                }
+            }
         }
     }
 }

@@ -418,7 +418,7 @@ fn the_legend_lists_the_layers_that_drew_with_their_counts() {
         ("segments", Some(8)),
     ];
     // The grasp layers follow the vision layers; this plan has no grasps, so they stay out.
-    let grasp_labels = ["cones", "focus", "own best", "best grasps"];
+    let grasp_labels = ["cones", "focus", "jaws", "own best", "best grasps"];
     assert_eq!(LAYERS.len(), expected.len() + grasp_labels.len());
     for (layer, label) in LAYERS[expected.len()..].iter().zip(grasp_labels) {
         assert_eq!(layer.label, label);
