@@ -32,6 +32,7 @@ pub mod wrench;
 pub mod hull;
 pub mod certificate;
 pub mod min_friction;
+pub mod pair;
 
 #[cfg(test)]
 mod test_shapes;
@@ -41,6 +42,7 @@ mod cross_check;
 pub use certificate::{Certificate, certificate_holds, certificate_holds_with_cones, find_certificate};
 pub use hull::{Contact, HullTest, hull_test_of_wrenches, wrench_hull_test};
 pub use min_friction::{min_friction, min_friction_below};
+pub use pair::{PairGrip, pair_closes, pair_epsilon_l1, pair_grip, pair_min_friction, pair_pinches};
 pub use wrench::{Wrench, contact_wrenches, primitive_wrench};
 
 use crate::geometry::Point2;
