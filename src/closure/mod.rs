@@ -35,7 +35,7 @@ pub mod min_friction;
 pub mod pair;
 
 #[cfg(test)]
-mod test_shapes;
+pub(crate) mod test_shapes;
 #[cfg(test)]
 mod cross_check;
 

@@ -67,6 +67,7 @@ mod boxes;
 mod centring;
 mod feasibility;
 mod focus;
+pub mod pair;
 mod pair_limits;
 mod prunes;
 mod solve;

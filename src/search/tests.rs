@@ -6,7 +6,7 @@ use crate::lp::{LpStatus, solve_clarabel};
 use proptest::prelude::*;
 
 /// Regions on the sides of a ccw-as-displayed polygon, keeping `margin` px off each corner.
-fn regions_of(polygon: &[Point2], margin: f64) -> Vec<RegionLine> {
+pub(super) fn regions_of(polygon: &[Point2], margin: f64) -> Vec<RegionLine> {
     let n = polygon.len();
     (0..n)
         .filter_map(|i| {
