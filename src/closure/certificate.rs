@@ -494,16 +494,10 @@ impl ConvexPolygon {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::closure::test_shapes::contact;
     use crate::closure::test_shapes::{contacts_on_polygon, regular_polygon};
     use crate::closure::wrench_hull_test;
     use proptest::prelude::*;
-
-    fn contact(x: f64, y: f64, nx: f64, ny: f64) -> Contact {
-        Contact {
-            point: Vec2::new(x, y),
-            inward_normal: Vec2::new(nx, ny),
-        }
-    }
 
     fn triple(v: Vec<Contact>) -> [Contact; 3] {
         match v.as_slice() {

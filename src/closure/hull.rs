@@ -381,19 +381,13 @@ fn largest(it: impl Iterator<Item = Wrench>) -> Option<Wrench> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::closure::test_shapes::contact;
     use crate::closure::test_shapes::{
         Rng, contacts_on_polygon, random_polygon, regular_polygon, rotate, torque_scale,
     };
     use crate::closure::wrench::contact_wrenches;
     use crate::geometry::signed_area_displayed;
     use proptest::prelude::*;
-
-    fn contact(x: f64, y: f64, nx: f64, ny: f64) -> Contact {
-        Contact {
-            point: Vec2::new(x, y),
-            inward_normal: Vec2::new(nx, ny),
-        }
-    }
 
     fn test(contacts: &[Contact], mu: f64, com: Point2, rho: f64) -> HullTest {
         match wrench_hull_test(contacts, mu, com, rho) {

@@ -134,13 +134,7 @@ mod tests {
         Rng, centroid, contacts_on_polygon, random_polygon, rotate, torque_scale,
     };
     use super::*;
-
-    fn contact(x: f64, y: f64, nx: f64, ny: f64) -> Contact {
-        Contact {
-            point: Vec2::new(x, y),
-            inward_normal: Vec2::new(nx, ny),
-        }
-    }
+    use crate::closure::test_shapes::contact;
 
     /// The w x h rectangle [0, w] x [0, h], ccw as displayed (y down).
     fn rectangle(w: f64, h: f64) -> Vec<Point2> {

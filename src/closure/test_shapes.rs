@@ -146,6 +146,14 @@ pub fn contacts_on_polygon(poly: &[Point2], at: &[(usize, f64)]) -> Vec<Contact>
         .collect()
 }
 
+/// A contact at (x, y) with inward normal (nx, ny).
+pub fn contact(x: f64, y: f64, nx: f64, ny: f64) -> Contact {
+    Contact {
+        point: Vec2::new(x, y),
+        inward_normal: Vec2::new(nx, ny),
+    }
+}
+
 /// Area centroid of a simple polygon.
 pub fn centroid(poly: &[Point2]) -> Point2 {
     let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);

@@ -197,11 +197,13 @@ pub struct Placement {
 
 impl Placement {
     pub fn min_independent_range_px(&self) -> f64 {
-        self.independent_range_px
-            .iter()
-            .map(|r| r[1] - r[0])
-            .fold(f64::INFINITY, f64::min)
+        narrowest_width_px(&self.independent_range_px)
     }
+}
+
+/// The smallest hi - lo of some intervals [lo, hi], px (infinite for none).
+pub fn narrowest_width_px(ranges: &[[f64; 2]]) -> f64 {
+    ranges.iter().map(|r| r[1] - r[0]).fold(f64::INFINITY, f64::min)
 }
 
 /// The verdict on one triplet.

@@ -101,17 +101,6 @@ impl PairRejection {
         PairRejection::FingersTooClose,
         PairRejection::JawCollision,
     ];
-
-    /// The wire name, as serde writes it.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            PairRejection::NotAntipodal => "not_antipodal",
-            PairRejection::NoForceClosure => "no_force_closure",
-            PairRejection::OpeningExceeded => "opening_exceeded",
-            PairRejection::FingersTooClose => "fingers_too_close",
-            PairRejection::JawCollision => "jaw_collision",
-        }
-    }
 }
 
 /// A certified parallel-jaw grasp of a pair of regions.
@@ -133,10 +122,7 @@ pub struct PairPlacement {
 impl PairPlacement {
     /// The narrower interval's width, px.
     pub fn min_independent_range_px(&self) -> f64 {
-        self.independent_range_px
-            .iter()
-            .map(|r| r[1] - r[0])
-            .fold(f64::INFINITY, f64::min)
+        super::narrowest_width_px(&self.independent_range_px)
     }
 }
 

@@ -31,11 +31,29 @@ fn region_facing(regions: &[RegionLine], normal: Vec2, near: Point2) -> RegionLi
         .expect("a region with that normal")
 }
 
+/// The wire name of a reason (serde's snake_case).
+fn wire_name(reason: PairRejection) -> String {
+    serde_json::to_value(reason).unwrap().as_str().unwrap().to_owned()
+}
+
 fn valid(outcome: PairOutcome) -> PairPlacement {
     match outcome {
         PairOutcome::Valid(placement) => placement,
-        PairOutcome::Rejected(reason) => panic!("rejected: {}", reason.as_str()),
+        PairOutcome::Rejected(reason) => panic!("rejected: {}", wire_name(reason)),
     }
+}
+
+#[test]
+fn reasons_have_the_snake_case_wire_names_of_issue_16() {
+    let names: Vec<String> = PairRejection::ALL.iter().map(|&r| wire_name(r)).collect();
+    let issue = [
+        "not_antipodal",
+        "no_force_closure",
+        "opening_exceeded",
+        "fingers_too_close",
+        "jaw_collision",
+    ];
+    assert_eq!(names, issue);
 }
 
 /// Every pair of positions drawn from the intervals (corners and random points) pinches, passes
@@ -297,10 +315,10 @@ fn every_verdict_on_random_pairs_of_segments_agrees_with_a_dense_grid_and_the_hu
         }
         let outcome = searcher.search(&a, &b, &none, &s);
         let key = match outcome {
-            PairOutcome::Valid(_) => "valid",
-            PairOutcome::Rejected(r) => r.as_str(),
+            PairOutcome::Valid(_) => "valid".to_owned(),
+            PairOutcome::Rejected(r) => wire_name(r),
         };
-        *counts.entry(key).or_insert(0usize) += 1;
+        *counts.entry(key.clone()).or_insert(0usize) += 1;
         // The grid's placements: how each one closes, if it clearly does (hull epsilon >= 0.01).
         let grid = (0..=steps).flat_map(|i| (0..=steps).map(move |j| (i, j)));
         let closing: Vec<(PairGrip, f64)> = grid
