@@ -170,6 +170,8 @@ pub struct GraspLists {
 pub struct GraspPlan {
     pub grasps: GraspLists,
     pub triplets: usize,
+    /// Pairs of regions searched (two fingers, [`crate::jaw_grasps`]); 0 with three.
+    pub pairs: usize,
     /// Every valid triplet, listed or not (`max_valid`).
     pub valid_total: usize,
     pub rejected_total: usize,
@@ -185,7 +187,7 @@ pub struct ObjectFrame {
     pub cone_length_px: f64,
 }
 
-fn region_line(r: &Region) -> RegionLine {
+pub(crate) fn region_line(r: &Region) -> RegionLine {
     let tangent = (r.end - r.start)
         .normalized()
         .unwrap_or(Vec2::new(r.inward_normal.y, -r.inward_normal.x));
@@ -340,7 +342,7 @@ fn score(p: &Placement, rank_by: RankBy) -> f64 {
     }
 }
 
-fn contact_entry(
+pub(crate) fn contact_entry(
     region_id: usize,
     region: &Region,
     beta_px: f64,

@@ -42,6 +42,7 @@ pub mod lp;
 pub mod closure;
 pub mod search;
 pub mod grasps;
+pub mod jaw_grasps;
 pub mod analyze;
 pub mod database;
 pub mod overlay;

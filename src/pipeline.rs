@@ -14,6 +14,7 @@ use crate::decode::{DecodeLimits, LabelImage, Picture, decode_gray, decode_label
 use crate::error::InputError;
 use crate::geometry::Vec2;
 use crate::grasps::{GraspPlan, ObjectFrame, plan_grasps_until};
+use crate::jaw_grasps::plan_pairs_until;
 use crate::lift::{DepthTolerance, DepthView, ObjectGeometry, ObjectOutline, Plane, SceneGeometry};
 use crate::params::PlanParams;
 use crate::polygon::{Polygon, approximate};
@@ -473,14 +474,18 @@ pub fn plan_vision(seen: Vision, params: &PlanParams, cancel: &Cancel) -> Option
                 rho: o.torque_scale_px,
                 cone_length_px: params.cone_length_px.unwrap_or(o.features.major_axis_px / 5.0),
             };
-            let plan = plan_grasps_until(
-                &o.regions.regions,
-                frame,
-                params,
-                Solver::Dense,
-                Prunes::On,
-                cancel,
-            )?;
+            let plan = if params.fingers == 2 {
+                plan_pairs_until(&o.regions.regions, &o.polygon.vertices, frame, params, cancel)?
+            } else {
+                plan_grasps_until(
+                    &o.regions.regions,
+                    frame,
+                    params,
+                    Solver::Dense,
+                    Prunes::On,
+                    cancel,
+                )?
+            };
             Some((o, plan, elapsed_ms(stage)))
         })
         .collect::<Option<Vec<_>>>()?;
@@ -490,6 +495,7 @@ pub fn plan_vision(seen: Vision, params: &PlanParams, cancel: &Cancel) -> Option
         warnings.extend(o.warnings);
         warnings.extend(plan.warnings.into_iter().map(|w| w.about(o.id)));
         counts.triplets += plan.triplets;
+        counts.pairs += plan.pairs;
         counts.valid += plan.valid_total;
         counts.rejected += plan.rejected_total;
         objects.push(SceneObject {
@@ -501,6 +507,7 @@ pub fn plan_vision(seen: Vision, params: &PlanParams, cancel: &Cancel) -> Option
                 excluded_segments: o.regions.excluded.len(),
                 contour_points: o.contour.len(),
                 triplets: plan.triplets,
+                pairs: plan.pairs,
                 valid: plan.valid_total,
                 valid_listed: plan.grasps.valid.len(),
                 rejected: plan.rejected_total,

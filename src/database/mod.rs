@@ -61,9 +61,12 @@ pub struct Counts {
     pub regions: usize,
     pub excluded_segments: usize,
     pub contour_points: usize,
-    /// Triplets of distinct regions searched (all of them unless `max_triplets` bit).
+    /// Triplets of distinct regions searched (all of them unless `max_triplets` bit); 0 with two
+    /// fingers.
     pub triplets: usize,
-    /// Every valid triplet, listed or not.
+    /// Pairs of distinct regions searched with two fingers (all of them); 0 with three.
+    pub pairs: usize,
+    /// Every valid triplet (or pair), listed or not.
     pub valid: usize,
     /// How many of them `grasps.valid` lists (all, unless `max_valid` is set).
     pub valid_listed: usize,
@@ -134,6 +137,7 @@ pub struct SceneCounts {
     pub border_dropped: usize,
     /// Sums over the planned objects.
     pub triplets: usize,
+    pub pairs: usize,
     pub valid: usize,
     pub rejected: usize,
 }

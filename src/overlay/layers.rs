@@ -229,7 +229,12 @@ pub const TALLIES: &[Tally] = &[
     Tally {
         label: "triplets",
         count: |db: &GraspDatabase| db.counts.triplets,
-        shown: always,
+        shown: |db: &GraspDatabase| db.params.fingers != 2,
+    },
+    Tally {
+        label: "pairs",
+        count: |db: &GraspDatabase| db.counts.pairs,
+        shown: |db: &GraspDatabase| db.params.fingers == 2,
     },
     Tally {
         label: "valid",

@@ -193,6 +193,18 @@ impl Rejection {
     }
 }
 
+impl From<pair::PairRejection> for Rejection {
+    fn from(r: pair::PairRejection) -> Self {
+        match r {
+            pair::PairRejection::NotAntipodal => Rejection::NotAntipodal,
+            pair::PairRejection::NoForceClosure => Rejection::NoForceClosure,
+            pair::PairRejection::OpeningExceeded => Rejection::OpeningExceeded,
+            pair::PairRejection::FingersTooClose => Rejection::FingersTooClose,
+            pair::PairRejection::JawCollision => Rejection::JawCollision,
+        }
+    }
+}
+
 /// A force-closure placement and how far each finger may miss it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Placement {

@@ -1,0 +1,139 @@
+//! Two-finger grasps for a planned polygon: every pair of distinct grasping regions searched for a
+//! parallel jaw ([`crate::search::pair`]), split into valid, best and rejected in the shape of the
+//! three-finger lists ([`crate::grasps`]).
+//!
+//! Pairs are enumerated as i < j over region ids, searched in parallel (rayon) with one
+//! [`PairSearcher`] workspace per thread and collected in enumeration order, so the output does
+//! not depend on the thread count. A valid entry has two contacts at the centres of its certified
+//! intervals (each contact's `independent_range_px`), its focus at the contact line's midpoint
+//! (both lines of action lie on that line), `quality.epsilon_l1` from the exact hull test at the
+//! contacts, `min_friction` in closed form and `score` per `rank_by`; a rejected one its reason
+//! and the contacts at the regions' midpoints. `valid`, `best`, `rejected` and the counts follow
+//! `max_valid`, `best` and `max_rejected` as for triplets. There are m (m - 1) / 2 pairs of m
+//! regions, so no cap like `max_triplets` is needed.
+
+use crate::cancel::Cancel;
+use crate::geometry::Point2;
+use crate::grasps::{GraspPlan, ObjectFrame, Quality, Verdict, contact_entry, region_line};
+use crate::grasps::Grasp;
+use crate::params::{PlanParams, RankBy};
+use crate::regions::Region;
+use crate::search::RegionLine;
+use crate::search::pair::{Obstacle, PairOutcome, PairPlacement, PairSearcher, PairSettings};
+use rayon::prelude::*;
+
+/// The number of pairs of m regions.
+pub fn pair_count(m: usize) -> usize {
+    if m < 2 { 0 } else { m * (m - 1) / 2 }
+}
+
+/// What `valid` is sorted by, per `rank_by`.
+fn score(p: &PairPlacement, rank_by: RankBy) -> f64 {
+    match rank_by {
+        RankBy::Epsilon => p.epsilon_l1,
+        RankBy::Robustness => p.min_independent_range_px(),
+    }
+}
+
+/// Plan every pair of `regions` of the object bounded by `polygon` for a parallel jaw; `None` once
+/// `cancel` is raised (checked between pairs).
+pub fn plan_pairs_until(
+    regions: &[Region],
+    polygon: &[Point2],
+    frame: ObjectFrame,
+    params: &PlanParams,
+    cancel: &Cancel,
+) -> Option<GraspPlan> {
+    let mut plan = GraspPlan::default();
+    let lines: Vec<RegionLine> = regions.iter().map(region_line).collect();
+    let object = Obstacle::new(polygon);
+    let settings = PairSettings {
+        mu: params.friction,
+        com: frame.com,
+        rho: frame.rho,
+        finger_radius_px: params.finger_radius_px,
+        max_opening_px: params.max_opening_px,
+    };
+    let m = regions.len();
+    let pairs: Vec<[usize; 2]> = (0..m).flat_map(|a| (a + 1..m).map(move |b| [a, b])).collect();
+    plan.pairs = pairs.len();
+    let outcomes: Vec<PairOutcome> = pairs
+        .par_iter()
+        .map_init(PairSearcher::new, |searcher, &[a, b]| {
+            (!cancel.is_cancelled()).then(|| searcher.search(&lines[a], &lines[b], &object, &settings))
+        })
+        .collect::<Option<Vec<_>>>()?;
+    let mut found: Vec<(usize, [usize; 2], PairPlacement)> = Vec::new();
+    for (id, (&pair, outcome)) in pairs.iter().zip(outcomes).enumerate() {
+        match outcome {
+            PairOutcome::Valid(placement) => found.push((id, pair, placement)),
+            PairOutcome::Rejected(reason) => {
+                let reason = reason.into();
+                plan.rejected_total += 1;
+                *plan.rejected_by_reason.entry(reason).or_default() += 1;
+                if plan.grasps.rejected.len() < params.max_rejected {
+                    let contacts = pair
+                        .iter()
+                        .map(|&r| contact_entry(r, &regions[r], 0.5 * regions[r].length_px, frame, params.friction))
+                        .collect();
+                    plan.grasps.rejected.push(Grasp {
+                        id,
+                        regions: pair.to_vec(),
+                        contacts,
+                        verdict: Verdict::Rejected(reason),
+                        approach: None,
+                        jaws: None,
+                    });
+                }
+            }
+        }
+    }
+    // Stable on (score descending, region ids), as for triplets.
+    found.sort_by(|a, b| {
+        score(&b.2, params.rank_by)
+            .total_cmp(&score(&a.2, params.rank_by))
+            .then(a.1.cmp(&b.1))
+    });
+    plan.valid_total = found.len();
+    let listed = params.max_valid.map_or(found.len(), |n| n.min(found.len()));
+    let entries: Vec<Grasp> = found[..listed.max(params.best.min(found.len()))]
+        .iter()
+        .map(|&(id, pair, p)| valid_pair(id, pair, &p, regions, frame, params))
+        .collect();
+    plan.grasps.best = entries.iter().take(params.best).cloned().collect();
+    let mut valid = entries;
+    valid.truncate(listed);
+    plan.grasps.valid = valid;
+    Some(plan)
+}
+
+fn valid_pair(
+    id: usize,
+    pair: [usize; 2],
+    p: &PairPlacement,
+    regions: &[Region],
+    frame: ObjectFrame,
+    params: &PlanParams,
+) -> Grasp {
+    let contacts: Vec<_> = (0..2)
+        .map(|i| contact_entry(pair[i], &regions[pair[i]], p.beta_px[i], frame, params.friction))
+        .collect();
+    let focus = (contacts[0].point + contacts[1].point) * 0.5;
+    Grasp {
+        id,
+        regions: pair.to_vec(),
+        contacts,
+        verdict: Verdict::Valid {
+            focus,
+            quality: Quality {
+                epsilon_l1: p.epsilon_l1,
+                min_independent_range_px: p.min_independent_range_px(),
+                min_friction: Some(p.min_friction),
+                score: score(p, params.rank_by),
+            },
+            independent_range_px: p.independent_range_px.to_vec(),
+        },
+        approach: None,
+        jaws: None,
+    }
+}
