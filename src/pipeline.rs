@@ -114,6 +114,8 @@ pub struct RgbdBytes<'a> {
     pub settings: crate::scene::depth::DepthSettings,
     /// The fingertip's radius, m: each object is planned with it in pixels at its depth.
     pub finger_radius_m: Option<f64>,
+    /// A parallel jaw's stroke, m: each object is planned with it in pixels at its depth.
+    pub max_opening_m: Option<f64>,
     /// A depth image of the empty scene (same camera, size and scale): only what stands in front
     /// of it is object.
     pub background: Option<&'a [u8]>,
@@ -148,6 +150,7 @@ pub fn plan_rgbd_cancellable(
     let lift = LiftSettings {
         tolerance: DepthTolerance::RGBD,
         finger_radius_m: parts.finger_radius_m,
+        max_opening_m: parts.max_opening_m,
     };
     let database = plan_decoded(input, lift, decode_ms, params, cancel)?;
     Ok(database.map(|database| Plan {
@@ -183,6 +186,8 @@ pub struct VisionObject {
     /// The finger radius its regions were found with, px (`finger_radius_px`, or a metric radius
     /// at the object's depth).
     pub finger_radius_px: f64,
+    /// The jaw stroke it is planned with, px (`max_opening_px`, or `max_opening_m` at its depth).
+    pub max_opening_px: Option<f64>,
     /// This object's contour, polygon and regions stages, ms.
     pub timings: Timings,
     pub warnings: Vec<Warning>,
@@ -271,6 +276,7 @@ fn object_vision(found: FoundObject, params: &PlanParams) -> Option<VisionObject
         regions,
         torque_scale_px,
         finger_radius_px: params.finger_radius_px,
+        max_opening_px: params.max_opening_px,
         timings,
         warnings,
     })
@@ -330,6 +336,8 @@ pub struct LiftSettings {
     pub tolerance: DepthTolerance,
     /// The fingertip's radius, m: each object is planned with it in pixels at its depth.
     pub finger_radius_m: Option<f64>,
+    /// A parallel jaw's stroke, m: each object is planned with it in pixels at its depth.
+    pub max_opening_m: Option<f64>,
 }
 
 impl Default for LiftSettings {
@@ -337,6 +345,7 @@ impl Default for LiftSettings {
         Self {
             tolerance: DepthTolerance::RGBD,
             finger_radius_m: None,
+            max_opening_m: None,
         }
     }
 }
@@ -368,7 +377,7 @@ pub fn plan_scene_lifted(
         min_height_m: d.settings.min_height_m,
     });
     let stage = Instant::now();
-    let geometry = view.map(|view| measure_vision(&mut seen, &view, lift.finger_radius_m));
+    let geometry = view.map(|view| measure_vision(&mut seen, &view, &lift));
     let measure_ms = elapsed_ms(stage);
     let support_plane = seen.support_plane;
     let Some(mut database) = plan_vision(seen, params, cancel) else {
@@ -383,13 +392,10 @@ pub fn plan_scene_lifted(
     Ok(Some(database))
 }
 
-/// Measure every object of `seen` in 3-D (in parallel), and find the grasping regions again of
-/// those whose finger radius in pixels changes at their depth.
-pub fn measure_vision(
-    seen: &mut Vision,
-    view: &DepthView<'_>,
-    finger_radius_m: Option<f64>,
-) -> Vec<ObjectGeometry> {
+/// Measure every object of `seen` in 3-D (in parallel), find the grasping regions again of those
+/// whose finger radius in pixels changes at their depth, and convert a metric jaw stroke to each
+/// object's pixels.
+pub fn measure_vision(seen: &mut Vision, view: &DepthView<'_>, lift: &LiftSettings) -> Vec<ObjectGeometry> {
     let support = seen.support_plane;
     seen.objects
         .par_iter_mut()
@@ -406,9 +412,12 @@ pub fn measure_vision(
                 view,
                 support.as_ref(),
                 outline,
-                finger_radius_m,
+                lift.finger_radius_m,
                 o.finger_radius_px,
             );
+            if let (Some(opening_m), Some(m_per_px)) = (lift.max_opening_m, geometry.metres_per_px) {
+                o.max_opening_px = Some(opening_m / m_per_px);
+            }
             if geometry.finger_radius_px != o.finger_radius_px {
                 let stage = Instant::now();
                 o.finger_radius_px = geometry.finger_radius_px;
@@ -458,13 +467,16 @@ pub fn plan_vision(seen: Vision, params: &PlanParams, cancel: &Cancel) -> Option
         .into_par_iter()
         .map(|o| {
             let stage = Instant::now();
-            // An object measured in 3-D may have its own finger radius in pixels.
+            // An object measured in 3-D may have its own finger radius and jaw stroke in pixels.
             let own;
-            let params = if o.finger_radius_px == params.finger_radius_px {
+            let params = if o.finger_radius_px == params.finger_radius_px
+                && o.max_opening_px == params.max_opening_px
+            {
                 params
             } else {
                 own = PlanParams {
                     finger_radius_px: o.finger_radius_px,
+                    max_opening_px: o.max_opening_px,
                     ..params.clone()
                 };
                 &own
@@ -668,6 +680,7 @@ pub fn plan_stereo_gray(
     let lift = LiftSettings {
         tolerance: DepthTolerance::stereo(calibration.fx, calibration.baseline_m),
         finger_radius_m: stereo.depth.finger_radius_m,
+        max_opening_m: stereo.depth.max_opening_m,
     };
     let Some(mut database) = plan_scene_lifted(input, lift, params, cancel)? else {
         return Ok(None);

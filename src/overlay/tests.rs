@@ -135,6 +135,7 @@ fn scene_of(objects: Vec<SceneObject>, width: u32, height: u32) -> GraspDatabase
         objects_planned: objects.len(),
         border_dropped: 0,
         triplets: objects.iter().map(|o| o.counts.triplets).sum(),
+        pairs: objects.iter().map(|o| o.counts.pairs).sum(),
         valid: objects.iter().map(|o| o.counts.valid).sum(),
         rejected: objects.iter().map(|o| o.counts.rejected).sum(),
     };

@@ -100,6 +100,7 @@ impl Default for DepthSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct DepthParams {
     pub finger_radius_m: Option<f64>,
+    pub max_opening_m: Option<f64>,
     pub min_height_m: f64,
     pub max_height_m: f64,
 }
@@ -109,6 +110,7 @@ impl Default for DepthParams {
         let depth = DepthSettings::default();
         Self {
             finger_radius_m: None,
+            max_opening_m: None,
             min_height_m: depth.min_height_m,
             max_height_m: depth.max_height_m,
         }
@@ -119,6 +121,8 @@ declare_params! {
     impl DepthParams, table DEPTH_PARAMETERS {
         /// fingertip radius, m: each object planned with it in pixels at its own depth
         finger_radius_m: Option<f64> => finger_radius_m, number(0 < x <= 10), none = "use finger_radius_px";
+        /// a parallel jaw's stroke, m: each object planned with it in pixels at its own depth (two fingers)
+        max_opening_m: Option<f64> => max_opening_m, number(0 < x <= 10), none = "use max_opening_px";
         /// smallest height above the support plane that is object, m
         min_height_m: f64 => min_height_m, number(0 < x <= 10);
         /// heights from this up are not object (an arm, a lamp), m

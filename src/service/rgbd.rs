@@ -110,6 +110,7 @@ pub async fn plan_rgbd(State(state): State<Arc<AppState>>, request: Request) -> 
             camera,
             settings,
             finger_radius_m: depth_params.finger_radius_m,
+            max_opening_m: depth_params.max_opening_m,
             background: background.as_deref(),
         };
         let Some(mut plan) = plan_rgbd_cancellable(parts, &params, &limits, cancel)? else {

@@ -507,6 +507,7 @@ pub fn plan_rgbd_bytes(
         camera,
         settings: DepthSettings::default(),
         finger_radius_m: None,
+        max_opening_m: None,
         background: None,
     };
     plan_rgbd_cancellable(parts, params, &DecodeLimits::default(), &Cancel::default())
