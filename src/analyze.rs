@@ -1,13 +1,20 @@
 //! Force-closure analysis of contacts given directly (the library function behind `/v1/analyze`).
 //!
-//! Three or more contacts (points with inward normals), mu, the centre of mass and the torque
-//! scale rho: the exact wrench-hull test decides and gives epsilon (any number of contacts, up to
+//! Two or more contacts (points with inward normals), mu, the centre of mass and the torque scale
+//! rho: the exact wrench-hull test decides and gives epsilon (any number of contacts, up to
 //! [`crate::closure::MAX_CONTACTS`]); with exactly three, the focus certificate says where the lines
-//! of action meet. A grasp that does not close says why, with the same reasons as rejected triplets.
+//! of action meet, with two the focus is the contact line's midpoint (both lines of action lie on
+//! it, as in a two-finger plan) and `min_friction` has its closed form
+//! ([`crate::closure::pair_min_friction`]). A grasp that does not close says why, with the same
+//! reasons as rejected triplets and pairs (`not_antipodal` for two contacts whose normals cannot
+//! face each other within the cones).
 
 use crate::closure::min_friction::MIN_FRICTION_SEARCH_MAX;
-use crate::closure::{ClosureError, Contact, find_certificate, min_friction, wrench_hull_test};
+use crate::closure::{
+    ClosureError, Contact, find_certificate, min_friction, pair_min_friction, wrench_hull_test,
+};
 use crate::geometry::Point2;
+use crate::search::pair::normals_can_be_antipodal;
 use crate::search::{Rejection, cones_can_balance};
 use serde::Serialize;
 
@@ -17,7 +24,8 @@ pub struct Analysis {
     pub force_closure: bool,
     /// Ferrari-Canny epsilon (L1) with torque scale rho; 0 when not force-closure.
     pub epsilon_l1: f64,
-    /// For three contacts that close: where their lines of action meet (the certificate).
+    /// For three contacts that close: where their lines of action meet (the certificate); for two
+    /// that close, the midpoint of the line joining them.
     pub focus: Option<Point2>,
     /// The smallest mu at which these contacts close; `null` if they would not close at mu = 1000.
     pub min_friction: Option<f64>,
@@ -28,7 +36,7 @@ pub struct Analysis {
 /// The largest friction coefficient analysed: `min_friction`'s search limit, 1000.
 pub const MAX_ANALYZE_FRICTION: f64 = MIN_FRICTION_SEARCH_MAX;
 
-/// Analyse `contacts` (at least three) at friction `mu`, 0 <= mu <= [`MAX_ANALYZE_FRICTION`].
+/// Analyse `contacts` (at least two) at friction `mu`, 0 <= mu <= [`MAX_ANALYZE_FRICTION`].
 ///
 /// The bound is `min_friction`'s search limit: a grasp analysed above it could close while its
 /// `min_friction` said it never does.
@@ -40,14 +48,19 @@ pub fn analyze(contacts: &[Contact], mu: f64, com: Point2, rho: f64) -> Result<A
         });
     }
     let test = wrench_hull_test(contacts, mu, com, rho)?;
-    let focus = match <&[Contact; 3]>::try_from(contacts) {
-        Ok(three) if test.force_closure => find_certificate(three, mu).map(|c| c.focus),
+    let focus = match contacts {
+        [a, b] if test.force_closure => Some((a.point + b.point) * 0.5),
+        [a, b, c] if test.force_closure => find_certificate(&[*a, *b, *c], mu).map(|c| c.focus),
         _ => None,
     };
     let reason = (!test.force_closure).then(|| {
         let normals: Vec<_> = contacts.iter().map(|c| c.inward_normal).collect();
         if test.rank < 3 {
             Rejection::Degenerate
+        } else if let [a, b] = normals[..]
+            && !normals_can_be_antipodal(a, b, mu)
+        {
+            Rejection::NotAntipodal
         } else if !cones_can_balance(&normals, mu) {
             Rejection::NormalsCannotBalance
         } else {
@@ -58,7 +71,10 @@ pub fn analyze(contacts: &[Contact], mu: f64, com: Point2, rho: f64) -> Result<A
         force_closure: test.force_closure,
         epsilon_l1: test.epsilon_l1,
         focus,
-        min_friction: min_friction(contacts, com, rho)?,
+        min_friction: match contacts {
+            [a, b] => pair_min_friction(a, b).filter(|&m| m <= MIN_FRICTION_SEARCH_MAX),
+            _ => min_friction(contacts, com, rho)?,
+        },
         reason,
     })
 }
@@ -106,6 +122,34 @@ mod tests {
         ];
         let b = analyze(&triangle, 0.0, Point2::new(0.6, 0.5), 1.0).unwrap();
         assert!(!b.force_closure && b.reason.is_some() && b.epsilon_l1 == 0.0);
+    }
+
+    #[test]
+    fn two_facing_contacts_close_with_the_hull_s_epsilon_and_two_crossed_ones_are_not_antipodal() {
+        // A 4 x 2 rectangle pinched on its long sides at the middle, com at its centre, rho half
+        // its diagonal: closes for any mu > 0, focus at the midpoint, min_friction 0 (the contact
+        // line along both normals); epsilon is the hull test's (tolerance 1e-12).
+        let (top, bottom) = (c(0.0, -1.0, 0.0, 1.0), c(0.0, 1.0, 0.0, -1.0));
+        let rho = 5f64.sqrt();
+        let a = analyze(&[top, bottom], 0.3, Point2::new(0.0, 0.0), rho).unwrap();
+        let hull = wrench_hull_test(&[top, bottom], 0.3, Point2::new(0.0, 0.0), rho).unwrap();
+        assert!(a.force_closure && a.reason.is_none());
+        assert!((a.epsilon_l1 - hull.epsilon_l1).abs() < 1e-12 && a.epsilon_l1 > 0.0);
+        assert_eq!(a.focus, Some(Point2::new(0.0, 0.0)));
+        assert!(a.min_friction.unwrap() < 1e-12, "{:?}", a.min_friction);
+        // One finger on the top, one on the right side: the normals are 90 degrees apart, beyond
+        // 2 atan(0.5) = 53 degrees.
+        let side = c(2.0, 0.0, -1.0, 0.0);
+        let b = analyze(&[top, side], 0.5, Point2::new(0.0, 0.0), rho).unwrap();
+        assert!(!b.force_closure && b.focus.is_none());
+        assert_eq!(b.reason, Some(Rejection::NotAntipodal));
+        // Facing but offset: the contact line leaves the cones at mu = 0.1 (tan = 1 / 2), closes
+        // from mu = 1/2 on.
+        let offset = c(1.0, 1.0, 0.0, -1.0);
+        let d = analyze(&[top, offset], 0.1, Point2::new(0.0, 0.0), rho).unwrap();
+        assert_eq!(d.reason, Some(Rejection::NoForceClosure));
+        assert!((d.min_friction.unwrap() - 0.5).abs() < 1e-12);
+        assert!(analyze(&[top, offset], 0.51, Point2::new(0.0, 0.0), rho).unwrap().force_closure);
     }
 
     #[test]

@@ -28,7 +28,7 @@ pub struct AnalyzeContact {
 #[derive(Clone, Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AnalyzeRequest {
-    /// Three or more contacts (at most 64).
+    /// Two or more contacts (at most 64).
     #[schema(min_items = 3, max_items = 64)]
     pub contacts: Vec<AnalyzeContact>,
     /// Coulomb friction coefficient, in [0, 1000] (`min_friction`'s search limit).
@@ -58,7 +58,7 @@ pub struct AnalyzeRequest {
         (status = 401, description = "API keys are configured and the request has no valid bearer key", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over `max_body_bytes`", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Content type is not application/json", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Fewer than three contacts, a normal of zero length, mu or rho out of range (`invalid_contacts`)", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Fewer than two contacts, a normal of zero length, mu or rho out of range (`invalid_contacts`)", body = Problem, content_type = "application/problem+json"),
     )
 )]
 pub async fn analyze_contacts(
@@ -79,11 +79,11 @@ pub async fn analyze_contacts(
             format!("the body is not an analyze request: {e}"),
         )
     })?;
-    if req.contacts.len() < 3 || req.contacts.len() > MAX_CONTACTS {
+    if req.contacts.len() < 2 || req.contacts.len() > MAX_CONTACTS {
         return Err(ApiError::new(
             "invalid_contacts",
             format!(
-                "{} contacts given: force closure of a planar object needs at least 3 (at most {MAX_CONTACTS})",
+                "{} contacts given: force closure of a planar object needs at least 2 (at most {MAX_CONTACTS})",
                 req.contacts.len()
             ),
         ));

@@ -506,9 +506,9 @@ fn cases() -> Vec<Case> {
             "unsupported_media_type",
         ),
         case(
-            "analyze: two contacts",
+            "analyze: one contact",
             "/v1/analyze",
-            Body::Json(serde_json::json!({"contacts": [square[0], square[1]], "mu": 0.5, "com": [0, 0]})),
+            Body::Json(serde_json::json!({"contacts": [square[0]], "mu": 0.5, "com": [0, 0]})),
             422,
             "invalid_contacts",
         ),

@@ -98,8 +98,8 @@ def test_analyze_with_mu_out_of_range_is_422_invalid_contacts(client: Client) ->
         assert client.analyze(SQUARE, mu=mu, com=(0, 0), rho=1).force_closure is (mu > 0)
 
 
-def test_analyze_with_two_contacts_or_a_zero_normal_is_422(client: Client) -> None:
-    refused(client.analyze, 422, "invalid_contacts", SQUARE[:2], mu=0.5, com=(0, 0))
+def test_analyze_with_one_contact_or_a_zero_normal_is_422(client: Client) -> None:
+    refused(client.analyze, 422, "invalid_contacts", SQUARE[:1], mu=0.5, com=(0, 0))
     zero = [*SQUARE[:2], ((0.0, 1.0), (0.0, 0.0))]
     refused(client.analyze, 422, "invalid_contacts", zero, mu=0.5, com=(0, 0))
 
