@@ -5,6 +5,7 @@ mod cli;
 mod golden;
 mod grasps;
 mod helpers;
+mod jaws;
 mod oracle;
 mod properties;
 mod readme_tables;

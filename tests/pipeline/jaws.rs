@@ -1,0 +1,196 @@
+//! Two-finger plans (`fingers=2`) through the public entry point: known answers on drawn shapes
+//! (a rectangle's opposite sides, a U-shape's inner faces) and, on every test silhouette, each
+//! valid pair checked by a second method: the exact wrench-hull test at its contacts and the pinch
+//! test at random placements inside its certified intervals.
+
+use crate::helpers::{data_dir, draw_polygon, only_object, p, plan_png};
+use graspd::closure::{Contact, pair_pinches, wrench_hull_test};
+use graspd::database::SceneObject;
+use graspd::decode::DecodeLimits;
+use graspd::grasps::Grasp;
+use graspd::params::PlanParams;
+use graspd::pipeline::plan_bytes;
+use graspd::search::Rejection;
+
+const TWO: [(&str, &str); 2] = [("fingers", "2"), ("max_rejected", "100000")];
+
+fn contacts(g: &Grasp) -> Vec<Contact> {
+    g.contacts
+        .iter()
+        .map(|c| Contact {
+            point: c.point,
+            inward_normal: c.inward_normal,
+        })
+        .collect()
+}
+
+/// The contact `finger` of `g` moved to `beta_px` along its region.
+fn moved(object: &SceneObject, g: &Grasp, finger: usize, beta_px: f64) -> Contact {
+    let region = &object.regions[g.regions[finger]].item;
+    let t = (region.end - region.start) / region.length_px;
+    Contact {
+        point: region.start + t * beta_px,
+        inward_normal: region.inward_normal,
+    }
+}
+
+#[test]
+fn a_rectangle_is_pinched_across_its_opposite_sides_and_not_across_neighbouring_ones() {
+    let image = draw_polygon(
+        200,
+        160,
+        &[p(50.0, 40.0), p(150.0, 40.0), p(150.0, 120.0), p(50.0, 120.0)],
+    );
+    let object = plan_png(&image, &TWO);
+    assert_eq!(object.regions.len(), 4);
+    assert_eq!((object.counts.pairs, object.counts.triplets), (6, 0));
+    assert_eq!((object.counts.valid, object.counts.rejected), (2, 4));
+    // Neighbouring sides are 90 degrees apart, beyond 2 atan(0.5) = 53 degrees.
+    assert_eq!(object.counts.rejected_by_reason.get(&Rejection::NotAntipodal), Some(&4));
+    for g in &object.grasps.valid {
+        let [a, b] = g.contacts.as_slice() else {
+            panic!("two contacts")
+        };
+        assert!(a.inward_normal.dot(b.inward_normal) < -1.0 + 1e-9, "opposite sides");
+        // Straight across: the contact line along both normals (tolerance 1e-6 px).
+        let d = b.point - a.point;
+        assert!(d.cross(a.inward_normal).abs() < 1e-6 * d.norm(), "{:?} {:?}", a.point, b.point);
+        assert_eq!(g.focus(), Some((a.point + b.point) * 0.5));
+        let q = g.quality().expect("quality");
+        assert!(q.min_friction.expect("min friction") < 1e-9);
+        assert!(q.min_independent_range_px > 0.0);
+    }
+}
+
+#[test]
+fn the_inner_faces_of_a_u_shape_close_only_by_spreading_and_are_rejected_as_jaw_collision() {
+    // A U open upwards: arms 40 px thick, a slot 40 px wide and 70 px deep.
+    let image = draw_polygon(
+        200,
+        160,
+        &[
+            p(40.0, 30.0),
+            p(80.0, 30.0),
+            p(80.0, 100.0),
+            p(120.0, 100.0),
+            p(120.0, 30.0),
+            p(160.0, 30.0),
+            p(160.0, 130.0),
+            p(40.0, 130.0),
+        ],
+    );
+    let object = plan_png(&image, &TWO);
+    // The slot's two faces: inward normals pointing away from each other along x.
+    let face = |x: f64, nx: f64| {
+        object
+            .regions
+            .iter()
+            .find(|r| {
+                let r = &r.item;
+                (r.start.x - x).abs() < 1.5 && (r.end.x - x).abs() < 1.5 && r.inward_normal.x * nx > 0.99
+            })
+            .map(|r| r.id)
+            .unwrap_or_else(|| panic!("a region on x = {x}"))
+    };
+    let (left, right) = (face(80.0, -1.0), face(120.0, 1.0));
+    let pair = [left.min(right), left.max(right)];
+    let rejected = object
+        .grasps
+        .rejected
+        .iter()
+        .find(|g| g.regions == pair)
+        .expect("the slot's faces are rejected");
+    assert_eq!(rejected.reason(), Some(Rejection::JawCollision));
+    assert!(object.grasps.valid.iter().all(|g| g.regions != pair));
+    // The hull test agrees that the two faces close, by spreading: the jaws, not the friction,
+    // rule them out.
+    let spread = [
+        Contact {
+            point: p(80.0, 60.0),
+            inward_normal: p(-1.0, 0.0),
+        },
+        Contact {
+            point: p(120.0, 60.0),
+            inward_normal: p(1.0, 0.0),
+        },
+    ];
+    let com = object.features.centroid;
+    assert!(wrench_hull_test(&spread, 0.5, com, object.torque_scale_px).unwrap().force_closure);
+    // The outer sides pinch across the whole U from outside.
+    assert!(object.counts.valid > 0);
+}
+
+/// Every valid pair of every test silhouette: the hull test closes its contacts with the epsilon
+/// it reports (tolerance 1e-9), and 25 random placements in its intervals (fixed seed) all pinch.
+#[test]
+fn every_valid_pair_of_the_test_silhouettes_closes_at_its_contacts_and_across_its_intervals() {
+    let mut state: u64 = 0x2545_F491_4F6C_DD1D;
+    let mut uniform = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut checked = 0;
+    let mut names: Vec<_> = std::fs::read_dir(data_dir().join("images"))
+        .expect("tests/data/images")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    names.sort();
+    for path in names {
+        let bytes = std::fs::read(&path).expect("test image");
+        let params = PlanParams::from_pairs(TWO).expect("valid");
+        let db = plan_bytes(&bytes, None, &params, &DecodeLimits::default())
+            .expect("plans")
+            .database;
+        let mu = params.friction;
+        for object in &db.objects {
+            let (com, rho) = (object.features.centroid, object.torque_scale_px);
+            for g in &object.grasps.valid {
+                let at = contacts(g);
+                let hull = wrench_hull_test(&at, mu, com, rho).expect("hull test");
+                let epsilon = g.quality().expect("quality").epsilon_l1;
+                assert!(hull.force_closure, "{}: pair {:?}", path.display(), g.regions);
+                assert!((hull.epsilon_l1 - epsilon).abs() < 1e-9, "{} vs {epsilon}", hull.epsilon_l1);
+                assert!(pair_pinches(&at[0], &at[1], mu));
+                for _ in 0..25 {
+                    let placed: Vec<Contact> = (0..2)
+                        .map(|finger| {
+                            let [lo, hi] = g.independent_range_px(finger).expect("a range");
+                            moved(object, g, finger, lo + (hi - lo) * uniform())
+                        })
+                        .collect();
+                    assert!(
+                        pair_pinches(&placed[0], &placed[1], mu),
+                        "{}: pair {:?} opens inside its intervals",
+                        path.display(),
+                        g.regions
+                    );
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 20, "only {checked} valid pairs across the test silhouettes");
+    println!("{checked} valid pairs checked at their contacts and 25 placements each");
+}
+
+#[test]
+fn three_fingers_stay_the_default_and_the_plan_of_a_hammer_with_two_is_deterministic() {
+    let bytes = std::fs::read(data_dir().join("images").join("hammer.png")).expect("test image");
+    let plan = |pairs: &[(&str, &str)]| {
+        let params = PlanParams::from_pairs(pairs.iter().copied()).expect("valid");
+        only_object(
+            plan_bytes(&bytes, None, &params, &DecodeLimits::default())
+                .expect("plans")
+                .database,
+        )
+    };
+    let three = plan(&[]);
+    assert!(three.counts.triplets > 0 && three.counts.pairs == 0);
+    assert!(three.grasps.valid.iter().all(|g| g.contacts.len() == 3));
+    let two = plan(&TWO);
+    assert_eq!(two, plan(&TWO));
+    assert!(two.counts.pairs > 0 && two.counts.triplets == 0);
+    assert!(two.grasps.valid.iter().chain(&two.grasps.rejected).all(|g| g.contacts.len() == 2));
+}
