@@ -1,0 +1,114 @@
+//! Parallel-jaw pair search benchmark (issue 16): every pair of grasping regions of a polygon with
+//! 10, 20, 40 and 80 regions, searched one after the other on one thread, with the verdicts counted.
+//!
+//! `cargo bench --bench pairs` prints one table (no criterion: the figure is a median over repeated
+//! runs of the whole pair set, timed with `Instant`). Inputs: a regular polygon of circumradius 200
+//! px (convex: few antipodal pairs, no collisions) and a star with as many sides (radii alternating
+//! 200 and 140 px: non-convex, its inner sides' pairs are swept for collisions), one region per
+//! side, fr = 6 px off each corner, mu = 0.5 (the planner's defaults), no opening limit. The
+//! issue's target: an 80-region object's 3,160 pairs in under 5 ms on one core.
+
+use graspd::geometry::{Point2, Vec2};
+use graspd::search::RegionLine;
+use graspd::search::pair::{Obstacle, PairOutcome, PairSearcher, PairSettings};
+use std::collections::BTreeMap;
+use std::hint::black_box;
+use std::time::Instant;
+
+const REGIONS: &[usize] = &[10, 20, 40, 80];
+const FINGER_RADIUS_PX: f64 = 6.0;
+const MU: f64 = 0.5;
+/// Timed runs of the whole pair set; the median is reported.
+const RUNS: usize = 51;
+
+/// `sides` vertices about (300, 300), ccw as displayed (raw angle decreasing, y down).
+fn polygon(sides: usize, radii: [f64; 2]) -> Vec<Point2> {
+    (0..sides)
+        .map(|i| {
+            let a = -(i as f64) * std::f64::consts::TAU / sides as f64;
+            Point2::new(300.0, 300.0) + Vec2::new(a.cos(), a.sin()) * radii[i % 2]
+        })
+        .collect()
+}
+
+/// One region per side, fr off each corner.
+fn regions_of(vertices: &[Point2]) -> Vec<RegionLine> {
+    let n = vertices.len();
+    (0..n)
+        .filter_map(|i| {
+            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+            let t = (b - a).normalized()?;
+            let length_px = a.distance(b) - 2.0 * FINGER_RADIUS_PX;
+            (length_px > 0.0).then(|| RegionLine {
+                start: a + t * FINGER_RADIUS_PX,
+                tangent: t,
+                length_px,
+                normal: t.inward_normal_of_ccw_tangent(),
+            })
+        })
+        .collect()
+}
+
+fn main() {
+    println!("| object | regions | pairs | median ms | pairs / s | valid | verdicts |");
+    println!("|---|---:|---:|---:|---:|---:|---|");
+    for (name, inner) in [("regular polygon", 200.0), ("star", 140.0)] {
+        for &n in REGIONS {
+            let vertices = polygon(n, [200.0, inner]);
+            let regions = regions_of(&vertices);
+            assert_eq!(regions.len(), n, "{name} {n}: a side too short for a region");
+            let com = vertices.iter().fold(Point2::default(), |s, &v| s + v) / n as f64;
+            let rho = vertices.iter().fold(0.0, |r: f64, v| r.max(v.distance(com)));
+            let settings = PairSettings {
+                mu: MU,
+                com,
+                rho,
+                finger_radius_px: FINGER_RADIUS_PX,
+                max_opening_px: None,
+            };
+            let object = Obstacle::new(&vertices);
+            let mut searcher = PairSearcher::new();
+            let mut verdicts = BTreeMap::new();
+            let run = |searcher: &mut PairSearcher, verdicts: Option<&mut BTreeMap<String, usize>>| {
+                let mut counts = verdicts;
+                for i in 0..n {
+                    for j in i + 1..n {
+                        let outcome =
+                            black_box(searcher.search(&regions[i], &regions[j], &object, &settings));
+                        if let Some(c) = counts.as_deref_mut() {
+                            let key = match outcome {
+                                PairOutcome::Valid(_) => "valid".to_owned(),
+                                PairOutcome::Rejected(r) => {
+                                    serde_json::to_value(r).unwrap().as_str().unwrap().to_owned()
+                                }
+                            };
+                            *c.entry(key).or_insert(0) += 1;
+                        }
+                    }
+                }
+            };
+            run(&mut searcher, Some(&mut verdicts));
+            let mut times_ms: Vec<f64> = (0..RUNS)
+                .map(|_| {
+                    let start = Instant::now();
+                    run(&mut searcher, None);
+                    start.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            times_ms.sort_by(f64::total_cmp);
+            let median_ms = times_ms[RUNS / 2];
+            let pairs = n * (n - 1) / 2;
+            let valid = verdicts.get("valid").copied().unwrap_or(0);
+            let others: Vec<String> = verdicts
+                .iter()
+                .filter(|(k, _)| k.as_str() != "valid")
+                .map(|(k, v)| format!("{k} {v}"))
+                .collect();
+            println!(
+                "| {name} | {n} | {pairs} | {median_ms:.3} | {:.0} | {valid} | {} |",
+                pairs as f64 / (median_ms / 1e3),
+                others.join(", ")
+            );
+        }
+    }
+}
