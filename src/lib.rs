@@ -12,7 +12,8 @@
 //! 5. [`regions`]: grasping regions that keep a fingertip of radius fr off corners and out of notches;
 //! 6. [`cones`]: friction cones of point contacts; [`closure`]: the exact force-closure test, its
 //!    epsilon and the focus certificate (on [`lp`]'s fixed-size simplex); [`search`]: the placement
-//!    search for one triplet of regions, on the small LPs of [`lp`]; [`grasps`]: every triplet,
+//!    search for one triplet of regions, on the small LPs of [`lp`] ([`search::pair`]: for one
+//!    pair of regions and a parallel jaw); [`grasps`]: every triplet,
 //!    split into valid, best and rejected; [`analyze`]: the same analysis for contacts given directly;
 //! 7. [`database`]: the result as data (every object's plan and the scene's best grasps), and
 //!    [`overlay`] as a picture.

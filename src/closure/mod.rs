@@ -20,6 +20,9 @@
 //!    closing mu form an interval; its lower end is a root of a wrench determinant for three
 //!    contacts (confirmed by the exact test on both sides), else found by regula falsi on the
 //!    exact test.
+//! 4. [`pair`](mod@pair): for two contacts the hull test has a closed form: they close iff the line
+//!    joining them lies strictly inside both cones (pinching or spreading), with the minimum
+//!    friction as the tan of an angle.
 //!
 //! Conventions: image frame (x right, y down), `Vec2::cross` in raw coordinates, inward normals.
 //! Whether a grasp closes does not depend on com or rho (changing them maps the wrenches by an

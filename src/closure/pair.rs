@@ -17,7 +17,7 @@
 //! wrenches positively span R^3 (method.md). Each angle test is exact arithmetic, without trigonometry:
 //! angle(v, n) < atan(mu) iff |v x n| < mu (v . n).
 //!
-//! [`pair_min_friction`] is the closed form of [`super::min_friction`] for two contacts, and
+//! [`pair_min_friction`] is the closed form of [`min_friction`](fn@super::min_friction) for two contacts, and
 //! [`pair_epsilon_l1`] is the hull test's epsilon (the hull test is the ground truth; the cross-check
 //! against it is in this file's tests).
 

@@ -7,9 +7,9 @@
 //! d = c_b - c_a lies in the open cone C = K_a ∩ (-K_b) (`closure::pair`). The search, cheapest
 //! first:
 //!
-//! 1. **Normals** ([`cone`]): C is empty iff the angle between n_a and -n_b is at least
+//! 1. **Normals** (`cone`): C is empty iff the angle between n_a and -n_b is at least
 //!    2 atan(mu), and then no placement closes either way (the spread grip needs -C): `not_antipodal`.
-//! 2. **Existence** ([`clip`]): the set of differences d over both regions is a parallelogram (the
+//! 2. **Existence** (`clip`): the set of differences d over both regions is a parallelogram (the
 //!    Minkowski difference of the two segments) and C is convex, so the closing placements are the
 //!    box [0, l_a] x [0, l_b] clipped by C's two half-planes, which are affine in (beta_a, beta_b):
 //!    exact 2-D geometry, a convex polygon Q. Empty: `no_force_closure`, unless the opposite cone
@@ -18,10 +18,10 @@
 //!    (moving from c_b along d enters the object, as d is inside K_b): `jaw_collision`.
 //! 3. **Distances**: |d| over Q covers exactly [min, max] (convex function, connected set), both
 //!    computed exactly. max < 2 fr: `fingers_too_close`; min > `max_opening_px`: `opening_exceeded`.
-//! 4. **Intervals** ([`interval_lp`]): the widest box of placements all in C and within the
+//! 4. **Intervals** (`interval_lp`): the widest box of placements all in C and within the
 //!    distance limits, certified by its four corners, as one LP; if its distance rows (sound, not
 //!    exact) leave no box, a single placement with |d| in the band (bisection on a segment of Q).
-//! 5. **Closing** ([`sweep`]): both fingertip discs travel along the contact line from outside to
+//! 5. **Closing** (`sweep`): both fingertip discs travel along the contact line from outside to
 //!    their contacts without cutting the object, checked for the whole box with a padded radius; a
 //!    box that fails is shrunk towards its centre by bisection ([`SHRINK_BISECTIONS`]), and if its
 //!    centre fails, single placements across Q are tried (Q's centroid and the points halfway from
