@@ -33,6 +33,9 @@
 //!
 //! The cone the search uses is narrower than the friction cones by [`PAIR_ANGLE_MARGIN_RAD`], so
 //! placements closing by a smaller angle are not found.
+//!
+//! Not modelled yet: the jaws' depth past the contacts (`jaw_depth_px`) and their bodies behind the
+//! fingertips; the two fingertip discs are the whole jaw here.
 
 mod clip;
 mod cone;
