@@ -450,3 +450,49 @@ fn existence_agrees_with_dense_sampling_of_both_regions() {
     }
     assert!(both >= 100 && neither >= 100, "{both} {neither}");
 }
+
+#[test]
+fn verdicts_and_interval_widths_do_not_change_under_rigid_motions() {
+    use crate::closure::test_shapes::rotate;
+    let mut rng = Rng::new(0x7269_6769_64);
+    let u = u_shape();
+    let reference: Vec<(PairOutcome, f64)> = {
+        let regions = regions_of(&u, 5.0);
+        let s = settings(0.3, p(40.0, 60.0), 80.0, 5.0);
+        let object = Obstacle::new(&u);
+        let mut searcher = PairSearcher::new();
+        (0..regions.len())
+            .flat_map(|i| (i + 1..regions.len()).map(move |j| (i, j)))
+            .map(|(i, j)| {
+                let o = searcher.search(&regions[i], &regions[j], &object, &s);
+                let width = match o {
+                    PairOutcome::Valid(f) => f.min_independent_range_px(),
+                    PairOutcome::Rejected(_) => 0.0,
+                };
+                (o, width)
+            })
+            .collect()
+    };
+    assert!(reference.iter().any(|(o, _)| matches!(o, PairOutcome::Valid(_))));
+    for _ in 0..50 {
+        let angle = rng.uniform(0.0, std::f64::consts::TAU);
+        let shift = Vec2::new(rng.uniform(-300.0, 300.0), rng.uniform(-300.0, 300.0));
+        let moved: Vec<Point2> = u.iter().map(|&v| rotate(v, angle) + shift).collect();
+        let regions = regions_of(&moved, 5.0);
+        let s = settings(0.3, rotate(p(40.0, 60.0), angle) + shift, 80.0, 5.0);
+        let object = Obstacle::new(&moved);
+        let mut searcher = PairSearcher::new();
+        let pairs = (0..regions.len()).flat_map(|i| (i + 1..regions.len()).map(move |j| (i, j)));
+        for ((i, j), (expected, width)) in pairs.zip(&reference) {
+            match (searcher.search(&regions[i], &regions[j], &object, &s), expected) {
+                (PairOutcome::Valid(f), PairOutcome::Valid(_)) => {
+                    assert!(
+                        (f.min_independent_range_px() - width).abs() < 1e-6 * width.max(1.0),
+                        "{i} {j} at {angle}"
+                    );
+                }
+                (got, expected) => assert_eq!(got, *expected, "regions {i} {j} at {angle} rad"),
+            }
+        }
+    }
+}
