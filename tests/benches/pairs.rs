@@ -31,20 +31,20 @@ fn polygon(sides: usize, radii: [f64; 2]) -> Vec<Point2> {
         .collect()
 }
 
-/// One region per side, fr off each corner.
+/// One region per side, fr off each corner (every side of these polygons is longer than 2 fr).
 fn regions_of(vertices: &[Point2]) -> Vec<RegionLine> {
-    let n = vertices.len();
-    (0..n)
-        .filter_map(|i| {
-            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
-            let t = (b - a).normalized()?;
-            let length_px = a.distance(b) - 2.0 * FINGER_RADIUS_PX;
-            (length_px > 0.0).then(|| RegionLine {
-                start: a + t * FINGER_RADIUS_PX,
-                tangent: t,
-                length_px,
-                normal: t.inward_normal_of_ccw_tangent(),
-            })
+    let next = vertices.iter().cycle().skip(1);
+    vertices
+        .iter()
+        .zip(next)
+        .map(|(&a, &b)| {
+            let tangent = (b - a) / a.distance(b);
+            RegionLine {
+                start: a + tangent * FINGER_RADIUS_PX,
+                tangent,
+                length_px: a.distance(b) - 2.0 * FINGER_RADIUS_PX,
+                normal: tangent.inward_normal_of_ccw_tangent(),
+            }
         })
         .collect()
 }
@@ -56,7 +56,10 @@ fn main() {
         for &n in REGIONS {
             let vertices = polygon(n, [200.0, inner]);
             let regions = regions_of(&vertices);
-            assert_eq!(regions.len(), n, "{name} {n}: a side too short for a region");
+            assert!(
+                regions.iter().all(|r| r.length_px > 0.0),
+                "{name} {n}: a side too short for a region"
+            );
             let com = vertices.iter().fold(Point2::default(), |s, &v| s + v) / n as f64;
             let rho = vertices.iter().fold(0.0, |r: f64, v| r.max(v.distance(com)));
             let settings = PairSettings {

@@ -454,7 +454,7 @@ fn existence_agrees_with_dense_sampling_of_both_regions() {
 #[test]
 fn verdicts_and_interval_widths_do_not_change_under_rigid_motions() {
     use crate::closure::test_shapes::rotate;
-    let mut rng = Rng::new(0x7269_6769_64);
+    let mut rng = Rng::new(0x72_6967_6964);
     let u = u_shape();
     let reference: Vec<(PairOutcome, f64)> = {
         let regions = regions_of(&u, 5.0);
