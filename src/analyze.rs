@@ -149,7 +149,11 @@ mod tests {
         let d = analyze(&[top, offset], 0.1, Point2::new(0.0, 0.0), rho).unwrap();
         assert_eq!(d.reason, Some(Rejection::NoForceClosure));
         assert!((d.min_friction.unwrap() - 0.5).abs() < 1e-12);
-        assert!(analyze(&[top, offset], 0.51, Point2::new(0.0, 0.0), rho).unwrap().force_closure);
+        assert!(
+            analyze(&[top, offset], 0.51, Point2::new(0.0, 0.0), rho)
+                .unwrap()
+                .force_closure
+        );
     }
 
     #[test]

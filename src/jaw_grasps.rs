@@ -14,8 +14,8 @@
 
 use crate::cancel::Cancel;
 use crate::geometry::Point2;
-use crate::grasps::{GraspPlan, ObjectFrame, Quality, Verdict, contact_entry, region_line};
 use crate::grasps::Grasp;
+use crate::grasps::{GraspPlan, ObjectFrame, Quality, Verdict, contact_entry, region_line};
 use crate::params::{PlanParams, RankBy};
 use crate::regions::Region;
 use crate::search::RegionLine;
@@ -74,7 +74,9 @@ pub fn plan_pairs_until(
                 if plan.grasps.rejected.len() < params.max_rejected {
                     let contacts = pair
                         .iter()
-                        .map(|&r| contact_entry(r, &regions[r], 0.5 * regions[r].length_px, frame, params.friction))
+                        .map(|&r| {
+                            contact_entry(r, &regions[r], 0.5 * regions[r].length_px, frame, params.friction)
+                        })
                         .collect();
                     plan.grasps.rejected.push(Grasp {
                         id,

@@ -46,9 +46,11 @@ pub(crate) struct Grasp {
     /// has the same id in `valid` and `best`.
     pub id: usize,
     /// One region per finger, ascending.
+    #[schema(min_items = 2, max_items = 3)]
     pub regions: Vec<usize>,
     pub force_closure: bool,
     /// One per finger, on `regions` in order.
+    #[schema(min_items = 2, max_items = 3)]
     pub contacts: Vec<GraspContact>,
     /// Where the three lines of action meet (the certificate); `null` for rejected grasps.
     pub focus: Option<Point2>,

@@ -29,7 +29,7 @@ pub struct AnalyzeContact {
 #[serde(deny_unknown_fields)]
 pub struct AnalyzeRequest {
     /// Two or more contacts (at most 64).
-    #[schema(min_items = 3, max_items = 64)]
+    #[schema(min_items = 2, max_items = 64)]
     pub contacts: Vec<AnalyzeContact>,
     /// Coulomb friction coefficient, in [0, 1000] (`min_friction`'s search limit).
     #[schema(minimum = 0, maximum = 1000)]

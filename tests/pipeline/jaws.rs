@@ -46,15 +46,26 @@ fn a_rectangle_is_pinched_across_its_opposite_sides_and_not_across_neighbouring_
     assert_eq!((object.counts.pairs, object.counts.triplets), (6, 0));
     assert_eq!((object.counts.valid, object.counts.rejected), (2, 4));
     // Neighbouring sides are 90 degrees apart, beyond 2 atan(0.5) = 53 degrees.
-    assert_eq!(object.counts.rejected_by_reason.get(&Rejection::NotAntipodal), Some(&4));
+    assert_eq!(
+        object.counts.rejected_by_reason.get(&Rejection::NotAntipodal),
+        Some(&4)
+    );
     for g in &object.grasps.valid {
         let [a, b] = g.contacts.as_slice() else {
             panic!("two contacts")
         };
-        assert!(a.inward_normal.dot(b.inward_normal) < -1.0 + 1e-9, "opposite sides");
+        assert!(
+            a.inward_normal.dot(b.inward_normal) < -1.0 + 1e-9,
+            "opposite sides"
+        );
         // Straight across: the contact line along both normals (tolerance 1e-6 px).
         let d = b.point - a.point;
-        assert!(d.cross(a.inward_normal).abs() < 1e-6 * d.norm(), "{:?} {:?}", a.point, b.point);
+        assert!(
+            d.cross(a.inward_normal).abs() < 1e-6 * d.norm(),
+            "{:?} {:?}",
+            a.point,
+            b.point
+        );
         assert_eq!(g.focus(), Some((a.point + b.point) * 0.5));
         let q = g.quality().expect("quality");
         assert!(q.min_friction.expect("min friction") < 1e-9);
@@ -115,7 +126,11 @@ fn the_inner_faces_of_a_u_shape_close_only_by_spreading_and_are_rejected_as_jaw_
         },
     ];
     let com = object.features.centroid;
-    assert!(wrench_hull_test(&spread, 0.5, com, object.torque_scale_px).unwrap().force_closure);
+    assert!(
+        wrench_hull_test(&spread, 0.5, com, object.torque_scale_px)
+            .unwrap()
+            .force_closure
+    );
     // The outer sides pinch across the whole U from outside.
     assert!(object.counts.valid > 0);
 }
@@ -151,7 +166,11 @@ fn every_valid_pair_of_the_test_silhouettes_closes_at_its_contacts_and_across_it
                 let hull = wrench_hull_test(&at, mu, com, rho).expect("hull test");
                 let epsilon = g.quality().expect("quality").epsilon_l1;
                 assert!(hull.force_closure, "{}: pair {:?}", path.display(), g.regions);
-                assert!((hull.epsilon_l1 - epsilon).abs() < 1e-9, "{} vs {epsilon}", hull.epsilon_l1);
+                assert!(
+                    (hull.epsilon_l1 - epsilon).abs() < 1e-9,
+                    "{} vs {epsilon}",
+                    hull.epsilon_l1
+                );
                 assert!(pair_pinches(&at[0], &at[1], mu));
                 for _ in 0..25 {
                     let placed: Vec<Contact> = (0..2)
@@ -171,7 +190,10 @@ fn every_valid_pair_of_the_test_silhouettes_closes_at_its_contacts_and_across_it
             }
         }
     }
-    assert!(checked >= 20, "only {checked} valid pairs across the test silhouettes");
+    assert!(
+        checked >= 20,
+        "only {checked} valid pairs across the test silhouettes"
+    );
     println!("{checked} valid pairs checked at their contacts and 25 placements each");
 }
 
@@ -192,5 +214,11 @@ fn three_fingers_stay_the_default_and_the_plan_of_a_hammer_with_two_is_determini
     let two = plan(&TWO);
     assert_eq!(two, plan(&TWO));
     assert!(two.counts.pairs > 0 && two.counts.triplets == 0);
-    assert!(two.grasps.valid.iter().chain(&two.grasps.rejected).all(|g| g.contacts.len() == 2));
+    assert!(
+        two.grasps
+            .valid
+            .iter()
+            .chain(&two.grasps.rejected)
+            .all(|g| g.contacts.len() == 2)
+    );
 }

@@ -349,7 +349,7 @@ async fn analyze_bounds_in_the_document_are_the_ones_the_server_enforces() {
     let request = &doc["components"]["schemas"]["AnalyzeRequest"]["properties"];
     assert_eq!(request["mu"]["minimum"].as_f64(), Some(0.0));
     assert_eq!(request["mu"]["maximum"].as_f64(), Some(MAX_FRICTION));
-    assert_eq!(request["contacts"]["minItems"].as_u64(), Some(3));
+    assert_eq!(request["contacts"]["minItems"].as_u64(), Some(2));
     assert_eq!(
         request["contacts"]["maxItems"].as_u64(),
         Some(MAX_CONTACTS as u64)
@@ -372,7 +372,8 @@ async fn analyze_bounds_in_the_document_are_the_ones_the_server_enforces() {
         (3, 0.0, 200),
         (MAX_CONTACTS, 0.5, 200),
         (MAX_CONTACTS + 1, 0.5, 422),
-        (2, 0.5, 422),
+        (2, 0.5, 200),
+        (1, 0.5, 422),
     ] {
         let response = t
             .client
