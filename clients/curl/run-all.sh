@@ -5,7 +5,7 @@ set -uo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 URL="${1:-http://127.0.0.1:8080}"
 
-scripts=(health plan-raw plan-multipart scene overlay rgbd stereo disparity analyze metrics openapi)
+scripts=(health plan-raw plan-multipart scene overlay jaws rgbd stereo disparity analyze metrics openapi)
 if [ -n "${GRASPD_API_KEY:-}" ]; then
   scripts+=(auth)
 fi

@@ -214,3 +214,77 @@ fn a_box_on_a_shelf_is_lifted_on_the_shelf_s_top_when_at_names_it() {
         }
     }
 }
+
+/// Two fingers on the rendered table with a metric stroke: every best pair of a segmented part
+/// has both contacts on that part's surface within 3 mm, its jaw pose from those contacts, and an
+/// opening within the stroke.
+#[test]
+fn two_finger_grasps_on_the_rendered_table_lift_to_jaw_poses_on_their_parts() {
+    let scene = render::scenes().into_iter().next().expect("the table scene");
+    let frame = render::render(&scene);
+    let camera = Pinhole {
+        fx: render::FX,
+        fy: render::FY,
+        cx: render::CX,
+        cy: render::CY,
+    };
+    let params = PlanParams {
+        max_valid: Some(0),
+        best: 5,
+        fingers: 2,
+        ..PlanParams::default()
+    };
+    let max_opening_m = 0.12;
+    let parts = graspd::pipeline::RgbdBytes {
+        color: &frame.color_png(),
+        depth: &frame.depth_png(),
+        depth_scale_m: 0.001,
+        camera,
+        settings: graspd::scene::depth::DepthSettings::default(),
+        finger_radius_m: None,
+        max_opening_m: Some(max_opening_m),
+        background: None,
+    };
+    let db = graspd::pipeline::plan_rgbd_cancellable(
+        parts,
+        &params,
+        &graspd::decode::DecodeLimits::default(),
+        &graspd::cancel::Cancel::default(),
+    )
+    .expect("plans")
+    .expect("not cancelled")
+    .database;
+    let labels = Labels::from_gray(&frame.labels);
+    let matches = match_objects(&ours_of(&db).objects, &labels);
+    let mut pairs = 0;
+    for m in matches.iter().filter(|m| m.iou >= SEGMENTED_IOU) {
+        for g in &db.objects[m.object].grasps.best {
+            let [a, b] = g.contacts.as_slice() else {
+                panic!("two contacts")
+            };
+            let (pa, pb) = (a.point_m.expect("3-D"), b.point_m.expect("3-D"));
+            for p in [pa, pb] {
+                let d = render::part_distance_m(&scene, m.label as u8, [p.x, p.y, p.z]);
+                assert!(
+                    d < CONTACT_TOLERANCE_M,
+                    "a jaw contact {:.2} mm off its part",
+                    d * 1e3
+                );
+            }
+            let jaws = g.jaws.expect("a jaw pose");
+            assert!((jaws.opening_m - (pb - pa).norm()).abs() < 1e-12);
+            assert!(
+                jaws.opening_m <= max_opening_m + CONTACT_TOLERANCE_M,
+                "{} m",
+                jaws.opening_m
+            );
+            assert!(
+                (jaws.center_m - graspd::geometry::Point3::from((pa.coords + pb.coords) * 0.5)).norm()
+                    < 1e-12
+            );
+            assert!((jaws.closing_axis.norm() - 1.0).abs() < 1e-12);
+            pairs += 1;
+        }
+    }
+    assert!(pairs >= 5, "only {pairs} best pairs on segmented parts");
+}
