@@ -365,7 +365,7 @@ mod tests {
             assert_eq!(p, PlanParams::default(), "{} = {shown}", spec.name);
             checked += 1;
         }
-        assert_eq!(checked, 15, "every parameter but the seven unset options");
+        assert_eq!(checked, 16, "every parameter but the eight unset options");
     }
 
     #[test]
@@ -430,7 +430,7 @@ mod tests {
     #[test]
     fn unknown_and_repeated_parameters_are_refused() {
         assert_eq!(
-            PlanParams::from_pairs([("fingers", "3")]).unwrap_err().code(),
+            PlanParams::from_pairs([("hands", "3")]).unwrap_err().code(),
             "unknown_parameter"
         );
         let err = PlanParams::from_pairs([("blur_sigma", "1"), ("blur_sigma", "2")]).unwrap_err();

@@ -81,8 +81,8 @@ fn a_bare_graspd_prints_its_help_and_an_unknown_flag_is_one_line() {
     let bare = graspd(&[]);
     assert_eq!(bare.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bare.stderr).contains("plan"));
-    let out = graspd(&["plan", &spoon(), "--fingers", "3"]);
-    assert_one_line_failure(&out, "--fingers");
+    let out = graspd(&["plan", &spoon(), "--hands", "3"]);
+    assert_one_line_failure(&out, "--hands");
     assert_eq!(out.status.code(), Some(2));
 }
 

@@ -101,7 +101,8 @@ pub const STEREO_PARAMETER_NAMES: [&str; 10] = [
 /// The depth parameters of `/v1/plan/stereo` and `/v1/plan/rgbd`, which `/v1/plan` does not take
 /// (graspd's `scene::depth::DEPTH_PARAMETERS`, kept in step by the same contract test): dropped
 /// from the object search too.
-pub const DEPTH_PARAMETER_NAMES: [&str; 3] = ["finger_radius_m", "min_height_m", "max_height_m"];
+pub const DEPTH_PARAMETER_NAMES: [&str; 4] =
+    ["finger_radius_m", "max_opening_m", "min_height_m", "max_height_m"];
 
 fn default_request_timeout_ms() -> u64 {
     10_000
