@@ -15,7 +15,9 @@ def check_object(o: SceneObject, params: PlanParams) -> None:
     if params.max_valid is None:
         assert o.counts.valid_listed == o.counts.valid
     assert o.counts.rejected_listed == len(o.grasps.rejected)
-    assert o.counts.triplets == o.counts.valid + o.counts.rejected
+    assert o.counts.triplets + o.counts.pairs == o.counts.valid + o.counts.rejected
+    fingers = params.fingers
+    assert (o.counts.triplets if fingers == 2 else o.counts.pairs) == 0
     shared = min(len(o.grasps.valid), params.best)
     assert o.grasps.best[:shared] == o.grasps.valid[:shared]
     assert len(o.grasps.best) == min(params.best, o.counts.valid)
@@ -28,7 +30,7 @@ def check_object(o: SceneObject, params: PlanParams) -> None:
     lengths = {r.id: r.length_px for r in o.regions}
     for grasp in o.grasps.valid:
         assert grasp.force_closure and grasp.reason is None and grasp.focus is not None
-        assert len(grasp.contacts) == 3 and len(grasp.regions) == 3
+        assert len(grasp.contacts) == fingers and len(grasp.regions) == fingers
         for contact in grasp.contacts:
             assert contact.independent_range_px is not None
             lo, hi = contact.independent_range_px
@@ -55,6 +57,7 @@ def check_database(db: GraspDatabase) -> None:
     for o in db.objects:
         check_object(o, db.params)
     assert db.counts.triplets == sum(o.counts.triplets for o in db.objects)
+    assert db.counts.pairs == sum(o.counts.pairs for o in db.objects)
     assert db.counts.valid == sum(o.counts.valid for o in db.objects)
     assert db.counts.rejected == sum(o.counts.rejected for o in db.objects)
     # The scene's best: the top `best` across the objects, each one of its object's own best.

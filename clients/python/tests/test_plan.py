@@ -197,3 +197,24 @@ def test_max_valid_0_with_epsilon_ranking_lists_only_the_best_with_their_ranges(
             assert a.independent_range_px is not None and b.independent_range_px is not None
             assert math.dist(a.independent_range_px, b.independent_range_px) < 1e-9
     check_database(lean)
+
+
+def test_two_fingers_plan_pairs_of_regions_with_two_contacts_each(client: Client) -> None:
+    db = client.plan(IMAGES / "bracket_notch.png", fingers=2, max_rejected=1000)
+    assert db.params.fingers == 2
+    assert db.counts.pairs > 0 and db.counts.triplets == 0
+    bracket = db.objects[0]
+    assert bracket.counts.pairs == len(bracket.regions) * (len(bracket.regions) - 1) // 2
+    assert set(bracket.counts.rejected_by_reason) <= {
+        "not_antipodal",
+        "no_force_closure",
+        "opening_exceeded",
+        "fingers_too_close",
+        "jaw_collision",
+    }
+    for g in bracket.grasps.valid:
+        a, b = g.contacts
+        # The focus of a pair is its contacts' midpoint (tolerance 1e-9 px).
+        assert g.focus is not None
+        assert math.dist(g.focus, ((a.point[0] + b.point[0]) / 2, (a.point[1] + b.point[1]) / 2)) < 1e-9
+    check_database(db)

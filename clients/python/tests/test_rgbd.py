@@ -131,3 +131,18 @@ def test_the_overlay_is_a_png_of_the_colour_image_with_its_legend(client: Client
     png = client.plan_rgbd_overlay(color, depth, camera, best=2, request_id="rgbd-overlay")
     assert png.request_id == "rgbd-overlay"
     assert png.width >= 640 and png.height >= 480
+
+
+def test_two_finger_grasps_in_3d_carry_their_jaw_pose(client: Client) -> None:
+    color, depth, camera = frame("table")
+    db = client.plan_rgbd(color, depth, camera, fingers=2, max_opening_m=0.12, best=3, max_valid=0)
+    assert db.counts.pairs > 0 and len(db.best) == 3
+    for g in db.best:
+        assert len(g.contacts) == 2 and g.jaws is not None
+        pa, pb = (c.point_m for c in g.contacts)
+        assert pa is not None and pb is not None
+        # The pose is the contacts' (tolerance 1e-9 m): their midpoint, distance and direction.
+        assert abs(g.jaws.opening_m - math.dist(pa, pb)) < 1e-9
+        assert math.dist(g.jaws.center_m, tuple((x + y) / 2 for x, y in zip(pa, pb))) < 1e-9
+        assert abs(math.hypot(*g.jaws.closing_axis) - 1.0) < 1e-9
+    check_database(db)

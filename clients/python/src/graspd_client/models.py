@@ -274,6 +274,10 @@ class PlanParams:
     #: ``(x, y)``: only the object under this pixel was planned.
     at: tuple[int, int] | None = None
     max_hand_span_px: float | None = None
+    #: 3 (point fingers, triplets of regions) or 2 (a parallel jaw, pairs of regions).
+    fingers: int = 3
+    #: A parallel jaw's stroke, px; ``None``: no limit.
+    max_opening_px: float | None = None
     cone_length_px: float | None = None
     #: How many valid grasps are listed; ``None``: all of them.
     max_valid: int | None = None
@@ -314,6 +318,8 @@ class PlanParams:
             roi=roi,
             at=at,
             max_hand_span_px=_opt_f(d, "max_hand_span_px", path),
+            fingers=_opt_i(d, "fingers", path) or 3,
+            max_opening_px=_opt_f(d, "max_opening_px", path),
             cone_length_px=_opt_f(d, "cone_length_px", path),
             max_valid=_opt_i(d, "max_valid", path),
             surface_scale_px=_opt_f(d, "surface_scale_px", path),
@@ -511,22 +517,51 @@ class Quality:
 
 
 @dataclass(frozen=True, kw_only=True)
-class Grasp:
-    """A triplet of regions: force-closure (``valid``/``best``) or not (``rejected``, with ``reason``)."""
+class JawPose:
+    """Where a parallel jaw closes (two-finger grasps in 3-D), camera frame."""
 
-    #: The triplet's position in the order i < j < k: the same in ``valid``, ``best`` and ``rejected``.
+    #: The midpoint of the two contacts, m.
+    center_m: Vec3
+    #: Unit direction from the first contact to the second.
+    closing_axis: Vec3
+    #: The distance between the contacts: the jaw opening at contact, m.
+    opening_m: float
+    extra: Mapping[str, Any] = _extra_field()
+
+    @classmethod
+    def from_dict(cls, value: Json, path: str = "jaws") -> JawPose:
+        d = _obj(value, path)
+        return cls(
+            center_m=_vec3(_req(d, "center_m", path), f"{path}.center_m"),
+            closing_axis=_vec3(_req(d, "closing_axis", path), f"{path}.closing_axis"),
+            opening_m=_f(d, "opening_m", path),
+            extra=_extra(d, cls),
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class Grasp:
+    """A triplet of regions (a pair with ``fingers=2``): force-closure (``valid``/``best``) or not
+    (``rejected``, with ``reason``)."""
+
+    #: The triplet's position in the order i < j < k (the pair's in i < j): the same in ``valid``,
+    #: ``best`` and ``rejected``.
     id: int
     regions: tuple[int, ...]
     force_closure: bool
     contacts: tuple[GraspContact, ...]
-    #: Where the three lines of action meet (the certificate); None for rejected grasps.
+    #: Where the three lines of action meet (the certificate; a pair's contact midpoint); None for
+    #: rejected grasps.
     focus: Vec2 | None = None
     quality: Quality | None = None
-    #: ``degenerate``, ``normals_cannot_balance``, ``no_force_closure``, ``fingers_too_close`` or
-    #: ``hand_span_exceeded``; None for force-closure grasps.
+    #: ``degenerate``, ``normals_cannot_balance``, ``no_force_closure``, ``fingers_too_close``,
+    #: ``hand_span_exceeded``, and for pairs ``not_antipodal``, ``opening_exceeded``,
+    #: ``jaw_collision``; None for force-closure grasps.
     reason: str | None = None
-    #: Unit approach direction of the hand, camera frame (stereo plans only).
+    #: Unit approach direction of the hand, camera frame (3-D plans only).
     approach: Vec3 | None = None
+    #: A two-finger grasp's jaw pose (3-D plans only).
+    jaws: JawPose | None = None
     extra: Mapping[str, Any] = _extra_field()
 
     @classmethod
@@ -546,6 +581,7 @@ class Grasp:
             quality=None if quality is None else Quality.from_dict(quality, f"{path}.quality"),
             reason=_opt_s(d, "reason", path),
             approach=_opt_vec3(d, "approach", path),
+            jaws=None if d.get("jaws") is None else JawPose.from_dict(d["jaws"], f"{path}.jaws"),
             extra=_extra(d, cls),
         )
 
@@ -581,9 +617,9 @@ class Counts:
     regions: int
     excluded_segments: int
     contour_points: int
-    #: Triplets of distinct regions searched.
+    #: Triplets of distinct regions searched (0 with two fingers).
     triplets: int
-    #: Every valid triplet, listed or not.
+    #: Every valid triplet (or pair), listed or not.
     valid: int
     #: How many of them ``grasps.valid`` lists (all unless ``max_valid`` is set).
     valid_listed: int
@@ -591,8 +627,10 @@ class Counts:
     rejected: int
     #: How many of them ``grasps.rejected`` lists.
     rejected_listed: int
-    #: Rejected triplets per reason.
+    #: Rejected triplets (or pairs) per reason.
     rejected_by_reason: Mapping[str, int] = field(default_factory=dict, hash=False)
+    #: Pairs of distinct regions searched with two fingers (0 with three).
+    pairs: int = 0
     extra: Mapping[str, Any] = _extra_field()
 
     @classmethod
@@ -606,6 +644,7 @@ class Counts:
             excluded_segments=_i(d, "excluded_segments", path),
             contour_points=_i(d, "contour_points", path),
             triplets=_i(d, "triplets", path),
+            pairs=_opt_i(d, "pairs", path) or 0,
             valid=_i(d, "valid", path),
             valid_listed=_i(d, "valid_listed", path),
             rejected=_i(d, "rejected", path),
@@ -753,6 +792,7 @@ class SceneCounts:
     triplets: int
     valid: int
     rejected: int
+    pairs: int = 0
     extra: Mapping[str, Any] = _extra_field()
 
     @classmethod
@@ -763,6 +803,7 @@ class SceneCounts:
             objects_planned=_i(d, "objects_planned", path),
             border_dropped=_i(d, "border_dropped", path),
             triplets=_i(d, "triplets", path),
+            pairs=_opt_i(d, "pairs", path) or 0,
             valid=_i(d, "valid", path),
             rejected=_i(d, "rejected", path),
             extra=_extra(d, cls),
