@@ -7,10 +7,21 @@
 //! 200 and 140 px: non-convex, its inner sides' pairs are swept for collisions), one region per
 //! side, fr = 6 px off each corner, mu = 0.5 (the planner's defaults), no opening limit. The
 //! issue's target: an 80-region object's 3,160 pairs in under 5 ms on one core.
+//!
+//! A second table times whole plans of the same objects through the planners
+//! (`jaw_grasps::plan_pairs_until` with `fingers=2`: the search in parallel, the ranking and every
+//! valid entry made; beside it `grasps::plan_grasps_until`, the three-finger planner, on the same
+//! regions, as the baseline measured in the same run): median of [`PLAN_RUNS`] plans.
 
+use graspd::cancel::Cancel;
 use graspd::geometry::{Point2, Vec2};
+use graspd::grasps::{ObjectFrame, plan_grasps_until};
+use graspd::jaw_grasps::plan_pairs_until;
+use graspd::params::PlanParams;
+use graspd::regions::Region;
 use graspd::search::RegionLine;
 use graspd::search::pair::{Obstacle, PairOutcome, PairSearcher, PairSettings};
+use graspd::search::{Prunes, Solver};
 use std::collections::BTreeMap;
 use std::hint::black_box;
 use std::time::Instant;
@@ -20,6 +31,8 @@ const FINGER_RADIUS_PX: f64 = 6.0;
 const MU: f64 = 0.5;
 /// Timed runs of the whole pair set; the median is reported.
 const RUNS: usize = 51;
+/// Timed whole plans per object and planner; the median is reported.
+const PLAN_RUNS: usize = 11;
 
 /// `sides` vertices about (300, 300), ccw as displayed (raw angle decreasing, y down).
 fn polygon(sides: usize, radii: [f64; 2]) -> Vec<Point2> {
@@ -47,6 +60,86 @@ fn regions_of(vertices: &[Point2]) -> Vec<RegionLine> {
             }
         })
         .collect()
+}
+
+/// The planners' regions for the same sides.
+fn planner_regions(lines: &[RegionLine]) -> Vec<Region> {
+    lines
+        .iter()
+        .enumerate()
+        .map(|(i, r)| Region {
+            segment: i,
+            start: r.start,
+            end: r.at(r.length_px),
+            length_px: r.length_px,
+            inward_normal: r.normal,
+            offset_px: FINGER_RADIUS_PX,
+        })
+        .collect()
+}
+
+/// Median ms of `PLAN_RUNS` runs of `plan`.
+fn median_ms(mut plan: impl FnMut()) -> f64 {
+    let mut times: Vec<f64> = (0..PLAN_RUNS)
+        .map(|_| {
+            let start = Instant::now();
+            plan();
+            start.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[PLAN_RUNS / 2]
+}
+
+fn whole_plans() {
+    println!();
+    println!(
+        "| object | regions | pairs | two fingers ms | valid pairs | triplets | three fingers ms | valid triplets | ratio |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let never = Cancel::default();
+    for (name, inner) in [("regular polygon", 200.0), ("star", 140.0)] {
+        for &n in REGIONS {
+            let vertices = polygon(n, [200.0, inner]);
+            let regions = planner_regions(&regions_of(&vertices));
+            let com = vertices.iter().fold(Point2::default(), |s, &v| s + v) / n as f64;
+            let rho = vertices.iter().fold(0.0, |r: f64, v| r.max(v.distance(com)));
+            let frame = ObjectFrame {
+                com,
+                rho,
+                cone_length_px: 40.0,
+            };
+            let two = PlanParams {
+                fingers: 2,
+                ..PlanParams::default()
+            };
+            let three = PlanParams::default();
+            let pairs = plan_pairs_until(&regions, &vertices, frame, &two, &never).expect("not cancelled");
+            let triplets = plan_grasps_until(&regions, frame, &three, Solver::Dense, Prunes::On, &never)
+                .expect("not cancelled");
+            let two_ms = median_ms(|| {
+                black_box(plan_pairs_until(&regions, &vertices, frame, &two, &never));
+            });
+            let three_ms = median_ms(|| {
+                black_box(plan_grasps_until(
+                    &regions,
+                    frame,
+                    &three,
+                    Solver::Dense,
+                    Prunes::On,
+                    &never,
+                ));
+            });
+            println!(
+                "| {name} | {n} | {} | {two_ms:.3} | {} | {} | {three_ms:.2} | {} | {:.1} |",
+                pairs.pairs,
+                pairs.valid_total,
+                triplets.triplets,
+                triplets.valid_total,
+                three_ms / two_ms
+            );
+        }
+    }
 }
 
 fn main() {
@@ -114,4 +207,5 @@ fn main() {
             );
         }
     }
+    whole_plans();
 }

@@ -4,6 +4,7 @@
 mod bad_input;
 mod endpoints;
 mod helpers;
+mod jaws;
 mod keep_alive;
 mod objects;
 mod openapi;
