@@ -1,7 +1,7 @@
 //! Two-finger plans (`fingers=2`) through the public entry point: known answers on drawn shapes
 //! (a rectangle's opposite sides, a U-shape's inner faces) and, on every test silhouette, each
 //! valid pair checked by a second method: the exact wrench-hull test at its contacts and the pinch
-//! test at random placements inside its certified intervals.
+//! test at placements spread over its certified intervals (corners included).
 
 use crate::helpers::{data_dir, draw_polygon, only_object, p, plan_png};
 use graspd::closure::{Contact, pair_pinches, wrench_hull_test};
@@ -135,17 +135,22 @@ fn the_inner_faces_of_a_u_shape_close_only_by_spreading_and_are_rejected_as_jaw_
     assert!(object.counts.valid > 0);
 }
 
+/// Placements in a pair's box of intervals, as fractions of each interval: a 25-point Latin
+/// square (every 25th of each interval used once, the second finger's in a shuffled order), the
+/// corners and the centre.
+fn box_fractions() -> Vec<[f64; 2]> {
+    let mut fractions: Vec<[f64; 2]> = (0..25)
+        .map(|k| [(k as f64 + 0.5) / 25.0, ((7 * k) % 25) as f64 / 25.0 + 0.02])
+        .collect();
+    fractions.extend([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0], [1.0, 1.0], [0.5, 0.5]]);
+    fractions
+}
+
 /// Every valid pair of every test silhouette: the hull test closes its contacts with the epsilon
-/// it reports (tolerance 1e-9), and 25 random placements in its intervals (fixed seed) all pinch.
+/// it reports (tolerance 1e-9), and 30 placements spread over its intervals all pinch.
 #[test]
 fn every_valid_pair_of_the_test_silhouettes_closes_at_its_contacts_and_across_its_intervals() {
-    let mut state: u64 = 0x2545_F491_4F6C_DD1D;
-    let mut uniform = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let fractions = box_fractions();
     let mut checked = 0;
     let mut names: Vec<_> = std::fs::read_dir(data_dir().join("images"))
         .expect("tests/data/images")
@@ -172,11 +177,11 @@ fn every_valid_pair_of_the_test_silhouettes_closes_at_its_contacts_and_across_it
                     hull.epsilon_l1
                 );
                 assert!(pair_pinches(&at[0], &at[1], mu));
-                for _ in 0..25 {
+                for f in &fractions {
                     let placed: Vec<Contact> = (0..2)
                         .map(|finger| {
                             let [lo, hi] = g.independent_range_px(finger).expect("a range");
-                            moved(object, g, finger, lo + (hi - lo) * uniform())
+                            moved(object, g, finger, lo + (hi - lo) * f[finger])
                         })
                         .collect();
                     assert!(
@@ -194,7 +199,7 @@ fn every_valid_pair_of_the_test_silhouettes_closes_at_its_contacts_and_across_it
         checked >= 20,
         "only {checked} valid pairs across the test silhouettes"
     );
-    println!("{checked} valid pairs checked at their contacts and 25 placements each");
+    println!("{checked} valid pairs checked at their contacts and 30 placements each");
 }
 
 #[test]

@@ -17,6 +17,16 @@ const CONTACT_TOLERANCE_M: f64 = 0.003;
 /// part's, which the scene-accuracy test counts.
 const SEGMENTED_IOU: f64 = 0.8;
 
+/// The renderer's camera.
+fn render_camera() -> Pinhole {
+    Pinhole {
+        fx: render::FX,
+        fy: render::FY,
+        cx: render::CX,
+        cy: render::CY,
+    }
+}
+
 fn plan(name: &str, params: &PlanParams) -> graspd::database::GraspDatabase {
     let dir = data_dir().join("rgbd_scenes").join(name);
     let read = |file: &str| std::fs::read(dir.join(file)).unwrap_or_else(|e| panic!("{name}/{file}: {e}"));
@@ -119,12 +129,7 @@ fn the_rgbd_cost_benchmarks_ten_parts_are_each_found() {
     let scene = render::ten_objects();
     let frame = render::render(&scene);
     let (color, depth) = (frame.color_png(), frame.depth_png());
-    let camera = Pinhole {
-        fx: render::FX,
-        fy: render::FY,
-        cx: render::CX,
-        cy: render::CY,
-    };
+    let camera = render_camera();
     let params = PlanParams {
         max_valid: Some(0),
         best: 3,
@@ -165,12 +170,7 @@ fn a_box_on_a_shelf_is_lifted_on_the_shelf_s_top_when_at_names_it() {
         at: Some(at),
         ..PlanParams::default()
     };
-    let camera = Pinhole {
-        fx: render::FX,
-        fy: render::FY,
-        cx: render::CX,
-        cy: render::CY,
-    };
+    let camera = render_camera();
     let db = plan_rgbd_bytes(
         scene.name,
         &frame.color_png(),
@@ -222,12 +222,7 @@ fn a_box_on_a_shelf_is_lifted_on_the_shelf_s_top_when_at_names_it() {
 fn two_finger_grasps_on_the_rendered_table_lift_to_jaw_poses_on_their_parts() {
     let scene = render::scenes().into_iter().next().expect("the table scene");
     let frame = render::render(&scene);
-    let camera = Pinhole {
-        fx: render::FX,
-        fy: render::FY,
-        cx: render::CX,
-        cy: render::CY,
-    };
+    let camera = render_camera();
     let params = PlanParams {
         max_valid: Some(0),
         best: 5,
