@@ -74,6 +74,34 @@ fn a_rectangle_is_pinched_across_its_opposite_sides_and_not_across_neighbouring_
 }
 
 #[test]
+fn a_stroke_narrower_than_the_rectangle_rejects_its_pinches_as_opening_exceeded() {
+    let image = draw_polygon(
+        200,
+        160,
+        &[p(50.0, 40.0), p(150.0, 40.0), p(150.0, 120.0), p(50.0, 120.0)],
+    );
+    // 80 px across the long sides, 100 px across the short ones.
+    let plan = |stroke: &str| plan_png(&image, &[TWO[0], TWO[1], ("max_opening_px", stroke)]);
+    let narrow = plan("79");
+    assert_eq!(narrow.counts.valid, 0);
+    assert_eq!(
+        narrow.counts.rejected_by_reason.get(&Rejection::OpeningExceeded),
+        Some(&2)
+    );
+    let between = plan("90");
+    assert_eq!(
+        between.counts.valid, 1,
+        "only the 80 px pinch fits a 90 px stroke"
+    );
+    let g = &between.grasps.valid[0];
+    assert!((g.contacts[0].point.distance(g.contacts[1].point) - 80.0).abs() < 1.0);
+    assert_eq!(
+        between.counts.rejected_by_reason.get(&Rejection::OpeningExceeded),
+        Some(&1)
+    );
+}
+
+#[test]
 fn the_inner_faces_of_a_u_shape_close_only_by_spreading_and_are_rejected_as_jaw_collision() {
     // A U open upwards: arms 40 px thick, a slot 40 px wide and 70 px deep.
     let image = draw_polygon(
