@@ -102,6 +102,36 @@ fn a_stroke_narrower_than_the_rectangle_rejects_its_pinches_as_opening_exceeded(
 }
 
 #[test]
+fn a_bar_thinner_than_two_finger_radii_has_its_faces_too_close_for_the_pads() {
+    // 10 px thick, fr = 6 px: the pads need 12 px between the contacts.
+    let image = draw_polygon(
+        200,
+        60,
+        &[p(20.0, 25.0), p(180.0, 25.0), p(180.0, 35.0), p(20.0, 35.0)],
+    );
+    let bar = plan_png(&image, &TWO);
+    assert_eq!(
+        (bar.regions.len(), bar.counts.pairs),
+        (2, 1),
+        "the long faces only"
+    );
+    assert_eq!(bar.counts.valid, 0);
+    assert_eq!(
+        bar.counts.rejected_by_reason.get(&Rejection::FingersTooClose),
+        Some(&1)
+    );
+    let thin = plan_png(&image, &[TWO[0], TWO[1], ("finger_radius_px", "4")]);
+    // 8 px pads fit across the 10 px, and the 10 px ends become regions pinched along the bar.
+    assert_eq!((thin.regions.len(), thin.counts.valid), (4, 2));
+    assert!(
+        thin.counts
+            .rejected_by_reason
+            .get(&Rejection::FingersTooClose)
+            .is_none()
+    );
+}
+
+#[test]
 fn the_inner_faces_of_a_u_shape_close_only_by_spreading_and_are_rejected_as_jaw_collision() {
     // A U open upwards: arms 40 px thick, a slot 40 px wide and 70 px deep.
     let image = draw_polygon(
