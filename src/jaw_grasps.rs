@@ -53,6 +53,7 @@ pub fn plan_pairs_until(
         rho: frame.rho,
         finger_radius_px: params.finger_radius_px,
         max_opening_px: params.max_opening_px,
+        jaw_depth_px: params.jaw_depth_px,
     };
     let m = regions.len();
     let pairs: Vec<[usize; 2]> = (0..m).flat_map(|a| (a + 1..m).map(move |b| [a, b])).collect();

@@ -189,6 +189,8 @@ declare_params! {
         fingers: usize = 3, integer(2 <= n <= 3);
         /// a parallel jaw's stroke: the widest opening at the contacts, px (`opening_exceeded` beyond; two fingers)
         max_opening_px: Option<f64> = None, number(0 < x <= 1e6), none = "no limit";
+        /// how far a jaw's pad reaches past its contact across the closing line, px (two fingers): a pad wider than its face meets the sides beside it in a concave corner (`jaw_collision`)
+        jaw_depth_px: Option<f64> = None, number(0 < x <= 1e6), none = "finger_radius_px";
         /// length of the drawn friction-cone edges, px
         cone_length_px: Option<f64> = None, number(0 < x <= 1e6), none = "major axis / 5";
         /// how many rejected triplets are listed (all are counted)
@@ -365,7 +367,7 @@ mod tests {
             assert_eq!(p, PlanParams::default(), "{} = {shown}", spec.name);
             checked += 1;
         }
-        assert_eq!(checked, 16, "every parameter but the eight unset options");
+        assert_eq!(checked, 16, "every parameter but the nine unset options");
     }
 
     #[test]

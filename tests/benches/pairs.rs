@@ -161,6 +161,7 @@ fn main() {
                 rho,
                 finger_radius_px: FINGER_RADIUS_PX,
                 max_opening_px: None,
+                jaw_depth_px: None,
             };
             let object = Obstacle::new(&vertices);
             let mut searcher = PairSearcher::new();

@@ -124,11 +124,55 @@ fn a_bar_thinner_than_two_finger_radii_has_its_faces_too_close_for_the_pads() {
     // 8 px pads fit across the 10 px, and the 10 px ends become regions pinched along the bar.
     assert_eq!((thin.regions.len(), thin.counts.valid), (4, 2));
     assert!(
-        thin.counts
+        !thin
+            .counts
             .rejected_by_reason
-            .get(&Rejection::FingersTooClose)
-            .is_none()
+            .contains_key(&Rejection::FingersTooClose)
     );
+}
+
+#[test]
+fn a_pad_wider_than_a_notch_cannot_reach_the_notch_s_bottom() {
+    // A plate with a notch 20 px high and 30 px deep in its right side.
+    let image = draw_polygon(
+        200,
+        160,
+        &[
+            p(40.0, 30.0),
+            p(160.0, 30.0),
+            p(160.0, 70.0),
+            p(130.0, 70.0),
+            p(130.0, 90.0),
+            p(160.0, 90.0),
+            p(160.0, 130.0),
+            p(40.0, 130.0),
+        ],
+    );
+    let pair_of = |object: &SceneObject| {
+        let face = |x: f64, nx: f64| {
+            object
+                .regions
+                .iter()
+                .find(|r| (r.item.start.x - x).abs() < 1.5 && r.item.inward_normal.x * nx > 0.99)
+                .map(|r| r.id)
+                .unwrap_or_else(|| panic!("a region on x = {x}"))
+        };
+        let (left, notch) = (face(40.0, 1.0), face(130.0, -1.0));
+        vec![left.min(notch), left.max(notch)]
+    };
+    // The 12 px tip passes the notch's 20 px mouth: the left side pinches against its bottom.
+    let tip = plan_png(&image, &TWO);
+    let pair = pair_of(&tip);
+    assert!(
+        tip.grasps.valid.iter().any(|g| g.regions == pair),
+        "the notch's bottom is reached"
+    );
+    // A pad reaching 12 px each side of its contact (24 px) meets the notch's walls.
+    let pad = plan_png(&image, &[TWO[0], TWO[1], ("jaw_depth_px", "12")]);
+    let rejected = pad.grasps.rejected.iter().find(|g| g.regions == pair_of(&pad));
+    assert_eq!(rejected.and_then(Grasp::reason), Some(Rejection::JawCollision));
+    // The outer sides stay reachable.
+    assert!(pad.counts.valid > 0);
 }
 
 #[test]

@@ -75,6 +75,18 @@ pub struct PairSettings {
     pub finger_radius_px: f64,
     /// The jaw's stroke, px: the contacts at most this far apart. None: no limit.
     pub max_opening_px: Option<f64>,
+    /// How far a jaw's pad reaches past its contact across the closing line, px (`sweep`'s pads).
+    /// None: the tip's radius.
+    pub jaw_depth_px: Option<f64>,
+}
+
+impl PairSettings {
+    /// The sweep's reach about the tip's centre: the pad's, at least the tip's radius.
+    pub(super) fn pad_reach_px(&self) -> f64 {
+        self.jaw_depth_px
+            .unwrap_or(self.finger_radius_px)
+            .max(self.finger_radius_px)
+    }
 }
 
 /// Why a pair of regions has no parallel-jaw grasp. Outcomes, not errors.
@@ -209,12 +221,21 @@ impl PairSearcher {
                 OpeningExceeded
             });
         };
-        let clear = clear_box(object, [a, b], &difference, boxed, settings.finger_radius_px).or_else(|| {
+        let clear = clear_box(object, [a, b], &difference, boxed, settings).or_else(|| {
             alternative_placements(&closing).find_map(|p| {
                 let point = [[p.x, p.x], [p.y, p.y]];
                 let keeps = (closest_px..=farthest_px).contains(&difference.at(p).norm());
-                (keeps && approach_is_clear(object, [a, b], &difference, point, settings.finger_radius_px))
-                    .then_some(point)
+                let reach = settings.pad_reach_px();
+                (keeps
+                    && approach_is_clear(
+                        object,
+                        [a, b],
+                        &difference,
+                        point,
+                        settings.finger_radius_px,
+                        reach,
+                    ))
+                .then_some(point)
             })
         });
         let Some(clear) = clear else {
@@ -281,7 +302,7 @@ fn clear_box(
     regions: [&RegionLine; 2],
     difference: &Difference,
     range: [[f64; 2]; 2],
-    finger_radius_px: f64,
+    settings: &PairSettings,
 ) -> Option<[[f64; 2]; 2]> {
     let scaled = |f: f64| {
         range.map(|[lo, hi]| {
@@ -289,7 +310,8 @@ fn clear_box(
             [mid - half, mid + half]
         })
     };
-    let clear = |f: f64| approach_is_clear(object, regions, difference, scaled(f), finger_radius_px);
+    let (fr, reach) = (settings.finger_radius_px, settings.pad_reach_px());
+    let clear = |f: f64| approach_is_clear(object, regions, difference, scaled(f), fr, reach);
     if clear(1.0) {
         return Some(range);
     }

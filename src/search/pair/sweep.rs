@@ -22,6 +22,12 @@
 //! clearance fr + pad from every side clears the whole box. Sides in the closed inner half-plane of
 //! the finger's own region line are skipped: every path point of every placement lies at least fr
 //! outside that line (d^ . n > 0 inside the cone), so they are never within fr.
+//!
+//! **Pads.** A jaw's pad reaching `jaw_depth_px` past its contact across the closing line (wider
+//! than the tip) sweeps within that distance of the centre's path: the path is checked with that
+//! clearance instead of fr (a disc of the pad's reach about the centre holds the pad), so a pad
+//! wider than its face meets the sides beside it in a concave corner, while at a convex corner the
+//! next side turns into the region's inner half-plane and is skipped.
 
 use super::super::RegionLine;
 use super::clip::Difference;
@@ -75,6 +81,7 @@ pub(super) fn approach_is_clear(
     difference: &Difference,
     range: [[f64; 2]; 2],
     finger_radius_px: f64,
+    pad_reach_px: f64,
 ) -> bool {
     let centre = Vec2::new(
         0.5 * (range[0][0] + range[0][1]),
@@ -91,14 +98,16 @@ pub(super) fn approach_is_clear(
         }
     }
     let fr = finger_radius_px.max(0.0);
+    // The swept disc about the tip's centre: the tip's, or the pad's reach across the line.
+    let sweep_px = pad_reach_px.max(fr);
     // Finger a moves along +d, so it comes from -d; finger b the other way.
     [(0, -1.0), (1, 1.0)].into_iter().all(|(i, from)| {
         let region = regions[i];
         let half_width = 0.5 * (range[i][1] - range[i][0]);
         let q = region.at(0.5 * (range[i][0] + range[i][1])) - region.normal * fr;
-        let far = q.distance(obstacle.centre) + half_width + obstacle.radius_px + fr + 1.0;
+        let far = q.distance(obstacle.centre) + half_width + obstacle.radius_px + sweep_px + 1.0;
         let pad = half_width + far * theta;
-        path_is_clear(obstacle, region, q, q + direction * (from * far), fr + pad)
+        path_is_clear(obstacle, region, q, q + direction * (from * far), sweep_px + pad)
     })
 }
 

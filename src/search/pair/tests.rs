@@ -19,6 +19,7 @@ fn settings(mu: f64, com: Point2, rho: f64, finger_radius_px: f64) -> PairSettin
         rho,
         finger_radius_px,
         max_opening_px: None,
+        jaw_depth_px: None,
     }
 }
 
@@ -85,7 +86,14 @@ fn assert_intervals_hold(
         );
         let point = [[beta_a, beta_a], [beta_b, beta_b]];
         assert!(
-            approach_is_clear(object, [a, b], &difference, point, s.finger_radius_px),
+            approach_is_clear(
+                object,
+                [a, b],
+                &difference,
+                point,
+                s.finger_radius_px,
+                s.pad_reach_px()
+            ),
             "collides at {beta_a} {beta_b}"
         );
     }
