@@ -62,11 +62,13 @@ pub async fn check(config: &AgentConfig) -> Vec<Probe> {
             .base_from_camera
             .isometry()
             .map_err(|e| e.to_string())?;
+        let gripper = config.hand.gripper().map_err(|e| e.to_string())?;
         GraspdClient::new(
             &config.service,
             config.calibration.as_ref(),
             &config.scene,
             &base_from_camera,
+            &gripper,
             key,
         )
         .map_err(|e| e.to_string())

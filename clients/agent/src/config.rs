@@ -101,7 +101,8 @@ pub const STEREO_PARAMETER_NAMES: [&str; 10] = [
 /// The depth parameters of `/v1/plan/stereo` and `/v1/plan/rgbd`, which `/v1/plan` does not take
 /// (graspd's `scene::depth::DEPTH_PARAMETERS`, kept in step by the same contract test): dropped
 /// from the object search too.
-pub const DEPTH_PARAMETER_NAMES: [&str; 3] = ["finger_radius_m", "min_height_m", "max_height_m"];
+pub const DEPTH_PARAMETER_NAMES: [&str; 4] =
+    ["finger_radius_m", "max_opening_m", "min_height_m", "max_height_m"];
 
 fn default_request_timeout_ms() -> u64 {
     10_000
@@ -304,13 +305,27 @@ impl PoseConfig {
     }
 }
 
-/// The hand driver and the hand's geometry.
+/// The hand driver and the hand's geometry. `kind` says which keys the geometry takes:
+/// `three_finger` (the default) `max_aperture_m`; `parallel` `max_opening_m` and `clearance_m`.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct HandConfig {
     pub driver: HandDriverConfig,
-    /// Widest span between two fingertips, m.
-    pub max_aperture_m: f64,
+    /// `three_finger` (default) or `parallel` (a parallel-jaw gripper).
+    #[serde(default)]
+    pub kind: HandKind,
+    /// Three-finger hand: widest span between two fingertips, m. Required for it, refused for a
+    /// parallel hand.
+    #[serde(default)]
+    pub max_aperture_m: Option<f64>,
+    /// Parallel hand: the jaws' stroke (widest opening), m. Required for it, refused for a
+    /// three-finger hand.
+    #[serde(default)]
+    pub max_opening_m: Option<f64>,
+    /// Parallel hand: free space each jaw keeps from its contact before closing, m. Default 0.01;
+    /// refused for a three-finger hand.
+    #[serde(default)]
+    pub clearance_m: Option<f64>,
     /// Distance of the pre-grasp pose from the grasp centre, back along the approach, m. Default 0.05.
     #[serde(default = "default_standoff_m")]
     pub standoff_m: f64,
@@ -326,6 +341,123 @@ pub struct HandConfig {
     /// Consecutive answered heartbeats that end a watchdog pause. Default 3.
     #[serde(default = "default_recover_after")]
     pub recover_after_heartbeats: u32,
+}
+
+/// Which hand the agent drives.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum HandKind {
+    /// Thumb and two fingers: grasps of three contacts.
+    #[default]
+    ThreeFinger,
+    /// A parallel-jaw gripper: grasps of two contacts (`fingers = 2` on the service).
+    Parallel,
+}
+
+/// The validated geometry of the configured hand (see [`HandConfig::gripper`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Gripper {
+    ThreeFinger { max_aperture_m: f64 },
+    Parallel { max_opening_m: f64, clearance_m: f64 },
+}
+
+impl Gripper {
+    /// The number of contacts of the grasps this hand takes.
+    pub fn contacts(&self) -> usize {
+        match self {
+            Self::ThreeFinger { .. } => 3,
+            Self::Parallel { .. } => 2,
+        }
+    }
+
+    /// The hand's name in checks and messages: `three_finger` or `parallel`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::ThreeFinger { .. } => "three_finger",
+            Self::Parallel { .. } => "parallel",
+        }
+    }
+
+    /// The three-finger hand's aperture (what its grasp command opens to); 0 for a parallel hand,
+    /// whose command carries its own openings.
+    pub fn aperture_m(&self) -> f64 {
+        match self {
+            Self::ThreeFinger { max_aperture_m } => *max_aperture_m,
+            Self::Parallel { .. } => 0.0,
+        }
+    }
+}
+
+/// The default `clearance_m` of a parallel hand, m.
+pub const DEFAULT_CLEARANCE_M: f64 = 0.01;
+
+impl HandConfig {
+    /// The hand's geometry by its kind, or which key is missing, wrong or out of place.
+    pub fn gripper(&self) -> Result<Gripper, ConfigError> {
+        let invalid = |key: &str, detail: String| ConfigError::Invalid {
+            key: format!("hand.{key}"),
+            detail,
+        };
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(invalid(key, format!("{v} must be positive and finite")))
+            }
+        };
+        match self.kind {
+            HandKind::ThreeFinger => {
+                for (key, given) in [
+                    ("max_opening_m", self.max_opening_m.is_some()),
+                    ("clearance_m", self.clearance_m.is_some()),
+                ] {
+                    if given {
+                        return Err(invalid(
+                            key,
+                            "a parallel hand's key: a three_finger hand takes max_aperture_m (set kind = \"parallel\" for a parallel-jaw gripper)".into(),
+                        ));
+                    }
+                }
+                let max_aperture_m = self.max_aperture_m.ok_or_else(|| {
+                    invalid(
+                        "max_aperture_m",
+                        "a three_finger hand needs its aperture, m".into(),
+                    )
+                })?;
+                Ok(Gripper::ThreeFinger {
+                    max_aperture_m: positive("max_aperture_m", max_aperture_m)?,
+                })
+            }
+            HandKind::Parallel => {
+                if self.max_aperture_m.is_some() {
+                    return Err(invalid(
+                        "max_aperture_m",
+                        "a three_finger hand's key: a parallel hand takes max_opening_m (its stroke) and clearance_m".into(),
+                    ));
+                }
+                let max_opening_m = self.max_opening_m.ok_or_else(|| {
+                    invalid(
+                        "max_opening_m",
+                        "a parallel hand needs its stroke (widest opening), m".into(),
+                    )
+                })?;
+                let max_opening_m = positive("max_opening_m", max_opening_m)?;
+                let clearance_m = self.clearance_m.unwrap_or(DEFAULT_CLEARANCE_M);
+                if !(clearance_m.is_finite() && clearance_m >= 0.0 && 2.0 * clearance_m < max_opening_m) {
+                    return Err(invalid(
+                        "clearance_m",
+                        format!(
+                            "{clearance_m} must be >= 0 and leave room: 2 * clearance_m < max_opening_m ({max_opening_m})"
+                        ),
+                    ));
+                }
+                Ok(Gripper::Parallel {
+                    max_opening_m,
+                    clearance_m,
+                })
+            }
+        }
+    }
 }
 
 fn default_standoff_m() -> f64 {
@@ -664,11 +796,15 @@ impl AgentConfig {
         }
         self.hand_eye.base_from_camera.isometry()?;
         let h = &self.hand;
-        if !(h.max_aperture_m.is_finite() && h.max_aperture_m > 0.0) {
-            return invalid(
-                "hand.max_aperture_m",
-                format!("{} must be positive", h.max_aperture_m),
-            );
+        h.gripper()?;
+        for name in ["fingers", "max_opening_px", "max_opening_m"] {
+            if s.params.contains_key(name) {
+                return invalid(
+                    &format!("service.params.{name}"),
+                    "the hand decides it: set [hand] kind (and a parallel hand's max_opening_m) instead"
+                        .into(),
+                );
+            }
         }
         if !(h.standoff_m.is_finite() && h.standoff_m >= 0.0) {
             return invalid("hand.standoff_m", format!("{} must be >= 0", h.standoff_m));
@@ -1044,6 +1180,100 @@ mod tests {
             format!("{MINIMAL}\n[scene]\ntarget_m = [0.4, 0.0, 0.0]\nbackground = \"e.png\"\n");
         let err = AgentConfig::parse(&with_background).expect_err("background");
         assert!(err.to_string().contains("scene.background"), "{err}");
+    }
+
+    /// MINIMAL with these `[hand]` geometry lines instead of `max_aperture_m = 0.12`.
+    fn hand(lines: &str) -> Result<AgentConfig, ConfigError> {
+        AgentConfig::parse(&MINIMAL.replace("max_aperture_m = 0.12", lines))
+    }
+
+    #[test]
+    fn a_hand_is_three_finger_by_default_and_parallel_takes_its_stroke_and_clearance() {
+        let three = AgentConfig::parse(MINIMAL).expect("today's config");
+        assert_eq!(three.hand.kind, HandKind::ThreeFinger);
+        assert_eq!(
+            three.hand.gripper().expect("gripper"),
+            Gripper::ThreeFinger { max_aperture_m: 0.12 }
+        );
+        let explicit = hand("kind = \"three_finger\"\nmax_aperture_m = 0.1").expect("explicit kind");
+        assert_eq!(explicit.hand.gripper().expect("gripper").contacts(), 3);
+        let parallel = hand("kind = \"parallel\"\nmax_opening_m = 0.085").expect("parallel");
+        assert_eq!(
+            parallel.hand.gripper().expect("gripper"),
+            Gripper::Parallel {
+                max_opening_m: 0.085,
+                clearance_m: DEFAULT_CLEARANCE_M
+            }
+        );
+        let clearance =
+            hand("kind = \"parallel\"\nmax_opening_m = 0.085\nclearance_m = 0.004").expect("clearance");
+        assert!(matches!(
+            clearance.hand.gripper(),
+            Ok(Gripper::Parallel { clearance_m, .. }) if clearance_m == 0.004
+        ));
+    }
+
+    #[test]
+    fn each_hand_refuses_the_other_kinds_keys_and_needs_its_own() {
+        let cases = [
+            ("kind = \"parallel\"", "hand.max_opening_m", "needs its stroke"),
+            (
+                "kind = \"parallel\"\nmax_opening_m = 0.08\nmax_aperture_m = 0.12",
+                "hand.max_aperture_m",
+                "a parallel hand takes max_opening_m",
+            ),
+            (
+                "max_opening_m = 0.08",
+                "hand.max_opening_m",
+                "a three_finger hand takes max_aperture_m",
+            ),
+            (
+                "max_aperture_m = 0.12\nclearance_m = 0.01",
+                "hand.clearance_m",
+                "a parallel hand's key",
+            ),
+            ("clearance_m = 0.01", "hand.clearance_m", "a parallel hand's key"),
+            (
+                "kind = \"three_finger\"",
+                "hand.max_aperture_m",
+                "needs its aperture",
+            ),
+            (
+                "kind = \"parallel\"\nmax_opening_m = -0.08",
+                "hand.max_opening_m",
+                "positive",
+            ),
+            (
+                "kind = \"parallel\"\nmax_opening_m = 0.02\nclearance_m = 0.01",
+                "hand.clearance_m",
+                "2 * clearance_m < max_opening_m",
+            ),
+            (
+                "kind = \"parallel\"\nmax_opening_m = 0.08\nclearance_m = -0.001",
+                "hand.clearance_m",
+                "must be >= 0",
+            ),
+            ("max_aperture_m = 0.0", "hand.max_aperture_m", "positive"),
+        ];
+        for (lines, key, says) in cases {
+            let err = hand(lines).expect_err(lines);
+            let text = err.to_string();
+            assert!(text.contains(key) && text.contains(says), "{lines}: {text}");
+        }
+        let err = hand("kind = \"vacuum\"\nmax_aperture_m = 0.1").expect_err("unknown kind");
+        assert!(err.to_string().contains("vacuum"), "{err}");
+    }
+
+    #[test]
+    fn the_hand_not_the_params_says_how_many_fingers_to_plan() {
+        for name in ["fingers = 2", "max_opening_m = 0.05", "max_opening_px = 40"] {
+            let text = MINIMAL.replace(
+                "url = \"http://127.0.0.1:8080\"",
+                &format!("url = \"http://127.0.0.1:8080\"\nparams = {{ {name} }}"),
+            );
+            let err = AgentConfig::parse(&text).expect_err(name);
+            assert!(err.to_string().contains("set [hand] kind"), "{name}: {err}");
+        }
     }
 
     #[test]

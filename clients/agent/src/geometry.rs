@@ -8,6 +8,10 @@
 //! the midpoint of the other two projected onto the plane normal to z, y = z x x; the finger on +y is
 //! `index`, the other `middle`. The pre-grasp pose is the grasp pose moved back by the standoff:
 //! t_pre = centre - standoff * approach, same orientation.
+//!
+//! A two-contact (parallel-jaw) grasp ([`place_pair`]): centre = the contacts' midpoint, closing
+//! axis = unit contact 0 -> 1, hand frame z = approach, x = the closing axis made orthogonal to z,
+//! y = z x x, the same pre-grasp rule, opening = the contacts' distance.
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -154,6 +158,94 @@ pub fn place_grasp(
     })
 }
 
+/// One jaw's contact of a two-contact grasp, in the robot base frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JawContact {
+    /// Index of the contact in the service's grasp (0 or 1).
+    pub contact_index: usize,
+    pub point_base_m: Point3<f64>,
+    /// Inward surface normal, unit.
+    pub normal_base: Vector3<f64>,
+}
+
+/// A two-contact (parallel-jaw) grasp placed in the base frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JawGeometry {
+    /// Contact 0, contact 1.
+    pub jaws: [JawContact; 2],
+    /// The contacts' midpoint.
+    pub centre_base_m: Point3<f64>,
+    /// Unit, from contact 0 towards contact 1.
+    pub closing_axis_base: Vector3<f64>,
+    /// Unit approach direction (towards the object).
+    pub approach_base: Vector3<f64>,
+    /// The hand frame at the grasp centre: z = approach, x = the closing axis made orthogonal to z.
+    pub base_from_grasp: Isometry3<f64>,
+    pub base_from_pregrasp: Isometry3<f64>,
+    /// Distance between the contacts, m.
+    pub opening_m: f64,
+}
+
+/// Smallest component of the closing axis across the approach (sine of their angle) that still
+/// defines the jaws' orientation.
+pub const MIN_CLOSING_ACROSS_APPROACH: f64 = 1e-6;
+
+/// Place a camera-frame two-contact grasp in the base frame: centre = the contacts' midpoint,
+/// closing axis = unit contact 0 -> 1, hand frame z = approach, x = the closing axis made
+/// orthogonal to z, y = z x x; pre-grasp = the grasp pose moved back by the standoff.
+pub fn place_pair(
+    base_from_camera: &Isometry3<f64>,
+    contacts_camera: &[(Point3<f64>, Vector3<f64>); 2],
+    approach_camera: Vector3<f64>,
+    standoff_m: f64,
+) -> Result<JawGeometry, GeometryError> {
+    let mut jaws = [JawContact {
+        contact_index: 0,
+        point_base_m: Point3::origin(),
+        normal_base: Vector3::zeros(),
+    }; 2];
+    for (i, (p, n)) in contacts_camera.iter().enumerate() {
+        if !p.iter().all(|c| c.is_finite()) {
+            return Err(GeometryError::NotFinite {
+                what: "contact point",
+            });
+        }
+        jaws[i] = JawContact {
+            contact_index: i,
+            point_base_m: base_from_camera * p,
+            normal_base: base_from_camera.rotation * unit(*n, "contact normal")?,
+        };
+    }
+    let approach = base_from_camera.rotation * unit(approach_camera, "approach")?;
+    let line = jaws[1].point_base_m - jaws[0].point_base_m;
+    let opening_m = line.norm();
+    if opening_m <= 1e-9 {
+        return Err(GeometryError::Degenerate);
+    }
+    let closing_axis = line / opening_m;
+    let across = closing_axis - approach * approach.dot(&closing_axis);
+    if across.norm() <= MIN_CLOSING_ACROSS_APPROACH {
+        return Err(GeometryError::Degenerate);
+    }
+    let x = across.normalize();
+    let y = approach.cross(&x);
+    let rotation =
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[
+            x, y, approach,
+        ])));
+    let centre = Point3::from((jaws[0].point_base_m.coords + jaws[1].point_base_m.coords) / 2.0);
+    let pregrasp = centre - approach * standoff_m;
+    Ok(JawGeometry {
+        jaws,
+        centre_base_m: centre,
+        closing_axis_base: closing_axis,
+        approach_base: approach,
+        base_from_grasp: Isometry3::from_parts(Translation3::from(centre.coords), rotation),
+        base_from_pregrasp: Isometry3::from_parts(Translation3::from(pregrasp.coords), rotation),
+        opening_m,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -213,6 +305,70 @@ mod tests {
         let mut c = triangle();
         c[1].0.x = f64::NAN;
         assert!(place_grasp(&Isometry3::identity(), &c, Vector3::z(), 0.05).is_err());
+    }
+
+    /// A 6 cm block held across x, seen from above (approach +z), the closing axis tilted 10 deg
+    /// up out of the table plane.
+    fn pair() -> [(Point3<f64>, Vector3<f64>); 2] {
+        let tilt = 10f64.to_radians();
+        let half = Vector3::new(tilt.cos(), 0.0, tilt.sin()) * 0.03;
+        let centre = Point3::new(0.1, 0.2, 0.5);
+        [
+            (centre - half, Vector3::new(1.0, 0.0, 0.0)),
+            (centre + half, Vector3::new(-1.0, 0.0, 0.0)),
+        ]
+    }
+
+    #[test]
+    fn a_known_pair_gives_its_centre_axis_frame_and_opening() {
+        // Base = camera turned half a turn about x and lifted 1 m (the camera looks down).
+        let iso = Isometry3::from_parts(
+            Translation3::new(0.0, 0.0, 1.0),
+            UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0),
+        );
+        let g = place_pair(&iso, &pair(), Vector3::z(), 0.05).expect("pair");
+        let tilt = 10f64.to_radians();
+        assert!((g.opening_m - 0.06).abs() < 1e-12, "{}", g.opening_m);
+        // Camera (0.1, 0.2, 0.5) -> base (0.1, -0.2, 0.5).
+        assert!((g.centre_base_m - Point3::new(0.1, -0.2, 0.5)).norm() < 1e-12);
+        assert!((g.closing_axis_base - Vector3::new(tilt.cos(), 0.0, -tilt.sin())).norm() < 1e-12);
+        assert!((g.approach_base - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
+        let m = g.base_from_grasp.rotation.to_rotation_matrix().into_inner();
+        // x: the closing axis without its part along the approach; y = z x x.
+        assert!((m.column(0) - Vector3::new(1.0, 0.0, 0.0)).norm() < 1e-12, "{m}");
+        assert!((m.column(1) - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-12, "{m}");
+        assert!((m.column(2) - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12, "{m}");
+        let pre = Point3::from(g.base_from_pregrasp.translation.vector);
+        assert!((pre - Point3::new(0.1, -0.2, 0.55)).norm() < 1e-12, "{pre}");
+        assert_eq!(g.base_from_pregrasp.rotation, g.base_from_grasp.rotation);
+        assert_eq!(g.jaws.map(|j| j.contact_index), [0, 1]);
+        assert!((g.jaws[1].normal_base - Vector3::new(-1.0, 0.0, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_closing_axis_along_the_approach_or_coincident_contacts_are_degenerate() {
+        let mut along = pair();
+        along[0].0 = Point3::new(0.0, 0.0, 0.45);
+        along[1].0 = Point3::new(0.0, 0.0, 0.55);
+        let err = place_pair(&Isometry3::identity(), &along, Vector3::z(), 0.05).expect_err("along");
+        assert_eq!(err, GeometryError::Degenerate);
+        let mut same = pair();
+        same[1].0 = same[0].0;
+        let err = place_pair(&Isometry3::identity(), &same, Vector3::z(), 0.05).expect_err("same");
+        assert_eq!(err, GeometryError::Degenerate);
+        let mut long = pair();
+        long[1].1 = Vector3::new(-2.0, 0.0, 0.0);
+        let err = place_pair(&Isometry3::identity(), &long, Vector3::z(), 0.05).expect_err("normal");
+        assert!(
+            matches!(
+                err,
+                GeometryError::NotUnit {
+                    what: "contact normal",
+                    ..
+                }
+            ),
+            "{err}"
+        );
     }
 
     fn arb_isometry() -> impl Strategy<Value = Isometry3<f64>> {
@@ -289,6 +445,25 @@ mod tests {
                         prop_assert!((pa - pb).norm() < 1e-12);
                     }
                 }
+            }
+        }
+
+        #[test]
+        fn a_pair_placed_in_any_base_keeps_its_opening_and_a_right_handed_frame(
+            iso in arb_isometry(), contacts in arb_grasp(), standoff in 0.0..0.2f64
+        ) {
+            let two = [contacts[0], contacts[1]];
+            if let Ok(g) = place_pair(&iso, &two, Vector3::z(), standoff) {
+                prop_assert!((g.opening_m - (two[1].0 - two[0].0).norm()).abs() < 1e-9);
+                let m = g.base_from_grasp.rotation.to_rotation_matrix().into_inner();
+                prop_assert!((m.transpose() * m - Matrix3::identity()).norm() < 1e-9);
+                prop_assert!((m.determinant() - 1.0).abs() < 1e-9);
+                prop_assert!((m.column(2) - g.approach_base).norm() < 1e-9);
+                // x lies in the plane of the closing axis and the approach, on the closing side.
+                prop_assert!(m.column(0).dot(&g.closing_axis_base) > 0.0);
+                prop_assert!(m.column(1).dot(&g.closing_axis_base).abs() < 1e-9);
+                let back = g.centre_base_m - Point3::from(g.base_from_pregrasp.translation.vector);
+                prop_assert!((back - g.approach_base * standoff).norm() < 1e-9);
             }
         }
 

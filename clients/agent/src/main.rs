@@ -20,7 +20,7 @@ fn cli() -> Command {
     };
     Command::new("graspd-agent")
         .version(env!("CARGO_PKG_VERSION"))
-        .about("On-robot agent: stereo frames -> graspd -> safety checks -> three-finger hand")
+        .about("On-robot agent: stereo or RGB-D frames -> graspd -> safety checks -> three-finger or parallel-jaw hand")
         .subcommand_required(true)
         .subcommand(
             Command::new("run")
@@ -60,6 +60,12 @@ fn cli() -> Command {
                         .long("refuse")
                         .action(ArgAction::SetTrue)
                         .help("refuse every grasp"),
+                )
+                .arg(
+                    Arg::new("max-opening-m")
+                        .long("max-opening-m")
+                        .value_parser(clap::value_parser!(f64))
+                        .help("a parallel gripper's stroke, m: refuse parallel grasps opening wider"),
                 )
                 .arg(
                     Arg::new("drop")
@@ -152,7 +158,15 @@ async fn main_async(matches: clap::ArgMatches) -> Result<ExitCode, String> {
                 reply_delay: ms("reply-delay-ms"),
                 refuse_grasps: m.get_flag("refuse"),
                 drop: m.get_one::<DropMode>("drop").copied().unwrap_or_default(),
+                max_opening_m: m.get_one::<f64>("max-opening-m").copied(),
             };
+            if let Some(stroke) = behaviour.max_opening_m
+                && !(stroke.is_finite() && stroke > 0.0)
+            {
+                return Err(format!(
+                    "--max-opening-m {stroke}: must be a positive number of metres"
+                ));
+            }
             let controller = SimController::spawn(listen, behaviour.clone())
                 .await
                 .map_err(|e| format!("sim-hand cannot listen on {listen}: {e}"))?;

@@ -4,7 +4,10 @@
 //!
 //! It asks for what the agent reads: the scene's `best` (as many as `best` says), so `max_valid=0`,
 //! `max_rejected=0` and `rank_by=epsilon` unless the config says otherwise (the service then boxes
-//! only the listed grasps). Which object ([`Choice`]): with no `[scene]` settings, the scene's best
+//! only the listed grasps). For a parallel hand it adds `fingers = 2` (every request) and
+//! `max_opening_m` = the stroke less both clearances, the widest contact distance the jaws can
+//! close on (the 3-D requests, which convert it per object at its depth); a three-finger hand's
+//! requests carry neither. Which object ([`Choice`]): with no `[scene]` settings, the scene's best
 //! of one 3-D request. With a pixel `target` inside the frame and no background, the 3-D request
 //! asks `at=target` first; when no object is there (`no_object_at`), or the target is outside the
 //! frame, or a `background` is configured (the stereo endpoint takes no background part yet), an
@@ -21,7 +24,7 @@
 //! A `Retry-After` from the service raises the delay to at least what it asks for.
 
 use crate::camera::{Frame, FrameImages};
-use crate::config::{Calibration, SceneConfig, ServiceConfig};
+use crate::config::{Calibration, Gripper, SceneConfig, ServiceConfig};
 use crate::target::{interior_pixel, nearest_in_base, nearest_object, project_to_pixel};
 use crate::wire::{GraspDatabase, Problem};
 use nalgebra::{Isometry3, Point3};
@@ -174,12 +177,13 @@ fn pixel_in_frame(target: [f64; 2], width: u32, height: u32) -> Option<[u32; 2]>
 
 impl GraspdClient {
     /// `calibration`: the stereo head's (None for an RGB-D camera); `base_from_camera` maps the
-    /// scene's centroids for `target_m`.
+    /// scene's centroids for `target_m`; `gripper` says how many contacts to plan.
     pub fn new(
         service: &ServiceConfig,
         calibration: Option<&Calibration>,
         scene: &SceneConfig,
         base_from_camera: &Isometry3<f64>,
+        gripper: &Gripper,
         api_key: Option<String>,
     ) -> Result<Self, PlanError> {
         let build = |detail: String| PlanError::Build { detail };
@@ -203,6 +207,18 @@ impl GraspdClient {
             ("rank_by", Value::from("epsilon")),
         ] {
             stereo_params.entry(name).or_insert(value);
+        }
+        // The hand's, not the config's to override (it refuses these in service.params).
+        if let Gripper::Parallel {
+            max_opening_m,
+            clearance_m,
+        } = gripper
+        {
+            stereo_params.insert("fingers".into(), Value::from(2));
+            stereo_params.insert(
+                "max_opening_m".into(),
+                Value::from(max_opening_m - 2.0 * clearance_m),
+            );
         }
         let search_params = stereo_params
             .iter()
@@ -672,6 +688,7 @@ mod tests {
             Some(&calibration),
             &SceneConfig::default(),
             &Isometry3::identity(),
+            &Gripper::ThreeFinger { max_aperture_m: 0.1 },
             None,
         )
         .expect("client");
@@ -699,6 +716,24 @@ mod tests {
             names(&client.search_params),
             ["friction", "max_rejected", "max_valid", "rank_by"]
         );
+        let parallel = GraspdClient::new(
+            &service,
+            Some(&calibration),
+            &SceneConfig::default(),
+            &Isometry3::identity(),
+            &Gripper::Parallel {
+                max_opening_m: 0.1,
+                clearance_m: 0.01,
+            },
+            None,
+        )
+        .expect("parallel client");
+        // Two fingers everywhere; the widest contact distance (stroke less both clearances) on
+        // the 3-D request only (a depth parameter: /v1/plan takes none).
+        assert_eq!(parallel.stereo_params["fingers"], 2);
+        assert!((parallel.stereo_params["max_opening_m"].as_f64().unwrap_or(0.0) - 0.08).abs() < 1e-12);
+        assert_eq!(parallel.search_params["fingers"], 2);
+        assert!(!parallel.search_params.contains_key("max_opening_m"));
         let missing = SceneConfig {
             background: Some("/nonexistent/empty.png".into()),
             ..SceneConfig::default()
@@ -708,6 +743,7 @@ mod tests {
             Some(&calibration),
             &missing,
             &Isometry3::identity(),
+            &Gripper::ThreeFinger { max_aperture_m: 0.1 },
             None,
         )
         .expect_err("no background file");

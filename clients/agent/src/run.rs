@@ -9,7 +9,7 @@
 use crate::camera::{self, Frame, FrameSource};
 use crate::config::{AgentConfig, ConfigError};
 use crate::hand::once::OncePerFrame;
-use crate::hand::protocol::GraspCommand;
+use crate::hand::protocol::GraspOrder;
 use crate::hand::watchdog::{Watchdog, WatchdogConfig};
 use crate::hand::{self, Hand, HandError};
 use crate::journal::{Journal, unix_ms};
@@ -78,6 +78,7 @@ pub fn parts_from_config(config: &AgentConfig) -> Result<Parts, RunError> {
         config.calibration.as_ref(),
         &config.scene,
         &config.hand_eye.base_from_camera.isometry()?,
+        &config.hand.gripper()?,
         config.api_key()?,
     )?;
     let driver = hand::driver_from_config(&config.hand)?;
@@ -307,7 +308,7 @@ pub async fn run_until(parts: Parts, shutdown: impl Future<Output = ()> + Send) 
         journal.note(
             "command",
             json!({"frame": frame.seq, "plan_id": plan.plan_id, "object": grasp.object_id(),
-                   "grasp_id": grasp.grasp_id(), "grasp": GraspCommand::from_checked(&grasp, limits.max_aperture_m)}),
+                   "grasp_id": grasp.grasp_id(), "grasp": GraspOrder::from_checked(&grasp, limits.gripper.aperture_m())}),
         );
         Status::bump(&status.grasps_sent);
         tracing::info!(frame = frame.seq, plan_id = %plan.plan_id, object = grasp.object_id(),

@@ -26,6 +26,7 @@ fn every_example_config_loads() {
         loaded,
         [
             "replay-sim-hand.toml",
+            "rgbd-replay-parallel.toml",
             "rgbd-replay-sim-hand.toml",
             "robot-http-cameras.toml",
             "serial-side-by-side.toml",
@@ -122,4 +123,19 @@ fn v4l2_source_from_the_example_opens_or_names_the_missing_device() {
             .expect("no camera here");
         assert!(err.to_string().contains("v4l2 /dev/video0: cannot open"), "{err}");
     }
+}
+
+#[test]
+fn the_parallel_example_drives_a_parallel_gripper_of_its_stroke() {
+    use graspd_agent::config::{Gripper, HandKind};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/rgbd-replay-parallel.toml");
+    let config = AgentConfig::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(config.hand.kind, HandKind::Parallel);
+    assert_eq!(
+        config.hand.gripper().expect("gripper"),
+        Gripper::Parallel {
+            max_opening_m: 0.085,
+            clearance_m: 0.01
+        }
+    );
 }

@@ -2,6 +2,7 @@
 
 mod support;
 
+use graspd_agent::config::Gripper;
 use graspd_agent::hand::Hand;
 use graspd_agent::hand::controller::{Behaviour, HandState, SimController};
 use graspd_agent::hand::link::LineHand;
@@ -248,7 +249,7 @@ async fn sim_hand_subcommand_plays_a_controller_that_can_refuse() {
         max_plan_age: Duration::from_secs(5),
         workspace_min_m: Point3::new(-2.0, -2.0, -2.0),
         workspace_max_m: Point3::new(2.0, 2.0, 2.0),
-        max_aperture_m: 0.2,
+        gripper: Gripper::ThreeFinger { max_aperture_m: 0.2 },
         standoff_m: 0.05,
         base_from_camera: Isometry3::identity(),
     };

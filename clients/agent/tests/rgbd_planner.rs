@@ -9,7 +9,7 @@ use axum::extract::State;
 use axum::routing::post;
 use graspd_agent::camera::rgbd_replay::RgbdReplaySource;
 use graspd_agent::camera::{Frame, FrameSource, pngs};
-use graspd_agent::config::{SceneConfig, ServiceConfig};
+use graspd_agent::config::{Gripper, SceneConfig, ServiceConfig};
 use graspd_agent::nalgebra::Isometry3;
 use graspd_agent::planner::{Choice, GraspdClient, PlanError};
 use serde_json::{Value, json};
@@ -103,7 +103,8 @@ fn client(addr: SocketAddr, target_m: [f64; 3]) -> GraspdClient {
         target_m: Some(target_m),
         ..SceneConfig::default()
     };
-    GraspdClient::new(&service, None, &scene, &Isometry3::identity(), None).expect("client")
+    let hand = Gripper::ThreeFinger { max_aperture_m: 0.2 };
+    GraspdClient::new(&service, None, &scene, &Isometry3::identity(), &hand, None).expect("client")
 }
 
 #[tokio::test]

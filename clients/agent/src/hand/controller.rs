@@ -1,9 +1,11 @@
 //! The simulated hand controller (`graspd-agent sim-hand`): the controller end of the line protocol,
 //! for tests and demos. It records every command it receives (dropped ones too), acknowledges
-//! `grasp` after a simulated motion time, and can be told to refuse grasps or drop commands.
+//! `grasp` after a simulated motion time, and can be told to refuse grasps or drop commands. It
+//! plays a three-finger hand's and a parallel gripper's grasps alike; given a stroke
+//! ([`Behaviour::max_opening_m`]) it refuses a parallel grasp that opens wider.
 
 use super::lines::{Lines, lines_of};
-use super::protocol::{self, Command, Reply, ReplyStatus, Request};
+use super::protocol::{self, Command, GraspOrder, Reply, ReplyStatus, Request};
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -40,6 +42,9 @@ pub struct Behaviour {
     pub reply_delay: Duration,
     pub refuse_grasps: bool,
     pub drop: DropMode,
+    /// A parallel gripper's stroke, m: a parallel grasp whose `opening_before_m` exceeds it (or is
+    /// not a finite opening of at least `opening_after_m`) is refused. None: no limit.
+    pub max_opening_m: Option<f64>,
 }
 
 /// A command as the controller saw it.
@@ -112,12 +117,23 @@ impl SimController {
         self.shared.received.lock().map(|r| r.clone()).unwrap_or_default()
     }
 
-    /// The grasp commands received so far.
+    /// The three-finger grasp commands received so far.
     pub fn grasps(&self) -> Vec<protocol::GraspCommand> {
         self.received()
             .into_iter()
             .filter_map(|r| match r.request.command {
-                Command::Grasp(g) => Some(g),
+                Command::Grasp(GraspOrder::ThreeFinger(g)) => Some(g),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// The parallel-jaw grasp commands received so far.
+    pub fn parallel_grasps(&self) -> Vec<protocol::ParallelGraspCommand> {
+        self.received()
+            .into_iter()
+            .filter_map(|r| match r.request.command {
+                Command::Grasp(GraspOrder::Parallel(g)) => Some(g),
                 _ => None,
             })
             .collect()
@@ -193,12 +209,17 @@ async fn serve_lines(lines: Lines, shared: Arc<Shared>) {
                 Some("sim-hand told to refuse grasps".to_string()),
                 behaviour.reply_delay,
             ),
-            Command::Grasp(g) => {
-                if let Ok(mut s) = shared.state.lock() {
-                    *s = HandState::Moving { grasp_id: g.grasp_id };
+            Command::Grasp(g) => match beyond_stroke(g, behaviour.max_opening_m) {
+                Some(reason) => (ReplyStatus::Refused, Some(reason), behaviour.reply_delay),
+                None => {
+                    if let Ok(mut s) = shared.state.lock() {
+                        *s = HandState::Moving {
+                            grasp_id: g.grasp_id(),
+                        };
+                    }
+                    (ReplyStatus::Ok, None, behaviour.grasp_delay)
                 }
-                (ReplyStatus::Ok, None, behaviour.grasp_delay)
-            }
+            },
             Command::Open => {
                 if let Ok(mut s) = shared.state.lock() {
                     *s = HandState::Open;
@@ -210,7 +231,7 @@ async fn serve_lines(lines: Lines, shared: Arc<Shared>) {
         let out = outgoing.clone();
         let s = shared.clone();
         let (id, grasp_id) = match &request.command {
-            Command::Grasp(g) => (request.id, Some(g.grasp_id)),
+            Command::Grasp(g) => (request.id, Some(g.grasp_id())),
             _ => (request.id, None),
         };
         replies.spawn(async move {
@@ -226,6 +247,25 @@ async fn serve_lines(lines: Lines, shared: Arc<Shared>) {
                 let _ = out.send(line.trim_end().to_string()).await;
             }
         });
+    }
+}
+
+/// Why the gripper cannot open as a parallel grasp asks, if it cannot.
+fn beyond_stroke(grasp: &GraspOrder, max_opening_m: Option<f64>) -> Option<String> {
+    let GraspOrder::Parallel(g) = grasp else {
+        return None;
+    };
+    let (before, after) = (g.opening_before_m, g.opening_after_m);
+    if !(before.is_finite() && after.is_finite() && after > 0.0 && before >= after) {
+        return Some(format!(
+            "openings before {before} m, after {after} m: need finite 0 < after <= before"
+        ));
+    }
+    match max_opening_m {
+        Some(stroke) if before > stroke => Some(format!(
+            "opening_before_m {before:.4} m exceeds the stroke {stroke:.4} m"
+        )),
+        _ => None,
     }
 }
 

@@ -2,7 +2,7 @@
 //! command, and a fresh connection after any failure. The transport (TCP, serial) only moves lines.
 
 use super::lines::{Lines, lines_of};
-use super::protocol::{self, Command, GraspCommand, Reply, ReplyStatus, Request};
+use super::protocol::{self, Command, GraspOrder, Reply, ReplyStatus, Request};
 use super::{Ack, Hand, HandError};
 use crate::BoxFuture;
 use crate::safety::CheckedGrasp;
@@ -193,7 +193,7 @@ impl LineHand {
 
 impl Hand for LineHand {
     fn grasp<'a>(&'a self, grasp: &'a CheckedGrasp) -> BoxFuture<'a, Result<Ack, HandError>> {
-        Box::pin(self.send(Command::Grasp(GraspCommand::from_checked(grasp, self.aperture_m))))
+        Box::pin(self.send(Command::Grasp(GraspOrder::from_checked(grasp, self.aperture_m))))
     }
     fn open(&self) -> BoxFuture<'_, Result<Ack, HandError>> {
         Box::pin(self.send(Command::Open))

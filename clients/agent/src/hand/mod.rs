@@ -70,7 +70,7 @@ impl HandError {
     }
 }
 
-/// A three-finger hand.
+/// A hand: three-finger or parallel-jaw (the checked grasp is placed for the configured one).
 pub trait Hand: Send + Sync {
     /// Move to the pre-grasp pose, approach, close on the contacts; the ack comes when done.
     fn grasp<'a>(&'a self, grasp: &'a CheckedGrasp) -> BoxFuture<'a, Result<Ack, HandError>>;
@@ -124,19 +124,26 @@ impl<H: Hand + ?Sized> Hand for Box<H> {
 /// The configured driver, unwrapped (the caller adds the safety wrappers).
 pub fn driver_from_config(config: &HandConfig) -> Result<Box<dyn Hand>, HandError> {
     let ack_timeout = Duration::from_millis(config.ack_timeout_ms);
+    // The three-finger command's aperture (a parallel command carries its own openings).
+    let aperture_m = config
+        .gripper()
+        .map_err(|e| HandError::Protocol {
+            detail: e.to_string(),
+        })?
+        .aperture_m();
     match &config.driver {
         HandDriverConfig::Sim {} => Ok(Box::new(sim::SimHand::new())),
         HandDriverConfig::Tcp { address } => Ok(Box::new(link::LineHand::tcp(
             address.clone(),
             ack_timeout,
-            config.max_aperture_m,
+            aperture_m,
         ))),
         #[cfg(feature = "serial")]
         HandDriverConfig::Serial { path, baud } => Ok(Box::new(link::LineHand::serial(
             path.clone(),
             *baud,
             ack_timeout,
-            config.max_aperture_m,
+            aperture_m,
         ))),
         #[cfg(not(feature = "serial"))]
         HandDriverConfig::Serial { .. } => Err(HandError::Disconnected {

@@ -2,14 +2,17 @@
 //! [`MAX_LINE_BYTES`] per line, in both directions. Unknown fields are ignored by both ends.
 //!
 //! Agent -> controller: `{"id": <u64>, "type": "ping" | "open" | "grasp", ...}`. Ids increase by one
-//! per command on a connection's lifetime; a `grasp` carries the base-frame poses and contacts.
+//! per command on a connection's lifetime; a `grasp` carries the base-frame poses and contacts:
+//! a three-finger hand's ([`GraspCommand`]: `fingers`, `span_m`, `aperture_m`) or, with
+//! `"gripper": "parallel"`, a parallel-jaw gripper's ([`ParallelGraspCommand`]: `closing_axis`,
+//! `jaws`, `opening_before_m`, `opening_after_m`).
 //! Controller -> agent: `{"id": <same id>, "status": "ok" | "refused" | "error", "reason": "..."}`,
 //! one reply per command. A `grasp` is acknowledged when the motion is done (or refused); `open`
 //! and `ping` immediately. Commands on one connection may be answered out of order (a `ping` during
 //! a grasp motion is answered at once).
 
-use crate::geometry::Finger;
-use crate::safety::CheckedGrasp;
+use crate::geometry::{Finger, GraspGeometry, JawGeometry};
+use crate::safety::{CheckedGrasp, Placement};
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 
@@ -32,7 +35,7 @@ pub struct Request {
 pub enum Command {
     Ping,
     Open,
-    Grasp(GraspCommand),
+    Grasp(GraspOrder),
 }
 
 impl Command {
@@ -41,6 +44,43 @@ impl Command {
             Self::Ping => "ping",
             Self::Open => "open",
             Self::Grasp(_) => "grasp",
+        }
+    }
+}
+
+/// The body of a `grasp` command, by the hand: a parallel-jaw grasp names its `gripper`, a
+/// three-finger grasp keeps the shape it always had (no `gripper` field).
+#[derive(Clone, Debug, Deserialize, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum GraspOrder {
+    Parallel(ParallelGraspCommand),
+    ThreeFinger(GraspCommand),
+}
+
+impl GraspOrder {
+    /// The command for a checked grasp; `aperture_m` is what a three-finger hand opens to (a
+    /// parallel grasp carries its own openings).
+    pub fn from_checked(grasp: &CheckedGrasp, aperture_m: f64) -> Self {
+        match grasp.placement() {
+            Placement::ThreeFinger(g) => Self::ThreeFinger(GraspCommand::new(grasp, g, aperture_m)),
+            Placement::Parallel {
+                geometry,
+                opening_before_m,
+            } => Self::Parallel(ParallelGraspCommand::new(grasp, geometry, *opening_before_m)),
+        }
+    }
+
+    pub fn grasp_id(&self) -> u64 {
+        match self {
+            Self::Parallel(g) => g.grasp_id,
+            Self::ThreeFinger(g) => g.grasp_id,
+        }
+    }
+
+    pub fn frame_seq(&self) -> u64 {
+        match self {
+            Self::Parallel(g) => g.frame_seq,
+            Self::ThreeFinger(g) => g.frame_seq,
         }
     }
 }
@@ -89,10 +129,12 @@ pub struct GraspCommand {
     pub aperture_m: f64,
 }
 
+fn v(p: &nalgebra::Vector3<f64>) -> [f64; 3] {
+    [p.x, p.y, p.z]
+}
+
 impl GraspCommand {
-    pub fn from_checked(grasp: &CheckedGrasp, aperture_m: f64) -> Self {
-        let g = grasp.geometry();
-        let v = |p: &nalgebra::Vector3<f64>| [p.x, p.y, p.z];
+    fn new(grasp: &CheckedGrasp, g: &GraspGeometry, aperture_m: f64) -> Self {
         Self {
             frame_id: "base".into(),
             frame_seq: grasp.frame_seq(),
@@ -112,6 +154,74 @@ impl GraspCommand {
                 .collect(),
             span_m: g.span_m,
             aperture_m,
+        }
+    }
+}
+
+/// The `gripper` of a parallel-jaw grasp command.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GripperKind {
+    Parallel,
+}
+
+/// One jaw's contact.
+#[derive(Clone, Debug, Deserialize, PartialEq, Serialize)]
+pub struct JawTarget {
+    pub point_m: [f64; 3],
+    /// Inward surface normal at the contact (the direction the jaw pushes), unit.
+    pub normal: [f64; 3],
+}
+
+/// A parallel-jaw grasp: open to `opening_before_m`, move to `pregrasp`, approach to
+/// `grasp_pose`, close along `closing_axis` to `opening_after_m` (the jaws at the contacts; the
+/// grip force is the controller's).
+#[derive(Clone, Debug, Deserialize, PartialEq, Serialize)]
+pub struct ParallelGraspCommand {
+    /// Always `parallel`.
+    pub gripper: GripperKind,
+    /// Always `base`: every pose and point is in the robot base frame.
+    pub frame_id: String,
+    pub frame_seq: u64,
+    pub plan_id: String,
+    pub grasp_id: u64,
+    /// Hand frame: z along the approach (towards the object), x the closing axis made orthogonal
+    /// to z, y = z x x; origin at the contacts' midpoint (pre-grasp: `standoff_m` back along z).
+    pub pregrasp: Pose,
+    pub grasp_pose: Pose,
+    pub approach: [f64; 3],
+    /// Unit, from jaw 0's contact towards jaw 1's.
+    pub closing_axis: [f64; 3],
+    /// The contacts of jaw 0 and jaw 1.
+    pub jaws: Vec<JawTarget>,
+    /// The opening before the approach: min(max_opening_m, opening + 2 clearance_m), m.
+    pub opening_before_m: f64,
+    /// The opening at the contacts (their distance), m.
+    pub opening_after_m: f64,
+}
+
+impl ParallelGraspCommand {
+    fn new(grasp: &CheckedGrasp, g: &JawGeometry, opening_before_m: f64) -> Self {
+        Self {
+            gripper: GripperKind::Parallel,
+            frame_id: "base".into(),
+            frame_seq: grasp.frame_seq(),
+            plan_id: grasp.plan_id().to_string(),
+            grasp_id: grasp.grasp_id(),
+            pregrasp: Pose::from(&g.base_from_pregrasp),
+            grasp_pose: Pose::from(&g.base_from_grasp),
+            approach: v(&g.approach_base),
+            closing_axis: v(&g.closing_axis_base),
+            jaws: g
+                .jaws
+                .iter()
+                .map(|j| JawTarget {
+                    point_m: v(&j.point_base_m.coords),
+                    normal: v(&j.normal_base),
+                })
+                .collect(),
+            opening_before_m,
+            opening_after_m: g.opening_m,
         }
     }
 }
@@ -158,17 +268,79 @@ mod tests {
         let g = crate::safety::testing::checked(5);
         let request = Request {
             id: 9,
-            command: Command::Grasp(GraspCommand::from_checked(&g, 0.12)),
+            command: Command::Grasp(GraspOrder::from_checked(&g, 0.12)),
         };
         let line = to_line(&request).expect("encode");
         assert!(line.ends_with('\n') && !line[..line.len() - 1].contains('\n'));
         let back: Request = serde_json::from_str(&line).expect("decode");
         assert_eq!(back, request);
-        let Command::Grasp(cmd) = back.command else {
-            panic!("not a grasp");
+        let Command::Grasp(GraspOrder::ThreeFinger(cmd)) = back.command else {
+            panic!("not a three-finger grasp");
         };
         assert_eq!(cmd.fingers[0].finger, Finger::Thumb);
         assert_eq!((cmd.frame_seq, cmd.frame_id.as_str()), (5, "base"));
+    }
+
+    /// The three-finger command, byte for byte as before the parallel hand (no `gripper`).
+    #[test]
+    fn the_three_finger_grasp_line_keeps_its_bytes() {
+        let request = Request {
+            id: 9,
+            command: Command::Grasp(GraspOrder::from_checked(
+                &crate::safety::testing::checked(5),
+                0.12,
+            )),
+        };
+        let line = to_line(&request).expect("encode");
+        assert_eq!(line, THREE_FINGER_LINE, "{line}");
+    }
+
+    const THREE_FINGER_LINE: &str = concat!(
+        r#"{"id":9,"type":"grasp","frame_id":"base","frame_seq":5,"plan_id":"plan-5","grasp_id":0,"#,
+        r#""pregrasp":{"position_m":[0.01,0.0,0.45],"orientation_xyzw":[0.0,0.0,0.0,1.0]},"#,
+        r#""grasp_pose":{"position_m":[0.01,0.0,0.5],"orientation_xyzw":[0.0,0.0,0.0,1.0]},"#,
+        r#""approach":[0.0,0.0,1.0],"fingers":["#,
+        r#"{"finger":"thumb","point_m":[-0.03,0.0,0.5],"normal":[1.0,0.0,0.0]},"#,
+        r#"{"finger":"index","point_m":[0.03,0.02,0.5],"normal":[-0.7071067811865476,-0.7071067811865476,0.0]},"#,
+        r#"{"finger":"middle","point_m":[0.03,-0.02,0.5],"normal":[-0.7071067811865476,0.7071067811865476,0.0]}],"#,
+        r#""span_m":0.06324555320336758,"aperture_m":0.12}"#,
+        "\n"
+    );
+
+    #[test]
+    fn a_parallel_grasp_round_trips_with_its_gripper_jaws_and_openings() {
+        let g = crate::safety::testing::checked_pair(4);
+        let request = Request {
+            id: 2,
+            command: Command::Grasp(GraspOrder::from_checked(&g, 0.0)),
+        };
+        let line = to_line(&request).expect("encode");
+        assert!(
+            line.starts_with("{\"id\":2,\"type\":\"grasp\",\"gripper\":\"parallel\","),
+            "{line}"
+        );
+        let back: Request = serde_json::from_str(&line).expect("decode");
+        assert_eq!(back, request);
+        let Command::Grasp(GraspOrder::Parallel(cmd)) = back.command else {
+            panic!("not a parallel grasp: {line}");
+        };
+        assert_eq!(
+            (cmd.frame_seq, cmd.frame_id.as_str(), cmd.jaws.len()),
+            (4, "base", 2)
+        );
+        assert_eq!(cmd.closing_axis, [1.0, 0.0, 0.0]);
+        assert_eq!(cmd.jaws[0].normal, [1.0, 0.0, 0.0]);
+        assert!((cmd.opening_after_m - 0.06).abs() < 1e-12);
+        assert!((cmd.opening_before_m - 0.08).abs() < 1e-12);
+        assert_eq!(cmd.grasp_pose.position_m, [0.0, 0.0, 0.5]);
+        // A three-finger line never reads as a parallel one, nor the reverse.
+        let three = serde_json::to_string(&Request {
+            id: 3,
+            command: Command::Grasp(GraspOrder::from_checked(&crate::safety::testing::checked(1), 0.1)),
+        })
+        .expect("encode");
+        let back: Request = serde_json::from_str(&three).expect("decode");
+        assert!(matches!(back.command, Command::Grasp(GraspOrder::ThreeFinger(_))));
     }
 
     #[test]

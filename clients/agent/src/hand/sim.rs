@@ -1,7 +1,7 @@
 //! The in-process simulated hand: acknowledges every command at once and records it (dry runs of the
 //! whole loop without a controller, and tests of the safety wrappers).
 
-use super::protocol::{Command, GraspCommand};
+use super::protocol::{Command, GraspOrder};
 use super::{Ack, Hand, HandError};
 use crate::BoxFuture;
 use crate::safety::CheckedGrasp;
@@ -52,7 +52,7 @@ impl SimHand {
 
 impl Hand for SimHand {
     fn grasp<'a>(&'a self, grasp: &'a CheckedGrasp) -> BoxFuture<'a, Result<Ack, HandError>> {
-        Box::pin(self.record(Command::Grasp(GraspCommand::from_checked(grasp, 0.0))))
+        Box::pin(self.record(Command::Grasp(GraspOrder::from_checked(grasp, 0.0))))
     }
     fn open(&self) -> BoxFuture<'_, Result<Ack, HandError>> {
         Box::pin(self.record(Command::Open))

@@ -8,17 +8,22 @@
 //! - `epsilon`: quality.epsilon_l1 >= min_epsilon;
 //! - `independent_range`: quality.min_independent_range_px >= min_independent_range_px;
 //! - `plan_age`: now - frame capture <= max_plan_age;
-//! - `three_d`: three contacts with `point_m` and unit `normal`, a unit `approach`, a hand orientation;
+//! - `gripper`: the grasp has as many contacts as the hand has fingers (3 for a three-finger hand,
+//!   2 for a parallel one); a grasp for the other hand is refused here and not placed;
+//! - `three_d`: three (parallel: two) contacts with `point_m` and unit `normal`, a unit `approach`,
+//!   a hand orientation;
 //! - `workspace`: every contact and the pre-grasp position inside the base-frame box;
-//! - `hand_span`: the largest contact distance <= the hand's aperture.
+//! - `hand_span` (three-finger): the largest contact distance <= the hand's aperture;
+//! - `opening` (parallel): opening_m + 2 * clearance_m <= max_opening_m, the opening the jaws
+//!   need before closing on the contacts.
 //!
 //! The guards that wrap a hand ([`crate::hand::watchdog::Watchdog`],
 //! [`crate::hand::once::OncePerFrame`]) implement the hand trait themselves and live with the
 //! drivers, above this module: the driver stack is built like
 //! `OncePerFrame::new(Watchdog::start(tcp, ..))`.
 
-use crate::config::{AgentConfig, ConfigError};
-use crate::geometry::{GraspGeometry, place_grasp};
+use crate::config::{AgentConfig, ConfigError, Gripper};
+use crate::geometry::{GraspGeometry, JawGeometry, place_grasp, place_pair};
 use crate::planner::Plan;
 use crate::wire;
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -33,7 +38,8 @@ pub struct SafetyLimits {
     pub max_plan_age: Duration,
     pub workspace_min_m: Point3<f64>,
     pub workspace_max_m: Point3<f64>,
-    pub max_aperture_m: f64,
+    /// The hand's kind and size.
+    pub gripper: Gripper,
     pub standoff_m: f64,
     pub base_from_camera: Isometry3<f64>,
 }
@@ -47,7 +53,7 @@ impl SafetyLimits {
             max_plan_age: Duration::from_millis(s.max_plan_age_ms),
             workspace_min_m: Point3::from(s.workspace_min_m),
             workspace_max_m: Point3::from(s.workspace_max_m),
-            max_aperture_m: config.hand.max_aperture_m,
+            gripper: config.hand.gripper()?,
             standoff_m: config.hand.standoff_m,
             base_from_camera: config.hand_eye.base_from_camera.isometry()?,
         })
@@ -91,6 +97,42 @@ impl GraspReport {
     }
 }
 
+/// A checked grasp's placement in the base frame, by the hand it is for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Placement {
+    ThreeFinger(GraspGeometry),
+    Parallel {
+        geometry: JawGeometry,
+        /// How wide the jaws open before closing: min(max_opening_m, opening_m + 2 clearance_m).
+        opening_before_m: f64,
+    },
+}
+
+impl Placement {
+    /// The base-frame points that must lie in the workspace: the contacts (with their index).
+    fn contacts(&self) -> Vec<(usize, Point3<f64>)> {
+        match self {
+            Self::ThreeFinger(g) => g
+                .fingers
+                .iter()
+                .map(|f| (f.contact_index, f.point_base_m))
+                .collect(),
+            Self::Parallel { geometry, .. } => geometry
+                .jaws
+                .iter()
+                .map(|j| (j.contact_index, j.point_base_m))
+                .collect(),
+        }
+    }
+
+    fn base_from_pregrasp(&self) -> &Isometry3<f64> {
+        match self {
+            Self::ThreeFinger(g) => &g.base_from_pregrasp,
+            Self::Parallel { geometry, .. } => &geometry.base_from_pregrasp,
+        }
+    }
+}
+
 /// A grasp that passed every check. Its constructor is private to this module.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CheckedGrasp {
@@ -98,7 +140,7 @@ pub struct CheckedGrasp {
     plan_id: String,
     object_id: u64,
     grasp_id: u64,
-    geometry: GraspGeometry,
+    placement: Placement,
     epsilon_l1: f64,
     /// The capture time of the frame it was planned from (ages are measured from it).
     captured_mono: Instant,
@@ -118,9 +160,9 @@ impl CheckedGrasp {
     pub fn object_id(&self) -> u64 {
         self.object_id
     }
-    /// Contacts, fingers and poses in the robot base frame.
-    pub fn geometry(&self) -> &GraspGeometry {
-        &self.geometry
+    /// Contacts, fingers (or jaws) and poses in the robot base frame.
+    pub fn placement(&self) -> &Placement {
+        &self.placement
     }
     pub fn epsilon_l1(&self) -> f64 {
         self.epsilon_l1
@@ -187,25 +229,32 @@ fn check_grasp(
         Some(limits.max_plan_age.as_secs_f64() * 1e3),
     ));
 
-    let geometry = three_d(grasp).and_then(|(contacts, approach)| {
-        place_grasp(&limits.base_from_camera, &contacts, approach, limits.standoff_m)
-            .map_err(|e| e.to_string())
+    let wanted = limits.gripper.contacts();
+    let fits = grasp.contacts.len() == wanted;
+    checks.push(CheckOutcome {
+        check: "gripper",
+        passed: fits,
+        value: Some(grasp.contacts.len() as f64),
+        limit: Some(wanted as f64),
+        detail: (!fits).then(|| {
+            format!(
+                "a grasp of {} contacts; the {} hand takes grasps of {wanted}",
+                grasp.contacts.len(),
+                limits.gripper.name()
+            )
+        }),
     });
-    let geometry = match geometry {
-        Ok(g) => {
+    // A grasp for the other hand is not placed: `gripper` alone says why it is refused.
+    let placement = match fits.then(|| place(grasp, limits)) {
+        None => None,
+        Some(Ok(p)) => {
             checks.push(outcome("three_d", true, None, None));
-            let pregrasp = Point3::from(g.base_from_pregrasp.translation.vector);
-            let outside: Vec<String> = g
-                .fingers
-                .iter()
-                .filter(|f| !limits.inside_workspace(&f.point_base_m))
-                .map(|f| {
-                    let p = f.point_base_m;
-                    format!(
-                        "contact {} at [{:.4}, {:.4}, {:.4}] m",
-                        f.contact_index, p.x, p.y, p.z
-                    )
-                })
+            let pregrasp = Point3::from(p.base_from_pregrasp().translation.vector);
+            let outside: Vec<String> = p
+                .contacts()
+                .into_iter()
+                .filter(|(_, p)| !limits.inside_workspace(p))
+                .map(|(i, p)| format!("contact {i} at [{:.4}, {:.4}, {:.4}] m", p.x, p.y, p.z))
                 .chain((!limits.inside_workspace(&pregrasp)).then(|| {
                     format!(
                         "pre-grasp at [{:.4}, {:.4}, {:.4}] m",
@@ -221,15 +270,48 @@ fn check_grasp(
                 detail: (!outside.is_empty())
                     .then(|| format!("outside the workspace box: {}", outside.join("; "))),
             });
-            checks.push(outcome(
-                "hand_span",
-                g.span_m <= limits.max_aperture_m,
-                Some(g.span_m),
-                Some(limits.max_aperture_m),
-            ));
-            Some(g)
+            match (&p, limits.gripper) {
+                (Placement::ThreeFinger(g), Gripper::ThreeFinger { max_aperture_m }) => {
+                    checks.push(outcome(
+                        "hand_span",
+                        g.span_m <= max_aperture_m,
+                        Some(g.span_m),
+                        Some(max_aperture_m),
+                    ));
+                }
+                (
+                    Placement::Parallel { geometry, .. },
+                    Gripper::Parallel {
+                        max_opening_m,
+                        clearance_m,
+                    },
+                ) => {
+                    let needed = geometry.opening_m + 2.0 * clearance_m;
+                    checks.push(CheckOutcome {
+                        check: "opening",
+                        passed: needed <= max_opening_m,
+                        value: Some(needed),
+                        limit: Some(max_opening_m),
+                        detail: (needed > max_opening_m).then(|| {
+                            format!(
+                                "opening {:.4} m + 2 x clearance {clearance_m} m exceeds the stroke",
+                                geometry.opening_m
+                            )
+                        }),
+                    });
+                }
+                // `place` builds the placement of the configured hand's kind.
+                _ => checks.push(CheckOutcome {
+                    check: "gripper",
+                    passed: false,
+                    value: None,
+                    limit: None,
+                    detail: Some("placement of another hand".into()),
+                }),
+            }
+            Some(p)
         }
-        Err(detail) => {
+        Some(Err(detail)) => {
             checks.push(CheckOutcome {
                 check: "three_d",
                 passed: false,
@@ -247,13 +329,13 @@ fn check_grasp(
         passed,
         checks,
     };
-    let checked = match (passed, geometry, epsilon) {
-        (true, Some(geometry), Some(epsilon_l1)) => Some(CheckedGrasp {
+    let checked = match (passed, placement, epsilon) {
+        (true, Some(placement), Some(epsilon_l1)) => Some(CheckedGrasp {
             frame_seq: plan.frame_seq,
             plan_id: plan.plan_id.clone(),
             object_id: grasp.object,
             grasp_id: grasp.id,
-            geometry,
+            placement,
             epsilon_l1,
             captured_mono,
         }),
@@ -262,20 +344,45 @@ fn check_grasp(
     (report, checked)
 }
 
-type CameraContacts = ([(Point3<f64>, Vector3<f64>); 3], Vector3<f64>);
+/// The grasp placed in the base frame for the configured hand, or why it cannot be.
+fn place(grasp: &wire::Grasp, limits: &SafetyLimits) -> Result<Placement, String> {
+    let (contacts, approach) = three_d(grasp)?;
+    match limits.gripper {
+        Gripper::ThreeFinger { .. } => {
+            let three: [(Point3<f64>, Vector3<f64>); 3] = contacts
+                .try_into()
+                .map_err(|c: Vec<_>| format!("{} contacts; a three-finger grasp needs 3", c.len()))?;
+            place_grasp(&limits.base_from_camera, &three, approach, limits.standoff_m)
+                .map(Placement::ThreeFinger)
+                .map_err(|e| e.to_string())
+        }
+        Gripper::Parallel {
+            max_opening_m,
+            clearance_m,
+        } => {
+            let two: [(Point3<f64>, Vector3<f64>); 2] = contacts
+                .try_into()
+                .map_err(|c: Vec<_>| format!("{} contacts; a parallel-jaw grasp needs 2", c.len()))?;
+            let geometry = place_pair(&limits.base_from_camera, &two, approach, limits.standoff_m)
+                .map_err(|e| e.to_string())?;
+            let opening_before_m = max_opening_m.min(geometry.opening_m + 2.0 * clearance_m);
+            Ok(Placement::Parallel {
+                geometry,
+                opening_before_m,
+            })
+        }
+    }
+}
+
+/// Each contact's camera-frame point and inward normal, and the approach.
+type CameraContacts = (Vec<(Point3<f64>, Vector3<f64>)>, Vector3<f64>);
 
 /// The camera-frame 3-D data a grasp needs, or why it is missing.
 fn three_d(grasp: &wire::Grasp) -> Result<CameraContacts, String> {
-    if grasp.contacts.len() != 3 {
-        return Err(format!(
-            "{} contacts; a three-finger grasp needs 3",
-            grasp.contacts.len()
-        ));
-    }
-    let mut out = [(Point3::origin(), Vector3::zeros()); 3];
+    let mut out = Vec::with_capacity(grasp.contacts.len());
     for (i, c) in grasp.contacts.iter().enumerate() {
         match (c.point_m, c.normal) {
-            (Some(p), Some(n)) => out[i] = (Point3::from(p), Vector3::from(n)),
+            (Some(p), Some(n)) => out.push((Point3::from(p), Vector3::from(n))),
             _ => return Err(format!("contact {i} has no point_m/normal (not a stereo plan?)")),
         }
     }
@@ -317,7 +424,7 @@ pub(crate) mod testing {
             max_plan_age: Duration::from_secs(2),
             workspace_min_m: Point3::new(-1.0, -1.0, -1.0),
             workspace_max_m: Point3::new(1.0, 1.0, 1.0),
-            max_aperture_m: 0.15,
+            gripper: Gripper::ThreeFinger { max_aperture_m: 0.15 },
             standoff_m: 0.05,
             base_from_camera: Isometry3::identity(),
         }
@@ -346,6 +453,45 @@ pub(crate) mod testing {
                 score: None,
             }),
             approach: Some([0.0, 0.0, 1.0]),
+        }
+    }
+
+    /// The limits of a parallel hand of 10 cm stroke, 1 cm clearance.
+    pub fn parallel_limits() -> SafetyLimits {
+        SafetyLimits {
+            gripper: Gripper::Parallel {
+                max_opening_m: 0.10,
+                clearance_m: 0.01,
+            },
+            ..limits()
+        }
+    }
+
+    /// A two-contact grasp across a block `width_m` wide centred at (0, 0, 0.5) + offset, seen
+    /// from above (approach +z).
+    pub fn pair(id: u64, width_m: f64, offset_m: [f64; 3]) -> wire::Grasp {
+        let mut g = grasp(id, 0.2, offset_m);
+        let half = width_m / 2.0;
+        g.contacts.truncate(2);
+        g.contacts[0].point_m = Some([-half + offset_m[0], offset_m[1], 0.5 + offset_m[2]]);
+        g.contacts[0].normal = Some([1.0, 0.0, 0.0]);
+        g.contacts[1].point_m = Some([half + offset_m[0], offset_m[1], 0.5 + offset_m[2]]);
+        g.contacts[1].normal = Some([-1.0, 0.0, 0.0]);
+        g
+    }
+
+    /// A checked parallel grasp across a 6 cm block.
+    pub fn checked_pair(frame_seq: u64) -> CheckedGrasp {
+        let now = Instant::now();
+        let selection = select(
+            &plan(frame_seq, vec![pair(0, 0.06, [0.0; 3])]),
+            now,
+            &parallel_limits(),
+            now,
+        );
+        match selection.chosen {
+            Some(g) => g,
+            None => panic!("test pair refused: {:?}", selection.reports),
         }
     }
 
@@ -384,7 +530,7 @@ pub(crate) mod testing {
 
 #[cfg(test)]
 mod tests {
-    use super::testing::{grasp, limits, plan};
+    use super::testing::{grasp, limits, pair, parallel_limits, plan};
     use super::*;
     use proptest::prelude::*;
 
@@ -431,7 +577,7 @@ mod tests {
         );
         assert!(s.chosen.is_none());
         assert_eq!(s.reports[0].refused_because(), ["workspace"]);
-        let detail = s.reports[0].checks[5].detail.clone().unwrap_or_default();
+        let detail = s.reports[0].checks[6].detail.clone().unwrap_or_default();
         assert!(
             detail.contains("contact 0 at [-0.0300, 0.0000, 1.1000] m"),
             "{detail}"
@@ -455,9 +601,112 @@ mod tests {
     fn grasp_wider_than_the_hand_is_refused() {
         let now = Instant::now();
         let mut l = limits();
-        l.max_aperture_m = 0.05;
+        l.gripper = Gripper::ThreeFinger { max_aperture_m: 0.05 };
         let s = select(&plan(1, vec![grasp(0, 0.2, [0.0; 3])]), now, &l, now);
         assert_eq!(s.reports[0].refused_because(), ["hand_span"]);
+    }
+
+    #[test]
+    fn a_pair_within_the_stroke_is_placed_with_its_opening_before_closing() {
+        let now = Instant::now();
+        let s = select(
+            &plan(1, vec![pair(0, 0.06, [0.0; 3])]),
+            now,
+            &parallel_limits(),
+            now,
+        );
+        let chosen = s.chosen.expect("a 6 cm pair fits a 10 cm stroke");
+        let names: Vec<&str> = s.reports[0].checks.iter().map(|c| c.check).collect();
+        assert_eq!(
+            names,
+            [
+                "object",
+                "epsilon",
+                "independent_range",
+                "plan_age",
+                "gripper",
+                "three_d",
+                "workspace",
+                "opening"
+            ]
+        );
+        let opening = &s.reports[0].checks[7];
+        assert!((opening.value.unwrap_or(0.0) - 0.08).abs() < 1e-12, "{opening:?}");
+        let Placement::Parallel {
+            geometry,
+            opening_before_m,
+        } = chosen.placement()
+        else {
+            panic!("{:?}", chosen.placement());
+        };
+        assert!((geometry.opening_m - 0.06).abs() < 1e-12);
+        assert!((opening_before_m - 0.08).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_pair_wider_than_the_stroke_less_the_clearances_is_refused_as_opening() {
+        let now = Instant::now();
+        // 8.5 cm + 2 x 1 cm > 10 cm, though 8.5 cm alone fits.
+        let s = select(
+            &plan(1, vec![pair(0, 0.085, [0.0; 3])]),
+            now,
+            &parallel_limits(),
+            now,
+        );
+        assert!(s.chosen.is_none());
+        assert_eq!(s.reports[0].refused_because(), ["opening"]);
+        let detail = s.reports[0].checks[7].detail.clone().unwrap_or_default();
+        assert!(detail.contains("exceeds the stroke"), "{detail}");
+        // Exactly at the stroke is allowed.
+        let s = select(
+            &plan(1, vec![pair(0, 0.08, [0.0; 3])]),
+            now,
+            &parallel_limits(),
+            now,
+        );
+        assert!(s.chosen.is_some(), "{:?}", s.reports);
+    }
+
+    #[test]
+    fn a_grasp_for_the_other_hand_is_refused_as_gripper_and_not_placed() {
+        let now = Instant::now();
+        let s = select(
+            &plan(1, vec![grasp(0, 0.2, [0.0; 3])]),
+            now,
+            &parallel_limits(),
+            now,
+        );
+        assert_eq!(s.reports[0].refused_because(), ["gripper"]);
+        let detail = s.reports[0].checks[4].detail.clone().unwrap_or_default();
+        assert_eq!(
+            detail,
+            "a grasp of 3 contacts; the parallel hand takes grasps of 2"
+        );
+        let s = select(&plan(1, vec![pair(0, 0.06, [0.0; 3])]), now, &limits(), now);
+        assert_eq!(s.reports[0].refused_because(), ["gripper"]);
+        let detail = s.reports[0].checks[4].detail.clone().unwrap_or_default();
+        assert_eq!(
+            detail,
+            "a grasp of 2 contacts; the three_finger hand takes grasps of 3"
+        );
+    }
+
+    #[test]
+    fn a_pair_without_3d_fields_or_along_the_approach_or_outside_the_workspace_is_refused() {
+        let now = Instant::now();
+        let mut flat = pair(0, 0.06, [0.0; 3]);
+        flat.contacts[1].normal = None;
+        let mut along = pair(1, 0.06, [0.0; 3]);
+        along.contacts[0].point_m = Some([0.0, 0.0, 0.47]);
+        along.contacts[1].point_m = Some([0.0, 0.0, 0.53]);
+        let far = pair(2, 0.06, [0.0, 0.0, 0.6]);
+        let s = select(&plan(1, vec![flat, along, far]), now, &parallel_limits(), now);
+        assert!(s.chosen.is_none());
+        assert_eq!(s.reports[0].refused_because(), ["three_d"]);
+        assert_eq!(s.reports[1].refused_because(), ["three_d"]);
+        let detail = s.reports[1].checks[5].detail.clone().unwrap_or_default();
+        assert!(detail.contains("do not define a hand orientation"), "{detail}");
+        assert_eq!(s.reports[2].refused_because(), ["workspace"]);
     }
 
     #[test]
@@ -489,19 +738,50 @@ mod tests {
             let captured = Instant::now();
             let now = captured + Duration::from_millis(age_ms);
             let mut l = limits();
-            l.max_aperture_m = aperture;
+            l.gripper = Gripper::ThreeFinger { max_aperture_m: aperture };
             let s = select(&plan(1, vec![grasp(0, epsilon, offset)]), captured, &l, now);
             let report = &s.reports[0];
             prop_assert_eq!(report.passed, s.chosen.is_some());
             if let Some(g) = s.chosen {
                 prop_assert!(g.epsilon_l1() >= l.min_epsilon);
                 prop_assert!(now - g.captured_mono() <= l.max_plan_age);
-                prop_assert!(g.geometry().span_m <= l.max_aperture_m);
-                for f in &g.geometry().fingers {
+                let Placement::ThreeFinger(geometry) = g.placement() else {
+                    return Err(TestCaseError::fail("a three-finger hand's grasp placed for another"));
+                };
+                prop_assert!(geometry.span_m <= aperture);
+                for f in &geometry.fingers {
                     prop_assert!(l.inside_workspace(&f.point_base_m));
                 }
             } else {
                 prop_assert!(!report.refused_because().is_empty());
+            }
+        }
+
+        #[test]
+        fn a_chosen_pair_fits_the_stroke_with_both_clearances(
+            offset in prop::array::uniform3(-1.2..1.2f64),
+            width in 0.001..0.2f64,
+            stroke in 0.03..0.2f64,
+        ) {
+            let now = Instant::now();
+            let l = SafetyLimits {
+                gripper: Gripper::Parallel { max_opening_m: stroke, clearance_m: 0.01 },
+                ..parallel_limits()
+            };
+            let s = select(&plan(1, vec![pair(0, width, offset)]), now, &l, now);
+            prop_assert_eq!(s.reports[0].passed, s.chosen.is_some());
+            if let Some(g) = s.chosen {
+                let Placement::Parallel { geometry, opening_before_m } = g.placement() else {
+                    return Err(TestCaseError::fail("a parallel hand's grasp placed for another"));
+                };
+                prop_assert!(geometry.opening_m + 0.02 <= stroke);
+                prop_assert!(*opening_before_m <= stroke && *opening_before_m >= geometry.opening_m);
+                for j in &geometry.jaws {
+                    prop_assert!(l.inside_workspace(&j.point_base_m));
+                }
+            } else {
+                let refused = s.reports[0].refused_because();
+                prop_assert!(width + 0.02 > stroke || refused.contains(&"workspace"), "{:?}", refused);
             }
         }
     }
