@@ -11,7 +11,7 @@
 use super::{events, server, temp_dir};
 use graspd_agent::config::AgentConfig;
 use graspd_agent::hand::controller::{Behaviour, SimController};
-use graspd_agent::hand::protocol::GraspCommand;
+use graspd_agent::hand::protocol::{GraspCommand, ParallelGraspCommand};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -46,6 +46,7 @@ fn rgbd_config(
     frames: &Path,
     service: std::net::SocketAddr,
     hand: std::net::SocketAddr,
+    hand_geometry: &str,
     scene: &str,
 ) -> AgentConfig {
     let (q, t) = table_pose();
@@ -66,7 +67,7 @@ translation_m = {t:?}
 quaternion_xyzw = {q:?}
 [hand]
 driver = {{ kind = "tcp", address = "{hand}" }}
-max_aperture_m = 0.20
+{hand_geometry}
 standoff_m = 0.05
 [safety]
 max_plan_age_ms = 60000
@@ -82,6 +83,9 @@ path = "{journal}"
     AgentConfig::parse(&text).expect("rgbd e2e config")
 }
 
+/// The three-finger hand of these tests.
+const THREE_FINGER: &str = "max_aperture_m = 0.20";
+
 /// Run the agent until the journal has `count` lines of `event` (60 s at most); the grasps the
 /// hand received and the journal's path (in the returned folder).
 async fn run_until_journaled(
@@ -91,13 +95,42 @@ async fn run_until_journaled(
     event: &str,
     count: usize,
 ) -> (Vec<GraspCommand>, PathBuf, tempfile::TempDir) {
+    let (grasps, _, journal, guard) = run_hand_until_journaled(
+        name,
+        frames,
+        THREE_FINGER,
+        Behaviour::default(),
+        scene,
+        event,
+        count,
+    )
+    .await;
+    (grasps, journal, guard)
+}
+
+/// [`run_until_journaled`] with these `[hand]` geometry lines and sim-hand behaviour; the
+/// three-finger and the parallel grasps the hand received.
+async fn run_hand_until_journaled(
+    name: &str,
+    frames: &Path,
+    hand_geometry: &str,
+    behaviour: Behaviour,
+    scene: &str,
+    event: &str,
+    count: usize,
+) -> (
+    Vec<GraspCommand>,
+    Vec<ParallelGraspCommand>,
+    PathBuf,
+    tempfile::TempDir,
+) {
     let guard = temp_dir(name);
     let dir = guard.path().to_path_buf();
     let server = server().await;
-    let hand = SimController::spawn("127.0.0.1:0".parse().expect("addr"), Behaviour::default())
+    let hand = SimController::spawn("127.0.0.1:0".parse().expect("addr"), behaviour)
         .await
         .expect("sim-hand");
-    let cfg = rgbd_config(&dir, frames, server.addr, hand.addr(), scene);
+    let cfg = rgbd_config(&dir, frames, server.addr, hand.addr(), hand_geometry, scene);
     let agent = graspd_agent::run::start(&cfg).await.expect("agent");
     let journal = cfg.journal.path.clone();
     let start = Instant::now();
@@ -106,7 +139,7 @@ async fn run_until_journaled(
     }
     agent.stop().await.expect("stop");
     server.shutdown().await.expect("server stops");
-    (hand.grasps(), journal, guard)
+    (hand.grasps(), hand.parallel_grasps(), journal, guard)
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -323,4 +356,132 @@ async fn with_the_empty_scenes_depth_a_fixture_under_the_target_is_never_grasped
         );
     }
     drop(guard);
+}
+
+/// The parallel gripper of these tests: 12 cm stroke, 1 cm clearance per jaw (the service asked
+/// for contacts at most 10 cm apart).
+const PARALLEL: &str = "kind = \"parallel\"\nmax_opening_m = 0.12\nclearance_m = 0.01";
+const STROKE_M: f64 = 0.12;
+
+/// A parallel hand over the table scene: the service plans pairs (`fingers = 2`), the sim-hand
+/// (told the same stroke) receives a parallel grasp whose jaws lie on the part under `target_m`,
+/// against the renderer's boxes, opening less than the stroke with room for both clearances.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_parallel_hand_closes_its_jaws_on_the_part_under_target_m() {
+    let frames = rgbd_scenes().join("table");
+    for part in [TALL_WHITE_BOX, RED_BOX] {
+        let name = part.name;
+        let [x, y] = part.centre;
+        let scene = format!("[scene]\ntarget_m = [{x:?}, {y:?}, {:?}]", part.height_m + 0.02);
+        let behaviour = Behaviour {
+            max_opening_m: Some(STROKE_M),
+            ..Behaviour::default()
+        };
+        let (three, pairs, journal, _guard) = run_hand_until_journaled(
+            &format!("rgbd-parallel-{}", name.replace(' ', "-")),
+            &frames,
+            PARALLEL,
+            behaviour,
+            &scene,
+            "ack",
+            1,
+        )
+        .await;
+        let decisions = events(&journal, "decision");
+        assert!(
+            three.is_empty(),
+            "{name}: a three-finger grasp reached a parallel hand"
+        );
+        let g = pairs.first().unwrap_or_else(|| {
+            panic!(
+                "{name}: no parallel grasp reached the hand; decisions {decisions:?}, failures {:?}, hand errors {:?}",
+                events(&journal, "plan_failed"),
+                events(&journal, "hand_error")
+            )
+        });
+        let requests = events(&journal, "plan_request");
+        let decision = decisions
+            .iter()
+            .find(|d| d["frame"] == g.frame_seq)
+            .expect("decision of the frame");
+        assert_eq!(decision["choice"]["by"], "nearest_in_base", "{decision}");
+        // Every candidate was a pair: no `gripper` refusal.
+        for c in decision["candidates"].as_array().expect("candidates") {
+            let checks = c["checks"].as_array().expect("checks");
+            let gripper = checks
+                .iter()
+                .find(|k| k["check"] == "gripper")
+                .expect("gripper check");
+            assert_eq!(gripper["passed"], true, "{name}: {c}");
+        }
+        let [a, b] = [g.jaws[0].point_m, g.jaws[1].point_m];
+        let opening = (0..3).map(|i| (b[i] - a[i]).powi(2)).sum::<f64>().sqrt();
+        eprintln!(
+            "{name}: jaws at {a:.4?} and {b:.4?}, opening {:.4} m (before {:.4} m), {} candidates, {} requests",
+            g.opening_after_m,
+            g.opening_before_m,
+            decision["candidates"].as_array().map_or(0, Vec::len),
+            requests.len()
+        );
+        for jaw in &g.jaws {
+            assert!(
+                part.holds(jaw.point_m, 0.005),
+                "{name}: jaw at {:?} is not on the part; {decision}",
+                jaw.point_m
+            );
+        }
+        assert!((opening - g.opening_after_m).abs() < 1e-9, "{name}: {g:?}");
+        assert!(g.opening_after_m + 0.02 <= STROKE_M + 1e-12, "{name}: {g:?}");
+        assert!(
+            (g.opening_before_m - (g.opening_after_m + 0.02)).abs() < 1e-9,
+            "{name}: {g:?}"
+        );
+        // The closing axis is unit, from jaw 0 to jaw 1; the pose sits at their midpoint.
+        for i in 0..3 {
+            assert!(
+                (g.closing_axis[i] - (b[i] - a[i]) / opening).abs() < 1e-9,
+                "{name}: {g:?}"
+            );
+            assert!(
+                (g.grasp_pose.position_m[i] - (a[i] + b[i]) / 2.0).abs() < 1e-9,
+                "{name}: {g:?}"
+            );
+        }
+        assert_eq!(g.frame_id, "base");
+    }
+}
+
+/// The agent's stroke is wider than the controller's: the sim-hand, the second party, refuses the
+/// parallel grasp the agent checked against its own (wrong) stroke, and the agent journals it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_sim_hand_refuses_a_parallel_grasp_wider_than_its_stroke() {
+    let [x, y] = TALL_WHITE_BOX.centre;
+    let scene = format!(
+        "[scene]\ntarget_m = [{x:?}, {y:?}, {:?}]",
+        TALL_WHITE_BOX.height_m + 0.02
+    );
+    let behaviour = Behaviour {
+        // The white box is 6 cm wide: 6 + 2 x 1 cm clearance > 5 cm.
+        max_opening_m: Some(0.05),
+        ..Behaviour::default()
+    };
+    let (_, pairs, journal, _guard) = run_hand_until_journaled(
+        "rgbd-parallel-stroke",
+        &rgbd_scenes().join("table"),
+        PARALLEL,
+        behaviour,
+        &scene,
+        "hand_error",
+        1,
+    )
+    .await;
+    let errors = events(&journal, "hand_error");
+    let error = errors
+        .first()
+        .unwrap_or_else(|| panic!("no hand error; decisions {:?}", events(&journal, "decision")));
+    assert_eq!(error["code"], "refused", "{error}");
+    let detail = error["detail"].as_str().unwrap_or_default();
+    assert!(detail.contains("exceeds the stroke 0.0500 m"), "{error}");
+    assert!(!pairs.is_empty() && pairs.iter().all(|g| g.opening_before_m > 0.05));
+    assert!(events(&journal, "ack").is_empty());
 }
