@@ -148,6 +148,20 @@ pub struct Grasp {
     /// Unit vector towards the object in the left camera's optical frame (stereo only).
     #[serde(default)]
     pub approach: Option<[f64; 3]>,
+    /// A two-contact grasp's jaws in the same frame (3-D answers with `fingers = 2`).
+    #[serde(default)]
+    pub jaws: Option<Jaws>,
+}
+
+/// Where a parallel jaw closes, camera optical frame: the service's view of the two contacts.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+pub struct Jaws {
+    /// The contacts' midpoint, m.
+    pub center_m: [f64; 3],
+    /// Unit, contact 0 -> contact 1.
+    pub closing_axis: [f64; 3],
+    /// The contacts' distance, m.
+    pub opening_m: f64,
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -221,6 +235,18 @@ mod tests {
         assert_eq!(g.approach, Some([0.0, 0.0, 1.0]));
         assert_eq!(g.contacts[0].point_m, Some([0.1, 0.2, 0.5]));
         assert!(db.stereo.is_some());
+        assert_eq!(g.jaws, None);
+        let pair = r#"{"object":0,"id":1,"contacts":[],"jaws":{"center_m":[0.1,0,0.5],
+            "closing_axis":[1,0,0],"opening_m":0.06,"later":1}}"#;
+        let g: Grasp = serde_json::from_str(pair).expect("jaws");
+        assert_eq!(
+            g.jaws,
+            Some(Jaws {
+                center_m: [0.1, 0.0, 0.5],
+                closing_axis: [1.0, 0.0, 0.0],
+                opening_m: 0.06
+            })
+        );
     }
 
     #[test]

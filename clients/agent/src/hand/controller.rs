@@ -306,6 +306,56 @@ mod tests {
         assert_eq!(controller.state(), HandState::Open);
     }
 
+    #[tokio::test]
+    async fn a_parallel_grasp_is_played_within_the_stroke_and_refused_beyond_it() {
+        let controller = SimController::spawn(
+            "127.0.0.1:0".parse().expect("addr"),
+            Behaviour {
+                max_opening_m: Some(0.07),
+                ..Behaviour::default()
+            },
+        )
+        .await
+        .expect("controller");
+        let hand = LineHand::tcp(controller.addr().to_string(), Duration::from_secs(2), 0.0);
+        // A 6 cm pair opens to 8 cm before closing: wider than 7 cm.
+        let pair = crate::safety::testing::checked_pair(3);
+        let err = hand.grasp(&pair).await.expect_err("beyond the stroke");
+        assert!(
+            err.to_string()
+                .contains("opening_before_m 0.0800 m exceeds the stroke 0.0700 m"),
+            "{err}"
+        );
+        assert_eq!(controller.state(), HandState::Open);
+        controller.set_behaviour(Behaviour {
+            max_opening_m: Some(0.08),
+            ..Behaviour::default()
+        });
+        hand.grasp(&pair).await.expect("within the stroke");
+        assert_eq!(controller.state(), HandState::Holding { grasp_id: 0 });
+        let received = controller.parallel_grasps();
+        assert_eq!(received.len(), 2);
+        assert!(controller.grasps().is_empty());
+        assert_eq!(received[1].jaws.len(), 2);
+        assert!((received[1].opening_after_m - 0.06).abs() < 1e-12);
+    }
+
+    #[test]
+    fn openings_that_are_not_numbers_or_close_wider_than_they_open_are_refused() {
+        let GraspOrder::Parallel(mut g) =
+            GraspOrder::from_checked(&crate::safety::testing::checked_pair(1), 0.0)
+        else {
+            panic!("not a parallel grasp");
+        };
+        assert_eq!(beyond_stroke(&GraspOrder::Parallel(g.clone()), None), None);
+        g.opening_after_m = 0.09;
+        assert!(beyond_stroke(&GraspOrder::Parallel(g.clone()), None).is_some());
+        g.opening_after_m = f64::NAN;
+        assert!(beyond_stroke(&GraspOrder::Parallel(g), None).is_some());
+        let three = GraspOrder::from_checked(&crate::safety::testing::checked(1), 0.1);
+        assert_eq!(beyond_stroke(&three, Some(0.001)), None);
+    }
+
     #[test]
     fn drop_modes_parse_from_their_names() {
         assert_eq!("grasps".parse::<DropMode>(), Ok(DropMode::Grasps));

@@ -11,7 +11,8 @@
 //! - `gripper`: the grasp has as many contacts as the hand has fingers (3 for a three-finger hand,
 //!   2 for a parallel one); a grasp for the other hand is refused here and not placed;
 //! - `three_d`: three (parallel: two) contacts with `point_m` and unit `normal`, a unit `approach`,
-//!   a hand orientation;
+//!   a hand orientation; for a pair, the answer's `jaws` (when given) agree with its contacts
+//!   within [`JAWS_TOLERANCE`];
 //! - `workspace`: every contact and the pre-grasp position inside the base-frame box;
 //! - `hand_span` (three-finger): the largest contact distance <= the hand's aperture;
 //! - `opening` (parallel): opening_m + 2 * clearance_m <= max_opening_m, the opening the jaws
@@ -363,6 +364,9 @@ fn place(grasp: &wire::Grasp, limits: &SafetyLimits) -> Result<Placement, String
             let two: [(Point3<f64>, Vector3<f64>); 2] = contacts
                 .try_into()
                 .map_err(|c: Vec<_>| format!("{} contacts; a parallel-jaw grasp needs 2", c.len()))?;
+            if let Some(jaws) = &grasp.jaws {
+                jaws_agree(jaws, &two)?;
+            }
             let geometry = place_pair(&limits.base_from_camera, &two, approach, limits.standoff_m)
                 .map_err(|e| e.to_string())?;
             let opening_before_m = max_opening_m.min(geometry.opening_m + 2.0 * clearance_m);
@@ -371,6 +375,32 @@ fn place(grasp: &wire::Grasp, limits: &SafetyLimits) -> Result<Placement, String
                 opening_before_m,
             })
         }
+    }
+}
+
+/// Largest disagreement tolerated between the service's `jaws` and its two contacts: m for the
+/// centre and the opening, unit-vector length for the closing axis.
+pub const JAWS_TOLERANCE: f64 = 1e-4;
+
+/// Whether the service's `jaws` (camera frame) are the jaws of its two contacts; else why not.
+fn jaws_agree(jaws: &wire::Jaws, two: &[(Point3<f64>, Vector3<f64>); 2]) -> Result<(), String> {
+    let line = two[1].0 - two[0].0;
+    let opening = line.norm();
+    let centre = Point3::from((two[0].0.coords + two[1].0.coords) / 2.0);
+    let centre_off = (Point3::from(jaws.center_m) - centre).norm();
+    let axis_off = if opening > 0.0 {
+        (Vector3::from(jaws.closing_axis) - line / opening).norm()
+    } else {
+        f64::INFINITY
+    };
+    let opening_off = (jaws.opening_m - opening).abs();
+    // NaN fails every comparison: not finite is disagreement too.
+    if centre_off <= JAWS_TOLERANCE && axis_off <= JAWS_TOLERANCE && opening_off <= JAWS_TOLERANCE {
+        Ok(())
+    } else {
+        Err(format!(
+            "the answer's jaws disagree with its contacts (centre off by {centre_off:.6} m, closing axis by {axis_off:.6}, opening by {opening_off:.6} m)"
+        ))
     }
 }
 
@@ -453,6 +483,7 @@ pub(crate) mod testing {
                 score: None,
             }),
             approach: Some([0.0, 0.0, 1.0]),
+            jaws: None,
         }
     }
 
@@ -700,6 +731,28 @@ mod tests {
         along.contacts[0].point_m = Some([0.0, 0.0, 0.47]);
         along.contacts[1].point_m = Some([0.0, 0.0, 0.53]);
         let far = pair(2, 0.06, [0.0, 0.0, 0.6]);
+        let mut lying = pair(3, 0.06, [0.0; 3]);
+        lying.jaws = Some(wire::Jaws {
+            center_m: [0.0, 0.0, 0.5],
+            closing_axis: [-1.0, 0.0, 0.0],
+            opening_m: 0.06,
+        });
+        let mut agreeing = pair(4, 0.06, [0.0; 3]);
+        agreeing.jaws = Some(wire::Jaws {
+            center_m: [0.0, 0.0, 0.5],
+            closing_axis: [1.0, 0.0, 0.0],
+            opening_m: 0.06,
+        });
+        let s = select(
+            &plan(1, vec![lying.clone(), agreeing]),
+            now,
+            &parallel_limits(),
+            now,
+        );
+        assert_eq!(s.reports[0].refused_because(), ["three_d"]);
+        let detail = s.reports[0].checks[5].detail.clone().unwrap_or_default();
+        assert!(detail.contains("jaws disagree with its contacts"), "{detail}");
+        assert_eq!(s.chosen.map(|g| g.grasp_id()), Some(4));
         let s = select(&plan(1, vec![flat, along, far]), now, &parallel_limits(), now);
         assert!(s.chosen.is_none());
         assert_eq!(s.reports[0].refused_because(), ["three_d"]);
