@@ -416,7 +416,9 @@ pub fn measure_vision(seen: &mut Vision, view: &DepthView<'_>, lift: &LiftSettin
                 o.finger_radius_px,
             );
             if let (Some(opening_m), Some(m_per_px)) = (lift.max_opening_m, geometry.metres_per_px) {
-                o.max_opening_px = Some(opening_m / m_per_px * foreshortening(&geometry, support.as_ref()));
+                // At the object's scale: a pair closing along the view's foreshortened direction
+                // opens up to 1 / cos(tilt) wider in 3-D (README, "Two fingers").
+                o.max_opening_px = Some(opening_m / m_per_px);
             }
             if geometry.finger_radius_px != o.finger_radius_px {
                 let stage = Instant::now();
@@ -451,21 +453,6 @@ pub fn lift_database(
         support_plane,
         objects: geometry,
     });
-}
-
-/// How much shorter than at `metres_per_px` a line parallel to the object's top (or the support)
-/// can look: the cosine of the angle between that plane's normal and the ray to the object's
-/// centre. A jaw stroke in pixels times it keeps every pair closing parallel to the top within the
-/// stroke in 3-D, however the line is turned in the view (1 without a plane or a centre).
-fn foreshortening(geometry: &ObjectGeometry, support: Option<&Plane>) -> f64 {
-    let normal = geometry.top_plane.as_ref().or(support).map(|p| p.normal);
-    match (
-        normal,
-        geometry.centroid_m.and_then(|c| crate::geometry::unit(c.coords)),
-    ) {
-        (Some(n), Some(ray)) => n.dot(&ray).abs().clamp(0.05, 1.0),
-        _ => 1.0,
-    }
 }
 
 /// Every object's grasps (in parallel), the objects' databases, and the scene's best grasps.

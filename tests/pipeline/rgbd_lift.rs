@@ -217,7 +217,8 @@ fn a_box_on_a_shelf_is_lifted_on_the_shelf_s_top_when_at_names_it() {
 
 /// Two fingers on the rendered table with a metric stroke: every best pair of a segmented part
 /// has both contacts on that part's surface within 3 mm, its jaw pose from those contacts, and an
-/// opening within the stroke.
+/// opening within the stroke over the cosine of the top's tilt from the image plane (the stroke
+/// is converted at the object's scale, README "Two fingers").
 #[test]
 fn two_finger_grasps_on_the_rendered_table_lift_to_jaw_poses_on_their_parts() {
     let scene = render::scenes().into_iter().next().expect("the table scene");
@@ -268,9 +269,14 @@ fn two_finger_grasps_on_the_rendered_table_lift_to_jaw_poses_on_their_parts() {
             }
             let jaws = g.jaws.expect("a jaw pose");
             assert!((jaws.opening_m - (pb - pa).norm()).abs() < 1e-12);
+            let scene_part = db.scene.as_ref().expect("a scene part");
+            let geometry = &scene_part.objects[m.object];
+            let top = geometry.top_plane.or(scene_part.support_plane).expect("a plane");
+            let ray = geometry.centroid_m.expect("a centroid").coords.normalize();
+            let cos_tilt = top.normal.dot(&ray).abs();
             assert!(
-                jaws.opening_m <= max_opening_m + CONTACT_TOLERANCE_M,
-                "{} m",
+                jaws.opening_m <= max_opening_m / cos_tilt + CONTACT_TOLERANCE_M,
+                "{} m against {max_opening_m} m / {cos_tilt}",
                 jaws.opening_m
             );
             assert!(
