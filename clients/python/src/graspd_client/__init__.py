@@ -4,11 +4,16 @@
 >>> with Client("http://127.0.0.1:8080") as client:          # doctest: +SKIP
 ...     db = client.plan("spoon.png", friction=0.4, best=3)
 ...     print(db.counts.objects_planned, db.best[0].object, db.best[0].quality)
+
+>>> from graspd_client import AsyncClient
+>>> async with AsyncClient("http://127.0.0.1:8080") as client:    # doctest: +SKIP
+...     db = await client.plan("spoon.png", friction=0.4, best=3)
 """
 
 from ._version import __version__
 from .client import (
     DEFAULT_URL,
+    AsyncClient,
     CalibrationInput,
     CameraInput,
     Client,
@@ -16,7 +21,22 @@ from .client import (
     ImageInput,
     sniff_media_type,
 )
-from .errors import GraspdError, GraspdTransportError
+from .errors import (
+    BadRequestError,
+    GraspdConnectionError,
+    GraspdError,
+    GraspdResponseError,
+    GraspdStatusError,
+    GraspdTimeoutError,
+    GraspdTransportError,
+    NotFoundError,
+    PayloadTooLargeError,
+    RequestTimeoutError,
+    ServiceUnavailableError,
+    UnauthorizedError,
+    UnprocessableEntityError,
+    UnsupportedMediaTypeError,
+)
 from .models import (
     AnalyzeResult,
     Calibration,
@@ -56,8 +76,9 @@ from .models import (
 from .png import DisparityMap, GrayImage, PngImage, decode_gray, png_size
 
 __all__ = [
-    "DEFAULT_URL",
     "AnalyzeResult",
+    "AsyncClient",
+    "BadRequestError",
     "Calibration",
     "CalibrationInput",
     "CameraInput",
@@ -67,27 +88,35 @@ __all__ = [
     "ContactInput",
     "ContourInfo",
     "Counts",
+    "DEFAULT_URL",
     "DisparityMap",
     "DisparityParams",
     "ExcludedSegment",
     "FrictionCone",
     "Grasp",
-    "JawPose",
     "GraspContact",
     "GraspDatabase",
     "GraspLists",
+    "GraspdConnectionError",
     "GraspdError",
+    "GraspdResponseError",
+    "GraspdStatusError",
+    "GraspdTimeoutError",
     "GraspdTransportError",
     "GrayImage",
     "Health",
     "ImageInfo",
     "ImageInput",
-    "Plane",
+    "JawPose",
+    "NotFoundError",
+    "PayloadTooLargeError",
     "PlanParams",
     "PlanWarning",
+    "Plane",
     "PngImage",
     "Quality",
     "Region",
+    "RequestTimeoutError",
     "ResponseShapeError",
     "RgbdDatabase",
     "SceneCounts",
@@ -96,11 +125,15 @@ __all__ = [
     "SceneObject",
     "SceneObject3D",
     "Segment",
+    "ServiceUnavailableError",
     "StereoDatabase",
     "StereoInfo",
     "StereoParams",
     "StereoTimings",
     "Timings",
+    "UnauthorizedError",
+    "UnprocessableEntityError",
+    "UnsupportedMediaTypeError",
     "__version__",
     "decode_gray",
     "png_size",

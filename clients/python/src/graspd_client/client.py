@@ -1,5 +1,11 @@
-"""The HTTP client: one method per endpoint of the graspd service, bodies built as the service
-documents them, answers turned into typed results, errors into :class:`GraspdError`.
+"""The HTTP clients: :class:`Client` (blocking) and :class:`AsyncClient` (asyncio), one method per
+endpoint of the graspd service, bodies built as the service documents them, answers turned into
+typed results, errors into the :mod:`graspd_client.errors` hierarchy.
+
+Both clients share one implementation: each endpoint is a function that builds a :class:`_Call`
+(what to send, and how to read the answer) without doing any I/O, and one table of those functions
+(:class:`_Endpoints`) gives both clients their methods. The clients themselves only send, sleep and
+resend; what is retried and how long to wait is decided in :class:`_Base`, shared by both.
 
 Parameters are passed through by name (``client.plan(png, friction=0.4, best=3)``, or as a mapping
 ``params={"friction": 0.4}``; a name in both is a ``TypeError``) and validated by the server alone,
@@ -13,27 +19,33 @@ doing any work) after sleeping that long (capped by ``max_retry_wait``), and con
 (refused, reset, closed without an answer, connect timeout) after an exponential backoff. Every
 endpoint is a pure computation, so resending is safe. Nothing else is retried: not 4xx, not
 ``plan_timeout`` (a plan over the server's limit would be over it again), not read timeouts.
+
+Images, calibrations and cameras given as paths are read when the call is built, before any
+request (also in :class:`AsyncClient`: a local read, not network I/O); pass ``bytes`` to read them
+your own way.
 """
 
 from __future__ import annotations
 
+import asyncio
 import email.utils
+import functools
 import json
 import math
 import os
 import time
 import zlib
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Coroutine, Mapping, Sequence
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any, TypeVar
+from typing import IO, Any, Generic, ParamSpec, Self, TypeVar, overload
 
 import httpx
 
 from ._version import __version__
-from .errors import GraspdError, GraspdTransportError
+from .errors import GraspdResponseError, GraspdStatusError, status_error, transport_error
 from .models import (
     AnalyzeResult,
     Calibration,
@@ -50,6 +62,10 @@ from .png import PNG_SIGNATURE, DisparityMap, PngImage
 DEFAULT_URL = "http://127.0.0.1:8080"
 
 T = TypeVar("T")
+P = ParamSpec("P")
+#: The httpx client a shell sends with, and the transport it takes.
+H = TypeVar("H", httpx.Client, httpx.AsyncClient)
+X = TypeVar("X", httpx.BaseTransport, httpx.AsyncBaseTransport)
 
 #: An image: its bytes, a path to read, or a binary file object (read once, so retries can resend).
 ImageInput = bytes | bytearray | memoryview | str | os.PathLike[str] | IO[bytes]
@@ -204,7 +220,7 @@ def _media_type(response: httpx.Response) -> str:
     return value.split(";")[0].strip().lower()
 
 
-def _error_from(response: httpx.Response) -> GraspdError:
+def _error_from(response: httpx.Response) -> GraspdStatusError:
     header_id = response.headers.get("x-request-id")
     retry_after = _parse_retry_after(response.headers.get("retry-after"))
     if _media_type(response) in ("application/problem+json", "application/json"):
@@ -215,7 +231,7 @@ def _error_from(response: httpx.Response) -> GraspdError:
         code = body.get("code") if isinstance(body, dict) else None
         if isinstance(body, dict) and isinstance(code, str):
             body_id = body.get("request_id")
-            return GraspdError(
+            return status_error(
                 status=response.status_code,
                 code=code,
                 title=str(body.get("title", "")),
@@ -227,7 +243,7 @@ def _error_from(response: httpx.Response) -> GraspdError:
     text = response.text.strip()
     if len(text) > 300:
         text = text[:297] + "..."
-    return GraspdError(
+    return status_error(
         status=response.status_code,
         code="http_error",
         title=f"HTTP {response.status_code} without a problem+json body",
@@ -237,8 +253,8 @@ def _error_from(response: httpx.Response) -> GraspdError:
     )
 
 
-def _invalid(response: httpx.Response, detail: str) -> GraspdError:
-    return GraspdError(
+def _invalid(response: httpx.Response, detail: str) -> GraspdResponseError:
+    return GraspdResponseError(
         status=response.status_code,
         code="invalid_response",
         title="The response does not follow the service's contract",
@@ -247,490 +263,11 @@ def _invalid(response: httpx.Response, detail: str) -> GraspdError:
     )
 
 
-class Client:
-    """A client of one graspd server.
 
-    ``timeout`` (seconds, httpx semantics: for connecting, and for each read and write; None = no
-    limit) is the default of every request; each method takes its own ``timeout=`` too.
-    ``retries`` is how many times a request may be sent again (0: never), see the module doc;
-    ``max_retry_wait`` caps one wait, whatever ``Retry-After`` says; ``backoff`` is the first wait
-    after a connection failure, doubled each time.
+def _parse_json(build: Callable[[object, str | None], T]) -> Callable[[httpx.Response], T]:
+    """The reader of a JSON answer: its media type, its JSON, then ``build`` (a ``from_dict``)."""
 
-    Use it as a context manager, or call :meth:`close`. One client may be shared between threads
-    (its httpx.Client can be).
-    """
-
-    def __init__(
-        self,
-        base_url: str = DEFAULT_URL,
-        api_key: str | None = None,
-        timeout: float | None = 30.0,
-        retries: int = 2,
-        *,
-        max_retry_wait: float = 10.0,
-        backoff: float = 0.2,
-    ) -> None:
-        if retries < 0:
-            raise ValueError("retries must be >= 0")
-        if max_retry_wait < 0 or backoff < 0:
-            raise ValueError("max_retry_wait and backoff must be >= 0")
-        self.base_url = base_url.rstrip("/")
-        self.timeout = timeout
-        self.retries = retries
-        self.max_retry_wait = max_retry_wait
-        self.backoff = backoff
-        headers = {"User-Agent": f"graspd-client/{__version__}"}
-        if api_key is not None:
-            headers["Authorization"] = f"Bearer {api_key}"
-        self._http = httpx.Client(base_url=self.base_url, headers=headers, timeout=timeout)
-
-    def __repr__(self) -> str:
-        return f"Client({self.base_url!r}, retries={self.retries}, timeout={self.timeout!r})"
-
-    def close(self) -> None:
-        self._http.close()
-
-    def __enter__(self) -> Client:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
-
-    # --- planning ---
-
-    def plan(
-        self,
-        image: ImageInput,
-        mask: ImageInput | None = None,
-        *,
-        background: ImageInput | None = None,
-        params: Mapping[str, Any] | None = None,
-        multipart: bool = False,
-        content_type: str | None = None,
-        request_id: str | None = None,
-        timeout: float | None = None,
-        **more_params: Any,
-    ) -> GraspDatabase:
-        """``POST /v1/plan``: the grasp database of every object in ``image`` (``objects=``,
-        ``at=(x, y)``, ``max_objects=``, ``border_objects=`` choose which are planned).
-
-        Without a mask or a background the image is the raw body (its media type sniffed from its
-        bytes, or ``content_type``) and the parameters go in the query string; with either, or with
-        ``multipart=True``, the body is a form with parts ``image``, ``mask`` (a label image: each
-        distinct non-zero value one object), ``background`` (the empty scene, same size) and
-        ``params`` (JSON).
-        """
-        merged = _merge(params, more_params)
-        parts = _ImageParts(image, mask, background, content_type)
-        response = self._plan(parts, multipart, request_id, timeout, merged, False)
-        return self._parse(response, GraspDatabase.from_dict)
-
-    def plan_overlay(
-        self,
-        image: ImageInput,
-        mask: ImageInput | None = None,
-        *,
-        background: ImageInput | None = None,
-        params: Mapping[str, Any] | None = None,
-        multipart: bool = False,
-        content_type: str | None = None,
-        request_id: str | None = None,
-        timeout: float | None = None,
-        **more_params: Any,
-    ) -> PngImage:
-        """``POST /v1/plan`` with ``Accept: image/png``: the overlay (image, legend to its right)."""
-        merged = _merge(params, more_params)
-        parts = _ImageParts(image, mask, background, content_type)
-        response = self._plan(parts, multipart, request_id, timeout, merged, True)
-        return self._png(response)
-
-    def plan_stereo(
-        self,
-        left: ImageInput,
-        right: ImageInput,
-        calibration: CalibrationInput,
-        *,
-        params: Mapping[str, Any] | None = None,
-        request_id: str | None = None,
-        timeout: float | None = None,
-        **more_params: Any,
-    ) -> StereoDatabase:
-        """``POST /v1/plan/stereo``: plan in the left image of a rectified pair, contacts in 3-D.
-        ``params`` holds planar and stereo parameters alike (``num_disparities``,
-        ``finger_radius_m``, ...)."""
-        merged = _merge(params, more_params)
-        response = self._stereo(left, right, calibration, request_id, timeout, merged, False)
-        return self._parse(response, StereoDatabase.from_dict)
-
-    def plan_stereo_overlay(
-        self,
-        left: ImageInput,
-        right: ImageInput,
-        calibration: CalibrationInput,
-        *,
-        params: Mapping[str, Any] | None = None,
-        request_id: str | None = None,
-        timeout: float | None = None,
-        **more_params: Any,
-    ) -> PngImage:
-        """``POST /v1/plan/stereo?format=png``: the overlay of the left image."""
-        merged = _merge(params, more_params)
-        response = self._stereo(left, right, calibration, request_id, timeout, merged, True)
-        return self._png(response)
-
-    def plan_rgbd(
-        self,
-        color: ImageInput,
-        depth: ImageInput,
-        camera: CameraInput,
-        *,
-        background: ImageInput | None = None,
-        params: Mapping[str, Any] | None = None,
-        request_id: str | None = None,
-        timeout: float | None = None,
-        **more_params: Any,
-    ) -> RgbdDatabase:
-        """``POST /v1/plan/rgbd``: plan the objects standing on the support plane of a colour image
-        and the depth registered to it (16-bit grey PNG, ``depth_scale_m`` metres per unit,
-        millimetres by default, 0 = no data), with the colour camera's intrinsics. ``params``
-        holds planar and RGB-D parameters alike (``depth_scale_m``, ``min_height_m``,
-        ``max_height_m``, ``at``, ``best``, ...). ``background`` is an optional depth image of the
-        empty scene (same camera, size and scale): only what stands in front of it is object.
-        Refusals of the frame itself: 422 ``depth_size_mismatch``, ``invalid_depth``,
-        ``invalid_camera``, ``background_size_mismatch``."""
-        merged = _merge(params, more_params)
-        response = self._rgbd(color, depth, camera, background, request_id, timeout, merged, False)
-        return self._parse(response, RgbdDatabase.from_dict)
-
-    def plan_rgbd_overlay(
-        self,
-        color: ImageInput,
-        depth: ImageInput,
-        camera: CameraInput,
-        *,
-        background: ImageInput | None = None,
-        params: Mapping[str, Any] | None = None,
-        request_id: str | None = None,
-        timeout: float | None = None,
-        **more_params: Any,
-    ) -> PngImage:
-        """``POST /v1/plan/rgbd`` with ``Accept: image/png``: the overlay of the colour image."""
-        merged = _merge(params, more_params)
-        response = self._rgbd(color, depth, camera, background, request_id, timeout, merged, True)
-        return self._png(response)
-
-    def disparity(
-        self,
-        left: ImageInput,
-        right: ImageInput,
-        *,
-        color: bool = False,
-        params: Mapping[str, Any] | None = None,
-        request_id: str | None = None,
-        timeout: float | None = None,
-        **more_params: Any,
-    ) -> PngImage:
-        """``POST /v1/disparity``: the left image's disparity map as PNG, 16-bit grey with value =
-        round(disparity x 256) and 0 = none (decode it with :meth:`disparity_map`); with
-        ``color=True`` a false-colour picture with a scale bar below it. Takes stereo parameters
-        only; the endpoint takes no calibration."""
-        files = self._pair_parts(left, right)
-        self._add_params_part(files, _check_params(_merge(params, more_params)))
-        query = [("format", "color")] if color else []
-        response = self._send(
-            "POST",
-            "/v1/disparity",
-            query=query,
-            files=files,
-            accept=_PNG_ACCEPT,
-            request_id=request_id,
-            timeout=timeout,
-        )
-        return self._png(response)
-
-    def disparity_map(
-        self,
-        left: ImageInput,
-        right: ImageInput,
-        *,
-        params: Mapping[str, Any] | None = None,
-        request_id: str | None = None,
-        timeout: float | None = None,
-        **more_params: Any,
-    ) -> DisparityMap:
-        """:meth:`disparity`'s 16-bit map, decoded: ``map.disparity(x, y)`` in px or None."""
-        png = self.disparity(
-            left, right, params=_merge(params, more_params), request_id=request_id, timeout=timeout
-        )
-        try:
-            return DisparityMap.from_png16(bytes(png), request_id=png.request_id)
-        except (ValueError, zlib.error) as e:
-            raise GraspdError(
-                200,
-                "invalid_response",
-                "The disparity map could not be decoded",
-                str(e),
-                png.request_id,
-            ) from e
-
-    def analyze(
-        self,
-        contacts: Sequence[ContactInput],
-        mu: float,
-        com: Sequence[float],
-        rho: float | None = None,
-        *,
-        request_id: str | None = None,
-        timeout: float | None = None,
-        **fields: Any,
-    ) -> AnalyzeResult:
-        """``POST /v1/analyze``: force closure, epsilon (L1), focus and the smallest closing mu of
-        contacts given directly. ``rho`` defaults (server side) to the largest distance from
-        ``com`` to a contact. Extra ``fields`` are sent as they are (the server refuses unknown
-        ones with 400 ``malformed_json``)."""
-        body: dict[str, Any] = {
-            "contacts": [_contact_dict(c) for c in contacts],
-            "mu": mu,
-            "com": list(com),
-        }
-        if rho is not None:
-            body["rho"] = rho
-        body.update(fields)
-        response = self._send(
-            "POST",
-            "/v1/analyze",
-            content=json.dumps(body).encode(),
-            content_type="application/json",
-            accept=_JSON_ACCEPT,
-            request_id=request_id,
-            timeout=timeout,
-        )
-        return self._parse(response, AnalyzeResult.from_dict)
-
-    # --- operations ---
-
-    def healthz(self, *, request_id: str | None = None, timeout: float | None = None) -> Health:
-        """``GET /healthz``: liveness and the admission counters."""
-        response = self._send("GET", "/healthz", accept=_JSON_ACCEPT, request_id=request_id, timeout=timeout)
-        return self._parse(response, Health.from_dict)
-
-    def readyz(self, *, request_id: str | None = None, timeout: float | None = None) -> Health:
-        """``GET /readyz``: the health while taking plans; raises ``shutting_down`` (503) once the
-        server drains."""
-        response = self._send("GET", "/readyz", accept=_JSON_ACCEPT, request_id=request_id, timeout=timeout)
-        return self._parse(response, Health.from_dict)
-
-    def metrics(self, *, request_id: str | None = None, timeout: float | None = None) -> str:
-        """``GET /metrics``: the Prometheus text exposition."""
-        response = self._send("GET", "/metrics", accept="text/plain", request_id=request_id, timeout=timeout)
-        return response.text
-
-    def openapi(self, *, request_id: str | None = None, timeout: float | None = None) -> dict[str, Any]:
-        """``GET /openapi.json``: the served OpenAPI 3.1 document."""
-        response = self._send(
-            "GET", "/openapi.json", accept=_JSON_ACCEPT, request_id=request_id, timeout=timeout
-        )
-        try:
-            doc = response.json()
-        except ValueError as e:
-            raise _invalid(response, f"the OpenAPI document is not JSON: {e}") from e
-        if not isinstance(doc, dict):
-            raise _invalid(response, "the OpenAPI document is not a JSON object")
-        return doc
-
-    # --- request building ---
-
-    def _plan(
-        self,
-        parts: _ImageParts,
-        multipart: bool,
-        request_id: str | None,
-        timeout: float | None,
-        params: Mapping[str, Any],
-        overlay: bool,
-    ) -> httpx.Response:
-        sent = _check_params(params)
-        data = _read_image(parts.image, "image")
-        # /v1/plan negotiates on Accept (the stereo endpoint only reads ?format=png).
-        query: list[tuple[str, str]] = []
-        accept = _PNG_ACCEPT if overlay else _JSON_ACCEPT
-        if parts.mask is None and parts.background is None and not multipart:
-            query.extend((name, _query_value(value)) for name, value in sent.items())
-            return self._send(
-                "POST",
-                "/v1/plan",
-                query=query,
-                content=data,
-                content_type=parts.content_type or sniff_media_type(data),
-                accept=accept,
-                request_id=request_id,
-                timeout=timeout,
-            )
-        files: list[tuple[str, tuple[str | None, bytes, str]]] = [
-            ("image", ("image", data, parts.content_type or sniff_media_type(data)))
-        ]
-        for name, value in (("mask", parts.mask), ("background", parts.background)):
-            if value is not None:
-                part = _read_image(value, name)
-                files.append((name, (name, part, sniff_media_type(part))))
-        self._add_params_part(files, sent)
-        return self._send(
-            "POST",
-            "/v1/plan",
-            query=query,
-            files=files,
-            accept=accept,
-            request_id=request_id,
-            timeout=timeout,
-        )
-
-    def _stereo(
-        self,
-        left: ImageInput,
-        right: ImageInput,
-        calibration: CalibrationInput,
-        request_id: str | None,
-        timeout: float | None,
-        params: Mapping[str, Any],
-        overlay: bool,
-    ) -> httpx.Response:
-        sent = _check_params(params)
-        files = self._pair_parts(left, right)
-        files.append(("calibration", (None, _read_calibration(calibration), "text/plain")))
-        self._add_params_part(files, sent)
-        return self._send(
-            "POST",
-            "/v1/plan/stereo",
-            query=[("format", "png")] if overlay else [],
-            files=files,
-            accept=_PNG_ACCEPT if overlay else _JSON_ACCEPT,
-            request_id=request_id,
-            timeout=timeout,
-        )
-
-    def _rgbd(
-        self,
-        color: ImageInput,
-        depth: ImageInput,
-        camera: CameraInput,
-        background: ImageInput | None,
-        request_id: str | None,
-        timeout: float | None,
-        params: Mapping[str, Any],
-        overlay: bool,
-    ) -> httpx.Response:
-        sent = _check_params(params)
-        color_data = _read_image(color, "color")
-        depth_data = _read_image(depth, "depth")
-        files: list[tuple[str, tuple[str | None, bytes, str]]] = [
-            ("color", ("color", color_data, sniff_media_type(color_data))),
-            ("depth", ("depth", depth_data, sniff_media_type(depth_data))),
-            ("camera", (None, _read_camera(camera), "application/json")),
-        ]
-        if background is not None:
-            empty = _read_image(background, "background")
-            files.append(("background", ("background", empty, sniff_media_type(empty))))
-        self._add_params_part(files, sent)
-        return self._send(
-            "POST",
-            "/v1/plan/rgbd",
-            files=files,
-            accept=_PNG_ACCEPT if overlay else _JSON_ACCEPT,
-            request_id=request_id,
-            timeout=timeout,
-        )
-
-    @staticmethod
-    def _pair_parts(left: ImageInput, right: ImageInput) -> list[tuple[str, tuple[str | None, bytes, str]]]:
-        left_data = _read_image(left, "left")
-        right_data = _read_image(right, "right")
-        return [
-            ("left", ("left", left_data, sniff_media_type(left_data))),
-            ("right", ("right", right_data, sniff_media_type(right_data))),
-        ]
-
-    @staticmethod
-    def _add_params_part(
-        files: list[tuple[str, tuple[str | None, bytes, str]]], params: Mapping[str, Any]
-    ) -> None:
-        if params:
-            text = json.dumps({k: _json_value(v) for k, v in params.items()})
-            files.append(("params", (None, text.encode(), "application/json")))
-
-    # --- sending, retrying, answering ---
-
-    def _send(
-        self,
-        method: str,
-        path: str,
-        *,
-        query: Sequence[tuple[str, str]] = (),
-        content: bytes | None = None,
-        content_type: str | None = None,
-        files: Sequence[tuple[str, tuple[str | None, bytes, str]]] | None = None,
-        accept: str,
-        request_id: str | None,
-        timeout: float | None,
-    ) -> httpx.Response:
-        headers = {"Accept": accept}
-        if content_type is not None:
-            headers["Content-Type"] = content_type
-        if request_id is not None:
-            headers["X-Request-Id"] = request_id
-        effective = self.timeout if timeout is None else timeout
-        attempt = 0
-        while True:
-            # A fresh request each time: a multipart body is a stream, read once.
-            request = self._http.build_request(
-                method,
-                path,
-                params=list(query),
-                content=content,
-                files=files,
-                headers=headers,
-                timeout=effective,
-            )
-            try:
-                response = self._http.send(request)
-            except httpx.TimeoutException as e:
-                if isinstance(e, httpx.ConnectTimeout) and attempt < self.retries:
-                    self._sleep(self.backoff * 2**attempt)
-                    attempt += 1
-                    continue
-                raise GraspdTransportError(
-                    "timeout", f"{method} {path}: {type(e).__name__} after {effective} s: {e}", request_id
-                ) from e
-            except _RETRYABLE_TRANSPORT as e:
-                if attempt < self.retries:
-                    self._sleep(self.backoff * 2**attempt)
-                    attempt += 1
-                    continue
-                raise GraspdTransportError(
-                    "transport", f"{method} {self.base_url}{path}: {type(e).__name__}: {e}", request_id
-                ) from e
-            except httpx.HTTPError as e:
-                raise GraspdTransportError(
-                    "transport", f"{method} {self.base_url}{path}: {type(e).__name__}: {e}", request_id
-                ) from e
-            if response.status_code < 400:
-                return response
-            error = _error_from(response)
-            if error.status == 503 and error.retry_after is not None and attempt < self.retries:
-                self._sleep(error.retry_after)
-                attempt += 1
-                continue
-            raise error
-
-    def _sleep(self, seconds: float) -> None:
-        time.sleep(min(max(0.0, seconds), self.max_retry_wait))
-
-    @staticmethod
-    def _parse(response: httpx.Response, build: Callable[[object, str | None], T]) -> T:
+    def parse(response: httpx.Response) -> T:
         if _media_type(response) != "application/json":
             raise _invalid(
                 response, f"expected application/json, got {_media_type(response) or 'no content type'}"
@@ -744,14 +281,632 @@ class Client:
         except ResponseShapeError as e:
             raise _invalid(response, str(e)) from e
 
-    @staticmethod
-    def _png(response: httpx.Response) -> PngImage:
-        if _media_type(response) != "image/png" or not response.content.startswith(PNG_SIGNATURE):
-            raise _invalid(response, f"expected a PNG, got {_media_type(response) or 'no content type'}")
-        try:
-            return PngImage(response.content, request_id=response.headers.get("x-request-id"))
-        except ValueError as e:
-            raise _invalid(response, str(e)) from e
+    return parse
+
+
+def _parse_png(response: httpx.Response) -> PngImage:
+    if _media_type(response) != "image/png" or not response.content.startswith(PNG_SIGNATURE):
+        raise _invalid(response, f"expected a PNG, got {_media_type(response) or 'no content type'}")
+    try:
+        return PngImage(response.content, request_id=response.headers.get("x-request-id"))
+    except ValueError as e:
+        raise _invalid(response, str(e)) from e
+
+
+def _parse_text(response: httpx.Response) -> str:
+    return response.text
+
+
+def _parse_openapi(response: httpx.Response) -> dict[str, Any]:
+    try:
+        doc = response.json()
+    except ValueError as e:
+        raise _invalid(response, f"the OpenAPI document is not JSON: {e}") from e
+    if not isinstance(doc, dict):
+        raise _invalid(response, "the OpenAPI document is not a JSON object")
+    return doc
+
+
+def _parse_disparity_map(response: httpx.Response) -> DisparityMap:
+    png = _parse_png(response)
+    try:
+        return DisparityMap.from_png16(bytes(png), request_id=png.request_id)
+    except (ValueError, zlib.error) as e:
+        raise GraspdResponseError(
+            200,
+            "invalid_response",
+            "The disparity map could not be decoded",
+            str(e),
+            png.request_id,
+        ) from e
+
+
+_Files = list[tuple[str, tuple[str | None, bytes, str]]]
+
+
+@dataclass(frozen=True)
+class _Call(Generic[T]):
+    """One request to make, described without doing it (sans-IO): everything to build the
+    ``httpx.Request`` (again for each attempt: a multipart body is a stream, read once), and the
+    function that turns a success into the result."""
+
+    method: str
+    path: str
+    parse: Callable[[httpx.Response], T]
+    accept: str
+    request_id: str | None
+    #: Seconds for this call; None: the client's ``timeout``.
+    timeout: float | None
+    query: Sequence[tuple[str, str]] = ()
+    content: bytes | None = None
+    content_type: str | None = None
+    files: _Files | None = None
+    headers: Mapping[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        headers = {"Accept": self.accept}
+        if self.content_type is not None:
+            headers["Content-Type"] = self.content_type
+        if self.request_id is not None:
+            headers["X-Request-Id"] = self.request_id
+        object.__setattr__(self, "headers", headers)
+
+
+# --- the endpoints: one function each, shared by Client and AsyncClient ---
+
+
+def plan(
+    image: ImageInput,
+    mask: ImageInput | None = None,
+    *,
+    background: ImageInput | None = None,
+    params: Mapping[str, Any] | None = None,
+    multipart: bool = False,
+    content_type: str | None = None,
+    request_id: str | None = None,
+    timeout: float | None = None,
+    **more_params: Any,
+) -> _Call[GraspDatabase]:
+    """``POST /v1/plan``: the grasp database of every object in ``image`` (``objects=``,
+    ``at=(x, y)``, ``max_objects=``, ``border_objects=`` choose which are planned).
+
+    Without a mask or a background the image is the raw body (its media type sniffed from its
+    bytes, or ``content_type``) and the parameters go in the query string; with either, or with
+    ``multipart=True``, the body is a form with parts ``image``, ``mask`` (a label image: each
+    distinct non-zero value one object), ``background`` (the empty scene, same size) and
+    ``params`` (JSON).
+    """
+    parts = _ImageParts(image, mask, background, content_type)
+    merged = _merge(params, more_params)
+    return _plan_call(parts, multipart, request_id, timeout, merged, _parse_json(GraspDatabase.from_dict))
+
+
+def plan_overlay(
+    image: ImageInput,
+    mask: ImageInput | None = None,
+    *,
+    background: ImageInput | None = None,
+    params: Mapping[str, Any] | None = None,
+    multipart: bool = False,
+    content_type: str | None = None,
+    request_id: str | None = None,
+    timeout: float | None = None,
+    **more_params: Any,
+) -> _Call[PngImage]:
+    """``POST /v1/plan`` with ``Accept: image/png``: the overlay (image, legend to its right)."""
+    parts = _ImageParts(image, mask, background, content_type)
+    merged = _merge(params, more_params)
+    return _plan_call(parts, multipart, request_id, timeout, merged, _parse_png)
+
+
+def plan_stereo(
+    left: ImageInput,
+    right: ImageInput,
+    calibration: CalibrationInput,
+    *,
+    params: Mapping[str, Any] | None = None,
+    request_id: str | None = None,
+    timeout: float | None = None,
+    **more_params: Any,
+) -> _Call[StereoDatabase]:
+    """``POST /v1/plan/stereo``: plan in the left image of a rectified pair, contacts in 3-D.
+    ``params`` holds planar and stereo parameters alike (``num_disparities``,
+    ``finger_radius_m``, ...)."""
+    merged = _merge(params, more_params)
+    parse = _parse_json(StereoDatabase.from_dict)
+    return _stereo_call(left, right, calibration, request_id, timeout, merged, parse)
+
+
+def plan_stereo_overlay(
+    left: ImageInput,
+    right: ImageInput,
+    calibration: CalibrationInput,
+    *,
+    params: Mapping[str, Any] | None = None,
+    request_id: str | None = None,
+    timeout: float | None = None,
+    **more_params: Any,
+) -> _Call[PngImage]:
+    """``POST /v1/plan/stereo?format=png``: the overlay of the left image."""
+    merged = _merge(params, more_params)
+    return _stereo_call(left, right, calibration, request_id, timeout, merged, _parse_png)
+
+
+def plan_rgbd(
+    color: ImageInput,
+    depth: ImageInput,
+    camera: CameraInput,
+    *,
+    background: ImageInput | None = None,
+    params: Mapping[str, Any] | None = None,
+    request_id: str | None = None,
+    timeout: float | None = None,
+    **more_params: Any,
+) -> _Call[RgbdDatabase]:
+    """``POST /v1/plan/rgbd``: plan the objects standing on the support plane of a colour image
+    and the depth registered to it (16-bit grey PNG, ``depth_scale_m`` metres per unit,
+    millimetres by default, 0 = no data), with the colour camera's intrinsics. ``params``
+    holds planar and RGB-D parameters alike (``depth_scale_m``, ``min_height_m``,
+    ``max_height_m``, ``at``, ``best``, ...). ``background`` is an optional depth image of the
+    empty scene (same camera, size and scale): only what stands in front of it is object.
+    Refusals of the frame itself: 422 ``depth_size_mismatch``, ``invalid_depth``,
+    ``invalid_camera``, ``background_size_mismatch``."""
+    merged = _merge(params, more_params)
+    parse = _parse_json(RgbdDatabase.from_dict)
+    return _rgbd_call(color, depth, camera, background, request_id, timeout, merged, parse)
+
+
+def plan_rgbd_overlay(
+    color: ImageInput,
+    depth: ImageInput,
+    camera: CameraInput,
+    *,
+    background: ImageInput | None = None,
+    params: Mapping[str, Any] | None = None,
+    request_id: str | None = None,
+    timeout: float | None = None,
+    **more_params: Any,
+) -> _Call[PngImage]:
+    """``POST /v1/plan/rgbd`` with ``Accept: image/png``: the overlay of the colour image."""
+    merged = _merge(params, more_params)
+    return _rgbd_call(color, depth, camera, background, request_id, timeout, merged, _parse_png)
+
+
+def disparity(
+    left: ImageInput,
+    right: ImageInput,
+    *,
+    color: bool = False,
+    params: Mapping[str, Any] | None = None,
+    request_id: str | None = None,
+    timeout: float | None = None,
+    **more_params: Any,
+) -> _Call[PngImage]:
+    """``POST /v1/disparity``: the left image's disparity map as PNG, 16-bit grey with value =
+    round(disparity x 256) and 0 = none (decode it with :meth:`disparity_map`); with
+    ``color=True`` a false-colour picture with a scale bar below it. Takes stereo parameters
+    only; the endpoint takes no calibration."""
+    merged = _merge(params, more_params)
+    return _disparity_call(left, right, color, request_id, timeout, merged, _parse_png)
+
+
+def disparity_map(
+    left: ImageInput,
+    right: ImageInput,
+    *,
+    params: Mapping[str, Any] | None = None,
+    request_id: str | None = None,
+    timeout: float | None = None,
+    **more_params: Any,
+) -> _Call[DisparityMap]:
+    """:meth:`disparity`'s 16-bit map, decoded: ``map.disparity(x, y)`` in px or None."""
+    merged = _merge(params, more_params)
+    return _disparity_call(left, right, False, request_id, timeout, merged, _parse_disparity_map)
+
+
+def analyze(
+    contacts: Sequence[ContactInput],
+    mu: float,
+    com: Sequence[float],
+    rho: float | None = None,
+    *,
+    request_id: str | None = None,
+    timeout: float | None = None,
+    **fields: Any,
+) -> _Call[AnalyzeResult]:
+    """``POST /v1/analyze``: force closure, epsilon (L1), focus and the smallest closing mu of
+    contacts given directly. ``rho`` defaults (server side) to the largest distance from
+    ``com`` to a contact. Extra ``fields`` are sent as they are (the server refuses unknown
+    ones with 400 ``malformed_json``)."""
+    body: dict[str, Any] = {
+        "contacts": [_contact_dict(c) for c in contacts],
+        "mu": mu,
+        "com": list(com),
+    }
+    if rho is not None:
+        body["rho"] = rho
+    body.update(fields)
+    return _Call(
+        "POST",
+        "/v1/analyze",
+        _parse_json(AnalyzeResult.from_dict),
+        _JSON_ACCEPT,
+        request_id,
+        timeout,
+        content=json.dumps(body).encode(),
+        content_type="application/json",
+    )
+
+
+def healthz(*, request_id: str | None = None, timeout: float | None = None) -> _Call[Health]:
+    """``GET /healthz``: liveness and the admission counters."""
+    return _Call("GET", "/healthz", _parse_json(Health.from_dict), _JSON_ACCEPT, request_id, timeout)
+
+
+def readyz(*, request_id: str | None = None, timeout: float | None = None) -> _Call[Health]:
+    """``GET /readyz``: the health while taking plans; raises ``shutting_down`` (503) once the
+    server drains."""
+    return _Call("GET", "/readyz", _parse_json(Health.from_dict), _JSON_ACCEPT, request_id, timeout)
+
+
+def metrics(*, request_id: str | None = None, timeout: float | None = None) -> _Call[str]:
+    """``GET /metrics``: the Prometheus text exposition."""
+    return _Call("GET", "/metrics", _parse_text, "text/plain", request_id, timeout)
+
+
+def openapi(*, request_id: str | None = None, timeout: float | None = None) -> _Call[dict[str, Any]]:
+    """``GET /openapi.json``: the served OpenAPI 3.1 document."""
+    return _Call("GET", "/openapi.json", _parse_openapi, _JSON_ACCEPT, request_id, timeout)
+
+
+# --- request building ---
+
+
+def _plan_call(
+    parts: _ImageParts,
+    multipart: bool,
+    request_id: str | None,
+    timeout: float | None,
+    params: Mapping[str, Any],
+    parse: Callable[[httpx.Response], T],
+) -> _Call[T]:
+    sent = _check_params(params)
+    data = _read_image(parts.image, "image")
+    # /v1/plan negotiates on Accept (the stereo endpoint only reads ?format=png).
+    accept = _JSON_ACCEPT if parse is not _parse_png else _PNG_ACCEPT
+    media_type = parts.content_type or sniff_media_type(data)
+    if parts.mask is None and parts.background is None and not multipart:
+        query = [(name, _query_value(value)) for name, value in sent.items()]
+        return _Call(
+            "POST",
+            "/v1/plan",
+            parse,
+            accept,
+            request_id,
+            timeout,
+            query=query,
+            content=data,
+            content_type=media_type,
+        )
+    files: _Files = [("image", ("image", data, media_type))]
+    for name, value in (("mask", parts.mask), ("background", parts.background)):
+        if value is not None:
+            part = _read_image(value, name)
+            files.append((name, (name, part, sniff_media_type(part))))
+    _add_params_part(files, sent)
+    return _Call("POST", "/v1/plan", parse, accept, request_id, timeout, files=files)
+
+
+def _stereo_call(
+    left: ImageInput,
+    right: ImageInput,
+    calibration: CalibrationInput,
+    request_id: str | None,
+    timeout: float | None,
+    params: Mapping[str, Any],
+    parse: Callable[[httpx.Response], T],
+) -> _Call[T]:
+    sent = _check_params(params)
+    overlay = parse is _parse_png
+    files = _pair_parts(left, right)
+    files.append(("calibration", (None, _read_calibration(calibration), "text/plain")))
+    _add_params_part(files, sent)
+    return _Call(
+        "POST",
+        "/v1/plan/stereo",
+        parse,
+        _PNG_ACCEPT if overlay else _JSON_ACCEPT,
+        request_id,
+        timeout,
+        query=[("format", "png")] if overlay else [],
+        files=files,
+    )
+
+
+def _rgbd_call(
+    color: ImageInput,
+    depth: ImageInput,
+    camera: CameraInput,
+    background: ImageInput | None,
+    request_id: str | None,
+    timeout: float | None,
+    params: Mapping[str, Any],
+    parse: Callable[[httpx.Response], T],
+) -> _Call[T]:
+    sent = _check_params(params)
+    color_data = _read_image(color, "color")
+    depth_data = _read_image(depth, "depth")
+    files: _Files = [
+        ("color", ("color", color_data, sniff_media_type(color_data))),
+        ("depth", ("depth", depth_data, sniff_media_type(depth_data))),
+        ("camera", (None, _read_camera(camera), "application/json")),
+    ]
+    if background is not None:
+        empty = _read_image(background, "background")
+        files.append(("background", ("background", empty, sniff_media_type(empty))))
+    _add_params_part(files, sent)
+    accept = _PNG_ACCEPT if parse is _parse_png else _JSON_ACCEPT
+    return _Call("POST", "/v1/plan/rgbd", parse, accept, request_id, timeout, files=files)
+
+
+def _disparity_call(
+    left: ImageInput,
+    right: ImageInput,
+    color: bool,
+    request_id: str | None,
+    timeout: float | None,
+    params: Mapping[str, Any],
+    parse: Callable[[httpx.Response], T],
+) -> _Call[T]:
+    files = _pair_parts(left, right)
+    _add_params_part(files, _check_params(params))
+    query = [("format", "color")] if color else []
+    return _Call("POST", "/v1/disparity", parse, _PNG_ACCEPT, request_id, timeout, query=query, files=files)
+
+
+def _pair_parts(left: ImageInput, right: ImageInput) -> _Files:
+    left_data = _read_image(left, "left")
+    right_data = _read_image(right, "right")
+    return [
+        ("left", ("left", left_data, sniff_media_type(left_data))),
+        ("right", ("right", right_data, sniff_media_type(right_data))),
+    ]
+
+
+def _add_params_part(files: _Files, params: Mapping[str, Any]) -> None:
+    if params:
+        text = json.dumps({k: _json_value(v) for k, v in params.items()})
+        files.append(("params", (None, text.encode(), "application/json")))
+
+
+# --- the clients: configuration and retry decisions shared, I/O in two thin shells ---
+
+
+class _Endpoint(Generic[P, T]):
+    """A method of both clients made from one endpoint function: on a :class:`Client` it returns
+    the result, on an :class:`AsyncClient` a coroutine of it. The function builds the call, the
+    client's ``_run`` sends it."""
+
+    def __init__(self, build: Callable[P, _Call[T]]) -> None:
+        self._build = build
+        self.__doc__ = build.__doc__
+        self.__name__ = build.__name__
+        self.__wrapped__ = build
+
+    @overload
+    def __get__(self, client: None, owner: type[Any]) -> Self: ...
+
+    @overload
+    def __get__(self, client: Client, owner: type[Any]) -> Callable[P, T]: ...
+
+    @overload
+    def __get__(self, client: AsyncClient, owner: type[Any]) -> Callable[P, Coroutine[Any, Any, T]]: ...
+
+    def __get__(self, client: _Base[Any, Any] | None, owner: type[Any]) -> Any:
+        if client is None:
+            return self
+        build, run = self._build, client._run
+
+        @functools.wraps(build)
+        def method(*args: P.args, **kwargs: P.kwargs) -> Any:
+            return run(build(*args, **kwargs))
+
+        return method
+
+
+class _Endpoints:
+    """The methods of both clients (the functions above; their docs are the methods' docs)."""
+
+    plan = _Endpoint(plan)
+    plan_overlay = _Endpoint(plan_overlay)
+    plan_stereo = _Endpoint(plan_stereo)
+    plan_stereo_overlay = _Endpoint(plan_stereo_overlay)
+    plan_rgbd = _Endpoint(plan_rgbd)
+    plan_rgbd_overlay = _Endpoint(plan_rgbd_overlay)
+    disparity = _Endpoint(disparity)
+    disparity_map = _Endpoint(disparity_map)
+    analyze = _Endpoint(analyze)
+    healthz = _Endpoint(healthz)
+    readyz = _Endpoint(readyz)
+    metrics = _Endpoint(metrics)
+    openapi = _Endpoint(openapi)
+
+
+class _Base(Generic[H, X]):
+    """What both clients share: the options, building each attempt's request, and the decision
+    after each attempt (the result, a wait before the next attempt, or the error)."""
+
+    def __init__(
+        self,
+        base_url: str | None = None,
+        *,
+        api_key: str | None = None,
+        timeout: float | None = 30.0,
+        retries: int = 2,
+        max_retry_wait: float = 10.0,
+        backoff: float = 0.2,
+        http_client: H | None = None,
+        transport: X | None = None,
+    ) -> None:
+        if retries < 0:
+            raise ValueError("retries must be >= 0")
+        if max_retry_wait < 0 or backoff < 0:
+            raise ValueError("max_retry_wait and backoff must be >= 0")
+        if http_client is not None and transport is not None:
+            raise TypeError("give http_client= or transport=, not both (set the transport on your client)")
+        self.base_url = (base_url or os.environ.get("GRASPD_URL") or DEFAULT_URL).rstrip("/")
+        if api_key is None:
+            api_key = os.environ.get("GRASPD_API_KEY") or None
+        self.timeout = timeout
+        self.retries = retries
+        self.max_retry_wait = max_retry_wait
+        self.backoff = backoff
+        self._headers = {"User-Agent": f"graspd-client/{__version__}"}
+        if api_key is not None:
+            self._headers["Authorization"] = f"Bearer {api_key}"
+        #: A client given by the caller stays the caller's to close.
+        self._owns_http = http_client is None
+        self._http: H = http_client if http_client is not None else self._new_http(transport)
+
+    def _new_http(self, transport: X | None) -> H:
+        raise NotImplementedError
+
+    def _run(self, call: _Call[T]) -> Any:
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.base_url!r}, retries={self.retries}, timeout={self.timeout!r})"
+
+    def _request(self, call: _Call[Any]) -> httpx.Request:
+        return self._http.build_request(
+            call.method,
+            self.base_url + call.path,
+            params=list(call.query),
+            content=call.content,
+            files=call.files,
+            headers={**self._headers, **call.headers},
+            timeout=self.timeout if call.timeout is None else call.timeout,
+        )
+
+    def _after_failure(self, call: _Call[Any], error: httpx.HTTPError, attempt: int) -> float:
+        """No answer to attempt ``attempt`` (0 first): the wait before the next one, or raises."""
+        connect_failed = isinstance(error, (*_RETRYABLE_TRANSPORT, httpx.ConnectTimeout))
+        if connect_failed and attempt < self.retries:
+            return self._capped(self.backoff * 2**attempt)
+        if isinstance(error, httpx.TimeoutException):
+            seconds = self.timeout if call.timeout is None else call.timeout
+            detail = f"{call.method} {call.path}: {type(error).__name__} after {seconds} s: {error}"
+            raise transport_error("timeout", detail, call.request_id) from error
+        detail = f"{call.method} {self.base_url}{call.path}: {type(error).__name__}: {error}"
+        raise transport_error("transport", detail, call.request_id) from error
+
+    def _after_refusal(self, response: httpx.Response, attempt: int) -> float:
+        """An error answer to attempt ``attempt``: the wait before the next one, or raises."""
+        error = _error_from(response)
+        if error.status == 503 and error.retry_after is not None and attempt < self.retries:
+            return self._capped(error.retry_after)
+        raise error
+
+    def _capped(self, seconds: float) -> float:
+        return min(max(0.0, seconds), self.max_retry_wait)
+
+
+class Client(_Endpoints, _Base[httpx.Client, httpx.BaseTransport]):
+    """A blocking client of one graspd server.
+
+    Options (all keyword-only but ``base_url``):
+
+    * ``base_url``: the server (default ``$GRASPD_URL``, else ``http://127.0.0.1:8080``);
+    * ``api_key``: sent as ``Authorization: Bearer`` (default ``$GRASPD_API_KEY``, else none);
+    * ``timeout`` (seconds, httpx semantics: for connecting, and for each read and write; None = no
+      limit) is the default of every request; each method takes its own ``timeout=`` too;
+    * ``retries`` is how many times a request may be sent again (0: never), see the module doc;
+      ``max_retry_wait`` caps one wait, whatever ``Retry-After`` says; ``backoff`` is the first
+      wait after a connection failure, doubled each time;
+    * ``http_client``: an ``httpx.Client`` of your own (proxies, TLS, event hooks for tracing); the
+      requests go to ``base_url`` with this client's headers and timeouts added per request, and
+      closing this client leaves yours open;
+    * ``transport``: an ``httpx.BaseTransport`` for the client made here (``httpx.MockTransport``
+      in tests, ``httpx.HTTPTransport(uds=...)``, ...).
+
+    Use it as a context manager, or call :meth:`close`. One client may be shared between threads
+    (its httpx.Client can be).
+    """
+
+    def _new_http(self, transport: httpx.BaseTransport | None) -> httpx.Client:
+        return httpx.Client(transport=transport)
+
+    def _run(self, call: _Call[T]) -> T:
+        attempt = 0
+        while True:
+            try:
+                response = self._http.send(self._request(call))
+            except httpx.HTTPError as e:
+                wait = self._after_failure(call, e, attempt)
+            else:
+                if response.status_code < 400:
+                    return call.parse(response)
+                wait = self._after_refusal(response, attempt)
+            time.sleep(wait)
+            attempt += 1
+
+    def close(self) -> None:
+        if self._owns_http:
+            self._http.close()
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+class AsyncClient(_Endpoints, _Base[httpx.AsyncClient, httpx.AsyncBaseTransport]):
+    """The asyncio client: the same options and methods as :class:`Client`, each method a
+    coroutine (``db = await client.plan(png)``). ``http_client`` is an ``httpx.AsyncClient``,
+    ``transport`` an ``httpx.AsyncBaseTransport``; waits between attempts are ``asyncio.sleep``,
+    so a cancelled task stops waiting at once.
+
+    Use it as ``async with``, or ``await client.aclose()``. Share one client between the tasks of
+    one event loop.
+    """
+
+    def _new_http(self, transport: httpx.AsyncBaseTransport | None) -> httpx.AsyncClient:
+        return httpx.AsyncClient(transport=transport)
+
+    async def _run(self, call: _Call[T]) -> T:
+        attempt = 0
+        while True:
+            try:
+                response = await self._http.send(self._request(call))
+            except httpx.HTTPError as e:
+                wait = self._after_failure(call, e, attempt)
+            else:
+                if response.status_code < 400:
+                    return call.parse(response)
+                wait = self._after_refusal(response, attempt)
+            await asyncio.sleep(wait)
+            attempt += 1
+
+    async def aclose(self) -> None:
+        if self._owns_http:
+            await self._http.aclose()
+
+    async def __aenter__(self) -> Self:
+        return self
+
+    async def __aexit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        await self.aclose()
 
 
 @dataclass(frozen=True)
