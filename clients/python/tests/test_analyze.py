@@ -6,12 +6,12 @@ import math
 
 import pytest
 
+from drive import client_fixture
+
 from graspd_client import Client, Contact
 
 
-@pytest.fixture(scope="module")
-def client(url: str) -> Client:
-    return Client(url)
+client = client_fixture()
 
 
 def regular_triangle(side: float, s: float) -> list[Contact]:

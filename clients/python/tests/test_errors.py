@@ -1,29 +1,37 @@
-"""Bad input through the client: each problem+json answer of the real server arrives as one
-GraspdError with the README's status and code, the server's detail and the request id."""
+"""Bad input through both clients: each problem+json answer of the real server arrives as one
+GraspdError of its status's class with the README's status and code, the server's detail and the
+request id."""
 
 from __future__ import annotations
 
 import pickle
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import Any
 
 import pytest
+from drive import client_fixture, open_client
 from imaging import CAL, Scene, png_gray16, rectangle_png
-from support import RGBD_SCENES, SPOON_PNG, Server
+from support import RGBD_SCENES, SPOON_PNG, Server, metric_value
 
-from graspd_client import Client, GraspdError
+from graspd_client import (
+    Client,
+    GraspdConnectionError,
+    GraspdError,
+    GraspdStatusError,
+    GraspdTransportError,
+    PayloadTooLargeError,
+)
+from graspd_client.errors import STATUS_ERRORS
 
 SQUARE = [((-1.0, 0.0), (1.0, 0.0)), ((1.0, 0.0), (-1.0, 0.0)), ((0.0, 1.0), (0.0, -1.0))]
 
 
-@pytest.fixture
-def client(url: str) -> Iterator[Client]:
-    # retries=0: a 4xx is never retried anyway; this keeps each case one request. One client (one
-    # connection) per case: the server refuses some requests before reading their bodies and then
-    # drops the connection, and a pooled connection reused by the next case could be the dropped
-    # one ("Server disconnected without sending a response", seen once in CI).
-    with Client(url, timeout=30.0, retries=0) as client:
-        yield client
+# retries=0: a 4xx is never retried anyway; this keeps each case one request. One client (one
+# connection) per case: the server refuses some requests before reading their bodies and then
+# drops the connection, and a pooled connection reused by the next case could be the dropped one
+# ("Server disconnected without sending a response", seen once in CI). Each case runs with both
+# clients.
+client = client_fixture(scope="function", timeout=30.0, retries=0)
 
 
 def refused(call: Callable[..., object], status: int, code: str, *args: Any, **kwargs: Any) -> GraspdError:
@@ -32,6 +40,9 @@ def refused(call: Callable[..., object], status: int, code: str, *args: Any, **k
         call(*args, **kwargs)
     e = info.value
     assert (e.status, e.code) == (status, code), repr(e)
+    # Catchable by kind: the class of its status, a status error, never a transport error.
+    assert type(e) is STATUS_ERRORS[status] and isinstance(e, GraspdStatusError), repr(e)
+    assert not isinstance(e, GraspdTransportError)
     assert e.title and e.detail
     assert e.request_id is not None and e.problem["request_id"] == e.request_id
     assert e.problem["type"] == f"https://graspd.dev/problems/{code}"
@@ -163,7 +174,27 @@ def test_the_error_carries_the_request_id_that_was_sent_and_pickles(client: Clie
     assert (copy.status, copy.code, copy.detail, copy.request_id) == (400, "empty_image", e.detail, "bad-1")
 
 
+BIG = b"\x89PNG\r\n\x1a\n" + bytes(2 * 1024 * 1024)
+
+
 def test_a_body_over_max_body_bytes_is_413(limited_server: Server) -> None:
     with Client(limited_server.url, retries=0) as client:
-        big = b"\x89PNG\r\n\x1a\n" + bytes(2 * 1024 * 1024)
-        refused(client.plan, 413, "body_too_large", big)
+        refused(client.plan, 413, "body_too_large", BIG)
+
+
+def test_with_asyncio_a_body_over_max_body_bytes_is_refused_but_the_413_may_be_lost(
+    limited_server: Server,
+) -> None:
+    """The server answers 413 before reading the whole body and closes the connection. The
+    blocking client reads that answer; under asyncio the write error on the closed connection
+    usually discards it (httpx's ReadError on a broken stream), so the AsyncClient raises a
+    GraspdConnectionError more often than the 413. Either way the server refused the body: its
+    metrics count one 413 for this request (retries=0)."""
+    with open_client("async", limited_server.url, retries=0) as client:
+        before = metric_value(client.metrics(), "graspd_http_requests_total", status="413")
+        with pytest.raises((PayloadTooLargeError, GraspdConnectionError)) as info:
+            client.plan(BIG)
+        after = metric_value(client.metrics(), "graspd_http_requests_total", status="413")
+    assert after - before == 1, info.value
+    if isinstance(info.value, PayloadTooLargeError):
+        assert info.value.code == "body_too_large"

@@ -3,23 +3,24 @@ raw body with query parameters and the multipart form with mask and params, the 
 
 from __future__ import annotations
 
+import asyncio
 import io
 import json
 import math
 import re
 from concurrent.futures import ThreadPoolExecutor
+from typing import Any
 
 import pytest
 from checks import check_database
 from imaging import rectangle_png
+from drive import AsyncDriven, client_fixture
 from support import HAMMER_PNG, IMAGES, REPO, SPOON_JPG, SPOON_PNG
 
 from graspd_client import Client, Counts, PlanParams, SceneCounts, SceneGrasp, png_size
 
 
-@pytest.fixture(scope="module")
-def client(url: str) -> Client:
-    return Client(url, timeout=60.0)
+client = client_fixture(timeout=60.0)
 
 
 def test_a_png_silhouette_plans_into_a_typed_database_of_force_closure_grasps(client: Client) -> None:
@@ -163,10 +164,19 @@ def test_the_typed_database_matches_the_repositorys_reviewed_golden_file(client:
             assert math.dist(a.point, b.point) < 1e-6
 
 
-def test_one_client_shared_by_four_threads_gets_the_same_answers(client: Client) -> None:
+def test_one_client_shared_by_four_threads_or_eight_tasks_gets_the_same_answers(client: Client) -> None:
     expected = client.plan(HAMMER_PNG, best=2)
-    with ThreadPoolExecutor(max_workers=4) as pool:
-        results = list(pool.map(lambda i: client.plan(HAMMER_PNG, best=2, request_id=f"t-{i}"), range(8)))
+    if isinstance(client, AsyncDriven):
+        shared = client.client
+
+        async def eight_at_once() -> list[Any]:
+            calls = (shared.plan(HAMMER_PNG, best=2, request_id=f"t-{i}") for i in range(8))
+            return list(await asyncio.gather(*calls))
+
+        results = client.run(eight_at_once())
+    else:
+        with ThreadPoolExecutor(max_workers=4) as pool:
+            results = list(pool.map(lambda i: client.plan(HAMMER_PNG, best=2, request_id=f"t-{i}"), range(8)))
     assert [db.request_id for db in results] == [f"t-{i}" for i in range(8)]
     assert all(db.objects == expected.objects and db.best == expected.best for db in results)
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 from checks import check_database
+from drive import client_fixture
 from support import RGBD_SCENES
 
 from graspd_client import CameraIntrinsics, Client, GrayImage, RgbdDatabase, decode_gray
@@ -19,9 +20,7 @@ from graspd_client import CameraIntrinsics, Client, GrayImage, RgbdDatabase, dec
 SCENES = ("table", "touching", "tote")
 
 
-@pytest.fixture(scope="module")
-def client(url: str) -> Client:
-    return Client(url, timeout=60.0)
+client = client_fixture(timeout=60.0)
 
 
 def frame(name: str) -> tuple[Path, Path, Path]:

@@ -9,14 +9,13 @@ import math
 import pytest
 from checks import check_database
 from imaging import THREE_BOXES, boxes_png, rectangle_png, three_boxes_png
+from drive import client_fixture
 from support import SPOON_PNG
 
 from graspd_client import Client, GraspdError
 
 
-@pytest.fixture(scope="module")
-def client(url: str) -> Client:
-    return Client(url, timeout=60.0, retries=0)
+client = client_fixture(timeout=60.0, retries=0)
 
 
 def box_area(box: tuple[int, int, int, int]) -> float:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 from imaging import CAL, HEIGHT, WIDTH, Scene, distance, middlebury_text
+from drive import client_fixture
 from support import REPO
 
 from graspd_client import Calibration, Client, StereoDatabase, decode_gray, png_size
@@ -19,9 +20,7 @@ MIDDLEBURY = Path(
 )
 
 
-@pytest.fixture(scope="module")
-def client(url: str) -> Client:
-    return Client(url, timeout=60.0)
+client = client_fixture(timeout=60.0)
 
 
 @pytest.fixture(scope="module")
