@@ -33,6 +33,7 @@ def test_a_png_silhouette_plans_into_a_typed_database_of_force_closure_grasps(cl
     assert all(g.object == 0 for g in db.best)
     assert db.request_id is not None and re.fullmatch(r"[0-9a-f]{32}", db.request_id)
     assert db.timings_ms.total >= db.timings_ms.planning >= 0.0
+    assert db.timings_ms.lift is None  # a picture alone: no 3-D stage
     check_database(db)
 
 

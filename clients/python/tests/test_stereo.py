@@ -83,6 +83,11 @@ def test_a_metric_finger_radius_is_converted_at_the_objects_depth(
     left, right = pair
     db = client.plan_stereo(left, right, CAL, num_disparities=96, finger_radius_m=0.008, best=2)
     assert db.stereo.params.finger_radius_m == 0.008
+    # The depth parameters and the lift stage's time come through typed, not in extra.
+    params = db.stereo.params
+    assert 0.0 <= params.min_height_m < params.max_height_m and params.max_opening_m is None
+    assert db.timings_ms.lift is not None and db.timings_ms.lift >= 0.0
+    assert "lift" not in db.timings_ms.extra and "min_height_m" not in params.extra
     assert db.stereo.metres_per_px is not None
     assert abs(db.stereo.finger_radius_px - 0.008 / db.stereo.metres_per_px) < 1e-6
     assert db.params.best == 2 and len(db.best) == 2

@@ -667,6 +667,9 @@ class Timings:
     regions: float
     planning: float
     total: float
+    #: Plans with depth (RGB-D, stereo): measuring the objects in 3-D and lifting their grasps
+    #: (wall clock); None for plans of a picture alone.
+    lift: float | None = None
     extra: Mapping[str, Any] = _extra_field()
 
     @classmethod
@@ -680,6 +683,7 @@ class Timings:
             regions=_f(d, "regions", path),
             planning=_f(d, "planning", path),
             total=_f(d, "total", path),
+            lift=_opt_f(d, "lift", path),
             extra=_extra(d, cls),
         )
 
@@ -1053,7 +1057,13 @@ class StereoParams:
     disparity: DisparityParams
     #: Margin around the object's box within which disparity is computed, px.
     roi_margin_px: int
+    #: The depth parameters (shared with RGB-D): the height band above the support plane an
+    #: object's points are taken from, metres.
+    min_height_m: float
+    max_height_m: float
     finger_radius_m: float | None = None
+    #: A parallel jaw's stroke, metres (two fingers; None: not given).
+    max_opening_m: float | None = None
     extra: Mapping[str, Any] = _extra_field()
 
     @classmethod
@@ -1062,7 +1072,10 @@ class StereoParams:
         return cls(
             disparity=DisparityParams.from_dict(_req(d, "disparity", path), f"{path}.disparity"),
             roi_margin_px=_i(d, "roi_margin_px", path),
+            min_height_m=_f(d, "min_height_m", path),
+            max_height_m=_f(d, "max_height_m", path),
             finger_radius_m=_opt_f(d, "finger_radius_m", path),
+            max_opening_m=_opt_f(d, "max_opening_m", path),
             extra=_extra(d, cls),
         )
 
