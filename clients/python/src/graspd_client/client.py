@@ -36,7 +36,7 @@ import os
 import time
 import zlib
 from collections.abc import Callable, Coroutine, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from types import TracebackType
@@ -45,7 +45,7 @@ from typing import IO, Any, Generic, ParamSpec, Self, TypeVar, overload
 import httpx
 
 from ._version import __version__
-from .errors import GraspdResponseError, GraspdStatusError, status_error, transport_error
+from .errors import GraspdResponseError, GraspdStatusError, status_class, transport_error
 from .models import (
     AnalyzeResult,
     Calibration,
@@ -231,7 +231,7 @@ def _error_from(response: httpx.Response) -> GraspdStatusError:
         code = body.get("code") if isinstance(body, dict) else None
         if isinstance(body, dict) and isinstance(code, str):
             body_id = body.get("request_id")
-            return status_error(
+            return status_class(response.status_code)(
                 status=response.status_code,
                 code=code,
                 title=str(body.get("title", "")),
@@ -243,7 +243,7 @@ def _error_from(response: httpx.Response) -> GraspdStatusError:
     text = response.text.strip()
     if len(text) > 300:
         text = text[:297] + "..."
-    return status_error(
+    return status_class(response.status_code)(
         status=response.status_code,
         code="http_error",
         title=f"HTTP {response.status_code} without a problem+json body",
@@ -333,29 +333,48 @@ class _Call(Generic[T]):
     method: str
     path: str
     parse: Callable[[httpx.Response], T]
-    accept: str
     request_id: str | None
     #: Seconds for this call; None: the client's ``timeout``.
     timeout: float | None
+    accept: str = _JSON_ACCEPT
     query: Sequence[tuple[str, str]] = ()
     content: bytes | None = None
     content_type: str | None = None
     files: _Files | None = None
-    headers: Mapping[str, str] = field(default_factory=dict)
+    #: What to add to ``query`` to ask for the overlay PNG instead (besides ``Accept``).
+    png_query: Sequence[tuple[str, str]] = ()
 
-    def __post_init__(self) -> None:
+    @property
+    def headers(self) -> dict[str, str]:
         headers = {"Accept": self.accept}
         if self.content_type is not None:
             headers["Content-Type"] = self.content_type
         if self.request_id is not None:
             headers["X-Request-Id"] = self.request_id
-        object.__setattr__(self, "headers", headers)
+        return headers
+
+    def overlay(self) -> _Call[PngImage]:
+        """The same request asking for the overlay PNG."""
+        query = [*self.query, *self.png_query]
+        return _Call(**{**vars(self), "parse": _parse_png, "accept": _PNG_ACCEPT, "query": query})
+
+
+def _overlay_of(build: Callable[P, _Call[Any]], doc: str) -> Callable[P, _Call[PngImage]]:
+    """The endpoint function that makes ``build``'s request for the overlay PNG."""
+
+    @functools.wraps(build)
+    def overlay(*args: P.args, **kwargs: P.kwargs) -> _Call[PngImage]:
+        return build(*args, **kwargs).overlay()
+
+    overlay.__name__ = overlay.__qualname__ = f"{build.__name__}_overlay"
+    overlay.__doc__ = doc
+    return overlay
 
 
 # --- the endpoints: one function each, shared by Client and AsyncClient ---
 
 
-def plan(
+def _plan(
     image: ImageInput,
     mask: ImageInput | None = None,
     *,
@@ -376,30 +395,34 @@ def plan(
     distinct non-zero value one object), ``background`` (the empty scene, same size) and
     ``params`` (JSON).
     """
-    parts = _ImageParts(image, mask, background, content_type)
-    merged = _merge(params, more_params)
-    return _plan_call(parts, multipart, request_id, timeout, merged, _parse_json(GraspDatabase.from_dict))
+    sent = _check_params(_merge(params, more_params))
+    data = _read_image(image, "image")
+    media_type = content_type or sniff_media_type(data)
+    parse = _parse_json(GraspDatabase.from_dict)
+    # /v1/plan negotiates on Accept (the stereo endpoint only reads ?format=png).
+    if mask is None and background is None and not multipart:
+        query = [(name, _query_value(value)) for name, value in sent.items()]
+        return _Call(
+            "POST",
+            "/v1/plan",
+            parse,
+            request_id,
+            timeout,
+            query=query,
+            content=data,
+            content_type=media_type,
+        )
+    files: _Files = [("image", ("image", data, media_type))]
+    for name, value in (("mask", mask), ("background", background)):
+        if value is not None:
+            part = _read_image(value, name)
+            files.append((name, (name, part, sniff_media_type(part))))
+    _add_params_part(files, sent)
+    return _Call("POST", "/v1/plan", parse, request_id, timeout, files=files)
 
 
-def plan_overlay(
-    image: ImageInput,
-    mask: ImageInput | None = None,
-    *,
-    background: ImageInput | None = None,
-    params: Mapping[str, Any] | None = None,
-    multipart: bool = False,
-    content_type: str | None = None,
-    request_id: str | None = None,
-    timeout: float | None = None,
-    **more_params: Any,
-) -> _Call[PngImage]:
-    """``POST /v1/plan`` with ``Accept: image/png``: the overlay (image, legend to its right)."""
-    parts = _ImageParts(image, mask, background, content_type)
-    merged = _merge(params, more_params)
-    return _plan_call(parts, multipart, request_id, timeout, merged, _parse_png)
 
-
-def plan_stereo(
+def _plan_stereo(
     left: ImageInput,
     right: ImageInput,
     calibration: CalibrationInput,
@@ -412,27 +435,18 @@ def plan_stereo(
     """``POST /v1/plan/stereo``: plan in the left image of a rectified pair, contacts in 3-D.
     ``params`` holds planar and stereo parameters alike (``num_disparities``,
     ``finger_radius_m``, ...)."""
-    merged = _merge(params, more_params)
+    sent = _check_params(_merge(params, more_params))
+    files = _pair_parts(left, right)
+    files.append(("calibration", (None, _read_calibration(calibration), "text/plain")))
+    _add_params_part(files, sent)
     parse = _parse_json(StereoDatabase.from_dict)
-    return _stereo_call(left, right, calibration, request_id, timeout, merged, parse)
+    # The stereo endpoint reads ?format=png (and not Accept) for the overlay.
+    png_query = [("format", "png")]
+    return _Call("POST", "/v1/plan/stereo", parse, request_id, timeout, files=files, png_query=png_query)
 
 
-def plan_stereo_overlay(
-    left: ImageInput,
-    right: ImageInput,
-    calibration: CalibrationInput,
-    *,
-    params: Mapping[str, Any] | None = None,
-    request_id: str | None = None,
-    timeout: float | None = None,
-    **more_params: Any,
-) -> _Call[PngImage]:
-    """``POST /v1/plan/stereo?format=png``: the overlay of the left image."""
-    merged = _merge(params, more_params)
-    return _stereo_call(left, right, calibration, request_id, timeout, merged, _parse_png)
 
-
-def plan_rgbd(
+def _plan_rgbd(
     color: ImageInput,
     depth: ImageInput,
     camera: CameraInput,
@@ -451,28 +465,24 @@ def plan_rgbd(
     empty scene (same camera, size and scale): only what stands in front of it is object.
     Refusals of the frame itself: 422 ``depth_size_mismatch``, ``invalid_depth``,
     ``invalid_camera``, ``background_size_mismatch``."""
-    merged = _merge(params, more_params)
+    sent = _check_params(_merge(params, more_params))
+    color_data = _read_image(color, "color")
+    depth_data = _read_image(depth, "depth")
+    files: _Files = [
+        ("color", ("color", color_data, sniff_media_type(color_data))),
+        ("depth", ("depth", depth_data, sniff_media_type(depth_data))),
+        ("camera", (None, _read_camera(camera), "application/json")),
+    ]
+    if background is not None:
+        empty = _read_image(background, "background")
+        files.append(("background", ("background", empty, sniff_media_type(empty))))
+    _add_params_part(files, sent)
     parse = _parse_json(RgbdDatabase.from_dict)
-    return _rgbd_call(color, depth, camera, background, request_id, timeout, merged, parse)
+    return _Call("POST", "/v1/plan/rgbd", parse, request_id, timeout, files=files)
 
 
-def plan_rgbd_overlay(
-    color: ImageInput,
-    depth: ImageInput,
-    camera: CameraInput,
-    *,
-    background: ImageInput | None = None,
-    params: Mapping[str, Any] | None = None,
-    request_id: str | None = None,
-    timeout: float | None = None,
-    **more_params: Any,
-) -> _Call[PngImage]:
-    """``POST /v1/plan/rgbd`` with ``Accept: image/png``: the overlay of the colour image."""
-    merged = _merge(params, more_params)
-    return _rgbd_call(color, depth, camera, background, request_id, timeout, merged, _parse_png)
 
-
-def disparity(
+def _disparity(
     left: ImageInput,
     right: ImageInput,
     *,
@@ -486,11 +496,15 @@ def disparity(
     round(disparity x 256) and 0 = none (decode it with :meth:`disparity_map`); with
     ``color=True`` a false-colour picture with a scale bar below it. Takes stereo parameters
     only; the endpoint takes no calibration."""
-    merged = _merge(params, more_params)
-    return _disparity_call(left, right, color, request_id, timeout, merged, _parse_png)
+    files = _pair_parts(left, right)
+    _add_params_part(files, _check_params(_merge(params, more_params)))
+    query = [("format", "color")] if color else []
+    return _Call(
+        "POST", "/v1/disparity", _parse_png, request_id, timeout, _PNG_ACCEPT, query=query, files=files
+    )
 
 
-def disparity_map(
+def _disparity_map(
     left: ImageInput,
     right: ImageInput,
     *,
@@ -500,11 +514,11 @@ def disparity_map(
     **more_params: Any,
 ) -> _Call[DisparityMap]:
     """:meth:`disparity`'s 16-bit map, decoded: ``map.disparity(x, y)`` in px or None."""
-    merged = _merge(params, more_params)
-    return _disparity_call(left, right, False, request_id, timeout, merged, _parse_disparity_map)
+    call = _disparity(left, right, params=_merge(params, more_params), request_id=request_id, timeout=timeout)
+    return _Call(**{**vars(call), "parse": _parse_disparity_map})
 
 
-def analyze(
+def _analyze(
     contacts: Sequence[ContactInput],
     mu: float,
     com: Sequence[float],
@@ -530,7 +544,6 @@ def analyze(
         "POST",
         "/v1/analyze",
         _parse_json(AnalyzeResult.from_dict),
-        _JSON_ACCEPT,
         request_id,
         timeout,
         content=json.dumps(body).encode(),
@@ -538,130 +551,40 @@ def analyze(
     )
 
 
-def healthz(*, request_id: str | None = None, timeout: float | None = None) -> _Call[Health]:
+def _healthz(*, request_id: str | None = None, timeout: float | None = None) -> _Call[Health]:
     """``GET /healthz``: liveness and the admission counters."""
-    return _Call("GET", "/healthz", _parse_json(Health.from_dict), _JSON_ACCEPT, request_id, timeout)
+    return _Call("GET", "/healthz", _parse_json(Health.from_dict), request_id, timeout)
 
 
-def readyz(*, request_id: str | None = None, timeout: float | None = None) -> _Call[Health]:
+def _readyz(*, request_id: str | None = None, timeout: float | None = None) -> _Call[Health]:
     """``GET /readyz``: the health while taking plans; raises ``shutting_down`` (503) once the
     server drains."""
-    return _Call("GET", "/readyz", _parse_json(Health.from_dict), _JSON_ACCEPT, request_id, timeout)
+    return _Call("GET", "/readyz", _parse_json(Health.from_dict), request_id, timeout)
 
 
-def metrics(*, request_id: str | None = None, timeout: float | None = None) -> _Call[str]:
+def _metrics(*, request_id: str | None = None, timeout: float | None = None) -> _Call[str]:
     """``GET /metrics``: the Prometheus text exposition."""
-    return _Call("GET", "/metrics", _parse_text, "text/plain", request_id, timeout)
+    return _Call("GET", "/metrics", _parse_text, request_id, timeout, "text/plain")
 
 
-def openapi(*, request_id: str | None = None, timeout: float | None = None) -> _Call[dict[str, Any]]:
+def _openapi(*, request_id: str | None = None, timeout: float | None = None) -> _Call[dict[str, Any]]:
     """``GET /openapi.json``: the served OpenAPI 3.1 document."""
-    return _Call("GET", "/openapi.json", _parse_openapi, _JSON_ACCEPT, request_id, timeout)
+    return _Call("GET", "/openapi.json", _parse_openapi, request_id, timeout)
+
+
+# The overlays: the same requests asking for the PNG.
+_plan_overlay = _overlay_of(
+    _plan, """``POST /v1/plan`` with ``Accept: image/png``: the overlay (image, legend to its right)."""
+)
+_plan_stereo_overlay = _overlay_of(
+    _plan_stereo, """``POST /v1/plan/stereo?format=png``: the overlay of the left image."""
+)
+_plan_rgbd_overlay = _overlay_of(
+    _plan_rgbd, """``POST /v1/plan/rgbd`` with ``Accept: image/png``: the overlay of the colour image."""
+)
 
 
 # --- request building ---
-
-
-def _plan_call(
-    parts: _ImageParts,
-    multipart: bool,
-    request_id: str | None,
-    timeout: float | None,
-    params: Mapping[str, Any],
-    parse: Callable[[httpx.Response], T],
-) -> _Call[T]:
-    sent = _check_params(params)
-    data = _read_image(parts.image, "image")
-    # /v1/plan negotiates on Accept (the stereo endpoint only reads ?format=png).
-    accept = _JSON_ACCEPT if parse is not _parse_png else _PNG_ACCEPT
-    media_type = parts.content_type or sniff_media_type(data)
-    if parts.mask is None and parts.background is None and not multipart:
-        query = [(name, _query_value(value)) for name, value in sent.items()]
-        return _Call(
-            "POST",
-            "/v1/plan",
-            parse,
-            accept,
-            request_id,
-            timeout,
-            query=query,
-            content=data,
-            content_type=media_type,
-        )
-    files: _Files = [("image", ("image", data, media_type))]
-    for name, value in (("mask", parts.mask), ("background", parts.background)):
-        if value is not None:
-            part = _read_image(value, name)
-            files.append((name, (name, part, sniff_media_type(part))))
-    _add_params_part(files, sent)
-    return _Call("POST", "/v1/plan", parse, accept, request_id, timeout, files=files)
-
-
-def _stereo_call(
-    left: ImageInput,
-    right: ImageInput,
-    calibration: CalibrationInput,
-    request_id: str | None,
-    timeout: float | None,
-    params: Mapping[str, Any],
-    parse: Callable[[httpx.Response], T],
-) -> _Call[T]:
-    sent = _check_params(params)
-    overlay = parse is _parse_png
-    files = _pair_parts(left, right)
-    files.append(("calibration", (None, _read_calibration(calibration), "text/plain")))
-    _add_params_part(files, sent)
-    return _Call(
-        "POST",
-        "/v1/plan/stereo",
-        parse,
-        _PNG_ACCEPT if overlay else _JSON_ACCEPT,
-        request_id,
-        timeout,
-        query=[("format", "png")] if overlay else [],
-        files=files,
-    )
-
-
-def _rgbd_call(
-    color: ImageInput,
-    depth: ImageInput,
-    camera: CameraInput,
-    background: ImageInput | None,
-    request_id: str | None,
-    timeout: float | None,
-    params: Mapping[str, Any],
-    parse: Callable[[httpx.Response], T],
-) -> _Call[T]:
-    sent = _check_params(params)
-    color_data = _read_image(color, "color")
-    depth_data = _read_image(depth, "depth")
-    files: _Files = [
-        ("color", ("color", color_data, sniff_media_type(color_data))),
-        ("depth", ("depth", depth_data, sniff_media_type(depth_data))),
-        ("camera", (None, _read_camera(camera), "application/json")),
-    ]
-    if background is not None:
-        empty = _read_image(background, "background")
-        files.append(("background", ("background", empty, sniff_media_type(empty))))
-    _add_params_part(files, sent)
-    accept = _PNG_ACCEPT if parse is _parse_png else _JSON_ACCEPT
-    return _Call("POST", "/v1/plan/rgbd", parse, accept, request_id, timeout, files=files)
-
-
-def _disparity_call(
-    left: ImageInput,
-    right: ImageInput,
-    color: bool,
-    request_id: str | None,
-    timeout: float | None,
-    params: Mapping[str, Any],
-    parse: Callable[[httpx.Response], T],
-) -> _Call[T]:
-    files = _pair_parts(left, right)
-    _add_params_part(files, _check_params(params))
-    query = [("format", "color")] if color else []
-    return _Call("POST", "/v1/disparity", parse, _PNG_ACCEPT, request_id, timeout, query=query, files=files)
 
 
 def _pair_parts(left: ImageInput, right: ImageInput) -> _Files:
@@ -690,7 +613,7 @@ class _Endpoint(Generic[P, T]):
     def __init__(self, build: Callable[P, _Call[T]]) -> None:
         self._build = build
         self.__doc__ = build.__doc__
-        self.__name__ = build.__name__
+        self.__name__ = build.__name__.lstrip("_")
         self.__wrapped__ = build
 
     @overload
@@ -711,25 +634,27 @@ class _Endpoint(Generic[P, T]):
         def method(*args: P.args, **kwargs: P.kwargs) -> Any:
             return run(build(*args, **kwargs))
 
+        method.__name__ = self.__name__
+        method.__qualname__ = f"{type(client).__name__}.{self.__name__}"
         return method
 
 
 class _Endpoints:
     """The methods of both clients (the functions above; their docs are the methods' docs)."""
 
-    plan = _Endpoint(plan)
-    plan_overlay = _Endpoint(plan_overlay)
-    plan_stereo = _Endpoint(plan_stereo)
-    plan_stereo_overlay = _Endpoint(plan_stereo_overlay)
-    plan_rgbd = _Endpoint(plan_rgbd)
-    plan_rgbd_overlay = _Endpoint(plan_rgbd_overlay)
-    disparity = _Endpoint(disparity)
-    disparity_map = _Endpoint(disparity_map)
-    analyze = _Endpoint(analyze)
-    healthz = _Endpoint(healthz)
-    readyz = _Endpoint(readyz)
-    metrics = _Endpoint(metrics)
-    openapi = _Endpoint(openapi)
+    plan = _Endpoint(_plan)
+    plan_overlay = _Endpoint(_plan_overlay)
+    plan_stereo = _Endpoint(_plan_stereo)
+    plan_stereo_overlay = _Endpoint(_plan_stereo_overlay)
+    plan_rgbd = _Endpoint(_plan_rgbd)
+    plan_rgbd_overlay = _Endpoint(_plan_rgbd_overlay)
+    disparity = _Endpoint(_disparity)
+    disparity_map = _Endpoint(_disparity_map)
+    analyze = _Endpoint(_analyze)
+    healthz = _Endpoint(_healthz)
+    readyz = _Endpoint(_readyz)
+    metrics = _Endpoint(_metrics)
+    openapi = _Endpoint(_openapi)
 
 
 class _Base(Generic[H, X]):
@@ -907,17 +832,6 @@ class AsyncClient(_Endpoints, _Base[httpx.AsyncClient, httpx.AsyncBaseTransport]
         tb: TracebackType | None,
     ) -> None:
         await self.aclose()
-
-
-@dataclass(frozen=True)
-class _ImageParts:
-    """The pictures of one ``/v1/plan`` request: the image, and the optional mask and background."""
-
-    image: ImageInput
-    mask: ImageInput | None
-    background: ImageInput | None
-    #: The image's media type when the caller named it (else sniffed).
-    content_type: str | None
 
 
 def _contact_dict(contact: ContactInput) -> dict[str, Any]:

@@ -151,18 +151,9 @@ class GraspdResponseError(GraspdError):
     whose body does not fit its schema, a PNG that is not one)."""
 
 
-def status_error(
-    status: int,
-    code: str,
-    title: str,
-    detail: str,
-    request_id: str | None = None,
-    retry_after: float | None = None,
-    problem: Mapping[str, Any] | None = None,
-) -> GraspdStatusError:
-    """The error of an HTTP error answer, as the subclass of its status."""
-    cls = STATUS_ERRORS.get(status, GraspdStatusError)
-    return cls(status, code, title, detail, request_id, retry_after, problem)
+def status_class(status: int) -> type[GraspdStatusError]:
+    """The class of an HTTP error answer of this status."""
+    return STATUS_ERRORS.get(status, GraspdStatusError)
 
 
 def transport_error(code: str, detail: str, request_id: str | None = None) -> GraspdTransportError:
