@@ -11,16 +11,32 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 import pytest
+from drive import KINDS, AsyncDriven, open_client
 from imaging import SLOW_PLAN_PARAMS, slow_png
 from support import KEY_A, KEY_B, REPO, SPOON_PNG, Server, free_port, metric_value
 
-from graspd_client import Client, GraspdError, GraspdTransportError, Health
+from graspd_client import (
+    Client,
+    GraspdConnectionError,
+    GraspdError,
+    GraspdTimeoutError,
+    GraspdTransportError,
+    Health,
+    ServiceUnavailableError,
+    UnauthorizedError,
+)
 
 SLOW = slow_png()
 
 
-def test_health_and_readiness_are_typed(url: str) -> None:
-    with Client(url) as client:
+@pytest.fixture(params=KINDS)
+def kind(request: pytest.FixtureRequest) -> str:
+    """The client the test runs with: Client or AsyncClient."""
+    return str(request.param)
+
+
+def test_health_and_readiness_are_typed(url: str, kind: str) -> None:
+    with open_client(kind, url) as client:
         health = client.healthz()
         ready = client.readyz(request_id="probe-1")
     assert isinstance(health, Health) and health.status == "ok"
@@ -29,8 +45,8 @@ def test_health_and_readiness_are_typed(url: str) -> None:
     assert health.version
 
 
-def test_metrics_count_the_plans_this_client_made(url: str) -> None:
-    with Client(url) as client:
+def test_metrics_count_the_plans_this_client_made(url: str, kind: str) -> None:
+    with open_client(kind, url) as client:
         before = metric_value(client.metrics(), "graspd_http_requests_total", route="/v1/plan", status="200")
         for _ in range(2):
             client.plan(SPOON_PNG, best=1)
@@ -40,8 +56,8 @@ def test_metrics_count_the_plans_this_client_made(url: str) -> None:
     assert "graspd_plan_stage_duration_seconds" in text
 
 
-def test_the_served_openapi_document_is_the_committed_contract(url: str) -> None:
-    with Client(url) as client:
+def test_the_served_openapi_document_is_the_committed_contract(url: str, kind: str) -> None:
+    with open_client(kind, url) as client:
         served = client.openapi()
     committed = json.loads((REPO / "openapi" / "openapi.json").read_text())
     assert served["openapi"].startswith("3.1")
@@ -49,20 +65,23 @@ def test_the_served_openapi_document_is_the_committed_contract(url: str) -> None
     assert served["components"]["schemas"].keys() == committed["components"]["schemas"].keys()
 
 
-def test_the_context_manager_closes_its_http_client(url: str) -> None:
-    with Client(url) as client:
+def test_the_context_manager_closes_its_http_client(url: str, kind: str) -> None:
+    with open_client(kind, url) as client:
         client.healthz()
-    assert client._http.is_closed
+    assert (client.client if isinstance(client, AsyncDriven) else client)._http.is_closed
 
 
 # --- API keys ---
 
 
-def test_without_a_key_a_keyed_server_answers_401_and_the_probes_stay_open(keyed_server: Server) -> None:
-    with Client(keyed_server.url) as client:
+def test_without_a_key_a_keyed_server_answers_401_and_the_probes_stay_open(
+    keyed_server: Server, kind: str
+) -> None:
+    with open_client(kind, keyed_server.url) as client:
         with pytest.raises(GraspdError) as info:
             client.plan(SPOON_PNG)
         assert (info.value.status, info.value.code) == (401, "unauthorized")
+        assert isinstance(info.value, UnauthorizedError)
         with pytest.raises(GraspdError) as info:
             client.analyze([((-1, 0), (1, 0)), ((1, 0), (-1, 0)), ((0, 1), (0, -1))], mu=0.5, com=(0, 0))
         assert info.value.code == "unauthorized"
@@ -70,8 +89,8 @@ def test_without_a_key_a_keyed_server_answers_401_and_the_probes_stay_open(keyed
         assert "graspd_http_requests_total" in client.metrics()
 
 
-def test_a_wrong_key_is_401_and_the_401_is_not_retried(keyed_server: Server) -> None:
-    with Client(keyed_server.url, api_key="key-of-cell-a-0123456788", retries=5) as client:
+def test_a_wrong_key_is_401_and_the_401_is_not_retried(keyed_server: Server, kind: str) -> None:
+    with open_client(kind, keyed_server.url, api_key="key-of-cell-a-0123456788", retries=5) as client:
         before = metric_value(client.metrics(), "graspd_http_requests_total", status="401")
         with pytest.raises(GraspdError) as info:
             client.plan(SPOON_PNG)
@@ -80,9 +99,9 @@ def test_a_wrong_key_is_401_and_the_401_is_not_retried(keyed_server: Server) -> 
     assert after - before == 1
 
 
-def test_each_cells_key_plans_and_its_cell_is_in_the_metrics(keyed_server: Server) -> None:
+def test_each_cells_key_plans_and_its_cell_is_in_the_metrics(keyed_server: Server, kind: str) -> None:
     for cell, key in (("cell-a", KEY_A), ("cell-b", KEY_B)):
-        with Client(keyed_server.url, api_key=key) as client:
+        with open_client(kind, keyed_server.url, api_key=key) as client:
             db = client.plan(SPOON_PNG, best=1)
             assert db.counts.valid > 0
             analysis = client.analyze(
@@ -145,6 +164,7 @@ def slot_taken(server: Server) -> Iterator[list[object]]:
 
 def test_a_shed_request_is_503_overloaded_with_retry_after_and_a_retrying_client_gets_through(
     shedding_server: Server,
+    kind: str,
 ) -> None:
     with Client(shedding_server.url) as probe:
         shed_before = metric_value(
@@ -152,17 +172,18 @@ def test_a_shed_request_is_503_overloaded_with_retry_after_and_a_retrying_client
         )
     with slot_taken(shedding_server) as blocker:
         started = time.monotonic()
-        with Client(shedding_server.url, retries=0) as impatient:
+        with open_client(kind, shedding_server.url, retries=0) as impatient:
             with pytest.raises(GraspdError) as info:
                 impatient.plan(SPOON_PNG, best=1)
         assert time.monotonic() - started < 1.0, "a non-retrying client must not wait"
         e = info.value
         assert (e.status, e.code, e.retry_after) == (503, "overloaded", 1.0)
+        assert isinstance(e, ServiceUnavailableError)
         assert not isinstance(e, GraspdTransportError)
 
         # Retry-After is 1 s; the cap makes each wait 0.1 s: two retries inside the slow plan.
         started = time.monotonic()
-        with Client(shedding_server.url, retries=2, max_retry_wait=0.1) as capped:
+        with open_client(kind, shedding_server.url, retries=2, max_retry_wait=0.1) as capped:
             with pytest.raises(GraspdError) as info:
                 capped.plan(SPOON_PNG, best=1)
         elapsed = time.monotonic() - started
@@ -170,7 +191,7 @@ def test_a_shed_request_is_503_overloaded_with_retry_after_and_a_retrying_client
         assert 0.2 <= elapsed < 0.9, f"two capped waits of 0.1 s took {elapsed:.2f} s"
 
         # Patient: waits the full second each time, and plans once the slot is free.
-        with Client(shedding_server.url, retries=20, max_retry_wait=2.0) as patient:
+        with open_client(kind, shedding_server.url, retries=20, max_retry_wait=2.0) as patient:
             db = patient.plan(SPOON_PNG, best=1, request_id="patient-1")
         assert db.counts.valid > 0 and db.request_id == "patient-1"
     assert len(blocker) == 1 and not isinstance(blocker[0], GraspdError), blocker
@@ -184,8 +205,9 @@ def test_a_shed_request_is_503_overloaded_with_retry_after_and_a_retrying_client
 
 def test_a_plan_over_the_servers_time_limit_is_503_without_retry_after_and_not_retried(
     limited_server: Server,
+    kind: str,
 ) -> None:
-    with Client(limited_server.url, retries=3, max_retry_wait=0.1) as client:
+    with open_client(kind, limited_server.url, retries=3, max_retry_wait=0.1) as client:
         before = metric_value(client.metrics(), "graspd_http_requests_total", route="/v1/plan", status="503")
         with pytest.raises(GraspdError) as info:
             client.plan_overlay(SLOW, params=SLOW_PLAN_PARAMS)
@@ -197,21 +219,22 @@ def test_a_plan_over_the_servers_time_limit_is_503_without_retry_after_and_not_r
 # --- transport failures ---
 
 
-def test_a_tiny_client_timeout_is_a_transport_error_with_code_timeout(url: str) -> None:
+def test_a_tiny_client_timeout_is_a_transport_error_with_code_timeout(url: str, kind: str) -> None:
     started = time.monotonic()
-    with Client(url, timeout=0.05, retries=3) as client:
+    with open_client(kind, url, timeout=0.05, retries=3) as client:
         with pytest.raises(GraspdTransportError) as info:
             client.plan_overlay(SLOW, params=SLOW_PLAN_PARAMS)
     e = info.value
     assert isinstance(e, GraspdError)
     assert (e.status, e.code) == (None, "timeout")
+    assert isinstance(e, GraspdTimeoutError)
     # A read timeout is not retried: one wait of about 50 ms, not four.
     assert time.monotonic() - started < 1.0
     wait_until_idle(url)
 
 
-def test_a_per_request_timeout_overrides_the_clients(url: str) -> None:
-    with Client(url, timeout=60.0, retries=0) as client:
+def test_a_per_request_timeout_overrides_the_clients(url: str, kind: str) -> None:
+    with open_client(kind, url, timeout=60.0, retries=0) as client:
         with pytest.raises(GraspdTransportError) as info:
             client.plan_overlay(SLOW, timeout=0.05, params=SLOW_PLAN_PARAMS)
         assert info.value.code == "timeout"
@@ -219,14 +242,15 @@ def test_a_per_request_timeout_overrides_the_clients(url: str) -> None:
     wait_until_idle(url)
 
 
-def test_a_refused_connection_is_retried_with_backoff_then_a_transport_error() -> None:
+def test_a_refused_connection_is_retried_with_backoff_then_a_transport_error(kind: str) -> None:
     port = free_port()  # nothing listens there
     started = time.monotonic()
-    with Client(f"http://127.0.0.1:{port}", retries=2, backoff=0.1) as client:
+    with open_client(kind, f"http://127.0.0.1:{port}", retries=2, backoff=0.1) as client:
         with pytest.raises(GraspdTransportError) as info:
             client.healthz()
     elapsed = time.monotonic() - started
     assert (info.value.status, info.value.code) == (None, "transport")
+    assert isinstance(info.value, GraspdConnectionError)
     assert "127.0.0.1" in info.value.detail
     # Waits of 0.1 and 0.2 s between the three attempts.
     assert 0.3 <= elapsed < 5.0, elapsed
