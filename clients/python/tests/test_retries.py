@@ -6,6 +6,7 @@ fallbacks, ``http_client=``, ``transport=``). Every case runs with Client and As
 from __future__ import annotations
 
 import asyncio
+import inspect
 import pickle
 import time
 from collections.abc import Callable, Iterator
@@ -306,3 +307,15 @@ def test_both_clients_send_the_same_request_for_each_method() -> None:
     assert len(sync_server.requests) == len(async_server.requests) == len(calls)
     for a, b in zip(sync_server.requests, async_server.requests, strict=True):
         assert wire(a) == wire(b)
+
+
+def test_the_methods_introspect_as_methods_of_their_client() -> None:
+    """help() and IDEs: each method's name, doc and signature, returning what it returns."""
+    sync_plan, async_plan = Client(URL).plan_overlay, AsyncClient(URL).plan_overlay
+    assert sync_plan.__qualname__ == "Client.plan_overlay" and "overlay" in (sync_plan.__doc__ or "")
+    assert inspect.signature(sync_plan).return_annotation == "PngImage"
+    assert inspect.signature(async_plan).return_annotation == "Coroutine[Any, Any, PngImage]"
+    assert inspect.iscoroutinefunction(AsyncClient._run)
+    assert list(inspect.signature(Client.plan).parameters)[:2] == ["image", "mask"]
+    with Client(URL, transport=httpx.MockTransport(Server([httpx.Response(200, json=HEALTH)]))) as client:
+        assert Client.healthz(client).status == "ok"  # called on the class, like a plain method

@@ -30,6 +30,7 @@ from __future__ import annotations
 import asyncio
 import email.utils
 import functools
+import inspect
 import json
 import math
 import os
@@ -368,6 +369,9 @@ def _overlay_of(build: Callable[P, _Call[Any]], doc: str) -> Callable[P, _Call[P
 
     overlay.__name__ = overlay.__qualname__ = f"{build.__name__}_overlay"
     overlay.__doc__ = doc
+    overlay.__signature__ = inspect.signature(build).replace(  # type: ignore[attr-defined]
+        return_annotation="_Call[PngImage]"
+    )
     return overlay
 
 
@@ -615,6 +619,16 @@ class _Endpoint(Generic[P, T]):
         self.__doc__ = build.__doc__
         self.__name__ = build.__name__.lstrip("_")
         self.__wrapped__ = build
+        # For help() and inspect: the builder's parameters, returning what the method returns.
+        signature = inspect.signature(build)
+        result = str(signature.return_annotation).removeprefix("_Call[").removesuffix("]")
+        self._sync_signature = signature.replace(return_annotation=result)
+        self._async_signature = signature.replace(return_annotation=f"Coroutine[Any, Any, {result}]")
+        self.__signature__ = self._sync_signature
+
+    def __call__(self, client: _Base[Any, Any], /, *args: Any, **kwargs: Any) -> Any:
+        """Called on the class: ``Client.plan(client, image)``, as a plain method would be."""
+        return client._run(self._build(*args, **kwargs))
 
     @overload
     def __get__(self, client: None, owner: type[Any]) -> Self: ...
@@ -636,6 +650,8 @@ class _Endpoint(Generic[P, T]):
 
         method.__name__ = self.__name__
         method.__qualname__ = f"{type(client).__name__}.{self.__name__}"
+        signature = self._async_signature if isinstance(client, AsyncClient) else self._sync_signature
+        method.__signature__ = signature  # type: ignore[attr-defined]
         return method
 
 
