@@ -22,6 +22,11 @@ from support import KEY_A, KEY_B, REPO, Server, free_port
 
 STARTUP_TIMEOUT_S = 15.0
 
+# The clients read these when no base_url or api_key is given; a user's shell must not change what
+# the tests send (test_retries sets them itself where it tests the fallback).
+for _name in ("GRASPD_URL", "GRASPD_API_KEY"):
+    os.environ.pop(_name, None)
+
 
 def graspd_binary() -> Path:
     given = os.environ.get("GRASPD_BIN")
