@@ -4,11 +4,13 @@ connections as transport errors. Every wait is bounded in count and time."""
 
 from __future__ import annotations
 
+import asyncio
 import json
 import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import Any
 
 import pytest
 from drive import KINDS, AsyncDriven, open_client
@@ -16,6 +18,7 @@ from imaging import SLOW_PLAN_PARAMS, slow_png
 from support import KEY_A, KEY_B, REPO, SPOON_PNG, Server, free_port, metric_value
 
 from graspd_client import (
+    AsyncClient,
     Client,
     GraspdConnectionError,
     GraspdError,
@@ -214,6 +217,33 @@ def test_a_plan_over_the_servers_time_limit_is_503_without_retry_after_and_not_r
         after = metric_value(client.metrics(), "graspd_http_requests_total", route="/v1/plan", status="503")
     assert (info.value.status, info.value.code, info.value.retry_after) == (503, "plan_timeout", None)
     assert after - before == 1
+
+
+def test_async_plans_gathered_on_a_one_slot_server_all_get_through_by_retrying(
+    shedding_server: Server,
+) -> None:
+    """asyncio end to end, no driver: a slow plan holds the only slot while three quick ones are
+    gathered on the same AsyncClient; they are shed (503 overloaded, Retry-After 1 s, each wait
+    capped at 0.2 s), wait without blocking the loop and all plan once the slot is free."""
+    with Client(shedding_server.url) as probe:
+        shed_before = metric_value(probe.metrics(), "graspd_http_requests_total", status="503")
+
+    async def main() -> list[Any]:
+        async with AsyncClient(shedding_server.url, timeout=60.0, retries=50, max_retry_wait=0.2) as client:
+            overlay = client.plan_overlay(SLOW, params=SLOW_PLAN_PARAMS, request_id="slow")
+            slow = asyncio.ensure_future(overlay)
+            while (await client.healthz()).plans_running < 1:
+                await asyncio.sleep(0.01)
+            quick = [client.plan(SPOON_PNG, best=1, request_id=f"quick-{i}") for i in range(3)]
+            return list(await asyncio.gather(slow, *quick))
+
+    slow, *quick = asyncio.run(asyncio.wait_for(main(), timeout=60.0))
+    assert slow.request_id == "slow" and slow.width > 0
+    assert [db.request_id for db in quick] == ["quick-0", "quick-1", "quick-2"]
+    assert all(db.counts.valid > 0 for db in quick)
+    with Client(shedding_server.url) as probe:
+        shed_after = metric_value(probe.metrics(), "graspd_http_requests_total", status="503")
+    assert shed_after - shed_before >= 3, "each quick plan was shed at least once"
 
 
 # --- transport failures ---
