@@ -19,8 +19,10 @@ echo "== python client: venv at $VENV ($("$PYTHON" --version))"
 "$PYTHON" -m venv --clear "$VENV"
 "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "$ROOT/clients/python[test,typecheck]"
 
-echo "== python client: mypy --strict clients/python/src"
-"$VENV/bin/python" -m mypy --strict --cache-dir "$VENV/mypy-cache" clients/python/src
+echo "== python client: mypy --strict clients/python/src clients/python/tests/typing_check.py"
+# typing_check.py: the methods both clients share still type as each client's own.
+"$VENV/bin/python" -m mypy --strict --cache-dir "$VENV/mypy-cache" clients/python/src \
+  clients/python/tests/typing_check.py
 
 echo "== python client: pytest against $GRASPD_BIN"
 # No caches or bytecode in the source tree; the tests import the installed package.

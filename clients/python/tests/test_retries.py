@@ -217,7 +217,7 @@ def test_base_url_and_api_key_fall_back_to_the_environment(serve: Any, monkeypat
 
 def test_options_are_keyword_only_and_http_client_excludes_transport() -> None:
     with pytest.raises(TypeError):
-        Client(URL, "a-key-given-positionally")  # type: ignore[misc]
+        Client(URL, "a-key-given-positionally")  # type: ignore[call-arg]
     with pytest.raises(TypeError, match="not both"):
         Client(URL, http_client=httpx.Client(), transport=httpx.MockTransport(Server([])))
 
