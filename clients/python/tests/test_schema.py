@@ -18,7 +18,14 @@ from typing import Any
 import pytest
 from support import REPO
 
-from graspd_client import AnalyzeResult, GraspDatabase, Health, RgbdDatabase, StereoDatabase
+from graspd_client import (
+    AnalyzeResult,
+    GraspDatabase,
+    GraspdStatusError,
+    Health,
+    RgbdDatabase,
+    StereoDatabase,
+)
 
 DOC: dict[str, Any] = json.loads((REPO / "openapi" / "openapi.json").read_text())
 
@@ -124,3 +131,25 @@ def test_the_walk_sees_a_field_the_client_would_forget() -> None:
     schema["properties"]["objects"] = {"type": "array", "items": objects}
     missing = sorted(where for where, _ in walk(schema, GraspDatabase, "GraspDatabase"))
     assert missing == ["GraspDatabase.gripper", "GraspDatabase.objects[].mass_kg"], missing
+
+
+#: Problem members the errors do not repeat as attributes (they are in ``error.problem``).
+PROBLEM_ONLY_IN_THE_DOCUMENT = {"type": "https://graspd.dev/problems/<code>: the code, as a URI"}
+
+
+def test_every_member_of_the_problem_document_is_an_attribute_of_the_errors() -> None:
+    error = GraspdStatusError(400, "code", "title", "detail", "id", None, {"code": "code"})
+    members = resolve(DOC["components"]["schemas"]["Problem"])["properties"]
+    missing = [m for m in members if m not in PROBLEM_ONLY_IN_THE_DOCUMENT and not hasattr(error, m)]
+    assert not missing, missing
+    assert set(PROBLEM_ONLY_IN_THE_DOCUMENT) <= set(members)
+    # And every error response of every operation is that document.
+    checked = 0
+    for path, operations in DOC["paths"].items():
+        for method, operation in operations.items():
+            for status, response in operation.get("responses", {}).items():
+                if status.startswith(("4", "5")):
+                    schema = response["content"]["application/problem+json"]["schema"]
+                    assert resolve(schema) == resolve(DOC["components"]["schemas"]["Problem"]), (path, method)
+                    checked += 1
+    assert checked >= 10, checked
