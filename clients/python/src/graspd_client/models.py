@@ -278,6 +278,9 @@ class PlanParams:
     fingers: int = 3
     #: A parallel jaw's stroke, px; ``None``: no limit.
     max_opening_px: float | None = None
+    #: How far a jaw's pad reaches past its contact across the closing line, px; ``None``: the
+    #: fingertip's radius.
+    jaw_depth_px: float | None = None
     cone_length_px: float | None = None
     #: How many valid grasps are listed; ``None``: all of them.
     max_valid: int | None = None
@@ -320,6 +323,7 @@ class PlanParams:
             max_hand_span_px=_opt_f(d, "max_hand_span_px", path),
             fingers=_opt_i(d, "fingers", path) or 3,
             max_opening_px=_opt_f(d, "max_opening_px", path),
+            jaw_depth_px=_opt_f(d, "jaw_depth_px", path),
             cone_length_px=_opt_f(d, "cone_length_px", path),
             max_valid=_opt_i(d, "max_valid", path),
             surface_scale_px=_opt_f(d, "surface_scale_px", path),
