@@ -430,7 +430,25 @@ async fn a_parallel_hand_closes_its_jaws_on_the_part_under_target_m() {
                 jaw.point_m
             );
         }
-        assert!((opening - g.opening_after_m).abs() < 1e-9, "{name}: {g:?}");
+        // The jaws close to the contacts' separation across the approach (their plates close
+        // horizontally whatever the contacts' heights): the line without its part along it.
+        let along = (0..3).map(|i| (b[i] - a[i]) * g.approach[i]).sum::<f64>();
+        let across = (0..3)
+            .map(|i| (b[i] - a[i] - along * g.approach[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!((across - g.opening_after_m).abs() < 1e-9, "{name}: {g:?}");
+        assert!(g.opening_after_m <= opening + 1e-12);
+        // The box is held across two opposite sides: the jaws close to at least that side's
+        // width and at most its width over the cosine of the friction cone's half-angle (a line
+        // slanted within the cones, mu = 0.5), within 5 mm.
+        let slant = 0.5f64.atan().cos();
+        assert!(
+            part.half.iter().any(|h| {
+                g.opening_after_m > 2.0 * h - 0.005 && g.opening_after_m < 2.0 * h / slant + 0.005
+            }),
+            "{name}: {g:?}"
+        );
         assert!(g.opening_after_m + 0.02 <= STROKE_M + 1e-12, "{name}: {g:?}");
         assert!(
             (g.opening_before_m - (g.opening_after_m + 0.02)).abs() < 1e-9,

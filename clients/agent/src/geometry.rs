@@ -184,6 +184,11 @@ pub struct JawGeometry {
     pub base_from_pregrasp: Isometry3<f64>,
     /// Distance between the contacts, m.
     pub opening_m: f64,
+    /// The contacts' separation along the hand's x, the direction the jaws close in, m: what the
+    /// jaws must open to and close to. Less than `opening_m` when the contact line tilts out of the
+    /// plane across the approach (a box's bottom edge on one side, its top rim on the other, seen
+    /// obliquely): the jaws' plates close horizontally whatever the heights of the contacts.
+    pub width_m: f64,
 }
 
 /// Smallest component of the closing axis across the approach (sine of their angle) that still
@@ -228,6 +233,7 @@ pub fn place_pair(
         return Err(GeometryError::Degenerate);
     }
     let x = across.normalize();
+    let width_m = line.dot(&x);
     let y = approach.cross(&x);
     let rotation =
         UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[
@@ -243,6 +249,7 @@ pub fn place_pair(
         base_from_grasp: Isometry3::from_parts(Translation3::from(centre.coords), rotation),
         base_from_pregrasp: Isometry3::from_parts(Translation3::from(pregrasp.coords), rotation),
         opening_m,
+        width_m,
     })
 }
 
@@ -329,6 +336,8 @@ mod tests {
         let g = place_pair(&iso, &pair(), Vector3::z(), 0.05).expect("pair");
         let tilt = 10f64.to_radians();
         assert!((g.opening_m - 0.06).abs() < 1e-12, "{}", g.opening_m);
+        // Along the jaws' x: the contact line's part across the approach, 6 cm cos 10 deg.
+        assert!((g.width_m - 0.06 * tilt.cos()).abs() < 1e-12, "{}", g.width_m);
         // Camera (0.1, 0.2, 0.5) -> base (0.1, -0.2, 0.5).
         assert!((g.centre_base_m - Point3::new(0.1, -0.2, 0.5)).norm() < 1e-12);
         assert!((g.closing_axis_base - Vector3::new(tilt.cos(), 0.0, -tilt.sin())).norm() < 1e-12);

@@ -221,7 +221,7 @@ impl ParallelGraspCommand {
                 })
                 .collect(),
             opening_before_m,
-            opening_after_m: g.opening_m,
+            opening_after_m: g.width_m,
         }
     }
 }

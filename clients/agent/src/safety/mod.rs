@@ -15,8 +15,9 @@
 //!   within [`JAWS_TOLERANCE`];
 //! - `workspace`: every contact and the pre-grasp position inside the base-frame box;
 //! - `hand_span` (three-finger): the largest contact distance <= the hand's aperture;
-//! - `opening` (parallel): opening_m + 2 * clearance_m <= max_opening_m, the opening the jaws
-//!   need before closing on the contacts.
+//! - `opening` (parallel): width_m + 2 * clearance_m <= max_opening_m, the opening the jaws
+//!   need before closing on the contacts (width_m: the contacts' separation along the direction
+//!   the jaws close in, [`crate::geometry::JawGeometry::width_m`]).
 //!
 //! The guards that wrap a hand ([`crate::hand::watchdog::Watchdog`],
 //! [`crate::hand::once::OncePerFrame`]) implement the hand trait themselves and live with the
@@ -104,7 +105,7 @@ pub enum Placement {
     ThreeFinger(GraspGeometry),
     Parallel {
         geometry: JawGeometry,
-        /// How wide the jaws open before closing: min(max_opening_m, opening_m + 2 clearance_m).
+        /// How wide the jaws open before closing: min(max_opening_m, width_m + 2 clearance_m).
         opening_before_m: f64,
     },
 }
@@ -287,7 +288,7 @@ fn check_grasp(
                         clearance_m,
                     },
                 ) => {
-                    let needed = geometry.opening_m + 2.0 * clearance_m;
+                    let needed = geometry.width_m + 2.0 * clearance_m;
                     checks.push(CheckOutcome {
                         check: "opening",
                         passed: needed <= max_opening_m,
@@ -295,8 +296,8 @@ fn check_grasp(
                         limit: Some(max_opening_m),
                         detail: (needed > max_opening_m).then(|| {
                             format!(
-                                "opening {:.4} m + 2 x clearance {clearance_m} m exceeds the stroke",
-                                geometry.opening_m
+                                "width {:.4} m + 2 x clearance {clearance_m} m exceeds the stroke",
+                                geometry.width_m
                             )
                         }),
                     });
@@ -369,7 +370,7 @@ fn place(grasp: &wire::Grasp, limits: &SafetyLimits) -> Result<Placement, String
             }
             let geometry = place_pair(&limits.base_from_camera, &two, approach, limits.standoff_m)
                 .map_err(|e| e.to_string())?;
-            let opening_before_m = max_opening_m.min(geometry.opening_m + 2.0 * clearance_m);
+            let opening_before_m = max_opening_m.min(geometry.width_m + 2.0 * clearance_m);
             Ok(Placement::Parallel {
                 geometry,
                 opening_before_m,
@@ -827,8 +828,8 @@ mod tests {
                 let Placement::Parallel { geometry, opening_before_m } = g.placement() else {
                     return Err(TestCaseError::fail("a parallel hand's grasp placed for another"));
                 };
-                prop_assert!(geometry.opening_m + 0.02 <= stroke);
-                prop_assert!(*opening_before_m <= stroke && *opening_before_m >= geometry.opening_m);
+                prop_assert!(geometry.width_m + 0.02 <= stroke && geometry.width_m <= geometry.opening_m + 1e-12);
+                prop_assert!(*opening_before_m <= stroke && *opening_before_m >= geometry.width_m);
                 for j in &geometry.jaws {
                     prop_assert!(l.inside_workspace(&j.point_base_m));
                 }
