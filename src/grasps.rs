@@ -293,15 +293,7 @@ pub fn plan_grasps_until(
                 regions: *t,
                 placement,
             }),
-            Outcome::Rejected(reason) => {
-                plan.rejected_total += 1;
-                *plan.rejected_by_reason.entry(reason).or_default() += 1;
-                if plan.grasps.rejected.len() < params.max_rejected {
-                    plan.grasps
-                        .rejected
-                        .push(rejected_grasp(id, *t, reason, regions, frame, params));
-                }
-            }
+            Outcome::Rejected(reason) => plan.reject(id, t, reason, regions, frame, params),
         }
     }
     // Stable on (score descending, region ids), as the entries were before they were deferred.
@@ -309,20 +301,65 @@ pub fn plan_grasps_until(
         let score = |f: &Found| score(&f.placement, params.rank_by);
         score(b).total_cmp(&score(a)).then(a.regions.cmp(&b.regions))
     });
-    plan.valid_total = found.len();
-    let listed = params.max_valid.map_or(found.len(), |n| n.min(found.len()));
     // The entries are made for the union of `valid` and `best`, which are both prefixes of the
     // ranking, in parallel since without `max_valid` that is every valid triplet (and cancellable
     // between entries for the same reason).
-    let entries: Vec<Grasp> = found[..listed.max(params.best.min(found.len()))]
+    let entries: Vec<Grasp> = found[..entries_to_make(found.len(), params)]
         .par_iter()
         .map(|f| (!cancel.is_cancelled()).then(|| valid_grasp(f, regions, frame, params)))
         .collect::<Option<Vec<_>>>()?;
-    plan.grasps.best = entries.iter().take(params.best).cloned().collect();
-    let mut valid = entries;
-    valid.truncate(listed);
-    plan.grasps.valid = valid;
+    plan.list_valid(found.len(), entries, params);
     Some(plan)
+}
+
+/// How many of `found` valid candidates, ranked, get an entry: the longer of the `valid` prefix
+/// (`max_valid`) and the `best` one.
+pub(crate) fn entries_to_make(found: usize, params: &PlanParams) -> usize {
+    params
+        .max_valid
+        .map_or(found, |n| n.min(found))
+        .max(params.best.min(found))
+}
+
+impl GraspPlan {
+    /// Lists the ranked `entries` (the first [`entries_to_make`] of `found`) as `best`
+    /// and `valid`, and counts `found`.
+    pub(crate) fn list_valid(&mut self, found: usize, mut entries: Vec<Grasp>, params: &PlanParams) {
+        self.valid_total = found;
+        self.grasps.best = entries.iter().take(params.best).cloned().collect();
+        entries.truncate(params.max_valid.map_or(found, |n| n.min(found)));
+        self.grasps.valid = entries;
+    }
+
+    /// Counts candidate `id` on `on` (region ids) rejected for `reason`, and lists it, with its
+    /// contacts at the regions' midpoints, while fewer than `max_rejected` are listed.
+    pub(crate) fn reject(
+        &mut self,
+        id: usize,
+        on: &[usize],
+        reason: Rejection,
+        regions: &[Region],
+        frame: ObjectFrame,
+        params: &PlanParams,
+    ) {
+        self.rejected_total += 1;
+        *self.rejected_by_reason.entry(reason).or_default() += 1;
+        if self.grasps.rejected.len() < params.max_rejected {
+            self.grasps.rejected.push(Grasp {
+                id,
+                regions: on.to_vec(),
+                contacts: on
+                    .iter()
+                    .map(|&r| {
+                        contact_entry(r, &regions[r], 0.5 * regions[r].length_px, frame, params.friction)
+                    })
+                    .collect(),
+                verdict: Verdict::Rejected(reason),
+                approach: None,
+                jaws: None,
+            });
+        }
+    }
 }
 
 /// A valid triplet as the search left it: enough to rank it, before its entry is made.
@@ -336,9 +373,14 @@ struct Found {
 
 /// What `valid` is sorted by, per `rank_by`.
 fn score(p: &Placement, rank_by: RankBy) -> f64 {
+    rank_score(rank_by, p.epsilon_l1, p.min_independent_range_px())
+}
+
+/// A grasp's `quality.score` per `rank_by`: its epsilon or its narrowest independent range.
+pub(crate) fn rank_score(rank_by: RankBy, epsilon_l1: f64, min_independent_range_px: f64) -> f64 {
     match rank_by {
-        RankBy::Epsilon => p.epsilon_l1,
-        RankBy::Robustness => p.min_independent_range_px(),
+        RankBy::Epsilon => epsilon_l1,
+        RankBy::Robustness => min_independent_range_px,
     }
 }
 
@@ -396,27 +438,6 @@ fn valid_grasp(found: &Found, regions: &[Region], frame: ObjectFrame, params: &P
             },
             independent_range_px: p.independent_range_px.to_vec(),
         },
-        approach: None,
-        jaws: None,
-    }
-}
-
-fn rejected_grasp(
-    id: usize,
-    t: [usize; 3],
-    reason: Rejection,
-    regions: &[Region],
-    frame: ObjectFrame,
-    params: &PlanParams,
-) -> Grasp {
-    Grasp {
-        id,
-        regions: t.to_vec(),
-        contacts: t
-            .iter()
-            .map(|&r| contact_entry(r, &regions[r], 0.5 * regions[r].length_px, frame, params.friction))
-            .collect(),
-        verdict: Verdict::Rejected(reason),
         approach: None,
         jaws: None,
     }

@@ -14,8 +14,9 @@
 
 use crate::cancel::Cancel;
 use crate::geometry::Point2;
-use crate::grasps::Grasp;
-use crate::grasps::{GraspPlan, ObjectFrame, Quality, Verdict, contact_entry, region_line};
+use crate::grasps::{
+    Grasp, GraspPlan, ObjectFrame, Quality, Verdict, contact_entry, entries_to_make, rank_score, region_line,
+};
 use crate::params::{PlanParams, RankBy};
 use crate::regions::Region;
 use crate::search::RegionLine;
@@ -29,10 +30,7 @@ pub fn pair_count(m: usize) -> usize {
 
 /// What `valid` is sorted by, per `rank_by`.
 fn score(p: &PairPlacement, rank_by: RankBy) -> f64 {
-    match rank_by {
-        RankBy::Epsilon => p.epsilon_l1,
-        RankBy::Robustness => p.min_independent_range_px(),
-    }
+    rank_score(rank_by, p.epsilon_l1, p.min_independent_range_px())
 }
 
 /// Plan every pair of `regions` of the object bounded by `polygon` for a parallel jaw; `None` once
@@ -68,27 +66,7 @@ pub fn plan_pairs_until(
     for (id, (&pair, outcome)) in pairs.iter().zip(outcomes).enumerate() {
         match outcome {
             PairOutcome::Valid(placement) => found.push((id, pair, placement)),
-            PairOutcome::Rejected(reason) => {
-                let reason = reason.into();
-                plan.rejected_total += 1;
-                *plan.rejected_by_reason.entry(reason).or_default() += 1;
-                if plan.grasps.rejected.len() < params.max_rejected {
-                    let contacts = pair
-                        .iter()
-                        .map(|&r| {
-                            contact_entry(r, &regions[r], 0.5 * regions[r].length_px, frame, params.friction)
-                        })
-                        .collect();
-                    plan.grasps.rejected.push(Grasp {
-                        id,
-                        regions: pair.to_vec(),
-                        contacts,
-                        verdict: Verdict::Rejected(reason),
-                        approach: None,
-                        jaws: None,
-                    });
-                }
-            }
+            PairOutcome::Rejected(reason) => plan.reject(id, &pair, reason.into(), regions, frame, params),
         }
     }
     // Stable on (score descending, region ids), as for triplets.
@@ -97,16 +75,11 @@ pub fn plan_pairs_until(
             .total_cmp(&score(&a.2, params.rank_by))
             .then(a.1.cmp(&b.1))
     });
-    plan.valid_total = found.len();
-    let listed = params.max_valid.map_or(found.len(), |n| n.min(found.len()));
-    let entries: Vec<Grasp> = found[..listed.max(params.best.min(found.len()))]
+    let entries: Vec<Grasp> = found[..entries_to_make(found.len(), params)]
         .iter()
         .map(|&(id, pair, p)| valid_pair(id, pair, &p, regions, frame, params))
         .collect();
-    plan.grasps.best = entries.iter().take(params.best).cloned().collect();
-    let mut valid = entries;
-    valid.truncate(listed);
-    plan.grasps.valid = valid;
+    plan.list_valid(found.len(), entries, params);
     Some(plan)
 }
 
