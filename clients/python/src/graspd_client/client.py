@@ -119,8 +119,9 @@ def _read_image(value: ImageInput, what: str) -> bytes:
     raise TypeError(f"{what}: expected bytes, a path or a binary file object, not {type(value).__name__}")
 
 
-def _read_calibration(value: CalibrationInput) -> bytes:
-    if isinstance(value, Calibration):
+def _read_document(value: object, model: type[Calibration] | type[CameraIntrinsics], what: str) -> bytes:
+    """A calibration or camera part's bytes: the model or a mapping as JSON, text, bytes, or a file."""
+    if isinstance(value, model):
         return json.dumps(value.to_dict()).encode()
     if isinstance(value, Mapping):
         return json.dumps(dict(value)).encode()
@@ -130,25 +131,18 @@ def _read_calibration(value: CalibrationInput) -> bytes:
         return value
     if isinstance(value, os.PathLike):
         return Path(value).read_bytes()
-    raise TypeError(
-        f"calibration: expected a Calibration, a mapping, text, bytes or a path, not {type(value).__name__}"
+    raise TypeError(f"{what}, not {type(value).__name__}")
+
+
+def _read_calibration(value: CalibrationInput) -> bytes:
+    return _read_document(
+        value, Calibration, "calibration: expected a Calibration, a mapping, text, bytes or a path"
     )
 
 
 def _read_camera(value: CameraInput) -> bytes:
-    if isinstance(value, CameraIntrinsics):
-        return json.dumps(value.to_dict()).encode()
-    if isinstance(value, Mapping):
-        return json.dumps(dict(value)).encode()
-    if isinstance(value, str):
-        return value.encode()
-    if isinstance(value, bytes):
-        return value
-    if isinstance(value, os.PathLike):
-        return Path(value).read_bytes()
-    raise TypeError(
-        f"camera: expected CameraIntrinsics, a mapping, JSON text, bytes or a path, "
-        f"not {type(value).__name__}"
+    return _read_document(
+        value, CameraIntrinsics, "camera: expected CameraIntrinsics, a mapping, JSON text, bytes or a path"
     )
 
 
