@@ -23,11 +23,6 @@ use crate::search::RegionLine;
 use crate::search::pair::{Obstacle, PairOutcome, PairPlacement, PairSearcher, PairSettings};
 use rayon::prelude::*;
 
-/// The number of pairs of m regions.
-pub fn pair_count(m: usize) -> usize {
-    if m < 2 { 0 } else { m * (m - 1) / 2 }
-}
-
 /// What `valid` is sorted by, per `rank_by`.
 fn score(p: &PairPlacement, rank_by: RankBy) -> f64 {
     rank_score(rank_by, p.epsilon_l1, p.min_independent_range_px())
