@@ -13,14 +13,14 @@
 //! regions, so no cap like `max_triplets` is needed.
 
 use crate::cancel::Cancel;
-use crate::geometry::Point2;
+use crate::closure::Contact;
 use crate::grasps::{
     Grasp, GraspPlan, ObjectFrame, Quality, Verdict, contact_entry, entries_to_make, rank_score, region_line,
 };
 use crate::params::{PlanParams, RankBy};
 use crate::regions::Region;
 use crate::search::RegionLine;
-use crate::search::pair::{Obstacle, PairOutcome, PairPlacement, PairSearcher, PairSettings};
+use crate::search::pair::{Obstacle, PairOutcome, PairPlacement, PairRejection, PairSearcher, PairSettings};
 use rayon::prelude::*;
 
 /// What `valid` is sorted by, per `rank_by`.
@@ -28,18 +28,24 @@ fn score(p: &PairPlacement, rank_by: RankBy) -> f64 {
     rank_score(rank_by, p.epsilon_l1, p.min_independent_range_px())
 }
 
-/// Plan every pair of `regions` of the object bounded by `polygon` for a parallel jaw; `None` once
-/// `cancel` is raised (checked between pairs).
+/// A last word on each certified pair from beyond the image plane (the lift's 3-D check of RGB-D
+/// and stereo scenes, [`crate::lift::pair_in_3d`]): the reported contacts in, a reason to reject
+/// the pair out, or None to keep it.
+pub type PairCheck<'a> = &'a (dyn Fn(&[Contact; 2]) -> Option<PairRejection> + Sync);
+
+/// Plan every pair of `regions` of `object` (its polygon, and its neighbours in the scene) for a
+/// parallel jaw, each certified pair put to `check` when given; `None` once `cancel` is raised
+/// (checked between pairs).
 pub fn plan_pairs_until(
     regions: &[Region],
-    polygon: &[Point2],
+    object: &Obstacle,
     frame: ObjectFrame,
     params: &PlanParams,
+    check: Option<PairCheck>,
     cancel: &Cancel,
 ) -> Option<GraspPlan> {
     let mut plan = GraspPlan::default();
     let lines: Vec<RegionLine> = regions.iter().map(region_line).collect();
-    let object = Obstacle::new(polygon);
     let settings = PairSettings {
         mu: params.friction,
         com: frame.com,
@@ -54,7 +60,16 @@ pub fn plan_pairs_until(
     let outcomes: Vec<PairOutcome> = pairs
         .par_iter()
         .map_init(PairSearcher::new, |searcher, &[a, b]| {
-            (!cancel.is_cancelled()).then(|| searcher.search(&lines[a], &lines[b], &object, &settings))
+            (!cancel.is_cancelled()).then(|| {
+                let outcome = searcher.search(&lines[a], &lines[b], object, &settings);
+                match (outcome, check) {
+                    (PairOutcome::Valid(p), Some(check)) => {
+                        let contacts = [lines[a].contact(p.beta_px[0]), lines[b].contact(p.beta_px[1])];
+                        check(&contacts).map_or(outcome, PairOutcome::Rejected)
+                    }
+                    _ => outcome,
+                }
+            })
         })
         .collect::<Option<Vec<_>>>()?;
     let mut found: Vec<(usize, [usize; 2], PairPlacement)> = Vec::new();

@@ -32,11 +32,13 @@
 //! It sits above [`crate::grasps`] (the planar plan it gives 3-D fields) and beside the scene's
 //! depth step; [`crate::pipeline`] composes them.
 
+use crate::closure::Contact;
 use crate::decode::DepthFrame;
 use crate::geometry::camera::Pinhole;
 pub use crate::geometry::plane::{MIN_PLANE_POINTS, Plane, fit_plane};
 use crate::geometry::{Point2, Point3, Vec2, Vec3, Vec3Schema, row_crossings, unit};
 use crate::grasps::{Grasp, GraspLists};
+use crate::search::pair::PairRejection;
 use serde::Serialize;
 
 /// Largest angle between an object's top plane and the support plane, degrees.
@@ -368,35 +370,98 @@ pub fn lift_direction(
 }
 
 /// Give `grasp` its 3-D contacts, normals and approach on the object `geometry` describes, and a
-/// two-finger grasp its jaw pose.
+/// two-finger grasp its jaw pose (its contacts levelled, [`lift_pair`]).
 pub fn lift_grasp(
     grasp: &mut Grasp,
     view: &DepthView<'_>,
     support: Option<&Plane>,
     geometry: &ObjectGeometry,
 ) {
-    let up = geometry.top_plane.as_ref().or(support).map(|p| p.normal);
+    let up = up_of(support, geometry);
     for c in grasp.contacts.iter_mut() {
-        c.point_m = lift_point(
-            view,
-            support,
-            geometry.rim_plane.as_ref(),
-            c.point,
-            c.inward_normal,
-        );
-        c.normal = match (up, c.point_m) {
-            (Some(n), Some(at)) => lift_direction(&view.camera, n, at, c.point, c.inward_normal),
-            _ => None,
-        };
+        (c.point_m, c.normal) = lift_contact(view, support, geometry, up, c.point, c.inward_normal);
     }
     grasp.approach = up.map(|n| -n);
-    grasp.jaws = match grasp.contacts.as_slice() {
-        [a, b] => a
-            .point_m
-            .zip(b.point_m)
-            .and_then(|(a, b)| crate::grasps::JawPose::between(a, b)),
+    grasp.jaws = None;
+    if let [a, b] = grasp.contacts.as_mut_slice()
+        && let (Some(pa), Some(pb)) = (a.point_m, b.point_m)
+    {
+        let [pa, pb] = up.map_or([pa, pb], |up| levelled([pa, pb], up));
+        (a.point_m, b.point_m) = (Some(pa), Some(pb));
+        grasp.jaws = crate::grasps::JawPose::between(pa, pb);
+    }
+}
+
+/// The direction fingers approach against: the top plane's normal, else the support's.
+fn up_of(support: Option<&Plane>, geometry: &ObjectGeometry) -> Option<Vec3> {
+    geometry.top_plane.as_ref().or(support).map(|p| p.normal)
+}
+
+/// A contact's 3-D point and lifted inward normal (module doc).
+fn lift_contact(
+    view: &DepthView<'_>,
+    support: Option<&Plane>,
+    geometry: &ObjectGeometry,
+    up: Option<Vec3>,
+    point: Point2,
+    inward: Vec2,
+) -> (Option<Point3>, Option<Vec3>) {
+    let point_m = lift_point(view, support, geometry.rim_plane.as_ref(), point, inward);
+    let normal = match (up, point_m) {
+        (Some(n), Some(at)) => lift_direction(&view.camera, n, at, point, inward),
         _ => None,
     };
+    (point_m, normal)
+}
+
+/// Two contacts moved along `up` to the mean of their heights, so that the jaws close level
+/// (module doc: a side is taken to rise along `up` from the support to the rim, so the point
+/// below or above a contact on its side is on the object too).
+fn levelled(points: [Point3; 2], up: Vec3) -> [Point3; 2] {
+    let half = 0.5 * up.dot(&(points[1] - points[0]));
+    [points[0] + up * half, points[1] - up * half]
+}
+
+/// A two-finger grasp's contacts in 3-D as [`lift_grasp`] gives them (levelled) with their lifted
+/// inward normals, or None when a contact has no depth or the object no plane.
+fn lift_pair(
+    view: &DepthView<'_>,
+    support: Option<&Plane>,
+    geometry: &ObjectGeometry,
+    contacts: &[Contact; 2],
+) -> Option<[(Point3, Vec3); 2]> {
+    let up = up_of(support, geometry)?;
+    let [(Some(a), Some(n_a)), (Some(b), Some(n_b))] =
+        contacts.map(|c| lift_contact(view, support, geometry, Some(up), c.point, c.inward_normal))
+    else {
+        return None;
+    };
+    let [a, b] = levelled([a, b], up);
+    Some([(a, n_a), (b, n_b)])
+}
+
+/// Why a pair certified in the image does not hold once lifted, if it does not (docs/method.md
+/// section 6): lifted and levelled as [`lift_grasp`] gives them, the contact line must lie
+/// strictly inside both contacts' lifted friction cones (`no_force_closure`) and the contacts
+/// must be at most `max_opening_m` apart (`opening_exceeded`: a line foreshortened in the image
+/// is longer in 3-D). A pair that cannot be lifted keeps the image's verdict.
+pub fn pair_in_3d(
+    view: &DepthView<'_>,
+    support: Option<&Plane>,
+    geometry: &ObjectGeometry,
+    contacts: &[Contact; 2],
+    mu: f64,
+    max_opening_m: Option<f64>,
+) -> Option<PairRejection> {
+    let [(a, n_a), (b, n_b)] = lift_pair(view, support, geometry, contacts)?;
+    let d = b - a;
+    let inside = |v: Vec3, n: Vec3| v.cross(&n).norm() < mu * v.dot(&n);
+    if !(inside(d, n_a) && inside(-d, n_b)) {
+        return Some(PairRejection::NoForceClosure);
+    }
+    max_opening_m
+        .is_some_and(|m| d.norm() > m)
+        .then_some(PairRejection::OpeningExceeded)
 }
 
 /// Give every valid and best grasp of an object its 3-D fields.

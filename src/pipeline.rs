@@ -6,6 +6,7 @@
 //! planned gives a database with empty lists and a warning that says why.
 
 use crate::cancel::Cancel;
+use crate::closure::Contact;
 use crate::contour::{Contour, ObjectFeatures, object_features, trace_outer_boundary};
 use crate::database::{
     ContourInfo, Counts, GraspDatabase, ImageInfo, SceneCounts, SceneObject, Timings, Warning, numbered,
@@ -14,12 +15,13 @@ use crate::decode::{DecodeLimits, LabelImage, Picture, decode_gray, decode_label
 use crate::error::InputError;
 use crate::geometry::Vec2;
 use crate::grasps::{GraspPlan, ObjectFrame, plan_grasps_until};
-use crate::jaw_grasps::plan_pairs_until;
+use crate::jaw_grasps::{PairCheck, plan_pairs_until};
 use crate::lift::{DepthTolerance, DepthView, ObjectGeometry, ObjectOutline, Plane, SceneGeometry};
 use crate::params::PlanParams;
 use crate::polygon::{Polygon, approximate};
 use crate::regions::{RegionSet, grasping_regions};
 use crate::scene::{FoundObject, SceneInput, find_objects};
+use crate::search::pair::Obstacle;
 use crate::search::{Prunes, Solver};
 use image::GrayImage;
 use rayon::prelude::*;
@@ -380,7 +382,15 @@ pub fn plan_scene_lifted(
     let geometry = view.map(|view| measure_vision(&mut seen, &view, &lift));
     let measure_ms = elapsed_ms(stage);
     let support_plane = seen.support_plane;
-    let Some(mut database) = plan_vision(seen, params, cancel) else {
+    let checked = view
+        .as_ref()
+        .zip(geometry.as_deref())
+        .map(|(view, objects)| PairsIn3d {
+            view,
+            objects,
+            max_opening_m: lift.max_opening_m,
+        });
+    let Some(mut database) = plan_vision(seen, params, checked, cancel) else {
         return Ok(None);
     };
     if let (Some(view), Some(objects)) = (view, geometry) {
@@ -416,8 +426,8 @@ pub fn measure_vision(seen: &mut Vision, view: &DepthView<'_>, lift: &LiftSettin
                 o.finger_radius_px,
             );
             if let (Some(opening_m), Some(m_per_px)) = (lift.max_opening_m, geometry.metres_per_px) {
-                // At the object's scale: a pair closing along the view's foreshortened direction
-                // opens up to 1 / cos(tilt) wider in 3-D (README, "Two fingers").
+                // At the object's scale, a first cut: a pair closing along the view's
+                // foreshortened direction is longer in 3-D, which `lift::pair_in_3d` then checks.
                 o.max_opening_px = Some(opening_m / m_per_px);
             }
             if geometry.finger_radius_px != o.finger_radius_px {
@@ -455,16 +465,38 @@ pub fn lift_database(
     });
 }
 
-/// Every object's grasps (in parallel), the objects' databases, and the scene's best grasps.
-pub fn plan_vision(seen: Vision, params: &PlanParams, cancel: &Cancel) -> Option<GraspDatabase> {
+/// What a two-finger plan with depth checks each certified pair against
+/// ([`crate::lift::pair_in_3d`]).
+#[derive(Clone, Copy)]
+pub struct PairsIn3d<'a> {
+    pub view: &'a DepthView<'a>,
+    /// The objects measured in 3-D, by id.
+    pub objects: &'a [ObjectGeometry],
+    /// The jaw's stroke, m.
+    pub max_opening_m: Option<f64>,
+}
+
+/// Every object's grasps (in parallel), the objects' databases, and the scene's best grasps. Two
+/// fingers close past the object's neighbours (their polygons are obstacles), and with depth each
+/// certified pair must hold in 3-D (`in_3d`).
+pub fn plan_vision(
+    seen: Vision,
+    params: &PlanParams,
+    in_3d: Option<PairsIn3d<'_>>,
+    cancel: &Cancel,
+) -> Option<GraspDatabase> {
     let Vision {
         image,
         objects,
         mut counts,
         mut timings,
         mut warnings,
-        support_plane: _,
+        support_plane,
     } = seen;
+    let polygons: Vec<(usize, Vec<crate::geometry::Point2>)> = objects
+        .iter()
+        .map(|o| (o.id, o.polygon.vertices.clone()))
+        .collect();
     let planned: Vec<(VisionObject, GraspPlan, f64)> = objects
         .into_par_iter()
         .map(|o| {
@@ -489,7 +521,27 @@ pub fn plan_vision(seen: Vision, params: &PlanParams, cancel: &Cancel) -> Option
                 cone_length_px: params.cone_length_px.unwrap_or(o.features.major_axis_px / 5.0),
             };
             let plan = if params.fingers == 2 {
-                plan_pairs_until(&o.regions.regions, &o.polygon.vertices, frame, params, cancel)?
+                let neighbours = polygons
+                    .iter()
+                    .filter(|(id, _)| *id != o.id)
+                    .map(|(_, p)| p.as_slice());
+                let object = Obstacle::new(&o.polygon.vertices).with_neighbours(neighbours);
+                let geometry = in_3d.and_then(|c| Some((c, c.objects.iter().find(|g| g.id == o.id)?)));
+                let check = geometry.map(|(c, g)| {
+                    move |contacts: &[Contact; 2]| {
+                        let support = support_plane.as_ref();
+                        crate::lift::pair_in_3d(
+                            c.view,
+                            support,
+                            g,
+                            contacts,
+                            params.friction,
+                            c.max_opening_m,
+                        )
+                    }
+                });
+                let check = check.as_ref().map(|f| f as PairCheck);
+                plan_pairs_until(&o.regions.regions, &object, frame, params, check, cancel)?
             } else {
                 plan_grasps_until(
                     &o.regions.regions,

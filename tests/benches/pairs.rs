@@ -114,11 +114,13 @@ fn whole_plans() {
                 ..PlanParams::default()
             };
             let three = PlanParams::default();
-            let pairs = plan_pairs_until(&regions, &vertices, frame, &two, &never).expect("not cancelled");
+            let object = Obstacle::new(&vertices);
+            let pairs =
+                plan_pairs_until(&regions, &object, frame, &two, None, &never).expect("not cancelled");
             let triplets = plan_grasps_until(&regions, frame, &three, Solver::Dense, Prunes::On, &never)
                 .expect("not cancelled");
             let two_ms = median_ms(|| {
-                black_box(plan_pairs_until(&regions, &vertices, frame, &two, &never));
+                black_box(plan_pairs_until(&regions, &object, frame, &two, None, &never));
             });
             let three_ms = median_ms(|| {
                 black_box(plan_grasps_until(

@@ -216,16 +216,16 @@ fn a_box_on_a_shelf_is_lifted_on_the_shelf_s_top_when_at_names_it() {
 }
 
 /// Two fingers on the rendered table with a metric stroke: every best pair of a segmented part
-/// has both contacts on that part's surface within 3 mm, its jaw pose from those contacts, and an
-/// opening within the stroke over the cosine of the top's tilt from the image plane (the stroke
-/// is converted at the object's scale, README "Two fingers").
+/// has both contacts on that part's surface within 3 mm, its jaw pose from those contacts, an
+/// opening within the stroke in 3-D, and its contact line inside both lifted friction cones
+/// (the planner's 3-D check, README "Two fingers", recomputed here from the answer's numbers).
 #[test]
 fn two_finger_grasps_on_the_rendered_table_lift_to_jaw_poses_on_their_parts() {
     let scene = render::scenes().into_iter().next().expect("the table scene");
     let frame = render::render(&scene);
     let camera = render_camera();
     let params = PlanParams {
-        max_valid: Some(0),
+        max_valid: None,
         best: 5,
         fingers: 2,
         ..PlanParams::default()
@@ -263,22 +263,23 @@ fn two_finger_grasps_on_the_rendered_table_lift_to_jaw_poses_on_their_parts() {
                 let d = render::part_distance_m(&scene, m.label as u8, [p.x, p.y, p.z]);
                 assert!(
                     d < CONTACT_TOLERANCE_M,
-                    "a jaw contact {:.2} mm off its part",
-                    d * 1e3
+                    "a jaw contact {:.2} mm off its part {} ({:?} / {:?}): {:?}",
+                    d * 1e3,
+                    m.label,
+                    a.point,
+                    b.point,
+                    db.objects[m.object].counts.rejected_by_reason
                 );
             }
             let jaws = g.jaws.expect("a jaw pose");
             assert!((jaws.opening_m - (pb - pa).norm()).abs() < 1e-12);
-            let scene_part = db.scene.as_ref().expect("a scene part");
-            let geometry = &scene_part.objects[m.object];
-            let top = geometry.top_plane.or(scene_part.support_plane).expect("a plane");
-            let ray = geometry.centroid_m.expect("a centroid").coords.normalize();
-            let cos_tilt = top.normal.dot(&ray).abs();
+            // Float tolerance only: the stroke is checked on these very points.
             assert!(
-                jaws.opening_m <= max_opening_m / cos_tilt + CONTACT_TOLERANCE_M,
-                "{} m against {max_opening_m} m / {cos_tilt}",
+                jaws.opening_m <= max_opening_m + 1e-12,
+                "{} m against {max_opening_m} m",
                 jaws.opening_m
             );
+            assert_inside_both_cones(g, params.friction);
             assert!(
                 (jaws.center_m - graspd::geometry::Point3::from((pa.coords + pb.coords) * 0.5)).norm()
                     < 1e-12
@@ -288,4 +289,43 @@ fn two_finger_grasps_on_the_rendered_table_lift_to_jaw_poses_on_their_parts() {
         }
     }
     assert!(pairs >= 5, "only {pairs} best pairs on segmented parts");
+    // Every listed pair of every object, segmented or not, holds in 3-D as planned.
+    let mut checked = 0;
+    for g in db
+        .objects
+        .iter()
+        .flat_map(|o| o.grasps.valid.iter().chain(&o.grasps.best))
+    {
+        let jaws = g.jaws.expect("a jaw pose");
+        assert!(jaws.opening_m <= max_opening_m + 1e-12);
+        assert_inside_both_cones(g, params.friction);
+        checked += 1;
+    }
+    assert!(checked >= pairs, "{checked} pairs checked");
+}
+
+/// The pair's 3-D contact line inside both lifted friction cones (the planner's 3-D check,
+/// recomputed from the answer's numbers), its contacts level (the line square to the approach).
+fn assert_inside_both_cones(g: &graspd::grasps::Grasp, mu: f64) {
+    let jaws = g.jaws.expect("a jaw pose");
+    let half_angle_rad = mu.atan();
+    for (contact, line) in [
+        (&g.contacts[0], jaws.closing_axis),
+        (&g.contacts[1], -jaws.closing_axis),
+    ] {
+        let normal = contact.normal.expect("a lifted normal");
+        let angle_rad = line.dot(&normal).clamp(-1.0, 1.0).acos();
+        assert!(
+            angle_rad < half_angle_rad,
+            "the closing line is {:.1} deg off a contact's normal (cone {:.1} deg)",
+            angle_rad.to_degrees(),
+            half_angle_rad.to_degrees()
+        );
+    }
+    let approach = g.approach.expect("an approach");
+    assert!(
+        jaws.closing_axis.dot(&approach).abs() < 1e-9,
+        "the jaws close {:.2} deg off level",
+        jaws.closing_axis.dot(&approach).asin().to_degrees()
+    );
 }

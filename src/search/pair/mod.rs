@@ -23,10 +23,11 @@
 //!    exact) leave no box, a single placement with |d| in the band (bisection on a segment of Q).
 //! 5. **Closing** (`sweep`): both fingertip discs travel along the contact line from outside to
 //!    their contacts without cutting the object, checked for the whole box with a padded radius; a
-//!    box that fails is shrunk towards its centre by bisection ([`SHRINK_BISECTIONS`]), and if its
-//!    centre fails, single placements across Q are tried (Q's centroid and the points halfway from
-//!    it to each vertex). None clear: `jaw_collision`. This step is sound (a reported box never
-//!    collides) but not complete: a clear placement elsewhere in Q may be missed.
+//!    box that fails is shrunk towards its centre by bisection ([`SHRINK_BISECTIONS`]). If its
+//!    centre fails, cells of Q are refined coarse to fine (`first_clear`): a cell whose every
+//!    placement collides is dropped, a clear placement ends the search and gets the largest clear
+//!    box about it. None: `jaw_collision`. Complete to [`REACH_RESOLUTION_PX`]: a placement whose
+//!    paths clear the object by twice that is found (within [`REACH_CELL_BUDGET`] cells).
 //! 6. **Verification**: the reported contacts, at the box's centre, must pinch (`pair_pinches`) and
 //!    pass the exact hull test, which gives epsilon; else `no_force_closure` (only in the hull
 //!    test's numerical band).
@@ -44,12 +45,12 @@ mod sweep;
 
 pub use self::cone::{PAIR_ANGLE_MARGIN_RAD, normals_can_be_antipodal};
 pub use self::interval_lp::{ROW_MARGIN, TOTAL_WIDTH_WEIGHT};
-pub use self::sweep::Obstacle;
+pub use self::sweep::{OPEN_JAW_TRAVEL, Obstacle};
 
 use self::clip::{Difference, Placements};
 use self::cone::DirectionCone;
 use self::interval_lp::interval_lp;
-use self::sweep::approach_is_clear;
+use self::sweep::{Reach, approach_is_clear, reach};
 use super::RegionLine;
 use crate::closure::{Contact, pair_min_friction, pair_pinches, wrench_hull_test};
 use crate::geometry::{Point2, Vec2};
@@ -60,6 +61,15 @@ use serde::Serialize;
 /// are clear (the padding shrinks with the box, so smaller boxes clear more). 12: the box is
 /// then within 1/4096 of the widest clear one of that shape.
 pub const SHRINK_BISECTIONS: usize = 12;
+
+/// The finest pad, px, to which the search for a clear placement refines its cells
+/// (`first_clear`): placements whose closing paths clear the object by twice this are found.
+/// 0.05 px, a twentieth of a pixel, below any contour's accuracy.
+pub const REACH_RESOLUTION_PX: f64 = 0.05;
+
+/// The most cells `first_clear` examines for one pair. A U's inner faces are settled in a handful
+/// (blocked with a wide margin); 4096 covers a blocked set's boundary at the finest cells.
+pub const REACH_CELL_BUDGET: usize = 4096;
 
 /// Contacts closer than this are one point, px: no contact line. 1e-9.
 const COINCIDENT_PX: f64 = 1e-9;
@@ -222,21 +232,17 @@ impl PairSearcher {
             });
         };
         let clear = clear_box(object, [a, b], &difference, boxed, settings).or_else(|| {
-            alternative_placements(&closing).find_map(|p| {
-                let point = [[p.x, p.x], [p.y, p.y]];
-                let keeps = (closest_px..=farthest_px).contains(&difference.at(p).norm());
-                let reach = settings.pad_reach_px();
-                (keeps
-                    && approach_is_clear(
-                        object,
-                        [a, b],
-                        &difference,
-                        point,
-                        settings.finger_radius_px,
-                        reach,
-                    ))
-                .then_some(point)
-            })
+            let p = first_clear(object, [a, b], &difference, &closing, &cone, limits, settings)?;
+            Some(clear_box_around(
+                object,
+                [a, b],
+                &difference,
+                p,
+                boxed,
+                &cone,
+                limits,
+                settings,
+            ))
         });
         let Some(clear) = clear else {
             return PairOutcome::Rejected(JawCollision);
@@ -312,30 +318,127 @@ fn clear_box(
     };
     let (fr, reach) = (settings.finger_radius_px, settings.pad_reach_px());
     let clear = |f: f64| approach_is_clear(object, regions, difference, scaled(f), fr, reach);
-    if clear(1.0) {
-        return Some(range);
-    }
     if !clear(0.0) {
         return None;
+    }
+    Some(scaled(largest_holding(clear)))
+}
+
+/// The largest factor in [0, 1] for which `holds` (true at 0), to [`SHRINK_BISECTIONS`] halvings.
+fn largest_holding(holds: impl Fn(f64) -> bool) -> f64 {
+    if holds(1.0) {
+        return 1.0;
     }
     let (mut good, mut bad) = (0.0, 1.0);
     for _ in 0..SHRINK_BISECTIONS {
         let mid = 0.5 * (good + bad);
-        if clear(mid) {
+        if holds(mid) {
             good = mid;
         } else {
             bad = mid;
         }
     }
-    Some(scaled(good))
+    good
 }
 
-/// Single placements across the closing polygon Q, for when the box's centre collides: Q's
-/// vertex centroid, then the points halfway from it to each vertex.
-fn alternative_placements(closing: &Placements) -> impl Iterator<Item = Vec2> + '_ {
+/// The first placement of Q within the distance limits whose closing paths are clear, by
+/// refining cells of Q's bounding box coarse to fine: a cell the sweep finds blocked as a whole
+/// is dropped, otherwise its placement nearest the middle of the band is tried exactly, and an
+/// unsure cell is split in four until its sweep's pad is below [`REACH_RESOLUTION_PX`]. Complete
+/// to that resolution: a placement whose paths clear the object by twice the finest pad lies in
+/// cells never dropped, and the finest of them has a tried placement that clears. At most
+/// [`REACH_CELL_BUDGET`] cells are examined.
+fn first_clear(
+    object: &Obstacle,
+    regions: [&RegionLine; 2],
+    difference: &Difference,
+    closing: &Placements,
+    cone: &DirectionCone,
+    limits_px: [f64; 2],
+    settings: &PairSettings,
+) -> Option<Vec2> {
+    let (fr, reach_px) = (settings.finger_radius_px, settings.pad_reach_px());
     let v = closing.vertices();
-    let centroid = v.iter().fold(Vec2::default(), |s, &p| s + p) / v.len().max(1) as f64;
-    std::iter::once(centroid).chain(v.iter().map(move |&p| (centroid + p) * 0.5))
+    let lo = v.iter().fold(Vec2::new(f64::INFINITY, f64::INFINITY), |m, p| {
+        Vec2::new(m.x.min(p.x), m.y.min(p.y))
+    });
+    let hi = v
+        .iter()
+        .fold(Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY), |m, p| {
+            Vec2::new(m.x.max(p.x), m.y.max(p.y))
+        });
+    let mut cells = std::collections::VecDeque::from([(lo, hi)]);
+    let mut examined = 0;
+    while let Some((lo, hi)) = cells.pop_front() {
+        examined += 1;
+        if examined > REACH_CELL_BUDGET {
+            return None;
+        }
+        let part = Placements::rectangle(lo, hi).in_cone(difference, &cone.half_planes);
+        let Some(range) = part.distance_range(difference) else {
+            continue;
+        };
+        if range.largest_px < limits_px[0] || range.least_px > limits_px[1] {
+            continue;
+        }
+        let Some(p) = range.placement_between(difference, limits_px[0], limits_px[1]) else {
+            continue;
+        };
+        let cell = [[lo.x, hi.x], [lo.y, hi.y]];
+        let pad_px = match reach(object, regions, difference, cell, fr, reach_px) {
+            Reach::Blocked => continue,
+            Reach::Clear => return Some(p),
+            Reach::Unsure { pad_px } => pad_px,
+        };
+        let point = [[p.x, p.x], [p.y, p.y]];
+        if approach_is_clear(object, regions, difference, point, fr, reach_px) {
+            return Some(p);
+        }
+        if pad_px > REACH_RESOLUTION_PX {
+            let mid = (lo + hi) * 0.5;
+            cells.extend([
+                (lo, mid),
+                (Vec2::new(mid.x, lo.y), Vec2::new(hi.x, mid.y)),
+                (Vec2::new(lo.x, mid.y), Vec2::new(mid.x, hi.y)),
+                (mid, hi),
+            ]);
+        }
+    }
+    None
+}
+
+/// The largest box about the clear placement `p`, of the interval LP box's shape, that keeps the
+/// cone and the distance limits and whose closing paths are clear (bisection on its size, as in
+/// [`clear_box`]); at worst the placement alone.
+#[allow(clippy::too_many_arguments)]
+fn clear_box_around(
+    object: &Obstacle,
+    regions: [&RegionLine; 2],
+    difference: &Difference,
+    p: Vec2,
+    shape: [[f64; 2]; 2],
+    cone: &DirectionCone,
+    limits_px: [f64; 2],
+    settings: &PairSettings,
+) -> [[f64; 2]; 2] {
+    let centre = [p.x, p.y];
+    let half: [f64; 2] = std::array::from_fn(|i| {
+        let wanted = 0.5 * (shape[i][1] - shape[i][0]);
+        wanted
+            .min(centre[i])
+            .min(regions[i].length_px - centre[i])
+            .max(0.0)
+    });
+    let scaled = |f: f64| -> [[f64; 2]; 2] {
+        std::array::from_fn(|i| [centre[i] - half[i] * f, centre[i] + half[i] * f])
+    };
+    let (fr, reach_px) = (settings.finger_radius_px, settings.pad_reach_px());
+    let holds = |f: f64| {
+        let range = scaled(f);
+        box_keeps(difference, range, cone, limits_px)
+            && approach_is_clear(object, regions, difference, range, fr, reach_px)
+    };
+    scaled(largest_holding(holds))
 }
 
 /// The placement at the box's centre, if it pinches and the hull test agrees.

@@ -23,6 +23,11 @@
 //! the finger's own region line are skipped: every path point of every placement lies at least fr
 //! outside that line (d^ . n > 0 inside the cone), so they are never within fr.
 //!
+//! **Neighbours.** Other objects of the scene block where the open jaws come down and close: each
+//! finger's centre path from its contact back [`OPEN_JAW_TRAVEL`] swept radii (the jaws open by
+//! a pad's width on each side; the object's own sides are checked all the way out, as above). The
+//! same pad argument covers a box, the path's length being the same for every placement.
+//!
 //! **Pads.** A jaw's pad reaching `jaw_depth_px` past its contact across the closing line (wider
 //! than the tip) sweeps within that distance of the centre's path: the path is checked with that
 //! clearance instead of fr (a disc of the pad's reach about the centre holds the pad), so a pad
@@ -34,10 +39,20 @@ use super::clip::Difference;
 use crate::geometry::{Point2, Vec2, distance_to_segment};
 use crate::regions::TOUCH_TOLERANCE_PX;
 
-/// The object the jaws close on: its polygon (any orientation) and bounding circle.
-#[derive(Clone, Copy, Debug)]
+/// How far back along the closing line each finger comes down before it closes, in swept radii
+/// (the tip's, or the pad's reach): 2, so the open jaws stand a whole pad clear of the contact.
+/// Only the neighbours are checked over this travel.
+pub const OPEN_JAW_TRAVEL: f64 = 2.0;
+
+/// Where a path is cut into pieces for a box's verdict, as fractions of its length (`reach`).
+const PATH_PIECES: [f64; 5] = [1.0 / 16.0, 1.0 / 8.0, 0.25, 0.5, 1.0];
+
+/// The object the jaws close on: its polygon (any orientation) and bounding circle, and the
+/// polygons of its neighbours in the scene, which the closing paths must clear as well.
+#[derive(Clone, Debug)]
 pub struct Obstacle<'a> {
     pub polygon: &'a [Point2],
+    neighbours: Vec<&'a [Point2]>,
     centre: Point2,
     radius_px: f64,
 }
@@ -46,31 +61,50 @@ impl<'a> Obstacle<'a> {
     /// The polygon's sides are those between consecutive vertices, the last back to the first.
     /// An empty polygon blocks nothing.
     pub fn new(polygon: &'a [Point2]) -> Self {
-        let (mut lo, mut hi) = (
-            Vec2::new(f64::INFINITY, f64::INFINITY),
-            Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-        );
-        for p in polygon {
-            lo = Vec2::new(lo.x.min(p.x), lo.y.min(p.y));
-            hi = Vec2::new(hi.x.max(p.x), hi.y.max(p.y));
-        }
-        let centre = if polygon.is_empty() {
-            Vec2::default()
-        } else {
-            (lo + hi) * 0.5
-        };
+        // The vertices' mean, not the bounding box's centre: the same circle however the object
+        // is turned, so verdicts do not change under rigid motions.
+        let centre = polygon.iter().fold(Vec2::default(), |s, &p| s + p) / polygon.len().max(1) as f64;
         let radius_px = polygon.iter().fold(0.0, |r: f64, p| r.max(p.distance(centre)));
         Self {
             polygon,
+            neighbours: Vec::new(),
             centre,
             radius_px,
         }
     }
 
-    fn sides(&self) -> impl Iterator<Item = (Point2, Point2)> + '_ {
-        let n = self.polygon.len();
-        (0..n).map(move |i| (self.polygon[i], self.polygon[(i + 1) % n]))
+    /// The same object with other objects beside it, whose sides block the open jaws where they
+    /// come down and close (module doc, "Neighbours").
+    pub fn with_neighbours(mut self, neighbours: impl IntoIterator<Item = &'a [Point2]>) -> Self {
+        self.neighbours
+            .extend(neighbours.into_iter().filter(|p| !p.is_empty()));
+        self
     }
+
+    fn own_sides(&self) -> impl Iterator<Item = (Point2, Point2)> + '_ {
+        sides_of(self.polygon)
+    }
+
+    fn neighbour_sides(&self) -> impl Iterator<Item = (Point2, Point2)> + '_ {
+        self.neighbours.iter().flat_map(|p| sides_of(p))
+    }
+}
+
+fn sides_of(polygon: &[Point2]) -> impl Iterator<Item = (Point2, Point2)> + '_ {
+    let n = polygon.len();
+    (0..n).map(move |i| (polygon[i], polygon[(i + 1) % n]))
+}
+
+/// What the sweep says of every placement of a box of placements.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Reach {
+    /// Every placement's closing paths are clear.
+    Clear,
+    /// Every placement's closing paths cut the object.
+    Blocked,
+    /// Neither holds for the whole box; `pad_px` is how far a placement's path may stray from the
+    /// reference path, the resolution of this verdict.
+    Unsure { pad_px: f64 },
 }
 
 /// Whether both fingertip discs reach every placement of the box `range` (px along `a` and `b`)
@@ -83,14 +117,38 @@ pub(super) fn approach_is_clear(
     finger_radius_px: f64,
     pad_reach_px: f64,
 ) -> bool {
+    reach(
+        obstacle,
+        regions,
+        difference,
+        range,
+        finger_radius_px,
+        pad_reach_px,
+    ) == Reach::Clear
+}
+
+/// The sweep's verdict on a whole box (module doc): the reference path at the box's centre
+/// clear by the swept radius plus the pad clears every placement; a side within the swept radius
+/// minus the pad of the reference path blocks every placement (each actual path passes within
+/// the pad of it at the same s).
+pub(super) fn reach(
+    obstacle: &Obstacle,
+    regions: [&RegionLine; 2],
+    difference: &Difference,
+    range: [[f64; 2]; 2],
+    finger_radius_px: f64,
+    pad_reach_px: f64,
+) -> Reach {
     let centre = Vec2::new(
         0.5 * (range[0][0] + range[0][1]),
         0.5 * (range[1][0] + range[1][1]),
     );
-    let Some(direction) = difference.at(centre).normalized() else {
-        return false;
-    };
     let mut theta = 0.0f64;
+    let Some(direction) = difference.at(centre).normalized() else {
+        return Reach::Unsure {
+            pad_px: f64::INFINITY,
+        };
+    };
     for beta_a in range[0] {
         for beta_b in range[1] {
             let d = difference.at(Vec2::new(beta_a, beta_b));
@@ -100,26 +158,130 @@ pub(super) fn approach_is_clear(
     let fr = finger_radius_px.max(0.0);
     // The swept disc about the tip's centre: the tip's, or the pad's reach across the line.
     let sweep_px = pad_reach_px.max(fr);
+    let (mut clear, mut largest_pad) = (true, 0.0f64);
     // Finger a moves along +d, so it comes from -d; finger b the other way.
-    [(0, -1.0), (1, 1.0)].into_iter().all(|(i, from)| {
+    for (i, from) in [(0, -1.0), (1, 1.0)] {
         let region = regions[i];
         let half_width = 0.5 * (range[i][1] - range[i][0]);
         let q = region.at(0.5 * (range[i][0] + range[i][1])) - region.normal * fr;
         let far = q.distance(obstacle.centre) + half_width + obstacle.radius_px + sweep_px + 1.0;
-        let pad = half_width + far * theta;
-        path_is_clear(obstacle, region, q, q + direction * (from * far), sweep_px + pad)
+        let travel = OPEN_JAW_TRAVEL * sweep_px;
+        // The pad grows along the path (w / 2 + s theta), so the path is checked in pieces, each
+        // with the pad at its far end: a side the path meets near the contact settles a box
+        // much larger than the pad at S would allow.
+        let pieces = if theta > 0.0 { PATH_PIECES.len() } else { 1 };
+        let at = |s: f64| q + direction * (from * s);
+        let pad = |s: f64| half_width + s * theta;
+        let piece = |k: usize, length: f64| {
+            let to = length * PATH_PIECES[PATH_PIECES.len() - pieces + k];
+            let from_s = if k == 0 {
+                0.0
+            } else {
+                length * PATH_PIECES[PATH_PIECES.len() - pieces + k - 1]
+            };
+            (at(from_s), at(to), pad(to))
+        };
+        let (own_to, open_to) = (at(far), at(travel));
+        let whole_is_clear = path_is_clear(obstacle.own_sides(), region, q, own_to, sweep_px + pad(far))
+            && path_is_clear(
+                obstacle.neighbour_sides(),
+                region,
+                q,
+                open_to,
+                sweep_px + pad(travel),
+            );
+        largest_pad = largest_pad.max(pad(far));
+        if whole_is_clear {
+            continue;
+        }
+        let (u, pads) = (direction * from, [half_width, theta]);
+        if path_is_blocked(obstacle.own_sides(), region, q, u, far, sweep_px, pads)
+            || path_is_blocked(obstacle.neighbour_sides(), region, q, u, travel, sweep_px, pads)
+        {
+            return Reach::Blocked;
+        }
+        for k in 0..pieces {
+            let (own_from, own_to, own_pad) = piece(k, far);
+            let (open_from, open_to, open_pad) = piece(k, travel);
+            clear = clear
+                && path_is_clear(obstacle.own_sides(), region, own_from, own_to, sweep_px + own_pad)
+                && path_is_clear(
+                    obstacle.neighbour_sides(),
+                    region,
+                    open_from,
+                    open_to,
+                    sweep_px + open_pad,
+                );
+        }
+    }
+    if clear {
+        Reach::Clear
+    } else {
+        Reach::Unsure { pad_px: largest_pad }
+    }
+}
+
+/// Whether some side outside `region`'s inner half-plane comes within sweep - pad(s) of the path
+/// point q + s u for some s in [0, length], pad(s) = w / 2 + s theta (`pad` = [w / 2, theta]):
+/// then every placement of the box is blocked. Each side is tried at the points of its closest
+/// approach the segment distance looks at (a crossing, or an endpoint and its projection), each a
+/// true pair (s, distance), so a "blocked" is never wrong; it may miss a witness elsewhere, which
+/// only makes a cell be split once more.
+fn path_is_blocked(
+    mut sides: impl Iterator<Item = (Point2, Point2)>,
+    region: &RegionLine,
+    q: Point2,
+    u: Vec2,
+    length: f64,
+    sweep_px: f64,
+    pad: [f64; 2],
+) -> bool {
+    let [half_width, theta] = pad;
+    let reach_at = |s: f64| sweep_px - half_width - s * theta - TOUCH_TOLERANCE_PX;
+    if reach_at(0.0) <= 0.0 {
+        return false;
+    }
+    let end = q + u * length;
+    let inner = |p: Point2| (p - region.start).dot(region.normal) >= -TOUCH_TOLERANCE_PX;
+    let along = |p: Point2| (p - q).dot(u).clamp(0.0, length);
+    sides.any(|(s0, s1)| {
+        if inner(s0) && inner(s1) {
+            return false;
+        }
+        let v = s1 - s0;
+        let (c0, c1) = (u.cross(s0 - q), u.cross(s1 - q));
+        if c0 * c1 < 0.0 {
+            // The side's line crosses the path's line at s; on the path if s is in [0, length].
+            let s = (s0 + v * (c0 / (c0 - c1)) - q).dot(u);
+            if (0.0..=length).contains(&s) && reach_at(s) > 0.0 {
+                return true;
+            }
+        }
+        let witnesses = [
+            (along(s0), s0.distance(q + u * along(s0))),
+            (along(s1), s1.distance(q + u * along(s1))),
+            (0.0, distance_to_segment(q, s0, s1)),
+            (length, distance_to_segment(end, s0, s1)),
+        ];
+        witnesses.iter().any(|&(s, d)| d < reach_at(s))
     })
 }
 
 /// No side outside `region`'s inner half-plane comes within `clearance` of the segment [q, far].
-fn path_is_clear(obstacle: &Obstacle, region: &RegionLine, q: Point2, far: Point2, clearance: f64) -> bool {
+fn path_is_clear(
+    mut sides: impl Iterator<Item = (Point2, Point2)>,
+    region: &RegionLine,
+    q: Point2,
+    far: Point2,
+    clearance: f64,
+) -> bool {
     let needed = clearance - TOUCH_TOLERANCE_PX;
     let (lo, hi) = (
         Vec2::new(q.x.min(far.x) - needed, q.y.min(far.y) - needed),
         Vec2::new(q.x.max(far.x) + needed, q.y.max(far.y) + needed),
     );
     let inner = |p: Point2| (p - region.start).dot(region.normal) >= -TOUCH_TOLERANCE_PX;
-    obstacle.sides().all(|(s0, s1)| {
+    sides.all(|(s0, s1)| {
         let outside_box =
             s0.x.max(s1.x) < lo.x || s0.x.min(s1.x) > hi.x || s0.y.max(s1.y) < lo.y || s0.y.min(s1.y) > hi.y;
         outside_box || (inner(s0) && inner(s1)) || segment_distance(q, far, s0, s1) >= needed

@@ -266,6 +266,48 @@ fn a_u_shapes_inner_faces_are_rejected_as_jaw_collision() {
     assert_intervals_hold(&mut Rng::new(4), &left_outer, &right_outer, &object, &s, &found);
 }
 
+/// A bar's long faces with a second bar beside one of them: a gap narrower than the open jaw's
+/// travel plus the pad blocks the closing (`jaw_collision`); a wider gap does not, and neither
+/// does a neighbour lying along the bar's end, off the closing lines.
+#[test]
+fn a_neighbour_beside_the_face_blocks_the_jaw_and_one_farther_away_does_not() {
+    let (w, h, fr) = (100.0, 30.0, 3.0);
+    let bar = vec![p(0.0, 0.0), p(0.0, h), p(w, h), p(w, 0.0)];
+    let regions = regions_of(&bar, fr);
+    let top = region_facing(&regions, Vec2::new(0.0, 1.0), p(w, 0.0));
+    let bottom = region_facing(&regions, Vec2::new(0.0, -1.0), p(0.0, h));
+    let s = settings(0.5, p(50.0, 15.0), 52.2, fr);
+    let beside = |gap: f64| {
+        vec![
+            p(0.0, h + gap),
+            p(0.0, h + gap + 20.0),
+            p(w, h + gap + 20.0),
+            p(w, h + gap),
+        ]
+    };
+    let mut searcher = PairSearcher::new();
+    // Finger b's centre comes down OPEN_JAW_TRAVEL radii below its contact's centre, fr outside
+    // the face: the disc reaches fr (1 + OPEN_JAW_TRAVEL) + fr below the face.
+    let reach_px = fr * (2.0 + OPEN_JAW_TRAVEL);
+    let near = beside(reach_px - 1.0);
+    let object = Obstacle::new(&bar).with_neighbours([near.as_slice()]);
+    assert_eq!(
+        searcher.search(&top, &bottom, &object, &s),
+        PairOutcome::Rejected(PairRejection::JawCollision)
+    );
+    let far = beside(reach_px + 1.0);
+    let object = Obstacle::new(&bar).with_neighbours([far.as_slice()]);
+    let found = valid(searcher.search(&top, &bottom, &object, &s));
+    assert_intervals_hold(&mut Rng::new(6), &top, &bottom, &object, &s, &found);
+    // A neighbour past the bar's end, 2 px away: the long faces' closing lines do not pass it.
+    let end = vec![p(w + 2.0, 0.0), p(w + 2.0, h), p(w + 40.0, h), p(w + 40.0, 0.0)];
+    let object = Obstacle::new(&bar).with_neighbours([end.as_slice()]);
+    let found = valid(searcher.search(&top, &bottom, &object, &s));
+    assert_intervals_hold(&mut Rng::new(7), &top, &bottom, &object, &s, &found);
+    let alone = valid(searcher.search(&top, &bottom, &Obstacle::new(&bar), &s));
+    assert_eq!(found, alone, "the neighbour changes nothing");
+}
+
 #[test]
 fn the_limits_on_the_contact_distance_reject_with_their_own_reasons() {
     let (w, h) = (120.0, 40.0);
@@ -388,6 +430,40 @@ fn every_verdict_on_random_pairs_of_segments_agrees_with_a_dense_grid_and_the_hu
     }
 }
 
+/// Completeness of the closing check: no placement of a 48 x 48 grid over both regions pinches
+/// (inside the search's narrowed cone), keeps the distance limits and reaches its contacts with
+/// paths clearing the object by twice [`REACH_RESOLUTION_PX`] (plus 1e-6 px).
+fn assert_no_clear_placement_on_a_grid(a: &RegionLine, b: &RegionLine, object: &Obstacle, s: &PairSettings) {
+    let steps = 48;
+    let difference = Difference::new(a, b);
+    let narrowed_mu = (s.mu.atan() - 2.0 * PAIR_ANGLE_MARGIN_RAD).tan();
+    let margin_px = 2.0 * REACH_RESOLUTION_PX + 1e-6;
+    for i in 0..=steps {
+        for j in 0..=steps {
+            let beta = [
+                a.length_px * i as f64 / steps as f64,
+                b.length_px * j as f64 / steps as f64,
+            ];
+            let (ca, cb) = (a.contact(beta[0]), b.contact(beta[1]));
+            let gap = ca.point.distance(cb.point);
+            let keeps = gap >= 2.0 * s.finger_radius_px && gap <= s.max_opening_px.unwrap_or(f64::INFINITY);
+            if !keeps || !crate::closure::pair_pinches(&ca, &cb, narrowed_mu) {
+                continue;
+            }
+            let point = [[beta[0], beta[0]], [beta[1], beta[1]]];
+            let clear = approach_is_clear(
+                object,
+                [a, b],
+                &difference,
+                point,
+                s.finger_radius_px,
+                s.pad_reach_px() + margin_px,
+            );
+            assert!(!clear, "jaw_collision, but {beta:?} is clear: {a:?} {b:?} {s:?}");
+        }
+    }
+}
+
 #[test]
 fn every_valid_pair_of_random_polygons_holds_on_its_intervals_with_the_object_in_the_way() {
     let mut rng = Rng::new(0x6a61_7773);
@@ -399,8 +475,28 @@ fn every_valid_pair_of_random_polygons_holds_on_its_intervals_with_the_object_in
         let regions = regions_of(&poly, fr);
         let com = crate::closure::test_shapes::centroid(&poly);
         let rho = crate::closure::test_shapes::torque_scale(&poly, com);
-        let s = settings(rng.uniform(0.1, 1.0), com, rho, fr);
-        let object = Obstacle::new(&poly);
+        let mut s = settings(rng.uniform(0.1, 1.0), com, rho, fr);
+        if rng.below(3) == 0 {
+            s.jaw_depth_px = Some(rng.uniform(fr, 4.0 * fr));
+        }
+        // Half the trials with a neighbour close by (touching or overlapping at times: the
+        // verdicts' soundness and completeness do not depend on where it is).
+        let neighbour: Vec<Point2> = if rng.below(2) == 0 {
+            let other = random_polygon(&mut rng);
+            let (c, o) = (
+                crate::closure::test_shapes::centroid(&other),
+                crate::closure::test_shapes::centroid(&poly),
+            );
+            let reach = |q: &[Point2], at: Point2| q.iter().fold(0.0, |r: f64, v| r.max(v.distance(at)));
+            let angle = rng.uniform(0.0, std::f64::consts::TAU);
+            let offset = Vec2::new(angle.cos(), angle.sin())
+                * (reach(&poly, o) + reach(&other, c))
+                * rng.uniform(0.6, 1.1);
+            other.iter().map(|&v| v - c + o + offset).collect()
+        } else {
+            Vec::new()
+        };
+        let object = Obstacle::new(&poly).with_neighbours([neighbour.as_slice()]);
         for i in 0..regions.len() {
             for j in i + 1..regions.len() {
                 match searcher.search(&regions[i], &regions[j], &object, &s) {
@@ -408,7 +504,10 @@ fn every_valid_pair_of_random_polygons_holds_on_its_intervals_with_the_object_in
                         valid_pairs += 1;
                         assert_intervals_hold(&mut rng, &regions[i], &regions[j], &object, &s, &found);
                     }
-                    PairOutcome::Rejected(PairRejection::JawCollision) => collisions += 1,
+                    PairOutcome::Rejected(PairRejection::JawCollision) => {
+                        collisions += 1;
+                        assert_no_clear_placement_on_a_grid(&regions[i], &regions[j], &object, &s);
+                    }
                     PairOutcome::Rejected(_) => {}
                 }
             }
@@ -494,9 +593,12 @@ fn verdicts_and_interval_widths_do_not_change_under_rigid_motions() {
         for ((i, j), (expected, width)) in pairs.zip(&reference) {
             match (searcher.search(&regions[i], &regions[j], &object, &s), expected) {
                 (PairOutcome::Valid(f), PairOutcome::Valid(_)) => {
+                    // 1e-6 relative, and 1e-3 px: a box grown about a placement the refinement
+                    // found where the clear set is a sliver can end where rounding decides.
                     assert!(
-                        (f.min_independent_range_px() - width).abs() < 1e-6 * width.max(1.0),
-                        "{i} {j} at {angle}"
+                        (f.min_independent_range_px() - width).abs() < 1e-6 * width.max(1.0) + 1e-3,
+                        "{i} {j} at {angle}: {} against {width}",
+                        f.min_independent_range_px()
                     );
                 }
                 (got, expected) => assert_eq!(got, *expected, "regions {i} {j} at {angle} rad"),
