@@ -288,6 +288,7 @@ fn prefers_png(headers: &HeaderMap) -> bool {
 /// One optional string query parameter per declared parameter, described by its help line.
 pub fn table_parameters(table: &[Spec]) -> Vec<utoipa::openapi::path::Parameter> {
     use utoipa::openapi::Required;
+    use utoipa::openapi::extensions::ExtensionsBuilder;
     use utoipa::openapi::path::{ParameterBuilder, ParameterIn};
     use utoipa::openapi::schema::{ObjectBuilder, Type};
     table
@@ -299,9 +300,46 @@ pub fn table_parameters(table: &[Spec]) -> Vec<utoipa::openapi::path::Parameter>
                 .required(Required::False)
                 .description(Some(spec.help()))
                 .schema(Some(ObjectBuilder::new().schema_type(Type::String)))
+                .extensions(Some(
+                    ExtensionsBuilder::new()
+                        .add("x-graspd-value", accepted_value(spec))
+                        .build(),
+                ))
                 .build()
         })
         .collect()
+}
+
+/// What a parameter accepts as a JSON Schema of its value (`x-graspd-value` on each query
+/// parameter), for forms made from the document such as the console's: the wire type stays
+/// `string` (every query value is text), so schema-driven fuzzers keep sending any text. `default`
+/// is the default as text, `unset` what leaving an optional parameter unset means.
+fn accepted_value(spec: &Spec) -> serde_json::Value {
+    use crate::params::Kind;
+    use serde_json::json;
+    let mut value = match spec.kind {
+        Kind::Number {
+            lo,
+            hi,
+            lo_open,
+            hi_open,
+            ..
+        } => json!({
+            "type": "number", "minimum": lo, "maximum": hi,
+            "exclusiveMinimum": lo_open, "exclusiveMaximum": hi_open,
+        }),
+        Kind::Integer { lo, hi, .. } => json!({"type": "integer", "minimum": lo, "maximum": hi}),
+        Kind::OneOf(values) => json!({"type": "integer", "enum": values}),
+        Kind::Choice(names) => json!({"type": "string", "enum": names}),
+        Kind::Flag => json!({"type": "boolean"}),
+        Kind::Parsed(_) => json!({"type": "string"}),
+    };
+    value["expected"] = json!(spec.expected());
+    match (spec.shown_default)() {
+        Some(default) => value["default"] = json!(default),
+        None => value["unset"] = json!(spec.none),
+    }
+    value
 }
 
 /// The parameter table as the OpenAPI query parameters of `/v1/plan` (one declaration for the CLI,
