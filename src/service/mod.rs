@@ -20,10 +20,12 @@
 //! bodies and parameters through [`form`], run their heavy part through [`work`] inside a slot of
 //! [`admission`] (bounded running and queued plans, the rest shed with 503), and fail through
 //! [`problem`], the one place that maps every error to its status and RFC 9457 body. `schema`
-//! documents the wire types whose serde form is not their Rust shape.
+//! documents the wire types whose serde form is not their Rust shape. [`console`] serves the
+//! browser page at `/` and `/console`, its files embedded, outside the OpenAPI document.
 
 pub mod admission;
 pub mod analyze;
+mod console;
 pub mod form;
 mod front_door;
 pub mod keep_alive;

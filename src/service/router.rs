@@ -1,7 +1,8 @@
 //! The routes and the OpenAPI document from the same declarations, and the whole application:
-//! the routes, `/docs` and `/openapi.json`, problem+json fallbacks (404, 405, panics), and the
-//! layers every request passes, outermost first: keep-alive after early answers, request ids, the
-//! front door, the panic catcher, the body limit.
+//! the routes, `/docs` and `/openapi.json`, the console (`/`, `/console`, outside the document),
+//! problem+json fallbacks (404, 405, panics), and the layers every request passes, outermost
+//! first: keep-alive after early answers, request ids, the front door, the panic catcher, the body
+//! limit.
 
 use super::front_door::front_door;
 use super::keep_alive::keep_alive;
@@ -9,7 +10,7 @@ use super::openapi::ApiDoc;
 use super::problem::ApiError;
 use super::request_id::{NewRequestId, drop_insane};
 use super::state::AppState;
-use super::{analyze, operations, plan, rgbd, stereo};
+use super::{analyze, console, operations, plan, rgbd, stereo};
 use axum::Router;
 use axum::extract::{DefaultBodyLimit, Request};
 use axum::http::Method;
@@ -52,6 +53,7 @@ pub fn app(state: Arc<AppState>) -> Router {
     let max_body_bytes = state.settings.max_body_bytes;
     router
         .merge(SwaggerUi::new("/docs").url("/openapi.json", api))
+        .merge(console::routes())
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(

@@ -307,3 +307,58 @@ async fn docs_page_and_its_assets_are_served_without_internet() {
     }
     t.shutdown().await;
 }
+
+#[tokio::test]
+async fn console_is_served_without_a_key_under_a_strict_policy_and_outside_the_document() {
+    // With keys configured: the page and its files are open, only its /v1/ calls need a key.
+    let t = start(keyed_settings()).await;
+    for path in ["/", "/console", "/console/main.js", "/console/console.css"] {
+        let r = t.client.get(t.url(path)).send().await.expect("console");
+        assert_eq!(r.status(), 200, "{path}");
+        let policy = r.headers()["content-security-policy"]
+            .to_str()
+            .expect("ascii")
+            .to_string();
+        for directive in [
+            "default-src 'self'",
+            "connect-src 'self'",
+            "script-src 'self'",
+            "frame-ancestors 'none'",
+        ] {
+            assert!(policy.contains(directive), "{path}: {policy}");
+        }
+        assert_eq!(r.headers()["x-content-type-options"], "nosniff");
+        let body = r.text().await.expect("text");
+        // Nothing from the internet: every file is this server's (the SVG namespace is a name).
+        for other in ["https://", "src=\"http", "href=\"http", "url(http"] {
+            assert!(!body.contains(other), "{path} loads from another origin: {other}");
+        }
+    }
+    let html = t
+        .client
+        .get(t.url("/"))
+        .send()
+        .await
+        .expect("page")
+        .text()
+        .await
+        .expect("html");
+    assert!(html.contains("/console/main.js"), "{html}");
+    let missing = t
+        .client
+        .get(t.url("/console/nothing.js"))
+        .send()
+        .await
+        .expect("404");
+    expect_problem(missing, 404, "not_found").await;
+    let plan = t.client.post(t.url("/v1/plan")).send().await.expect("plan");
+    assert_eq!(plan.status(), 401);
+    let document = serde_json::to_value(graspd::service::openapi()).expect("document");
+    let paths = document["paths"].as_object().expect("paths");
+    assert!(
+        paths.keys().all(|p| p != "/" && !p.starts_with("/console")),
+        "{:?}",
+        paths.keys()
+    );
+    t.shutdown().await;
+}
