@@ -151,7 +151,7 @@ function showLegend(db) {
   const two = db.params.fingers === 2;
   const items = [
     ["polygon", `objects: ${db.objects.length}`],
-    ["segment-id", `segments: ${sum((o) => o.segments.length)}`],
+    ["segments", `segments: ${sum((o) => o.segments.length)}`],
     ["region", `grasping regions: ${sum((o) => o.regions.length)}`],
     ["excluded", `excluded segments: ${sum((o) => o.excluded_segments.length)}`],
     ["top", `best grasps: ${db.best.length} (cones, lines of action, focus, independent ranges${two ? ", jaws" : ""})`],
@@ -196,6 +196,13 @@ async function downloadOverlay() {
   download(await response.blob(), "overlay.png");
 }
 
+/** The clipboard API exists only on secure origins (https, loopback); elsewhere, the old copy. */
+function copyCurl() {
+  if (navigator.clipboard) return navigator.clipboard.writeText($("curl").value);
+  $("curl").select();
+  document.execCommand("copy");
+}
+
 function showKeyState() {
   $("key-state").textContent = cellKey() ? "cell key: set (this tab only)" : "";
 }
@@ -232,7 +239,7 @@ async function start() {
     dropFiles(e.dataTransfer.files);
   });
   $("plan-button").addEventListener("click", plan);
-  $("copy-curl").addEventListener("click", () => navigator.clipboard?.writeText($("curl").value));
+  $("copy-curl").addEventListener("click", copyCurl);
   $("download-json").addEventListener("click", () =>
     download(new Blob([last.text], { type: "application/json" }), "grasps.json"));
   $("download-png").addEventListener("click", downloadOverlay);
