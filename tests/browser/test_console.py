@@ -175,6 +175,33 @@ def test_hover_shows_a_grasps_numbers_and_click_pins_it(page: Page, server: Serv
     expect(page.locator("#best .grasp.pinned")).to_have_count(0)
 
 
+def test_wheel_zooms_drag_pans_and_double_click_fits(page: Page, server: Server) -> None:
+    db = plan_wrench(page, server.url)
+    view = page.locator("#view")
+    fit = [0.0, 0.0, float(db["image"]["width"]), float(db["image"]["height"])]
+
+    def box_of() -> list[float]:
+        return [float(v) for v in (view.get_attribute("viewBox") or "").split()]
+
+    assert box_of() == fit
+    area = view.bounding_box()
+    assert area is not None
+    cx, cy = area["x"] + area["width"] / 2, area["y"] + area["height"] / 2
+    page.mouse.move(cx, cy)
+    page.mouse.wheel(0, -300)
+    zoomed = box_of()
+    assert zoomed[2] < fit[2] and zoomed[3] < fit[3], zoomed
+    page.mouse.move(cx, cy)
+    page.mouse.down()
+    page.mouse.move(cx + 100, cy + 50, steps=5)
+    page.mouse.up()
+    panned = box_of()
+    # Dragging right and down shows what was left of and above the view: its origin moves back.
+    assert panned[0] < zoomed[0] and panned[1] < zoomed[1] and panned[2:] == zoomed[2:], panned
+    view.dblclick()
+    assert box_of() == fit
+
+
 def test_a_rejected_entry_says_why_and_is_highlighted(page: Page, server: Server) -> None:
     db = plan_wrench(page, server.url)
     reasons = db["objects"][0]["counts"]["rejected_by_reason"]
