@@ -338,3 +338,16 @@ def test_a_scene_and_the_status_panel(page: Page, server: Server) -> None:
     assert row[0] == "anonymous" and float(row[2]) > 0
     expect(page.locator("#status-chart polyline")).not_to_have_count(0)
     save_screenshot(page, "console-scene.png")
+
+
+def test_warnings_are_shown(page: Page, server: Server, tmp_path: Path) -> None:
+    blank = tmp_path / "blank.png"
+    Image.new("L", (80, 60), 128).save(blank)
+    open_console(page, server.url)
+    page.set_input_files("#part-image", str(blank))
+    plan(page)
+    db = downloaded_json(page)
+    assert db["warnings"] and not db["objects"]
+    shown = page.locator("#warnings li").all_inner_texts()
+    assert shown == [f"{w['code']}: {w['message']}" for w in db["warnings"]]
+    expect(page.locator("#view .polygon")).to_have_count(0)
