@@ -2,6 +2,7 @@
 //! server actually sends (every field of a real database and problem is declared, with its type).
 
 use crate::helpers::*;
+use graspd::service::settings::Settings;
 use serde_json::Value;
 
 fn committed() -> Value {
@@ -513,4 +514,66 @@ fn resolve<'a>(doc: &'a Value, schema: &'a Value) -> &'a Value {
         Some(r) => &doc["components"]["schemas"][r.trim_start_matches("#/components/schemas/")],
         None => schema,
     }
+}
+
+/// `x-graspd-value` (the console's form is made from it) says what the server takes: each number's
+/// and integer's bounds, open or closed, and each choice, sent in the query string of `/v1/plan`.
+#[tokio::test]
+async fn every_documented_value_range_is_the_one_the_server_enforces() {
+    let doc = generated();
+    // A server's `max_triplets` setting is the ceiling of the parameter (1,000,000 by default):
+    // here it is the table's own bound, so that every bound checked is the document's.
+    let t = start(Settings {
+        max_triplets: 100_000_000,
+        ..settings()
+    })
+    .await;
+    let png = polygon_png(6, 64);
+    let status = |name: String, value: String| {
+        let (t, png) = (&t, png.clone());
+        async move {
+            let response = t
+                .client
+                // Names and values are plain: letters, digits, `_`, `-` and `.`.
+                .post(t.url(&format!("/v1/plan?{name}={value}&max_valid=0")))
+                .header("content-type", "image/png")
+                .body(png)
+                .send()
+                .await
+                .expect("answers");
+            response.status().as_u16()
+        }
+    };
+    let parameters = doc["paths"]["/v1/plan"]["post"]["parameters"]
+        .as_array()
+        .expect("parameters");
+    let mut checked = 0;
+    for p in parameters {
+        let (name, value) = (p["name"].as_str().expect("name"), &p["x-graspd-value"]);
+        if value.is_null() || name == "max_valid" {
+            continue;
+        }
+        let mut cases: Vec<(String, bool)> = Vec::new();
+        if let Some(choices) = value["enum"].as_array() {
+            for c in choices {
+                cases.push((c.to_string().trim_matches('"').to_string(), true));
+            }
+            cases.push(("not-one-of-them".to_string(), false));
+        } else if let (Some(lo), Some(hi)) = (value["minimum"].as_f64(), value["maximum"].as_f64()) {
+            let integer = value["type"] == "integer";
+            let step = if integer { 1.0 } else { hi.abs().max(1.0) * 1e-6 };
+            let open = |key: &str| value[key].as_bool().unwrap_or(false);
+            cases.push((lo.to_string(), !open("exclusiveMinimum")));
+            cases.push((hi.to_string(), !open("exclusiveMaximum")));
+            cases.push(((lo - step).to_string(), false));
+            cases.push(((hi + step).to_string(), false));
+        }
+        for (text, taken) in cases {
+            let got = status(name.to_string(), text.clone()).await;
+            assert_eq!(got != 422, taken, "{name}={text}: {got}, documented {value}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 50, "only {checked} values checked");
+    t.shutdown().await;
 }
