@@ -3,6 +3,7 @@
 #
 #   cp docker/.env.example docker/.env     # then put real keys in it (16+ printable characters each)
 #   docker compose -f docker/compose.yaml up --build -d
+#   podman-compose -f docker/compose.yaml up --build -d       (Podman: podman-compose from PyPI)
 #   clients/curl/run-all.sh http://127.0.0.1:8080     (with GRASPD_API_KEY=one of the keys)
 #
 # Settings: docker/graspd.toml, mounted read-only (edit, then `docker compose restart graspd`).
@@ -18,6 +19,8 @@ services:
       dockerfile: docker/Dockerfile
     image: graspd:0.1.0
     deploy:
+      # podman-compose starts `replicas` only with an explicit mode (Docker's default is replicated).
+      mode: replicated
       replicas: 3
       resources:
         limits:
@@ -53,9 +56,10 @@ services:
         condition: service_healthy
     volumes:
       - ./haproxy.cfg:/usr/local/etc/haproxy/haproxy.cfg:ro
+    # GRASPD_LB_PORT / GRASPD_STATS_PORT move the host ports (docker/image-ci.sh uses free ones).
     ports:
-      - "8080:8080"
-      - "127.0.0.1:8404:8404"
+      - "${GRASPD_LB_PORT:-8080}:8080"
+      - "127.0.0.1:${GRASPD_STATS_PORT:-8404}:8404"
     read_only: true
     cap_drop:
       - ALL

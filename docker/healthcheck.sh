@@ -14,14 +14,18 @@ port="${1:-$default_port}"
 path="${2:-/healthz}"
 host="${3:-127.0.0.1}"
 
-if ! exec 3<>"/dev/tcp/$host/$port"; then
+# The braces keep bash's own two lines about a refused connection out of the output (the group's
+# stderr is redirected; the descriptor exec opens stays open after it).
+if ! { exec 3<>"/dev/tcp/$host/$port"; } 2>/dev/null; then
   echo "unhealthy: nothing listens on $host:$port" >&2
   exit 1
 fi
 printf 'GET %s HTTP/1.0\r\nHost: %s\r\nConnection: close\r\n\r\n' "$path" "$host" >&3
 status_line=""
-if ! IFS= read -r -t 5 status_line <&3; then
-  echo "unhealthy: no answer from $host:$port$path within 5 s" >&2
+# 2 s: under the Dockerfile's and compose's HEALTHCHECK timeout (3 s), so a slow answer is reported
+# by this line instead of the engine killing the check.
+if ! IFS= read -r -t 2 status_line <&3; then
+  echo "unhealthy: no answer from $host:$port$path within 2 s" >&2
   exit 1
 fi
 case "$status_line" in

@@ -303,7 +303,34 @@ def test_dockerfile_runtime_is_slim_debian_of_the_same_release_as_the_build():
         f"runtime {final['image']} is not the slim Debian of the build's {release.group(1)} (glibc)"
     )
     copies = df.values(final, "COPY")
-    assert any(c.startswith("--from=build ") and "graspd" in c for c in copies), copies
+    assert any(c.startswith("--from=binary ") and "graspd" in c for c in copies), copies
+
+
+def test_dockerfile_runtime_takes_the_binary_from_the_build_stage_or_a_prebuilt_one_alike():
+    # One runtime stage for both: GRASPD_BINARY=build (default, compiled in the image) or
+    # prebuilt (docker/ci.sh with CI's release build), so the stage CI tests is the one shipped.
+    df = dockerfile()
+    assert df.args.get("GRASPD_BINARY") == "build", df.args
+    binary = df.stage("binary")
+    assert binary["image"] == "build" and not binary["body"], binary  # ${GRASPD_BINARY}, expanded
+    assert "FROM ${GRASPD_BINARY} AS binary" in (DOCKER / "Dockerfile").read_text(encoding="utf-8")
+    prebuilt = df.stage("prebuilt")
+    assert prebuilt["image"] == "scratch", prebuilt
+    assert Dockerfile.values(prebuilt, "COPY") == ["prebuilt/graspd prebuilt/graspd.debug /out/"]
+    # Both ways strip the binary with the same script, its line tables kept out of the image.
+    runs = " ".join(df.values(df.stage("build"), "RUN"))
+    assert "docker/split-debug.sh target/release/graspd /out" in runs, runs
+    assert (DOCKER / "split-debug.sh").is_file()
+    ci = (DOCKER / "image-ci.sh").read_text(encoding="utf-8")
+    assert "docker/split-debug.sh" in ci and "--build-arg GRASPD_BINARY=prebuilt" in ci
+    final = df.final()
+    assert final["name"] == "runtime" and not any("debug" in c for c in df.values(final, "COPY"))
+
+
+def test_dockerfile_needs_no_frontend_image():
+    # `# syntax=` makes BuildKit fetch a frontend image first: no build without a registry.
+    first = (DOCKER / "Dockerfile").read_text(encoding="utf-8").splitlines()[0]
+    assert not re.match(r"#\s*syntax\s*=", first, re.I), first
 
 
 def test_dockerfile_final_stage_runs_as_a_numeric_non_root_user():
@@ -343,8 +370,8 @@ def test_every_file_the_dockerfile_copies_from_the_context_exists():
     for stage in dockerfile().stages:
         for copy in Dockerfile.values(stage, "COPY"):
             words = [w for w in copy.split() if not w.startswith("--")]
-            if copy.startswith("--from="):
-                continue
+            if copy.startswith("--from=") or stage["name"] == "prebuilt":
+                continue  # prebuilt/ is docker/ci.sh's context, not the repository's
             for source in words[:-1]:
                 assert (REPO / source).exists(), f"COPY {source}: no such file in the context"
 
@@ -816,6 +843,19 @@ def test_healthcheck_script_finds_a_live_server_healthy_and_a_closed_port_unheal
         server.stop()
     closed = subprocess.run(["bash", script, str(server.port)], env=env, capture_output=True, timeout=10)
     assert closed.returncode == 1, closed.stderr
+    # One line of its own, not bash's "connect: Connection refused" pair before it.
+    assert closed.stderr.decode().splitlines() == [f"unhealthy: nothing listens on 127.0.0.1:{server.port}"], closed.stderr
+
+
+def test_healthcheck_script_gives_up_before_the_engine_kills_it():
+    text = (DOCKER / "healthcheck.sh").read_text(encoding="utf-8")
+    waits = [int(n) for n in re.findall(r"read -r -t (\d+)", text)]
+    assert waits, "healthcheck.sh: no `read -r -t N`"
+    options = Dockerfile.values(dockerfile().final(), "HEALTHCHECK")[0]
+    engine = {"Dockerfile": haproxy_seconds(re.search(r"--timeout=(\w+)", options).group(1))}
+    engine["compose"] = duration_seconds(compose()["services"]["graspd"]["healthcheck"]["timeout"])
+    for where, seconds in engine.items():
+        assert max(waits) < seconds, f"the script waits {max(waits)} s, {where} kills it at {seconds} s"
 
 
 @pytest.mark.parametrize("source", ["docker/graspd.toml", "ConfigMap graspd-config"])
