@@ -5,7 +5,8 @@
 # runs docker/tests/test_deploy.py, which checks the Dockerfile, compose file, HAProxy config and
 # Kubernetes manifests against each other and the service, and runs the live tests: the health-check
 # script and both settings files against the real server, and HAProxy (installed here from Debian
-# when missing) with the committed config in front of three local servers.
+# when missing) with the committed config in front of three local servers, also failing over under
+# load. Then docker/image-ci.sh builds the image with Podman and runs it.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -29,5 +30,10 @@ if ! command -v haproxy >/dev/null 2>&1; then
   fi
 fi
 
-echo "== docker/ci.sh: pytest docker/tests"
-DEPLOY_REQUIRE_LIVE=1 "$VENV/bin/python" -m pytest -q -p no:cacheprovider docker/tests
+echo "== docker/ci.sh: pytest docker/tests/test_deploy.py"
+# -rP: what passing tests print, i.e. the failover figures (SIGTERM then SIGKILL under load), in the log.
+DEPLOY_REQUIRE_LIVE=1 "$VENV/bin/python" -m pytest -q -rP -p no:cacheprovider docker/tests/test_deploy.py
+
+# The image built with Podman from this binary and run: smoke checks, then compose.yaml under
+# podman-compose. Loud when Podman cannot be had; a failure under CI=true.
+DEPLOY_VENV="$VENV" bash docker/image-ci.sh

@@ -26,8 +26,10 @@ import subprocess
 import tempfile
 import time
 import tomllib
+import threading
 import urllib.error
 import urllib.request
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -761,10 +763,10 @@ def server_environment(**extra: str) -> dict[str, str]:
 class Server:
     """graspd serve on 127.0.0.1:0, its address read from its first log line."""
 
-    def __init__(self, *args: str, env: dict[str, str] | None = None):
+    def __init__(self, *args: str, env: dict[str, str] | None = None, port: int = 0):
         self.log = tempfile.TemporaryFile(mode="w+")
         self.process = subprocess.Popen(
-            [graspd_binary(), "serve", *args, "--bind", "127.0.0.1:0", "--log-format", "text"],
+            [graspd_binary(), "serve", *args, "--bind", f"127.0.0.1:{port}", "--log-format", "text"],
             stdout=self.log,
             stderr=self.log,
             env=env or server_environment(),
@@ -1002,6 +1004,274 @@ def test_haproxy_spreads_requests_over_three_replicas_and_routes_around_a_stoppe
         for _ in range(10):
             assert http(lb_url + "/v1/analyze", ANALYZE_BODY, headers)[0] == 200
     finally:
+        lb.send_signal(signal.SIGTERM)
+        try:
+            lb.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            lb.kill()
+            lb.wait()
+        for s in servers:
+            s.stop()
+        log.close()
+
+
+# ---------------------------------------------------------------------------------------------
+# Failover under load: three replicas behind the committed HAProxy config, one stopped with SIGTERM
+# and another killed with SIGKILL (then restarted) while two kinds of clients send requests.
+
+# (kind, method, path, body, the status the server answers it with)
+LOAD_REQUESTS = [
+    ("valid", "POST", "/v1/analyze", ANALYZE_BODY, 200),
+    ("malformed_json", "POST", "/v1/analyze", b'{"contacts": [', 400),
+    ("valid", "POST", "/v1/analyze", ANALYZE_BODY, 200),
+    ("invalid_contacts", "POST", "/v1/analyze", json.dumps({"contacts": [], "mu": 0.5, "com": [0, 0]}).encode(), 422),
+    ("valid", "POST", "/v1/analyze", ANALYZE_BODY, 200),
+    ("not_found", "GET", "/v1/nope", None, 404),
+]
+LOAD_MAX_REQUESTS = 40000
+LOAD_MAX_SECONDS = 60.0
+
+
+class Load:
+    """Loopback load on the load balancer, bounded in count and time, recorded by phase.
+
+    `raw` threads send LOAD_REQUESTS over one keep-alive connection each and record what came
+    back: a status, or the connection error (then they reconnect); nothing is retried. `client`
+    threads send valid and invalid analyses through clients/python's Client with its retries; what
+    its transport saw (503s, connection errors) is counted apart from what the calls returned."""
+
+    def __init__(self, url: str, raw_threads: int, client_threads: int):
+        import graspd_client  # clients/python, from the repository (see python_client_path)
+
+        self.host, self.port = url.removeprefix("http://").split(":")
+        self.url = url
+        self.phase = "before"
+        self.lock = threading.Lock()
+        self.raw: list[tuple[str, str, str, bool]] = []  # (phase, kind, outcome, as expected)
+        self.client: list[tuple[str, str, str, bool]] = []
+        self.client_saw: Counter[tuple[str, str]] = Counter()
+        self.stop_at = time.monotonic() + LOAD_MAX_SECONDS
+        self.stopping = threading.Event()
+        self.graspd_client = graspd_client
+        self.threads = [threading.Thread(target=self.raw_worker, args=(i,)) for i in range(raw_threads)]
+        self.threads += [threading.Thread(target=self.client_worker, args=(i,)) for i in range(client_threads)]
+
+    def start(self) -> None:
+        for thread in self.threads:
+            thread.start()
+
+    def done(self) -> bool:
+        return (
+            self.stopping.is_set()
+            or time.monotonic() > self.stop_at
+            or len(self.raw) + len(self.client) >= LOAD_MAX_REQUESTS
+        )
+
+    def finish(self) -> None:
+        self.stopping.set()
+        for thread in self.threads:
+            thread.join(timeout=60)
+        assert not any(t.is_alive() for t in self.threads), "a load thread hung"
+
+    def raw_worker(self, index: int) -> None:
+        """Even threads keep their connection to the load balancer alive, odd ones open one per
+        request (`Connection: close`): a keep-alive connection the balancer closes as a request
+        is sent on it (the race every HTTP client meets, and retries when it can) is then told
+        apart from a request the balancer or a replica lost."""
+        import http.client
+
+        keep_alive = index % 2 == 0
+        conn = None
+        served = 0  # requests answered on the current connection
+        i = index
+        while not self.done():
+            kind, method, path, body, expected = LOAD_REQUESTS[i % len(LOAD_REQUESTS)]
+            i += 1
+            try:
+                if conn is None:
+                    conn = http.client.HTTPConnection(self.host, int(self.port), timeout=30)
+                    served = 0
+                headers = {"Content-Type": "application/json"} if body is not None else {}
+                if not keep_alive:
+                    headers["Connection"] = "close"
+                conn.request(method, path, body=body, headers=headers)
+                response = conn.getresponse()
+                response.read()
+                served += 1
+                outcome = str(response.status)
+                if response.status == 503:
+                    outcome += " retry-after=" + str(response.getheader("Retry-After"))
+                ok = response.status == expected
+                if not keep_alive or response.getheader("Connection", "").lower() == "close":
+                    conn.close()
+                    conn = None
+            except (OSError, http.client.HTTPException) as e:
+                reused = " on a reused keep-alive connection" if served else ""
+                outcome, ok = f"connection error ({type(e).__name__}){reused}", False
+                if conn is not None:
+                    conn.close()
+                conn = None
+            with self.lock:  # the phase the answer (or the failure) came in
+                self.raw.append((self.phase, kind, outcome, ok))
+        if conn is not None:
+            conn.close()
+
+    def client_worker(self, index: int) -> None:
+        import httpx
+
+        errors = self.graspd_client.errors
+        load = self
+
+        class Counting(httpx.HTTPTransport):
+            def handle_request(self, request: httpx.Request) -> httpx.Response:
+                try:
+                    response = super().handle_request(request)
+                except httpx.TransportError as e:
+                    with load.lock:
+                        load.client_saw[(load.phase, f"connection error ({type(e).__name__})")] += 1
+                    raise
+                if response.status_code >= 500:
+                    with load.lock:
+                        load.client_saw[(load.phase, f"{response.status_code} retry-after={response.headers.get('retry-after')}")] += 1
+                return response
+
+        contacts = json.loads(ANALYZE_BODY)["contacts"]
+        client = self.graspd_client.Client(
+            self.url, retries=3, backoff=0.1, max_retry_wait=2.0, timeout=30, transport=Counting()
+        )
+        i = index
+        with client:
+            while not self.done():
+                valid = i % 3 != 2
+                i += 1
+                kind = "valid" if valid else "invalid_contacts"
+                try:
+                    if valid:
+                        result = client.analyze(contacts, mu=0.5, com=[0, 0], rho=1)
+                        outcome, ok = ("200", True) if result.force_closure else ("wrong answer", False)
+                    else:
+                        client.analyze([], mu=0.5, com=[0, 0], rho=1)
+                        outcome, ok = "200 (expected 422)", False
+                except errors.UnprocessableEntityError:
+                    outcome, ok = "422", not valid
+                except errors.GraspdError as e:
+                    outcome, ok = f"{type(e).__name__}: {e}", False
+                with self.lock:
+                    self.client.append((self.phase, kind, outcome, ok))
+
+    @staticmethod
+    def table(records: list[tuple[str, str, str, bool]], phases: list[str]) -> dict[str, dict]:
+        out = {}
+        for phase in phases:
+            rows = [r for r in records if r[0] == phase]
+            out[phase] = {
+                "sent": len(rows),
+                "answered": dict(sorted(Counter(r[2] for r in rows if not r[2].startswith("connection")).items())),
+                "failed": len([r for r in rows if not r[3]]),
+                "failures": dict(Counter(f"{r[1]}: {r[2]}" for r in rows if not r[3])),
+            }
+        return out
+
+
+def python_client_path() -> None:
+    """clients/python's package importable from the repository (httpx from requirements.txt)."""
+    import sys
+
+    src = str(REPO / "clients/python/src")
+    if src not in sys.path:
+        sys.path.insert(0, src)
+
+
+def test_haproxy_failover_under_load_sigterm_drains_and_sigkill_fails_only_what_was_in_flight(tmp_path):
+    python_client_path()
+    haproxy = haproxy_binary()
+    servers = [Server() for _ in range(3)]
+    ports = [s.port for s in servers]
+    front, stats = free_port(), free_port()
+    config = tmp_path / "haproxy.cfg"
+    config.write_text(haproxy_config_for(ports, front, stats), encoding="utf-8")
+    log = open(tmp_path / "haproxy.log", "w+")
+    lb = subprocess.Popen([haproxy, "-db", "-f", str(config)], stdout=log, stderr=log)
+    lb_url, stats_url = f"http://127.0.0.1:{front}", f"http://127.0.0.1:{stats}"
+    load = None
+    phases = ["before", "sigterm", "sigkill", "after"]
+    marks: dict[str, float] = {}
+    try:
+        deadline = time.monotonic() + 10
+        while True:
+            try:
+                haproxy_states(stats_url)
+                break
+            except (urllib.error.URLError, ConnectionError):
+                if time.monotonic() > deadline or lb.poll() is not None:
+                    log.seek(0)
+                    pytest.fail(f"HAProxy did not start: {log.read()}")
+                time.sleep(0.1)
+        wait_for_states(stats_url, {f"graspd{i}": "UP" for i in (1, 2, 3)}, 15)
+
+        load = Load(lb_url, raw_threads=6, client_threads=2)
+        started = time.monotonic()
+        load.start()
+        time.sleep(2)
+
+        # SIGTERM: graspd1 stops accepting and drains; HAProxy's next connection to it is refused
+        # and redispatched, the health check takes it out.
+        load.phase = "sigterm"
+        marks["sigterm"] = time.monotonic() - started
+        stopper = threading.Thread(target=servers[0].stop)
+        stopper.start()
+        wait_for_states(stats_url, {"graspd1": "DOWN"}, 15)
+        stopper.join(timeout=15)
+        assert servers[0].process.returncode == 0, "graspd1 did not exit 0 on SIGTERM"
+        time.sleep(1)
+
+        # SIGKILL: graspd2 dies with whatever it was answering; restarted on its port, it comes back.
+        load.phase = "sigkill"
+        marks["sigkill"] = time.monotonic() - started
+        servers[1].process.kill()
+        servers[1].process.wait()
+        wait_for_states(stats_url, {"graspd2": "DOWN"}, 15)
+        servers[1] = Server(port=ports[1])
+        wait_for_states(stats_url, {"graspd2": "UP"}, 15)
+        load.phase = "after"
+        marks["after"] = time.monotonic() - started
+        time.sleep(2)
+        load.finish()
+        marks["end"] = time.monotonic() - started
+
+        raw = Load.table(load.raw, phases)
+        client = Load.table(load.client, phases)
+        print("\nfailover under load, seconds from the start of the load:", {k: round(v, 1) for k, v in marks.items()})
+        for name, table in (("raw (no retries)", raw), ("clients/python Client (retries=3)", client)):
+            print(f"{name}: sent {sum(t['sent'] for t in table.values())}")
+            for phase, row in table.items():
+                print(f"  {phase:8s} sent {row['sent']:6d}  failed {row['failed']:3d}  answered {row['answered']}"
+                      + (f"  failures {row['failures']}" if row["failures"] else ""))
+        print("what the Python client's transport saw (then retried):", dict(load.client_saw))
+        (tmp_path / "failover.json").write_text(json.dumps({"marks": marks, "raw": raw, "client": client}, indent=1))
+
+        assert all(raw[p]["sent"] > 50 for p in phases), raw
+        assert raw["before"]["failed"] == 0 and raw["after"]["failed"] == 0, raw
+        # SIGTERM: nothing is lost. The only failures allowed are keep-alive connections the balancer
+        # closed just as a request was sent on them (a clean close before any answer, which HTTP
+        # clients retry); requests on fresh connections all succeed.
+        drained = [r for r in load.raw if r[0] == "sigterm" and not r[3]]
+        assert all(r[2].endswith("on a reused keep-alive connection") for r in drained), drained
+        assert len(drained) <= 3, drained
+        # SIGKILL: only what was in flight on graspd2 fails (at most one request per raw thread), and
+        # each failure is the load balancer's clean 503 with Retry-After or a connection closed
+        # without an answer.
+        killed = [r for r in load.raw if r[0] == "sigkill" and not r[3]]
+        assert len(killed) <= 6, killed
+        assert all(r[2] == "503 retry-after=1" or r[2].startswith("connection error") for r in killed), killed
+        # The Python client turns those into successes: not one of its calls failed.
+        assert all(row["failed"] == 0 for row in client.values()), client
+        assert sum(row["sent"] for row in client.values()) > 100, client
+    finally:
+        if load is not None:
+            load.stopping.set()
+            for thread in load.threads:
+                thread.join(timeout=60)
         lb.send_signal(signal.SIGTERM)
         try:
             lb.wait(timeout=10)
