@@ -454,6 +454,8 @@ def test_readiness_checks_ask_readyz_and_liveness_checks_ask_healthz():
 def test_compose_runs_three_graspd_replicas_built_from_the_dockerfile():
     graspd = compose()["services"]["graspd"]
     assert graspd["deploy"]["replicas"] == 3
+    # podman-compose starts `replicas` only with the mode said (Docker defaults to it).
+    assert graspd["deploy"].get("mode") == "replicated", graspd["deploy"]
     build = graspd["build"]
     context = (DOCKER / build["context"]).resolve()
     assert context == REPO, f"build context {context} is not the repository root"
@@ -527,6 +529,26 @@ def test_haproxy_backend_slots_match_the_compose_replicas_and_service_name():
     defaults = [d for d in haproxy_section("backend", haproxy_backend_name()) if d[0] == "default-server"]
     resolvers = [d[d.index("resolvers") + 1] for d in defaults if "resolvers" in d]
     assert resolvers and all(haproxy_section("resolvers", r) for r in resolvers), resolvers
+
+
+def test_haproxy_reads_its_nameserver_from_resolv_conf_on_any_container_network():
+    # Docker's embedded DNS is 127.0.0.11, Podman's aardvark-dns the network's gateway: a fixed
+    # nameserver works on one of them only (under Podman every slot stayed MAINT (resolution)).
+    for _, name, directives in [s for s in haproxy_sections() if s[0] == "resolvers"]:
+        assert ["parse-resolv-conf"] in directives, f"resolvers {name}: no parse-resolv-conf"
+        assert not [d for d in directives if d[0] == "nameserver"], f"resolvers {name}: a fixed nameserver"
+
+
+def test_haproxy_resends_only_what_no_replica_answered_and_says_when_to_retry():
+    defaults = haproxy_section("defaults")
+    assert ["retry-on", "conn-failure", "empty-response"] in defaults, defaults
+    assert ["retries", "1"] in defaults and ["option", "redispatch"] in defaults
+    assert ["option", "http-server-close"] in defaults
+    frontend = [d for k, _, d in haproxy_sections() if k == "frontend"][0]
+    errors = {d[2]: d for d in frontend if d[:2] == ["http-error", "status"]}
+    for status in ("502", "503"):
+        assert status in errors and "Retry-After" in errors[status], f"http-error {status}: {errors.get(status)}"
+    assert ["http-after-response", "set-status", "503", "if", "{", "status", "502", "}"] in frontend
 
 
 def test_haproxy_timeouts_outlast_the_longest_request_graspd_allows():
@@ -1280,4 +1302,79 @@ def test_haproxy_failover_under_load_sigterm_drains_and_sigkill_fails_only_what_
             lb.wait()
         for s in servers:
             s.stop()
+        log.close()
+
+
+def test_haproxy_answers_503_with_retry_after_when_no_replica_answers(tmp_path):
+    """Replicas that take a request and close without a byte of answer (as one killed mid-request
+    does): HAProxy resends once, then answers 503 `replica_lost` with Retry-After; once its checks
+    take them all out, 503 `no_replica`, also with Retry-After (what clients/python retries)."""
+    haproxy = haproxy_binary()
+    closers = []
+    for _ in range(3):
+        s = socket.socket()
+        s.bind(("127.0.0.1", 0))
+        s.listen(16)
+        closers.append(s)
+    stop = threading.Event()
+
+    def close_everything(listener: socket.socket) -> None:
+        listener.settimeout(0.1)
+        while not stop.is_set():
+            try:
+                conn, _ = listener.accept()
+            except OSError:
+                continue
+            conn.settimeout(1)
+            try:
+                conn.recv(65536)
+            except OSError:
+                pass
+            conn.close()
+
+    threads = [threading.Thread(target=close_everything, args=(s,)) for s in closers]
+    for thread in threads:
+        thread.start()
+    front, stats = free_port(), free_port()
+    config = tmp_path / "haproxy.cfg"
+    config.write_text(haproxy_config_for([s.getsockname()[1] for s in closers], front, stats), encoding="utf-8")
+    log = open(tmp_path / "haproxy.log", "w+")
+    lb = subprocess.Popen([haproxy, "-db", "-f", str(config)], stdout=log, stderr=log)
+    lb_url, stats_url = f"http://127.0.0.1:{front}", f"http://127.0.0.1:{stats}"
+    try:
+        deadline = time.monotonic() + 10
+        while True:
+            try:
+                haproxy_states(stats_url)
+                break
+            except (urllib.error.URLError, ConnectionError):
+                assert time.monotonic() < deadline and lb.poll() is None, "HAProxy did not start"
+                time.sleep(0.05)
+        headers = {"Content-Type": "application/json"}
+
+        def answer() -> tuple[int, str | None, dict]:
+            request = urllib.request.Request(lb_url + "/v1/analyze", data=ANALYZE_BODY, headers=headers)
+            try:
+                with urllib.request.urlopen(request, timeout=30) as response:
+                    return response.status, response.headers.get("Retry-After"), {}
+            except urllib.error.HTTPError as e:
+                return e.code, e.headers.get("Retry-After"), json.loads(e.read())
+
+        status, retry_after, problem = answer()
+        assert (status, retry_after, problem.get("code")) == (503, "1", "replica_lost"), (status, retry_after, problem)
+        wait_for_states(stats_url, {f"graspd{i}": "DOWN" for i in (1, 2, 3)}, 15)
+        status, retry_after, problem = answer()
+        assert (status, retry_after, problem.get("code")) == (503, "1", "no_replica"), (status, retry_after, problem)
+    finally:
+        stop.set()
+        lb.send_signal(signal.SIGTERM)
+        try:
+            lb.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            lb.kill()
+            lb.wait()
+        for thread in threads:
+            thread.join(timeout=5)
+        for s in closers:
+            s.close()
         log.close()
