@@ -3,7 +3,9 @@
 # user. Build from the repository root (the context needs the whole workspace and Cargo.lock):
 #
 #   docker build -f docker/Dockerfile -t graspd:0.1.0 .
-#   podman build --format docker -f docker/Dockerfile -t graspd:0.1.0 .   (docker format: HEALTHCHECK)
+#   podman build --format docker --build-arg GRASPD_BINARY=build -f docker/Dockerfile -t graspd:0.1.0 .
+#     (the docker format keeps HEALTHCHECK; Podman 4.3 needs the default build argument said: it
+#     leaves ARG defaults out when it works out which stages `FROM ${GRASPD_BINARY}` needs)
 #   docker run --rm -p 8080:8080 -e GRASPD_API_KEYS="cell-a:$(openssl rand -hex 16)" graspd:0.1.0
 #
 # docker/graspd.toml becomes /etc/graspd/graspd.toml. It holds no keys and sets require_api_keys:

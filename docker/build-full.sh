@@ -46,8 +46,12 @@ mkdir -p "$WORK/src"
 git ls-files -z --cached --others --exclude-standard | tar --null -T - -c | tar -C "$WORK/src" -x
 cp .dockerignore "$WORK/src/"
 
+# GRASPD_BINARY=build is the Dockerfile's default, but Podman 4.3 (buildah 1.28) leaves ARG defaults
+# out when it works out which stages `FROM ${GRASPD_BINARY}` needs: it skips the build stage, then
+# looks for an image named "build". Said explicitly, it works.
 full_build() {
-  podman build --pull=never --format docker --network host -f docker/Dockerfile -t "$IMAGE" "$WORK/src"
+  podman build --pull=never --format docker --network host --build-arg GRASPD_BINARY=build \
+    -f docker/Dockerfile -t "$IMAGE" "$WORK/src"
 }
 phase "podman build, cold (whole Dockerfile)"
 full_build
@@ -58,7 +62,8 @@ size=$(podman image inspect --format '{{.Size}}' "$IMAGE")
 say "image $IMAGE: $((size / 1000 / 1000)) MB ($size bytes)"
 
 phase "the debug target (--target debug --output type=local)"
-podman build --pull=never --format docker --network host -f docker/Dockerfile --target debug \
+podman build --pull=never --format docker --network host --build-arg GRASPD_BINARY=build \
+  -f docker/Dockerfile --target debug \
   --output "type=local,dest=$WORK/debug" "$WORK/src"
 ls -l "$WORK/debug"
 

@@ -17,6 +17,10 @@ services:
     build:
       context: ..
       dockerfile: docker/Dockerfile
+      # The Dockerfile's default, said for Podman 4.3, which leaves ARG defaults out when it picks
+      # the stages to build (docker/README.md).
+      args:
+        GRASPD_BINARY: build
     image: graspd:0.1.0
     deploy:
       # podman-compose starts `replicas` only with an explicit mode (Docker's default is replicated).

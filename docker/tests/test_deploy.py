@@ -460,6 +460,8 @@ def test_compose_runs_three_graspd_replicas_built_from_the_dockerfile():
     context = (DOCKER / build["context"]).resolve()
     assert context == REPO, f"build context {context} is not the repository root"
     assert (context / build["dockerfile"]).resolve() == DOCKER / "Dockerfile"
+    # Compose builds the binary in the image, never a prebuilt one from outside.
+    assert build.get("args", {}).get("GRASPD_BINARY") == "build", build
     limits = graspd["deploy"]["resources"]["limits"]
     assert "cpus" in limits and "memory" in limits, limits
 
@@ -1041,8 +1043,24 @@ def test_haproxy_spreads_requests_over_three_replicas_and_routes_around_a_stoppe
 # Failover under load: three replicas behind the committed HAProxy config, one stopped with SIGTERM
 # and another killed with SIGKILL (then restarted) while two kinds of clients send requests.
 
+def ring_contacts(n: int) -> list[dict]:
+    """n contacts around the unit circle, pushing inward: a closed grasp whose analysis takes
+    long enough (24 contacts: the wrench hull over C(48, 3) triples, tens of ms) to be in flight
+    when a replica dies."""
+    import math
+
+    angles = [2 * math.pi * i / n for i in range(n)]
+    return [{"point": [math.cos(a), math.sin(a)], "inward_normal": [-math.cos(a), -math.sin(a)]} for a in angles]
+
+
+SLOW_BODY = json.dumps({"contacts": ring_contacts(24), "mu": 0.5, "com": [0, 0], "rho": 1}).encode()
+# A plan on a repository test image (174 kB, tens of ms): over HAProxy's 16 kB buffer, so HAProxy
+# cannot resend it, and a replica killed under it leaves the retry to the client.
+PLAN_IMAGE = REPO / "tests/data/images/hammer.png"
+
 # (kind, method, path, body, the status the server answers it with)
 LOAD_REQUESTS = [
+    ("slow_valid", "POST", "/v1/analyze", SLOW_BODY, 200),
     ("valid", "POST", "/v1/analyze", ANALYZE_BODY, 200),
     ("malformed_json", "POST", "/v1/analyze", b'{"contacts": [', 400),
     ("valid", "POST", "/v1/analyze", ANALYZE_BODY, 200),
@@ -1057,10 +1075,11 @@ LOAD_MAX_SECONDS = 60.0
 class Load:
     """Loopback load on the load balancer, bounded in count and time, recorded by phase.
 
-    `raw` threads send LOAD_REQUESTS over one keep-alive connection each and record what came
-    back: a status, or the connection error (then they reconnect); nothing is retried. `client`
-    threads send valid and invalid analyses through clients/python's Client with its retries; what
-    its transport saw (503s, connection errors) is counted apart from what the calls returned."""
+    `raw` threads send LOAD_REQUESTS (small JSON bodies, which HAProxy can resend) and record what
+    came back: a status, or the connection error (then they reconnect); nothing is retried.
+    `client` threads send plans of a 174 kB image (too big for HAProxy to resend) and valid and
+    invalid analyses through clients/python's Client with its retries; what its transport saw
+    (503s, connection errors) is counted apart from what the calls returned."""
 
     def __init__(self, url: str, raw_threads: int, client_threads: int):
         import graspd_client  # clients/python, from the repository (see python_client_path)
@@ -1158,17 +1177,22 @@ class Load:
                 return response
 
         contacts = json.loads(ANALYZE_BODY)["contacts"]
+        image = PLAN_IMAGE.read_bytes()
         client = self.graspd_client.Client(
             self.url, retries=3, backoff=0.1, max_retry_wait=2.0, timeout=30, transport=Counting()
         )
         i = index
         with client:
             while not self.done():
-                valid = i % 3 != 2
+                valid = i % 4 != 3
+                slow = valid and i % 2 == 1
                 i += 1
-                kind = "valid" if valid else "invalid_contacts"
+                kind = ("plan_174kB" if slow else "valid") if valid else "invalid_contacts"
                 try:
-                    if valid:
+                    if slow:
+                        plan = client.plan(image)
+                        outcome, ok = "200", plan is not None
+                    elif valid:
                         result = client.analyze(contacts, mu=0.5, com=[0, 0], rho=1)
                         outcome, ok = ("200", True) if result.force_closure else ("wrong answer", False)
                     else:
@@ -1231,7 +1255,7 @@ def test_haproxy_failover_under_load_sigterm_drains_and_sigkill_fails_only_what_
                 time.sleep(0.1)
         wait_for_states(stats_url, {f"graspd{i}": "UP" for i in (1, 2, 3)}, 15)
 
-        load = Load(lb_url, raw_threads=6, client_threads=2)
+        load = Load(lb_url, raw_threads=6, client_threads=3)
         started = time.monotonic()
         load.start()
         time.sleep(2)
@@ -1250,6 +1274,14 @@ def test_haproxy_failover_under_load_sigterm_drains_and_sigkill_fails_only_what_
         # SIGKILL: graspd2 dies with whatever it was answering; restarted on its port, it comes back.
         load.phase = "sigkill"
         marks["sigkill"] = time.monotonic() - started
+        # Killed with a plan in flight (a client thread's, too big for HAProxy to resend).
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            if json.loads(http(servers[1].url + "/healthz")[1])["plans_running"] > 0:
+                break
+            time.sleep(0.002)
+        else:
+            pytest.fail("no plan ran on graspd2 within 10 s")
         servers[1].process.kill()
         servers[1].process.wait()
         wait_for_states(stats_url, {"graspd2": "DOWN"}, 15)
@@ -1272,7 +1304,7 @@ def test_haproxy_failover_under_load_sigterm_drains_and_sigkill_fails_only_what_
         print("what the Python client's transport saw (then retried):", dict(load.client_saw))
         (tmp_path / "failover.json").write_text(json.dumps({"marks": marks, "raw": raw, "client": client}, indent=1))
 
-        assert all(raw[p]["sent"] > 50 for p in phases), raw
+        assert all(raw[p]["sent"] >= 20 for p in phases), raw
         assert raw["before"]["failed"] == 0 and raw["after"]["failed"] == 0, raw
         # SIGTERM: nothing is lost. The only failures allowed are keep-alive connections the balancer
         # closed just as a request was sent on them (a clean close before any answer, which HTTP
@@ -1286,9 +1318,11 @@ def test_haproxy_failover_under_load_sigterm_drains_and_sigkill_fails_only_what_
         killed = [r for r in load.raw if r[0] == "sigkill" and not r[3]]
         assert len(killed) <= 6, killed
         assert all(r[2] == "503 retry-after=1" or r[2].startswith("connection error") for r in killed), killed
-        # The Python client turns those into successes: not one of its calls failed.
+        # The Python client turns those into successes: not one of its calls failed, though its
+        # transport saw the plan in flight on graspd2 fail (a connection closed or a 503).
         assert all(row["failed"] == 0 for row in client.values()), client
-        assert sum(row["sent"] for row in client.values()) > 100, client
+        assert sum(n for (phase, _), n in load.client_saw.items() if phase == "sigkill") >= 1, load.client_saw
+        assert sum(row["sent"] for row in client.values()) >= 30, client
     finally:
         if load is not None:
             load.stopping.set()
