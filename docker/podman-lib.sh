@@ -76,6 +76,7 @@ cleanup() {
   set +e
   trap - EXIT INT TERM
   phase "cleanup (containers, images, roots)"
+  [ -d "$WORK" ] && say "$WORK holds $(du -sh --one-file-system "$WORK" 2>/dev/null | cut -f1) before the cleanup"
   if [ -f "$WORK/conf/containers.conf" ]; then
     podman pod rm -af -t 0 >/dev/null 2>&1
     podman rm -af -t 0 >/dev/null 2>&1
