@@ -35,6 +35,7 @@ esac
 mkdir -p "$WORK/rust-context"
 cp -a "$(rustc --print sysroot)" "$WORK/rust-context/toolchain"
 rm -rf "$WORK/rust-context/toolchain/share/doc"
+cp "${SSL_CERT_FILE:-/etc/ssl/certs/ca-certificates.crt}" "$WORK/rust-context/ca-certificates.crt"
 podman build --pull=never --network host -t docker.io/library/rust:1.95-slim-bookworm \
   -f docker/standins/rust.Containerfile "$WORK/rust-context"
 rm -rf "$WORK/rust-context"
