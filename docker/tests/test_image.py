@@ -130,11 +130,19 @@ def served():
     container.stop()
 
 
-def run_to_exit(*run_args: str, env: dict[str, str]) -> tuple[int, str, str]:
-    """A container run in the foreground to its end: exit code, stdout, stderr."""
+def run_to_exit(*run_args: str, env: dict[str, str]) -> tuple[int, str, str, float]:
+    """A container run in the foreground to its end: exit code, stdout, stderr, and how long its
+    process ran (from the container's start and finish times: Podman's own set-up and removal,
+    slow on a busy machine, are not the server's)."""
     flags = [f"--env={k}={v}" for k, v in env.items()]
-    done = podman("run", "--rm", *flags, *run_args, IMAGE, check=False, timeout=30)
-    return done.returncode, done.stdout, done.stderr
+    name = "graspd-smoke-" + os.urandom(4).hex()
+    done = podman("run", f"--name={name}", *flags, *run_args, IMAGE, check=False, timeout=60)
+    try:
+        times = podman("inspect", "--format", "{{.State.StartedAt.UnixNano}} {{.State.FinishedAt.UnixNano}}", name)
+        started, finished = (int(n) for n in times.stdout.split())
+    finally:
+        podman("rm", "-f", name, check=False)
+    return done.returncode, done.stdout, done.stderr, (finished - started) / 1e9
 
 
 # ---------------------------------------------------------------------------------------------
@@ -195,12 +203,11 @@ def test_image_is_small():
 
 @pytest.mark.parametrize("env", [{}, {"GRASPD_API_KEYS": ""}], ids=["no keys", "empty keys"])
 def test_without_keys_the_container_exits_at_once_naming_the_setting(env):
-    started = time.monotonic()
-    code, out, err = run_to_exit(env=env)
+    code, out, err, seconds = run_to_exit(env=env)
     assert code != 0, (out, err)
     lines = [line for line in (out + err).splitlines() if line.strip() and "systemd" not in line]
     assert len(lines) == 1 and "require_api_keys" in lines[0] and "GRASPD_API_KEYS" in lines[0], lines
-    assert time.monotonic() - started < 15
+    assert seconds < 2, f"the server ran {seconds:.1f} s before giving up"
 
 
 def test_keys_are_required_when_configured_and_the_key_is_accepted(served):
