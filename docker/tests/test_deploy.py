@@ -8,7 +8,9 @@ are also validated against the Kubernetes JSON schemas (kubernetes-validate, str
 
 The live tests need a graspd binary ($GRASPD_BIN, else target/release/graspd) and `haproxy`: the
 health-check script against a running server, the server started with each settings file, and the
-committed HAProxy config (its backend pointed at three local servers) balancing and failing over.
+committed HAProxy config (its backend pointed at three local servers) balancing and failing over,
+also under load (one replica drained with SIGTERM, another killed with SIGKILL and restarted, raw
+and clients/python threads sending; the figures printed, `pytest -rP` shows them).
 Without them they are skipped, unless DEPLOY_REQUIRE_LIVE=1 (docker/ci.sh sets it) makes that a
 failure.
 """
