@@ -8,7 +8,9 @@ are also validated against the Kubernetes JSON schemas (kubernetes-validate, str
 
 The live tests need a graspd binary ($GRASPD_BIN, else target/release/graspd) and `haproxy`: the
 health-check script against a running server, the server started with each settings file, and the
-committed HAProxy config (its backend pointed at three local servers) balancing and failing over.
+committed HAProxy config (its backend pointed at three local servers) balancing and failing over,
+also under load (one replica drained with SIGTERM, another killed with SIGKILL and restarted, raw
+and clients/python threads sending; the figures printed, `pytest -rP` shows them).
 Without them they are skipped, unless DEPLOY_REQUIRE_LIVE=1 (docker/ci.sh sets it) makes that a
 failure.
 """
@@ -26,8 +28,10 @@ import subprocess
 import tempfile
 import time
 import tomllib
+import threading
 import urllib.error
 import urllib.request
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -303,7 +307,34 @@ def test_dockerfile_runtime_is_slim_debian_of_the_same_release_as_the_build():
         f"runtime {final['image']} is not the slim Debian of the build's {release.group(1)} (glibc)"
     )
     copies = df.values(final, "COPY")
-    assert any(c.startswith("--from=build ") and "graspd" in c for c in copies), copies
+    assert any(c.startswith("--from=binary ") and "graspd" in c for c in copies), copies
+
+
+def test_dockerfile_runtime_takes_the_binary_from_the_build_stage_or_a_prebuilt_one_alike():
+    # One runtime stage for both: GRASPD_BINARY=build (default, compiled in the image) or
+    # prebuilt (docker/ci.sh with CI's release build), so the stage CI tests is the one shipped.
+    df = dockerfile()
+    assert df.args.get("GRASPD_BINARY") == "build", df.args
+    binary = df.stage("binary")
+    assert binary["image"] == "build" and not binary["body"], binary  # ${GRASPD_BINARY}, expanded
+    assert "FROM ${GRASPD_BINARY} AS binary" in (DOCKER / "Dockerfile").read_text(encoding="utf-8")
+    prebuilt = df.stage("prebuilt")
+    assert prebuilt["image"] == "scratch", prebuilt
+    assert Dockerfile.values(prebuilt, "COPY") == ["prebuilt/graspd prebuilt/graspd.debug /out/"]
+    # Both ways strip the binary with the same script, its line tables kept out of the image.
+    runs = " ".join(df.values(df.stage("build"), "RUN"))
+    assert "docker/split-debug.sh target/release/graspd /out" in runs, runs
+    assert (DOCKER / "split-debug.sh").is_file()
+    ci = (DOCKER / "image-ci.sh").read_text(encoding="utf-8")
+    assert "docker/split-debug.sh" in ci and "--build-arg GRASPD_BINARY=prebuilt" in ci
+    final = df.final()
+    assert final["name"] == "runtime" and not any("debug" in c for c in df.values(final, "COPY"))
+
+
+def test_dockerfile_needs_no_frontend_image():
+    # `# syntax=` makes BuildKit fetch a frontend image first: no build without a registry.
+    first = (DOCKER / "Dockerfile").read_text(encoding="utf-8").splitlines()[0]
+    assert not re.match(r"#\s*syntax\s*=", first, re.I), first
 
 
 def test_dockerfile_final_stage_runs_as_a_numeric_non_root_user():
@@ -343,8 +374,8 @@ def test_every_file_the_dockerfile_copies_from_the_context_exists():
     for stage in dockerfile().stages:
         for copy in Dockerfile.values(stage, "COPY"):
             words = [w for w in copy.split() if not w.startswith("--")]
-            if copy.startswith("--from="):
-                continue
+            if copy.startswith("--from=") or stage["name"] == "prebuilt":
+                continue  # prebuilt/ is docker/ci.sh's context, not the repository's
             for source in words[:-1]:
                 assert (REPO / source).exists(), f"COPY {source}: no such file in the context"
 
@@ -425,10 +456,14 @@ def test_readiness_checks_ask_readyz_and_liveness_checks_ask_healthz():
 def test_compose_runs_three_graspd_replicas_built_from_the_dockerfile():
     graspd = compose()["services"]["graspd"]
     assert graspd["deploy"]["replicas"] == 3
+    # podman-compose starts `replicas` only with the mode said (Docker defaults to it).
+    assert graspd["deploy"].get("mode") == "replicated", graspd["deploy"]
     build = graspd["build"]
     context = (DOCKER / build["context"]).resolve()
     assert context == REPO, f"build context {context} is not the repository root"
     assert (context / build["dockerfile"]).resolve() == DOCKER / "Dockerfile"
+    # Compose builds the binary in the image, never a prebuilt one from outside.
+    assert build.get("args", {}).get("GRASPD_BINARY") == "build", build
     limits = graspd["deploy"]["resources"]["limits"]
     assert "cpus" in limits and "memory" in limits, limits
 
@@ -498,6 +533,26 @@ def test_haproxy_backend_slots_match_the_compose_replicas_and_service_name():
     defaults = [d for d in haproxy_section("backend", haproxy_backend_name()) if d[0] == "default-server"]
     resolvers = [d[d.index("resolvers") + 1] for d in defaults if "resolvers" in d]
     assert resolvers and all(haproxy_section("resolvers", r) for r in resolvers), resolvers
+
+
+def test_haproxy_reads_its_nameserver_from_resolv_conf_on_any_container_network():
+    # Docker's embedded DNS is 127.0.0.11, Podman's aardvark-dns the network's gateway: a fixed
+    # nameserver works on one of them only (under Podman every slot stayed MAINT (resolution)).
+    for _, name, directives in [s for s in haproxy_sections() if s[0] == "resolvers"]:
+        assert ["parse-resolv-conf"] in directives, f"resolvers {name}: no parse-resolv-conf"
+        assert not [d for d in directives if d[0] == "nameserver"], f"resolvers {name}: a fixed nameserver"
+
+
+def test_haproxy_resends_only_what_no_replica_answered_and_says_when_to_retry():
+    defaults = haproxy_section("defaults")
+    assert ["retry-on", "conn-failure", "empty-response"] in defaults, defaults
+    assert ["retries", "1"] in defaults and ["option", "redispatch"] in defaults
+    assert ["option", "http-server-close"] in defaults
+    frontend = [d for k, _, d in haproxy_sections() if k == "frontend"][0]
+    errors = {d[2]: d for d in frontend if d[:2] == ["http-error", "status"]}
+    for status in ("502", "503"):
+        assert status in errors and "Retry-After" in errors[status], f"http-error {status}: {errors.get(status)}"
+    assert ["http-after-response", "set-status", "503", "if", "{", "status", "502", "}"] in frontend
 
 
 def test_haproxy_timeouts_outlast_the_longest_request_graspd_allows():
@@ -734,10 +789,10 @@ def server_environment(**extra: str) -> dict[str, str]:
 class Server:
     """graspd serve on 127.0.0.1:0, its address read from its first log line."""
 
-    def __init__(self, *args: str, env: dict[str, str] | None = None):
+    def __init__(self, *args: str, env: dict[str, str] | None = None, port: int = 0):
         self.log = tempfile.TemporaryFile(mode="w+")
         self.process = subprocess.Popen(
-            [graspd_binary(), "serve", *args, "--bind", "127.0.0.1:0", "--log-format", "text"],
+            [graspd_binary(), "serve", *args, "--bind", f"127.0.0.1:{port}", "--log-format", "text"],
             stdout=self.log,
             stderr=self.log,
             env=env or server_environment(),
@@ -816,6 +871,19 @@ def test_healthcheck_script_finds_a_live_server_healthy_and_a_closed_port_unheal
         server.stop()
     closed = subprocess.run(["bash", script, str(server.port)], env=env, capture_output=True, timeout=10)
     assert closed.returncode == 1, closed.stderr
+    # One line of its own, not bash's "connect: Connection refused" pair before it.
+    assert closed.stderr.decode().splitlines() == [f"unhealthy: nothing listens on 127.0.0.1:{server.port}"], closed.stderr
+
+
+def test_healthcheck_script_gives_up_before_the_engine_kills_it():
+    text = (DOCKER / "healthcheck.sh").read_text(encoding="utf-8")
+    waits = [int(n) for n in re.findall(r"read -r -t (\d+)", text)]
+    assert waits, "healthcheck.sh: no `read -r -t N`"
+    options = Dockerfile.values(dockerfile().final(), "HEALTHCHECK")[0]
+    engine = {"Dockerfile": haproxy_seconds(re.search(r"--timeout=(\w+)", options).group(1))}
+    engine["compose"] = duration_seconds(compose()["services"]["graspd"]["healthcheck"]["timeout"])
+    for where, seconds in engine.items():
+        assert max(waits) < seconds, f"the script waits {max(waits)} s, {where} kills it at {seconds} s"
 
 
 @pytest.mark.parametrize("source", ["docker/graspd.toml", "ConfigMap graspd-config"])
@@ -970,4 +1038,379 @@ def test_haproxy_spreads_requests_over_three_replicas_and_routes_around_a_stoppe
             lb.wait()
         for s in servers:
             s.stop()
+        log.close()
+
+
+# ---------------------------------------------------------------------------------------------
+# Failover under load: three replicas behind the committed HAProxy config, one stopped with SIGTERM
+# and another killed with SIGKILL (then restarted) while two kinds of clients send requests.
+
+def ring_contacts(n: int) -> list[dict]:
+    """n contacts around the unit circle, pushing inward: a closed grasp whose analysis takes
+    long enough (24 contacts: the wrench hull over C(48, 3) triples, tens of ms) to be in flight
+    when a replica dies."""
+    import math
+
+    angles = [2 * math.pi * i / n for i in range(n)]
+    return [{"point": [math.cos(a), math.sin(a)], "inward_normal": [-math.cos(a), -math.sin(a)]} for a in angles]
+
+
+SLOW_BODY = json.dumps({"contacts": ring_contacts(24), "mu": 0.5, "com": [0, 0], "rho": 1}).encode()
+# A plan on a repository test image (174 kB, tens of ms): over HAProxy's 16 kB buffer, so HAProxy
+# cannot resend it, and a replica killed under it leaves the retry to the client.
+PLAN_IMAGE = REPO / "tests/data/images/hammer.png"
+
+# (kind, method, path, body, the status the server answers it with)
+LOAD_REQUESTS = [
+    ("slow_valid", "POST", "/v1/analyze", SLOW_BODY, 200),
+    ("valid", "POST", "/v1/analyze", ANALYZE_BODY, 200),
+    ("malformed_json", "POST", "/v1/analyze", b'{"contacts": [', 400),
+    ("valid", "POST", "/v1/analyze", ANALYZE_BODY, 200),
+    ("invalid_contacts", "POST", "/v1/analyze", json.dumps({"contacts": [], "mu": 0.5, "com": [0, 0]}).encode(), 422),
+    ("valid", "POST", "/v1/analyze", ANALYZE_BODY, 200),
+    ("not_found", "GET", "/v1/nope", None, 404),
+]
+LOAD_MAX_REQUESTS = 40000
+LOAD_MAX_SECONDS = 60.0
+
+
+class Load:
+    """Loopback load on the load balancer, bounded in count and time, recorded by phase.
+
+    `raw` threads send LOAD_REQUESTS (small JSON bodies, which HAProxy can resend) and record what
+    came back: a status, or the connection error (then they reconnect); nothing is retried.
+    `client` threads send plans of a 174 kB image (too big for HAProxy to resend) and valid and
+    invalid analyses through clients/python's Client with its retries; what its transport saw
+    (503s, connection errors) is counted apart from what the calls returned."""
+
+    def __init__(self, url: str, raw_threads: int, client_threads: int):
+        import graspd_client  # clients/python, from the repository (see python_client_path)
+
+        self.host, self.port = url.removeprefix("http://").split(":")
+        self.url = url
+        self.phase = "before"
+        self.lock = threading.Lock()
+        self.raw: list[tuple[str, str, str, bool]] = []  # (phase, kind, outcome, as expected)
+        self.client: list[tuple[str, str, str, bool]] = []
+        self.client_saw: Counter[tuple[str, str]] = Counter()
+        self.stop_at = time.monotonic() + LOAD_MAX_SECONDS
+        self.stopping = threading.Event()
+        self.graspd_client = graspd_client
+        self.threads = [threading.Thread(target=self.raw_worker, args=(i,)) for i in range(raw_threads)]
+        self.threads += [threading.Thread(target=self.client_worker, args=(i,)) for i in range(client_threads)]
+
+    def start(self) -> None:
+        for thread in self.threads:
+            thread.start()
+
+    def done(self) -> bool:
+        return (
+            self.stopping.is_set()
+            or time.monotonic() > self.stop_at
+            or len(self.raw) + len(self.client) >= LOAD_MAX_REQUESTS
+        )
+
+    def finish(self) -> None:
+        self.stopping.set()
+        for thread in self.threads:
+            thread.join(timeout=60)
+        assert not any(t.is_alive() for t in self.threads), "a load thread hung"
+
+    def raw_worker(self, index: int) -> None:
+        """Even threads keep their connection to the load balancer alive, odd ones open one per
+        request (`Connection: close`): a keep-alive connection the balancer closes as a request
+        is sent on it (the race every HTTP client meets, and retries when it can) is then told
+        apart from a request the balancer or a replica lost."""
+        import http.client
+
+        keep_alive = index % 2 == 0
+        conn = None
+        served = 0  # requests answered on the current connection
+        i = index
+        while not self.done():
+            kind, method, path, body, expected = LOAD_REQUESTS[i % len(LOAD_REQUESTS)]
+            i += 1
+            try:
+                if conn is None:
+                    conn = http.client.HTTPConnection(self.host, int(self.port), timeout=30)
+                    served = 0
+                headers = {"Content-Type": "application/json"} if body is not None else {}
+                if not keep_alive:
+                    headers["Connection"] = "close"
+                conn.request(method, path, body=body, headers=headers)
+                response = conn.getresponse()
+                response.read()
+                served += 1
+                outcome = str(response.status)
+                if response.status == 503:
+                    outcome += " retry-after=" + str(response.getheader("Retry-After"))
+                ok = response.status == expected
+                if not keep_alive or response.getheader("Connection", "").lower() == "close":
+                    conn.close()
+                    conn = None
+            except (OSError, http.client.HTTPException) as e:
+                reused = " on a reused keep-alive connection" if served else ""
+                outcome, ok = f"connection error ({type(e).__name__}){reused}", False
+                if conn is not None:
+                    conn.close()
+                conn = None
+            with self.lock:  # the phase the answer (or the failure) came in
+                self.raw.append((self.phase, kind, outcome, ok))
+        if conn is not None:
+            conn.close()
+
+    def client_worker(self, index: int) -> None:
+        import httpx
+
+        errors = self.graspd_client.errors
+        load = self
+
+        class Counting(httpx.HTTPTransport):
+            def handle_request(self, request: httpx.Request) -> httpx.Response:
+                try:
+                    response = super().handle_request(request)
+                except httpx.TransportError as e:
+                    with load.lock:
+                        load.client_saw[(load.phase, f"connection error ({type(e).__name__})")] += 1
+                    raise
+                if response.status_code >= 500:
+                    with load.lock:
+                        load.client_saw[(load.phase, f"{response.status_code} retry-after={response.headers.get('retry-after')}")] += 1
+                return response
+
+        contacts = json.loads(ANALYZE_BODY)["contacts"]
+        image = PLAN_IMAGE.read_bytes()
+        client = self.graspd_client.Client(
+            self.url, retries=3, backoff=0.1, max_retry_wait=2.0, timeout=30, transport=Counting()
+        )
+        i = index
+        with client:
+            while not self.done():
+                valid = i % 4 != 3
+                slow = valid and i % 2 == 1
+                i += 1
+                kind = ("plan_174kB" if slow else "valid") if valid else "invalid_contacts"
+                try:
+                    if slow:
+                        plan = client.plan(image)
+                        outcome, ok = "200", plan is not None
+                    elif valid:
+                        result = client.analyze(contacts, mu=0.5, com=[0, 0], rho=1)
+                        outcome, ok = ("200", True) if result.force_closure else ("wrong answer", False)
+                    else:
+                        client.analyze([], mu=0.5, com=[0, 0], rho=1)
+                        outcome, ok = "200 (expected 422)", False
+                except errors.UnprocessableEntityError:
+                    outcome, ok = "422", not valid
+                except errors.GraspdError as e:
+                    outcome, ok = f"{type(e).__name__}: {e}", False
+                with self.lock:
+                    self.client.append((self.phase, kind, outcome, ok))
+
+    @staticmethod
+    def table(records: list[tuple[str, str, str, bool]], phases: list[str]) -> dict[str, dict]:
+        out = {}
+        for phase in phases:
+            rows = [r for r in records if r[0] == phase]
+            out[phase] = {
+                "sent": len(rows),
+                "answered": dict(sorted(Counter(r[2] for r in rows if not r[2].startswith("connection")).items())),
+                "failed": len([r for r in rows if not r[3]]),
+                "failures": dict(Counter(f"{r[1]}: {r[2]}" for r in rows if not r[3])),
+            }
+        return out
+
+
+def python_client_path() -> None:
+    """clients/python's package importable from the repository (httpx from requirements.txt)."""
+    import sys
+
+    src = str(REPO / "clients/python/src")
+    if src not in sys.path:
+        sys.path.insert(0, src)
+
+
+def test_haproxy_failover_under_load_sigterm_drains_and_sigkill_fails_only_what_was_in_flight(tmp_path):
+    python_client_path()
+    haproxy = haproxy_binary()
+    servers = [Server() for _ in range(3)]
+    ports = [s.port for s in servers]
+    front, stats = free_port(), free_port()
+    config = tmp_path / "haproxy.cfg"
+    config.write_text(haproxy_config_for(ports, front, stats), encoding="utf-8")
+    log = open(tmp_path / "haproxy.log", "w+")
+    lb = subprocess.Popen([haproxy, "-db", "-f", str(config)], stdout=log, stderr=log)
+    lb_url, stats_url = f"http://127.0.0.1:{front}", f"http://127.0.0.1:{stats}"
+    load = None
+    phases = ["before", "sigterm", "sigkill", "after"]
+    marks: dict[str, float] = {}
+    try:
+        deadline = time.monotonic() + 10
+        while True:
+            try:
+                haproxy_states(stats_url)
+                break
+            except (urllib.error.URLError, ConnectionError):
+                if time.monotonic() > deadline or lb.poll() is not None:
+                    log.seek(0)
+                    pytest.fail(f"HAProxy did not start: {log.read()}")
+                time.sleep(0.1)
+        wait_for_states(stats_url, {f"graspd{i}": "UP" for i in (1, 2, 3)}, 15)
+
+        load = Load(lb_url, raw_threads=6, client_threads=3)
+        started = time.monotonic()
+        load.start()
+        time.sleep(2)
+
+        # SIGTERM: graspd1 stops accepting and drains; HAProxy's next connection to it is refused
+        # and redispatched, the health check takes it out.
+        load.phase = "sigterm"
+        marks["sigterm"] = time.monotonic() - started
+        stopper = threading.Thread(target=servers[0].stop)
+        stopper.start()
+        wait_for_states(stats_url, {"graspd1": "DOWN"}, 15)
+        stopper.join(timeout=15)
+        assert servers[0].process.returncode == 0, "graspd1 did not exit 0 on SIGTERM"
+        time.sleep(1)
+
+        # SIGKILL: graspd2 dies with whatever it was answering; restarted on its port, it comes back.
+        load.phase = "sigkill"
+        marks["sigkill"] = time.monotonic() - started
+        # Killed with a plan in flight (a client thread's, too big for HAProxy to resend).
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            if json.loads(http(servers[1].url + "/healthz")[1])["plans_running"] > 0:
+                break
+            time.sleep(0.002)
+        else:
+            pytest.fail("no plan ran on graspd2 within 10 s")
+        servers[1].process.kill()
+        servers[1].process.wait()
+        wait_for_states(stats_url, {"graspd2": "DOWN"}, 15)
+        servers[1] = Server(port=ports[1])
+        wait_for_states(stats_url, {"graspd2": "UP"}, 15)
+        load.phase = "after"
+        marks["after"] = time.monotonic() - started
+        time.sleep(2)
+        load.finish()
+        marks["end"] = time.monotonic() - started
+
+        raw = Load.table(load.raw, phases)
+        client = Load.table(load.client, phases)
+        print("\nfailover under load, seconds from the start of the load:", {k: round(v, 1) for k, v in marks.items()})
+        for name, table in (("raw (no retries)", raw), ("clients/python Client (retries=3)", client)):
+            print(f"{name}: sent {sum(t['sent'] for t in table.values())}")
+            for phase, row in table.items():
+                print(f"  {phase:8s} sent {row['sent']:6d}  failed {row['failed']:3d}  answered {row['answered']}"
+                      + (f"  failures {row['failures']}" if row["failures"] else ""))
+        print("what the Python client's transport saw (then retried):", dict(load.client_saw))
+        (tmp_path / "failover.json").write_text(json.dumps({"marks": marks, "raw": raw, "client": client}, indent=1))
+
+        assert all(raw[p]["sent"] >= 20 for p in phases), raw
+        assert raw["before"]["failed"] == 0 and raw["after"]["failed"] == 0, raw
+        # SIGTERM: nothing is lost. The only failures allowed are keep-alive connections the balancer
+        # closed just as a request was sent on them (a clean close before any answer, which HTTP
+        # clients retry); requests on fresh connections all succeed.
+        drained = [r for r in load.raw if r[0] == "sigterm" and not r[3]]
+        assert all(r[2].endswith("on a reused keep-alive connection") for r in drained), drained
+        assert len(drained) <= 3, drained
+        # SIGKILL: only what was in flight on graspd2 fails (at most one request per raw thread), and
+        # each failure is the load balancer's clean 503 with Retry-After or a connection closed
+        # without an answer.
+        killed = [r for r in load.raw if r[0] == "sigkill" and not r[3]]
+        assert len(killed) <= 6, killed
+        assert all(r[2] == "503 retry-after=1" or r[2].startswith("connection error") for r in killed), killed
+        # The Python client turns those into successes: not one of its calls failed, though its
+        # transport saw the plan in flight on graspd2 fail (a connection closed or a 503).
+        assert all(row["failed"] == 0 for row in client.values()), client
+        assert sum(n for (phase, _), n in load.client_saw.items() if phase == "sigkill") >= 1, load.client_saw
+        assert sum(row["sent"] for row in client.values()) >= 30, client
+    finally:
+        if load is not None:
+            load.stopping.set()
+            for thread in load.threads:
+                thread.join(timeout=60)
+        lb.send_signal(signal.SIGTERM)
+        try:
+            lb.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            lb.kill()
+            lb.wait()
+        for s in servers:
+            s.stop()
+        log.close()
+
+
+def test_haproxy_answers_503_with_retry_after_when_no_replica_answers(tmp_path):
+    """Replicas that take a request and close without a byte of answer (as one killed mid-request
+    does): HAProxy resends once, then answers 503 `replica_lost` with Retry-After; once its checks
+    take them all out, 503 `no_replica`, also with Retry-After (what clients/python retries)."""
+    haproxy = haproxy_binary()
+    closers = []
+    for _ in range(3):
+        s = socket.socket()
+        s.bind(("127.0.0.1", 0))
+        s.listen(16)
+        closers.append(s)
+    stop = threading.Event()
+
+    def close_everything(listener: socket.socket) -> None:
+        listener.settimeout(0.1)
+        while not stop.is_set():
+            try:
+                conn, _ = listener.accept()
+            except OSError:
+                continue
+            conn.settimeout(1)
+            try:
+                conn.recv(65536)
+            except OSError:
+                pass
+            conn.close()
+
+    threads = [threading.Thread(target=close_everything, args=(s,)) for s in closers]
+    for thread in threads:
+        thread.start()
+    front, stats = free_port(), free_port()
+    config = tmp_path / "haproxy.cfg"
+    config.write_text(haproxy_config_for([s.getsockname()[1] for s in closers], front, stats), encoding="utf-8")
+    log = open(tmp_path / "haproxy.log", "w+")
+    lb = subprocess.Popen([haproxy, "-db", "-f", str(config)], stdout=log, stderr=log)
+    lb_url, stats_url = f"http://127.0.0.1:{front}", f"http://127.0.0.1:{stats}"
+    try:
+        deadline = time.monotonic() + 10
+        while True:
+            try:
+                haproxy_states(stats_url)
+                break
+            except (urllib.error.URLError, ConnectionError):
+                assert time.monotonic() < deadline and lb.poll() is None, "HAProxy did not start"
+                time.sleep(0.05)
+        headers = {"Content-Type": "application/json"}
+
+        def answer() -> tuple[int, str | None, dict]:
+            request = urllib.request.Request(lb_url + "/v1/analyze", data=ANALYZE_BODY, headers=headers)
+            try:
+                with urllib.request.urlopen(request, timeout=30) as response:
+                    return response.status, response.headers.get("Retry-After"), {}
+            except urllib.error.HTTPError as e:
+                return e.code, e.headers.get("Retry-After"), json.loads(e.read())
+
+        status, retry_after, problem = answer()
+        assert (status, retry_after, problem.get("code")) == (503, "1", "replica_lost"), (status, retry_after, problem)
+        wait_for_states(stats_url, {f"graspd{i}": "DOWN" for i in (1, 2, 3)}, 15)
+        status, retry_after, problem = answer()
+        assert (status, retry_after, problem.get("code")) == (503, "1", "no_replica"), (status, retry_after, problem)
+    finally:
+        stop.set()
+        lb.send_signal(signal.SIGTERM)
+        try:
+            lb.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            lb.kill()
+            lb.wait()
+        for thread in threads:
+            thread.join(timeout=5)
+        for s in closers:
+            s.close()
         log.close()
