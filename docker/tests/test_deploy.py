@@ -964,6 +964,20 @@ def haproxy_states(stats_url: str) -> dict[str, str]:
     return {r["svname"]: r["status"] for r in rows if r["pxname"] == backend and r["svname"] != "BACKEND"}
 
 
+def wait_for_haproxy(stats_url: str, lb: subprocess.Popen, log) -> None:
+    """Until HAProxy's stats page answers (10 s at most), failing with its log if it exits."""
+    deadline = time.monotonic() + 10
+    while True:
+        try:
+            haproxy_states(stats_url)
+            return
+        except (urllib.error.URLError, ConnectionError):
+            if time.monotonic() > deadline or lb.poll() is not None:
+                log.seek(0)
+                pytest.fail(f"HAProxy did not start: {log.read()}")
+            time.sleep(0.1)
+
+
 def wait_for_states(stats_url: str, want: dict[str, str], seconds: float) -> dict[str, str]:
     deadline = time.monotonic() + seconds
     states = {}
@@ -993,16 +1007,7 @@ def test_haproxy_spreads_requests_over_three_replicas_and_routes_around_a_stoppe
     lb = subprocess.Popen([haproxy, "-db", "-f", str(config)], stdout=log, stderr=log)
     lb_url, stats_url = f"http://127.0.0.1:{front}", f"http://127.0.0.1:{stats}"
     try:
-        deadline = time.monotonic() + 10
-        while True:
-            try:
-                haproxy_states(stats_url)
-                break
-            except (urllib.error.URLError, ConnectionError):
-                if time.monotonic() > deadline or lb.poll() is not None:
-                    log.seek(0)
-                    pytest.fail(f"HAProxy did not start: {log.read()}")
-                time.sleep(0.1)
+        wait_for_haproxy(stats_url, lb, log)
         names = [f"graspd{i}" for i in (1, 2, 3)]
         wait_for_states(stats_url, {n: "UP" for n in names}, 15)
 
@@ -1245,16 +1250,7 @@ def test_haproxy_failover_under_load_sigterm_drains_and_sigkill_fails_only_what_
     phases = ["before", "sigterm", "sigkill", "after"]
     marks: dict[str, float] = {}
     try:
-        deadline = time.monotonic() + 10
-        while True:
-            try:
-                haproxy_states(stats_url)
-                break
-            except (urllib.error.URLError, ConnectionError):
-                if time.monotonic() > deadline or lb.poll() is not None:
-                    log.seek(0)
-                    pytest.fail(f"HAProxy did not start: {log.read()}")
-                time.sleep(0.1)
+        wait_for_haproxy(stats_url, lb, log)
         wait_for_states(stats_url, {f"graspd{i}": "UP" for i in (1, 2, 3)}, 15)
 
         load = Load(lb_url, raw_threads=6, client_threads=3)
