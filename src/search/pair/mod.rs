@@ -385,7 +385,8 @@ fn first_clear(
             continue;
         };
         let cell = [[lo.x, hi.x], [lo.y, hi.y]];
-        let pad_px = match reach(object, regions, difference, cell, fr, reach_px) {
+        // Coarse verdicts only (no pieces): an unsure cell has its placement tried exactly.
+        let pad_px = match reach(object, regions, difference, cell, fr, reach_px, false) {
             Reach::Blocked => continue,
             Reach::Clear => return Some(p),
             Reach::Unsure { pad_px } => pad_px,

@@ -124,13 +124,14 @@ pub(super) fn approach_is_clear(
         range,
         finger_radius_px,
         pad_reach_px,
+        true,
     ) == Reach::Clear
 }
 
 /// The sweep's verdict on a whole box (module doc): the reference path at the box's centre
-/// clear by the swept radius plus the pad clears every placement; a side within the swept radius
-/// minus the pad of the reference path blocks every placement (each actual path passes within
-/// the pad of it at the same s).
+/// clear by the swept radius plus the pad clears every placement (checked on the whole path, then,
+/// if `piecewise`, piece by piece with each piece's pad); `path_is_blocked` proves every
+/// placement blocked.
 pub(super) fn reach(
     obstacle: &Obstacle,
     regions: [&RegionLine; 2],
@@ -138,6 +139,7 @@ pub(super) fn reach(
     range: [[f64; 2]; 2],
     finger_radius_px: f64,
     pad_reach_px: f64,
+    piecewise: bool,
 ) -> Reach {
     let centre = Vec2::new(
         0.5 * (range[0][0] + range[0][1]),
@@ -195,10 +197,25 @@ pub(super) fn reach(
             continue;
         }
         let (u, pads) = (direction * from, [half_width, theta]);
-        if path_is_blocked(obstacle.own_sides(), region, q, u, far, sweep_px, pads)
-            || path_is_blocked(obstacle.neighbour_sides(), region, q, u, travel, sweep_px, pads)
+        // Every placement's own S is at least far - w (its start is within w / 2 of q).
+        let shortest = far - 2.0 * half_width;
+        if path_is_blocked(obstacle.own_sides(), region, q, u, far, shortest, sweep_px, pads)
+            || path_is_blocked(
+                obstacle.neighbour_sides(),
+                region,
+                q,
+                u,
+                travel,
+                travel,
+                sweep_px,
+                pads,
+            )
         {
             return Reach::Blocked;
+        }
+        if !piecewise {
+            clear = false;
+            continue;
         }
         for k in 0..pieces {
             let (own_from, own_to, own_pad) = piece(k, far);
@@ -221,41 +238,69 @@ pub(super) fn reach(
     }
 }
 
-/// Whether some side outside `region`'s inner half-plane comes within sweep - pad(s) of the path
-/// point q + s u for some s in [0, length], pad(s) = w / 2 + s theta (`pad` = [w / 2, theta]):
-/// then every placement of the box is blocked. Each side is tried at the points of its closest
-/// approach the segment distance looks at (a crossing, or an endpoint and its projection), each a
-/// true pair (s, distance), so a "blocked" is never wrong; it may miss a witness elsewhere, which
-/// only makes a cell be split once more.
+/// Whether every placement of the box is blocked, on the reference path q + s u, s in
+/// [0, length], with pad(s) = w / 2 + s theta (`pad` = [w / 2, theta]) and every placement's own
+/// path at least `shortest` long. Two proofs, per side outside `region`'s inner half-plane:
+///
+/// - **Near**: the side comes within sweep - pad(s) of the reference point at s, tried at the
+///   points of its closest approach the segment distance looks at (a crossing, or an endpoint and
+///   its projection), each a true pair (s, distance).
+/// - **Across**: the side's endpoints e lie on opposite sides of the reference line, each farther
+///   from it than theta |e - q| + w / 2, and their positions along it are within [0, shortest]
+///   by that same slack: every placement's line (its start within w / 2 of q, its direction
+///   within theta of u) then separates them too, so its path crosses the side. This settles
+///   boxes whose pad is far wider than the swept disc, where a path crosses a long side.
+///
+/// A "blocked" is never wrong; a missed witness only makes a cell be split once more.
+#[allow(clippy::too_many_arguments)]
 fn path_is_blocked(
     mut sides: impl Iterator<Item = (Point2, Point2)>,
     region: &RegionLine,
     q: Point2,
     u: Vec2,
     length: f64,
+    shortest: f64,
     sweep_px: f64,
     pad: [f64; 2],
 ) -> bool {
     let [half_width, theta] = pad;
     let reach_at = |s: f64| sweep_px - half_width - s * theta - TOUCH_TOLERANCE_PX;
-    if reach_at(0.0) <= 0.0 {
-        return false;
-    }
+    let near_can_block = reach_at(0.0) > 0.0;
     let end = q + u * length;
     let inner = |p: Point2| (p - region.start).dot(region.normal) >= -TOUCH_TOLERANCE_PX;
     let along = |p: Point2| (p - q).dot(u).clamp(0.0, length);
+    let slack = |e: Point2| theta * e.distance(q) + half_width;
+    let within = |e: Point2| {
+        let s = (e - q).dot(u);
+        s - slack(e) >= 0.0 && s + slack(e) <= shortest
+    };
+    // Either proof needs the side within reach_at(0) of the path, or crossing it: within the
+    // path's bounding box grown by that.
+    let grow = reach_at(0.0).max(0.0);
+    let (lo, hi) = (
+        Vec2::new(q.x.min(end.x) - grow, q.y.min(end.y) - grow),
+        Vec2::new(q.x.max(end.x) + grow, q.y.max(end.y) + grow),
+    );
     sides.any(|(s0, s1)| {
-        if inner(s0) && inner(s1) {
+        let outside_box =
+            s0.x.max(s1.x) < lo.x || s0.x.min(s1.x) > hi.x || s0.y.max(s1.y) < lo.y || s0.y.min(s1.y) > hi.y;
+        if outside_box || (inner(s0) && inner(s1)) {
             return false;
         }
         let v = s1 - s0;
         let (c0, c1) = (u.cross(s0 - q), u.cross(s1 - q));
         if c0 * c1 < 0.0 {
-            // The side's line crosses the path's line at s; on the path if s is in [0, length].
-            let s = (s0 + v * (c0 / (c0 - c1)) - q).dot(u);
-            if (0.0..=length).contains(&s) && reach_at(s) > 0.0 {
+            if c0.abs() > slack(s0) && c1.abs() > slack(s1) && within(s0) && within(s1) {
                 return true;
             }
+            // The side's line crosses the path's line at s; on the path if s is in [0, length].
+            let s = (s0 + v * (c0 / (c0 - c1)) - q).dot(u);
+            if near_can_block && (0.0..=length).contains(&s) && reach_at(s) > 0.0 {
+                return true;
+            }
+        }
+        if !near_can_block {
+            return false;
         }
         let witnesses = [
             (along(s0), s0.distance(q + u * along(s0))),
