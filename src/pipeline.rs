@@ -493,10 +493,15 @@ pub fn plan_vision(
         mut warnings,
         support_plane,
     } = seen;
-    let polygons: Vec<(usize, Vec<crate::geometry::Point2>)> = objects
-        .iter()
-        .map(|o| (o.id, o.polygon.vertices.clone()))
-        .collect();
+    // The neighbours' outlines, which only the two-finger sweep reads.
+    let polygons: Vec<(usize, Vec<crate::geometry::Point2>)> = if params.fingers == 2 {
+        objects
+            .iter()
+            .map(|o| (o.id, o.polygon.vertices.clone()))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let planned: Vec<(VisionObject, GraspPlan, f64)> = objects
         .into_par_iter()
         .map(|o| {

@@ -964,6 +964,29 @@ def haproxy_states(stats_url: str) -> dict[str, str]:
     return {r["svname"]: r["status"] for r in rows if r["pxname"] == backend and r["svname"] != "BACKEND"}
 
 
+def start_haproxy(tmp_path: Path, backends: list[int]) -> tuple[subprocess.Popen, object, str, str]:
+    """HAProxy with the committed config in front of `backends` (loopback ports), logging to
+    tmp_path/haproxy.log: the process, its log, the front URL and the stats URL. Not yet waited
+    for (`wait_for_haproxy`); stopped by `stop_haproxy`."""
+    front, stats = free_port(), free_port()
+    config = tmp_path / "haproxy.cfg"
+    config.write_text(haproxy_config_for(backends, front, stats), encoding="utf-8")
+    log = open(tmp_path / "haproxy.log", "w+")
+    lb = subprocess.Popen([haproxy_binary(), "-db", "-f", str(config)], stdout=log, stderr=log)
+    return lb, log, f"http://127.0.0.1:{front}", f"http://127.0.0.1:{stats}"
+
+
+def stop_haproxy(lb: subprocess.Popen, log) -> None:
+    """SIGTERM, then SIGKILL after 10 s; the log closed."""
+    lb.send_signal(signal.SIGTERM)
+    try:
+        lb.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        lb.kill()
+        lb.wait()
+    log.close()
+
+
 def wait_for_haproxy(stats_url: str, lb: subprocess.Popen, log) -> None:
     """Until HAProxy's stats page answers (10 s at most), failing with its log if it exits."""
     deadline = time.monotonic() + 10
@@ -998,14 +1021,9 @@ def analyze_count(url: str) -> int:
 
 
 def test_haproxy_spreads_requests_over_three_replicas_and_routes_around_a_stopped_one(tmp_path):
-    haproxy = haproxy_binary()
+    haproxy_binary()  # skips (or fails under CI) before any server starts
     servers = [Server() for _ in range(3)]
-    front, stats = free_port(), free_port()
-    config = tmp_path / "haproxy.cfg"
-    config.write_text(haproxy_config_for([s.port for s in servers], front, stats), encoding="utf-8")
-    log = open(tmp_path / "haproxy.log", "w+")
-    lb = subprocess.Popen([haproxy, "-db", "-f", str(config)], stdout=log, stderr=log)
-    lb_url, stats_url = f"http://127.0.0.1:{front}", f"http://127.0.0.1:{stats}"
+    lb, log, lb_url, stats_url = start_haproxy(tmp_path, [s.port for s in servers])
     try:
         wait_for_haproxy(stats_url, lb, log)
         names = [f"graspd{i}" for i in (1, 2, 3)]
@@ -1035,15 +1053,9 @@ def test_haproxy_spreads_requests_over_three_replicas_and_routes_around_a_stoppe
         for _ in range(10):
             assert http(lb_url + "/v1/analyze", ANALYZE_BODY, headers)[0] == 200
     finally:
-        lb.send_signal(signal.SIGTERM)
-        try:
-            lb.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            lb.kill()
-            lb.wait()
+        stop_haproxy(lb, log)
         for s in servers:
             s.stop()
-        log.close()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1237,15 +1249,10 @@ def python_client_path() -> None:
 
 def test_haproxy_failover_under_load_sigterm_drains_and_sigkill_fails_only_what_was_in_flight(tmp_path):
     python_client_path()
-    haproxy = haproxy_binary()
+    haproxy_binary()
     servers = [Server() for _ in range(3)]
     ports = [s.port for s in servers]
-    front, stats = free_port(), free_port()
-    config = tmp_path / "haproxy.cfg"
-    config.write_text(haproxy_config_for(ports, front, stats), encoding="utf-8")
-    log = open(tmp_path / "haproxy.log", "w+")
-    lb = subprocess.Popen([haproxy, "-db", "-f", str(config)], stdout=log, stderr=log)
-    lb_url, stats_url = f"http://127.0.0.1:{front}", f"http://127.0.0.1:{stats}"
+    lb, log, lb_url, stats_url = start_haproxy(tmp_path, ports)
     load = None
     phases = ["before", "sigterm", "sigkill", "after"]
     marks: dict[str, float] = {}
@@ -1326,22 +1333,16 @@ def test_haproxy_failover_under_load_sigterm_drains_and_sigkill_fails_only_what_
             load.stopping.set()
             for thread in load.threads:
                 thread.join(timeout=60)
-        lb.send_signal(signal.SIGTERM)
-        try:
-            lb.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            lb.kill()
-            lb.wait()
+        stop_haproxy(lb, log)
         for s in servers:
             s.stop()
-        log.close()
 
 
 def test_haproxy_answers_503_with_retry_after_when_no_replica_answers(tmp_path):
     """Replicas that take a request and close without a byte of answer (as one killed mid-request
     does): HAProxy resends once, then answers 503 `replica_lost` with Retry-After; once its checks
     take them all out, 503 `no_replica`, also with Retry-After (what clients/python retries)."""
-    haproxy = haproxy_binary()
+    haproxy_binary()
     closers = []
     for _ in range(3):
         s = socket.socket()
@@ -1367,21 +1368,9 @@ def test_haproxy_answers_503_with_retry_after_when_no_replica_answers(tmp_path):
     threads = [threading.Thread(target=close_everything, args=(s,)) for s in closers]
     for thread in threads:
         thread.start()
-    front, stats = free_port(), free_port()
-    config = tmp_path / "haproxy.cfg"
-    config.write_text(haproxy_config_for([s.getsockname()[1] for s in closers], front, stats), encoding="utf-8")
-    log = open(tmp_path / "haproxy.log", "w+")
-    lb = subprocess.Popen([haproxy, "-db", "-f", str(config)], stdout=log, stderr=log)
-    lb_url, stats_url = f"http://127.0.0.1:{front}", f"http://127.0.0.1:{stats}"
+    lb, log, lb_url, stats_url = start_haproxy(tmp_path, [s.getsockname()[1] for s in closers])
     try:
-        deadline = time.monotonic() + 10
-        while True:
-            try:
-                haproxy_states(stats_url)
-                break
-            except (urllib.error.URLError, ConnectionError):
-                assert time.monotonic() < deadline and lb.poll() is None, "HAProxy did not start"
-                time.sleep(0.05)
+        wait_for_haproxy(stats_url, lb, log)
         headers = {"Content-Type": "application/json"}
 
         def answer() -> tuple[int, str | None, dict]:
@@ -1399,14 +1388,8 @@ def test_haproxy_answers_503_with_retry_after_when_no_replica_answers(tmp_path):
         assert (status, retry_after, problem.get("code")) == (503, "1", "no_replica"), (status, retry_after, problem)
     finally:
         stop.set()
-        lb.send_signal(signal.SIGTERM)
-        try:
-            lb.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            lb.kill()
-            lb.wait()
+        stop_haproxy(lb, log)
         for thread in threads:
             thread.join(timeout=5)
         for s in closers:
             s.close()
-        log.close()
