@@ -1073,9 +1073,12 @@ def ring_contacts(n: int) -> list[dict]:
 
 
 SLOW_BODY = json.dumps({"contacts": ring_contacts(24), "mu": 0.5, "com": [0, 0], "rho": 1}).encode()
-# A plan on a repository test image (174 kB, tens of ms): over HAProxy's 16 kB buffer, so HAProxy
-# cannot resend it, and a replica killed under it leaves the retry to the client.
-PLAN_IMAGE = REPO / "tests/data/images/hammer.png"
+# The client threads' plan: a 100-gon of 1000 x 1000 px with fine fitting, about 70,000 triplets
+# (a fifth of a second idle, more under the load), so the replica killed while it runs is killed
+# with it in flight, not a moment after it answered. Stored, not deflated, the PNG is 1 MB: far
+# over HAProxy's 16 kB buffer, so HAProxy cannot resend it and the retry is left to the client.
+PLAN_POLYGON = (100, 1000)
+PLAN_PARAMS = {"merge_angle_deg": 1, "fit_tolerance_px": 1, "max_valid": 0, "max_rejected": 0}
 
 # (kind, method, path, body, the status the server answers it with)
 LOAD_REQUESTS = [
@@ -1096,7 +1099,7 @@ class Load:
 
     `raw` threads send LOAD_REQUESTS (small JSON bodies, which HAProxy can resend) and record what
     came back: a status, or the connection error (then they reconnect); nothing is retried.
-    `client` threads send plans of a 174 kB image (too big for HAProxy to resend) and valid and
+    `client` threads send plans of a 1 MB image (too big for HAProxy to resend) and valid and
     invalid analyses through clients/python's Client with its retries; what its transport saw
     (503s, connection errors) is counted apart from what the calls returned."""
 
@@ -1196,7 +1199,9 @@ class Load:
                 return response
 
         contacts = json.loads(ANALYZE_BODY)["contacts"]
-        image = PLAN_IMAGE.read_bytes()
+        from imaging import regular_polygon_png  # clients/python/tests (see python_client_path)
+
+        image = regular_polygon_png(*PLAN_POLYGON, level=0)
         client = self.graspd_client.Client(
             self.url, retries=3, backoff=0.1, max_retry_wait=2.0, timeout=30, transport=Counting()
         )
@@ -1206,10 +1211,10 @@ class Load:
                 valid = i % 4 != 3
                 slow = valid and i % 2 == 1
                 i += 1
-                kind = ("plan_174kB" if slow else "valid") if valid else "invalid_contacts"
+                kind = ("plan_1MB" if slow else "valid") if valid else "invalid_contacts"
                 try:
                     if slow:
-                        plan = client.plan(image)
+                        plan = client.plan(image, params=PLAN_PARAMS)
                         outcome, ok = "200", plan is not None
                     elif valid:
                         result = client.analyze(contacts, mu=0.5, com=[0, 0], rho=1)
@@ -1239,12 +1244,14 @@ class Load:
 
 
 def python_client_path() -> None:
-    """clients/python's package importable from the repository (httpx from requirements.txt)."""
+    """clients/python's package and its tests' picture helpers importable from the repository
+    (httpx from requirements.txt)."""
     import sys
 
-    src = str(REPO / "clients/python/src")
-    if src not in sys.path:
-        sys.path.insert(0, src)
+    for folder in ("clients/python/src", "clients/python/tests"):
+        path = str(REPO / folder)
+        if path not in sys.path:
+            sys.path.insert(0, path)
 
 
 def test_haproxy_failover_under_load_sigterm_drains_and_sigkill_fails_only_what_was_in_flight(tmp_path):

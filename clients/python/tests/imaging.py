@@ -14,8 +14,9 @@ from collections.abc import Sequence
 Vec3 = tuple[float, float, float]
 
 
-def png_gray8(width: int, height: int, rows: Sequence[bytes | bytearray]) -> bytes:
-    """An 8-bit greyscale PNG (filter type 0 on every row)."""
+def png_gray8(width: int, height: int, rows: Sequence[bytes | bytearray], level: int = 6) -> bytes:
+    """An 8-bit greyscale PNG (filter type 0 on every row), deflated at zlib ``level`` (0: stored,
+    for a body as large as its pixels)."""
 
     def chunk(kind: bytes, body: bytes) -> bytes:
         crc = zlib.crc32(kind + body) & 0xFFFFFFFF
@@ -26,7 +27,7 @@ def png_gray8(width: int, height: int, rows: Sequence[bytes | bytearray]) -> byt
     return (
         b"\x89PNG\r\n\x1a\n"
         + chunk(b"IHDR", header)
-        + chunk(b"IDAT", zlib.compress(raw, 6))
+        + chunk(b"IDAT", zlib.compress(raw, level))
         + chunk(b"IEND", b"")
     )
 
@@ -84,7 +85,7 @@ def three_boxes_png() -> bytes:
     return boxes_png(240, 160, [(box, 255) for box in THREE_BOXES])
 
 
-def regular_polygon_png(n: int, side: int) -> bytes:
+def regular_polygon_png(n: int, side: int, level: int = 6) -> bytes:
     """A regular n-gon, white on black, ``side`` x ``side`` px: a pixel is object when its centre is
     inside (each row of a convex polygon is one interval, found from the edges it crosses)."""
     c = side / 2.0
@@ -108,7 +109,7 @@ def regular_polygon_png(n: int, side: int) -> bytes:
             if last >= first:
                 row[first : last + 1] = b"\xff" * (last - first + 1)
         rows.append(row)
-    return png_gray8(side, side, rows)
+    return png_gray8(side, side, rows, level)
 
 
 #: The slow plan: a 120-gon of 2000 x 2000 px with fine polygon fitting has thousands of regions'
