@@ -151,15 +151,31 @@ pub(super) struct DistanceRange {
 impl DistanceRange {
     /// A placement with |d| in [lo, hi], if the range reaches that band: on the segment from
     /// `least_at` to `largest_at` (inside the polygon, which is convex) |d| is convex with its
-    /// minimum at the start, so nondecreasing, and bisection finds the middle of the reachable band.
+    /// minimum at the start, so nondecreasing, and the middle of the reachable band is where
+    /// |d0 + s e| = target, d0 + s e being d along the segment (d is affine in the placement): the
+    /// larger root of |e|^2 s^2 + 2 (d0 . e) s + |d0|^2 - target^2 = 0. Bisection on s stands in
+    /// when rounding puts the root's placement outside the band.
     pub fn placement_between(&self, difference: &Difference, lo_px: f64, hi_px: f64) -> Option<Vec2> {
         let (lo, hi) = (lo_px.max(self.least_px), hi_px.min(self.largest_px));
         if lo > hi {
             return None;
         }
         let target = 0.5 * (lo + hi);
-        let (mut below, mut above) = (0.0, 1.0);
         let at = |s: f64| self.least_at + (self.largest_at - self.least_at) * s;
+        let in_band = |p: Vec2| (lo_px..=hi_px).contains(&difference.at(p).norm());
+        let d0 = difference.at(self.least_at);
+        let e = difference.at(self.largest_at) - d0;
+        let (a, b, c) = (e.norm_sq(), d0.dot(e), d0.norm_sq() - target * target);
+        let root = if a > 0.0 {
+            (-b + (b * b - a * c).max(0.0).sqrt()) / a
+        } else {
+            0.0
+        };
+        let p = at(root.clamp(0.0, 1.0));
+        if in_band(p) {
+            return Some(p);
+        }
+        let (mut below, mut above) = (0.0, 1.0);
         for _ in 0..60 {
             let mid = 0.5 * (below + above);
             if difference.at(at(mid)).norm() < target {
@@ -169,8 +185,6 @@ impl DistanceRange {
             }
         }
         // Either end of the final bracket is within the band unless rounding spoils it.
-        [at(above), at(below)]
-            .into_iter()
-            .find(|&p| (lo_px..=hi_px).contains(&difference.at(p).norm()))
+        [at(above), at(below)].into_iter().find(|&p| in_band(p))
     }
 }

@@ -20,13 +20,14 @@
 //!    computed exactly. max < 2 fr: `fingers_too_close`; min > `max_opening_px`: `opening_exceeded`.
 //! 4. **Intervals** (`interval_lp`): the widest box of placements all in C and within the
 //!    distance limits, certified by its four corners, as one LP; if its distance rows (sound, not
-//!    exact) leave no box, a single placement with |d| in the band (bisection on a segment of Q).
+//!    exact) leave no box, a single placement with |d| in the band (a root of a quadratic on a
+//!    segment of Q).
 //! 5. **Closing** (`sweep`): both fingertip discs travel along the contact line from outside to
 //!    their contacts without cutting the object, checked for the whole box with a padded radius; a
 //!    box that fails is shrunk towards its centre by bisection ([`SHRINK_BISECTIONS`]). If its
-//!    centre fails, cells of Q are refined coarse to fine (`first_clear`): a cell whose every
-//!    placement collides is dropped, a clear placement ends the search and gets the largest clear
-//!    box about it. None: `jaw_collision`. Complete to [`REACH_RESOLUTION_PX`]: a placement whose
+//!    centre fails, cells of Q are refined, the least blocked first (`first_clear`): a cell whose
+//!    every placement collides is dropped, a clear placement ends the search and gets the largest
+//!    clear box about it. None: `jaw_collision`. Complete to [`REACH_RESOLUTION_PX`]: a placement whose
 //!    paths clear the object by twice that is found (within [`REACH_CELL_BUDGET`] cells).
 //! 6. **Verification**: the reported contacts, at the box's centre, must pinch (`pair_pinches`) and
 //!    pass the exact hull test, which gives epsilon; else `no_force_closure` (only in the hull
@@ -35,8 +36,8 @@
 //! The cone the search uses is narrower than the friction cones by [`PAIR_ANGLE_MARGIN_RAD`], so
 //! placements closing by a smaller angle are not found.
 //!
-//! Not modelled yet: the jaws' depth past the contacts (`jaw_depth_px`) and their bodies behind the
-//! fingertips; the two fingertip discs are the whole jaw here.
+//! Not modelled: the jaws' bodies behind their pads; each jaw is its pad, the disc of the swept
+//! radius (`jaw_depth_px`, at least fr) about the tip's centre, along the closing line.
 
 mod clip;
 mod cone;
@@ -50,7 +51,7 @@ pub use self::sweep::{OPEN_JAW_TRAVEL, Obstacle};
 use self::clip::{Difference, Placements};
 use self::cone::DirectionCone;
 use self::interval_lp::interval_lp;
-use self::sweep::{Reach, approach_is_clear, reach};
+use self::sweep::{Reach, approach_is_clear, approach_shortfall_px, reach};
 use super::RegionLine;
 use crate::closure::{Contact, pair_min_friction, pair_pinches, wrench_hull_test};
 use crate::geometry::{Point2, Vec2};
@@ -163,6 +164,7 @@ pub enum PairOutcome {
 pub struct PairSearcher {
     lp: Lp,
     dense: DenseSolver,
+    cells: std::collections::BinaryHeap<Cell>,
 }
 
 impl PairSearcher {
@@ -232,7 +234,16 @@ impl PairSearcher {
             });
         };
         let clear = clear_box(object, [a, b], &difference, boxed, settings).or_else(|| {
-            let p = first_clear(object, [a, b], &difference, &closing, &cone, limits, settings)?;
+            let p = first_clear(
+                &mut self.cells,
+                object,
+                [a, b],
+                &difference,
+                &closing,
+                &cone,
+                limits,
+                settings,
+            )?;
             Some(clear_box_around(
                 object,
                 [a, b],
@@ -342,13 +353,17 @@ fn largest_holding(holds: impl Fn(f64) -> bool) -> f64 {
 }
 
 /// The first placement of Q within the distance limits whose closing paths are clear, by
-/// refining cells of Q's bounding box coarse to fine: a cell the sweep finds blocked as a whole
-/// is dropped, otherwise its placement nearest the middle of the band is tried exactly, and an
-/// unsure cell is split in four until its sweep's pad is below [`REACH_RESOLUTION_PX`]. Complete
-/// to that resolution: a placement whose paths clear the object by twice the finest pad lies in
-/// cells never dropped, and the finest of them has a tried placement that clears. At most
+/// refining cells of Q's bounding box: a cell the sweep proves blocked as a whole is dropped,
+/// otherwise its placement nearest the middle of the band is tried exactly, and an unsure cell is
+/// split in four until its sweep's pad is below [`REACH_RESOLUTION_PX`]. Cells are taken least
+/// blocked first (by how deep their parent's tried placement cut), which finds a clear placement
+/// after a few cells where one exists; proving that none does takes the same cells in any order.
+/// Complete to that resolution: a placement whose paths clear the object by twice the finest pad
+/// lies in cells never dropped, and the finest of them has a tried placement that clears. At most
 /// [`REACH_CELL_BUDGET`] cells are examined.
+#[allow(clippy::too_many_arguments)]
 fn first_clear(
+    cells: &mut std::collections::BinaryHeap<Cell>,
     object: &Obstacle,
     regions: [&RegionLine; 2],
     difference: &Difference,
@@ -367,9 +382,17 @@ fn first_clear(
         .fold(Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY), |m, p| {
             Vec2::new(m.x.max(p.x), m.y.max(p.y))
         });
-    let mut cells = std::collections::VecDeque::from([(lo, hi)]);
+    // Best first: the cells whose parent's tried placement cut least deep, coarser ones first
+    // among equals (a clear placement is found after few cells; exhausting Q costs the same).
+    cells.clear();
+    cells.push(Cell {
+        shortfall_px: 0.0,
+        depth: 0,
+        lo,
+        hi,
+    });
     let mut examined = 0;
-    while let Some((lo, hi)) = cells.pop_front() {
+    while let Some(Cell { depth, lo, hi, .. }) = cells.pop() {
         examined += 1;
         if examined > REACH_CELL_BUDGET {
             return None;
@@ -381,31 +404,74 @@ fn first_clear(
         if range.largest_px < limits_px[0] || range.least_px > limits_px[1] {
             continue;
         }
+        let cell = [[lo.x, hi.x], [lo.y, hi.y]];
+        let Reach::Unsure { pad_px } = reach(object, regions, difference, cell, fr, reach_px) else {
+            continue;
+        };
         let Some(p) = range.placement_between(difference, limits_px[0], limits_px[1]) else {
             continue;
         };
-        let cell = [[lo.x, hi.x], [lo.y, hi.y]];
-        // Coarse verdicts only (no pieces): an unsure cell has its placement tried exactly.
-        let pad_px = match reach(object, regions, difference, cell, fr, reach_px, false) {
-            Reach::Blocked => continue,
-            Reach::Clear => return Some(p),
-            Reach::Unsure { pad_px } => pad_px,
-        };
-        let point = [[p.x, p.x], [p.y, p.y]];
-        if approach_is_clear(object, regions, difference, point, fr, reach_px) {
+        let shortfall_px = approach_shortfall_px(object, regions, difference, p, fr, reach_px);
+        if shortfall_px <= 0.0 {
             return Some(p);
         }
         if pad_px > REACH_RESOLUTION_PX {
             let mid = (lo + hi) * 0.5;
-            cells.extend([
-                (lo, mid),
-                (Vec2::new(mid.x, lo.y), Vec2::new(hi.x, mid.y)),
-                (Vec2::new(lo.x, mid.y), Vec2::new(mid.x, hi.y)),
-                (mid, hi),
-            ]);
+            let depth = depth + 1;
+            cells.extend(
+                [
+                    (lo, mid),
+                    (Vec2::new(mid.x, lo.y), Vec2::new(hi.x, mid.y)),
+                    (Vec2::new(lo.x, mid.y), Vec2::new(mid.x, hi.y)),
+                    (mid, hi),
+                ]
+                .map(|(lo, hi)| Cell {
+                    shortfall_px,
+                    depth,
+                    lo,
+                    hi,
+                }),
+            );
         }
     }
     None
+}
+
+/// A cell of [`first_clear`]'s refinement, ordered for its max-heap: least shortfall, then least
+/// depth, first.
+#[derive(Clone, Copy, Debug)]
+struct Cell {
+    shortfall_px: f64,
+    depth: u32,
+    lo: Vec2,
+    hi: Vec2,
+}
+
+impl Cell {
+    fn key(&self) -> (f64, u32) {
+        (self.shortfall_px, self.depth)
+    }
+}
+
+impl PartialEq for Cell {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == std::cmp::Ordering::Equal
+    }
+}
+
+impl Eq for Cell {}
+
+impl PartialOrd for Cell {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Cell {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        let ((a, i), (b, j)) = (self.key(), other.key());
+        b.total_cmp(&a).then(j.cmp(&i))
+    }
 }
 
 /// The largest box about the clear placement `p`, of the interval LP box's shape, that keeps the

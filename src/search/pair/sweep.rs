@@ -15,10 +15,10 @@
 //! centre's start is within w / 2 of the reference (the box centre's), w the finger's interval
 //! width, and its direction d^ within the angle theta of the reference direction, theta the largest
 //! angle between d at a corner and d at the centre (the differences form a parallelogram, whose
-//! extreme directions are at corners). Beyond
+//! extreme directions are at corners): |d^ - u| <= k = 2 sin(theta / 2), the chord of theta. Beyond
 //! S = |q_ref - o| + w / 2 + R + fr + 1 (o, R the polygon's bounding circle) every path is
-//! outside that circle for good, so up to S each actual centre is within pad = w / 2 + S theta of
-//! the reference centre at the same s (a chord is shorter than its arc), and a reference path with
+//! outside that circle for good, so up to S each actual centre is within pad = w / 2 + S k of
+//! the reference centre at the same s, and a reference path with
 //! clearance fr + pad from every side clears the whole box. Sides in the closed inner half-plane of
 //! the finger's own region line are skipped: every path point of every placement lies at least fr
 //! outside that line (d^ . n > 0 inside the cone), so they are never within fr.
@@ -47,27 +47,34 @@ pub const OPEN_JAW_TRAVEL: f64 = 2.0;
 /// Where a path is cut into pieces for a box's verdict, as fractions of its length (`reach`).
 const PATH_PIECES: [f64; 5] = [1.0 / 16.0, 1.0 / 8.0, 0.25, 0.5, 1.0];
 
-/// The object the jaws close on: its polygon (any orientation) and bounding circle, and the
-/// polygons of its neighbours in the scene, which the closing paths must clear as well.
+/// Sides per chunk of [`Sides`]: consecutive sides of a polygon lie close together, so a chunk's
+/// bounding circle is small and one distance test skips all of them.
+const SIDES_PER_CHUNK: usize = 8;
+
+/// The object the jaws close on: its sides (of a polygon in any orientation) and bounding
+/// circle, and the sides of its neighbours in the scene, which the closing paths must clear as
+/// well.
 #[derive(Clone, Debug)]
-pub struct Obstacle<'a> {
-    pub polygon: &'a [Point2],
-    neighbours: Vec<&'a [Point2]>,
+pub struct Obstacle {
+    own: Sides,
+    neighbours: Sides,
     centre: Point2,
     radius_px: f64,
 }
 
-impl<'a> Obstacle<'a> {
+impl Obstacle {
     /// The polygon's sides are those between consecutive vertices, the last back to the first.
     /// An empty polygon blocks nothing.
-    pub fn new(polygon: &'a [Point2]) -> Self {
+    pub fn new(polygon: &[Point2]) -> Self {
         // The vertices' mean, not the bounding box's centre: the same circle however the object
         // is turned, so verdicts do not change under rigid motions.
         let centre = polygon.iter().fold(Vec2::default(), |s, &p| s + p) / polygon.len().max(1) as f64;
         let radius_px = polygon.iter().fold(0.0, |r: f64, p| r.max(p.distance(centre)));
+        let mut own = Sides::default();
+        own.add(polygon);
         Self {
-            polygon,
-            neighbours: Vec::new(),
+            own,
+            neighbours: Sides::default(),
             centre,
             radius_px,
         }
@@ -75,40 +82,183 @@ impl<'a> Obstacle<'a> {
 
     /// The same object with other objects beside it, whose sides block the open jaws where they
     /// come down and close (module doc, "Neighbours").
-    pub fn with_neighbours(mut self, neighbours: impl IntoIterator<Item = &'a [Point2]>) -> Self {
-        self.neighbours
-            .extend(neighbours.into_iter().filter(|p| !p.is_empty()));
+    pub fn with_neighbours<'p>(mut self, neighbours: impl IntoIterator<Item = &'p [Point2]>) -> Self {
+        for polygon in neighbours {
+            self.neighbours.add(polygon);
+        }
         self
     }
+}
 
-    fn own_sides(&self) -> impl Iterator<Item = (Point2, Point2)> + '_ {
-        sides_of(self.polygon)
+/// Polygon sides in chunks of consecutive ones, each chunk with a bounding circle, so that the
+/// sides near a path are found without testing every side.
+#[derive(Clone, Debug, Default)]
+struct Sides {
+    sides: Vec<(Point2, Point2)>,
+    /// Each polygon's sides: (first, one past the last).
+    polygons: Vec<(usize, usize)>,
+    /// (first side, one past the last, circle centre, circle radius px), within one polygon.
+    chunks: Vec<(usize, usize, Point2, f64)>,
+}
+
+impl Sides {
+    /// The closed polygon's sides, the last vertex back to the first; nothing for no vertex.
+    fn add(&mut self, polygon: &[Point2]) {
+        let n = polygon.len();
+        let first = self.sides.len();
+        self.sides
+            .extend((0..n).map(|i| (polygon[i], polygon[(i + 1) % n])));
+        if n > 0 {
+            self.polygons.push((first, self.sides.len()));
+        }
+        for start in (first..self.sides.len()).step_by(SIDES_PER_CHUNK) {
+            let end = (start + SIDES_PER_CHUNK).min(self.sides.len());
+            let chunk = &self.sides[start..end];
+            // Endpoints' bounding-box centre: every side lies within the radius of it (a side is
+            // the convex hull of its endpoints).
+            let (lo, hi) = chunk.iter().fold(
+                (
+                    Vec2::new(f64::INFINITY, f64::INFINITY),
+                    Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+                ),
+                |(lo, hi), &(a, b)| {
+                    (
+                        Vec2::new(lo.x.min(a.x).min(b.x), lo.y.min(a.y).min(b.y)),
+                        Vec2::new(hi.x.max(a.x).max(b.x), hi.y.max(a.y).max(b.y)),
+                    )
+                },
+            );
+            let centre = (lo + hi) * 0.5;
+            let radius = chunk.iter().fold(0.0, |r: f64, &(a, b)| {
+                r.max(a.distance(centre)).max(b.distance(centre))
+            });
+            self.chunks.push((start, end, centre, radius));
+        }
     }
 
-    fn neighbour_sides(&self) -> impl Iterator<Item = (Point2, Point2)> + '_ {
-        self.neighbours.iter().flat_map(|p| sides_of(p))
+    /// The sides of every chunk that may come within `within_px` of the segment [p0, p1] (a
+    /// superset of the sides that do).
+    fn near(&self, p0: Point2, p1: Point2, within_px: f64) -> impl Iterator<Item = (Point2, Point2)> + '_ {
+        self.near_indices(p0, p1, within_px).map(|k| self.sides[k])
+    }
+
+    /// The indices of the sides `near` yields.
+    fn near_indices(&self, p0: Point2, p1: Point2, within_px: f64) -> impl Iterator<Item = usize> + '_ {
+        self.chunks
+            .iter()
+            .filter(move |&&(_, _, centre, radius)| distance_to_segment(centre, p0, p1) <= radius + within_px)
+            .flat_map(|&(start, end, _, _)| start..end)
+    }
+
+    /// The first vertex `settles` decides, walking the polygon's boundary from side `k`'s start
+    /// backwards (`forward` false) or from its end forwards, while `keeps` holds of each vertex:
+    /// None when a vertex fails `keeps` first or the walk comes all the way round.
+    fn walk(
+        &self,
+        k: usize,
+        forward: bool,
+        keeps: impl Fn(Point2) -> bool,
+        settles: impl Fn(Point2) -> Option<bool>,
+    ) -> Option<bool> {
+        let &(first, end) = self
+            .polygons
+            .iter()
+            .find(|&&(first, end)| (first..end).contains(&k))?;
+        let n = end - first;
+        let mut j = k;
+        for _ in 0..n {
+            let v = if forward { self.sides[j].1 } else { self.sides[j].0 };
+            if !keeps(v) {
+                return None;
+            }
+            if let Some(verdict) = settles(v) {
+                return Some(verdict);
+            }
+            j = if forward {
+                if j + 1 == end { first } else { j + 1 }
+            } else if j == first {
+                end - 1
+            } else {
+                j - 1
+            };
+        }
+        None
     }
 }
 
-fn sides_of(polygon: &[Point2]) -> impl Iterator<Item = (Point2, Point2)> + '_ {
-    let n = polygon.len();
-    (0..n).map(move |i| (polygon[i], polygon[(i + 1) % n]))
-}
-
-/// What the sweep says of every placement of a box of placements.
+/// What the blocked proofs say of every placement of a box of placements.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) enum Reach {
-    /// Every placement's closing paths are clear.
-    Clear,
     /// Every placement's closing paths cut the object.
     Blocked,
-    /// Neither holds for the whole box; `pad_px` is how far a placement's path may stray from the
-    /// reference path, the resolution of this verdict.
+    /// Not proved; `pad_px` is how far a placement's path may stray from the reference path, the
+    /// resolution of this verdict.
     Unsure { pad_px: f64 },
 }
 
+/// One finger's closing path at a box's centre, and how far the box's other paths may stray.
+struct FingerPath<'r> {
+    region: &'r RegionLine,
+    /// The reference start: the tip's centre at its contact.
+    q: Point2,
+    /// The direction the tip comes from, towards q's far side.
+    u: Vec2,
+    half_width: f64,
+    /// The own polygon is checked over [0, far] (S, module doc), the neighbours over [0, travel].
+    far: f64,
+    travel: f64,
+}
+
+/// Both fingers' reference paths of the box `range`, the chord k of the widest turn of direction
+/// and the swept radius (module doc); None when the centre's contacts coincide.
+fn box_paths<'r>(
+    obstacle: &Obstacle,
+    regions: [&'r RegionLine; 2],
+    difference: &Difference,
+    range: [[f64; 2]; 2],
+    finger_radius_px: f64,
+    pad_reach_px: f64,
+) -> Option<([FingerPath<'r>; 2], f64, f64)> {
+    let centre = Vec2::new(
+        0.5 * (range[0][0] + range[0][1]),
+        0.5 * (range[1][0] + range[1][1]),
+    );
+    let direction = difference.at(centre).normalized()?;
+    // The chord from the widest turn's cosine.
+    let mut least_cos = 1.0f64;
+    for beta_a in range[0] {
+        for beta_b in range[1] {
+            if let Some(d) = difference.at(Vec2::new(beta_a, beta_b)).normalized() {
+                least_cos = least_cos.min(direction.dot(d));
+            }
+        }
+    }
+    let chord = (2.0 * (1.0 - least_cos)).max(0.0).sqrt();
+    let fr = finger_radius_px.max(0.0);
+    // The swept disc about the tip's centre: the tip's, or the pad's reach across the line.
+    let sweep_px = pad_reach_px.max(fr);
+    // Finger a moves along +d, so it comes from -d; finger b the other way.
+    let finger = |i: usize, from: f64| {
+        let region = regions[i];
+        let half_width = 0.5 * (range[i][1] - range[i][0]);
+        let q = region.at(0.5 * (range[i][0] + range[i][1])) - region.normal * fr;
+        FingerPath {
+            region,
+            q,
+            u: direction * from,
+            half_width,
+            far: q.distance(obstacle.centre) + half_width + obstacle.radius_px + sweep_px + 1.0,
+            travel: OPEN_JAW_TRAVEL * sweep_px,
+        }
+    };
+    Some(([finger(0, -1.0), finger(1, 1.0)], chord, sweep_px))
+}
+
 /// Whether both fingertip discs reach every placement of the box `range` (px along `a` and `b`)
-/// without cutting into `obstacle` (module doc). The box's contact lines must lie in the pinch cone.
+/// without cutting into `obstacle` (module doc): each reference path clear by the swept radius
+/// plus the pad, on the whole path or else piece by piece with each piece's pad (the pad grows
+/// along the path, w / 2 + s k, so a side the path passes near the contact settles a box much
+/// larger than the pad at S would allow). The box's contact lines must lie in the pinch cone.
 pub(super) fn approach_is_clear(
     obstacle: &Obstacle,
     regions: [&RegionLine; 2],
@@ -117,21 +267,85 @@ pub(super) fn approach_is_clear(
     finger_radius_px: f64,
     pad_reach_px: f64,
 ) -> bool {
-    reach(
+    let Some((fingers, chord, sweep_px)) = box_paths(
         obstacle,
         regions,
         difference,
         range,
         finger_radius_px,
         pad_reach_px,
-        true,
-    ) == Reach::Clear
+    ) else {
+        return false;
+    };
+    fingers.iter().all(|f| {
+        let pad = |s: f64| f.half_width + s * chord;
+        let at = |s: f64| f.q + f.u * s;
+        let clear = |from: f64, to: f64, own: f64, open: f64| {
+            path_is_clear(
+                &obstacle.own,
+                f.region,
+                at(from * own),
+                at(to * own),
+                sweep_px + pad(to * own),
+            ) && path_is_clear(
+                &obstacle.neighbours,
+                f.region,
+                at(from * open),
+                at(to * open),
+                sweep_px + pad(to * open),
+            )
+        };
+        // With no turn (a single placement, or a box along one line) one piece is the whole.
+        clear(0.0, 1.0, f.far, f.travel)
+            || (chord > 0.0
+                && (0..PATH_PIECES.len()).all(|k| {
+                    let from = if k == 0 { 0.0 } else { PATH_PIECES[k - 1] };
+                    clear(from, PATH_PIECES[k], f.far, f.travel)
+                }))
+    })
 }
 
-/// The sweep's verdict on a whole box (module doc): the reference path at the box's centre
-/// clear by the swept radius plus the pad clears every placement (checked on the whole path, then,
-/// if `piecewise`, piece by piece with each piece's pad); `path_is_blocked` proves every
-/// placement blocked.
+/// How far the closing paths of the single placement `p` (px along `a` and `b`) come inside the
+/// swept radius of the nearest side, px: zero when they are clear (`approach_is_clear` on the
+/// point), more the deeper they cut. The refinement tries the least blocked cells first.
+pub(super) fn approach_shortfall_px(
+    obstacle: &Obstacle,
+    regions: [&RegionLine; 2],
+    difference: &Difference,
+    p: Vec2,
+    finger_radius_px: f64,
+    pad_reach_px: f64,
+) -> f64 {
+    let point = [[p.x, p.x], [p.y, p.y]];
+    let Some((fingers, _, sweep_px)) = box_paths(
+        obstacle,
+        regions,
+        difference,
+        point,
+        finger_radius_px,
+        pad_reach_px,
+    ) else {
+        return f64::INFINITY;
+    };
+    fingers
+        .iter()
+        .map(|f| {
+            shortfalls(&obstacle.own, f.region, f.q, f.q + f.u * f.far, sweep_px)
+                .chain(shortfalls(
+                    &obstacle.neighbours,
+                    f.region,
+                    f.q,
+                    f.q + f.u * f.travel,
+                    sweep_px,
+                ))
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Whether `path_is_blocked` proves every placement of the box `range` blocked, for either
+/// finger (module doc). Whether the box is clear is not asked: the refinement tries a placement
+/// of every unproved cell exactly, which a clear cell's would pass.
 pub(super) fn reach(
     obstacle: &Obstacle,
     regions: [&RegionLine; 2],
@@ -139,122 +353,68 @@ pub(super) fn reach(
     range: [[f64; 2]; 2],
     finger_radius_px: f64,
     pad_reach_px: f64,
-    piecewise: bool,
 ) -> Reach {
-    let centre = Vec2::new(
-        0.5 * (range[0][0] + range[0][1]),
-        0.5 * (range[1][0] + range[1][1]),
-    );
-    let mut theta = 0.0f64;
-    let Some(direction) = difference.at(centre).normalized() else {
+    let Some((fingers, chord, sweep_px)) = box_paths(
+        obstacle,
+        regions,
+        difference,
+        range,
+        finger_radius_px,
+        pad_reach_px,
+    ) else {
         return Reach::Unsure {
             pad_px: f64::INFINITY,
         };
     };
-    for beta_a in range[0] {
-        for beta_b in range[1] {
-            let d = difference.at(Vec2::new(beta_a, beta_b));
-            theta = theta.max(direction.cross(d).atan2(direction.dot(d)).abs());
-        }
-    }
-    let fr = finger_radius_px.max(0.0);
-    // The swept disc about the tip's centre: the tip's, or the pad's reach across the line.
-    let sweep_px = pad_reach_px.max(fr);
-    let (mut clear, mut largest_pad) = (true, 0.0f64);
-    // Finger a moves along +d, so it comes from -d; finger b the other way.
-    for (i, from) in [(0, -1.0), (1, 1.0)] {
-        let region = regions[i];
-        let half_width = 0.5 * (range[i][1] - range[i][0]);
-        let q = region.at(0.5 * (range[i][0] + range[i][1])) - region.normal * fr;
-        let far = q.distance(obstacle.centre) + half_width + obstacle.radius_px + sweep_px + 1.0;
-        let travel = OPEN_JAW_TRAVEL * sweep_px;
-        // The pad grows along the path (w / 2 + s theta), so the path is checked in pieces, each
-        // with the pad at its far end: a side the path meets near the contact settles a box
-        // much larger than the pad at S would allow.
-        let pieces = if theta > 0.0 { PATH_PIECES.len() } else { 1 };
-        let at = |s: f64| q + direction * (from * s);
-        let pad = |s: f64| half_width + s * theta;
-        let piece = |k: usize, length: f64| {
-            let to = length * PATH_PIECES[PATH_PIECES.len() - pieces + k];
-            let from_s = if k == 0 {
-                0.0
-            } else {
-                length * PATH_PIECES[PATH_PIECES.len() - pieces + k - 1]
-            };
-            (at(from_s), at(to), pad(to))
-        };
-        let (own_to, open_to) = (at(far), at(travel));
-        let whole_is_clear = path_is_clear(obstacle.own_sides(), region, q, own_to, sweep_px + pad(far))
-            && path_is_clear(
-                obstacle.neighbour_sides(),
-                region,
-                q,
-                open_to,
-                sweep_px + pad(travel),
-            );
-        largest_pad = largest_pad.max(pad(far));
-        if whole_is_clear {
-            continue;
-        }
-        let (u, pads) = (direction * from, [half_width, theta]);
+    let blocked = fingers.iter().any(|f| {
+        let pads = [f.half_width, chord];
         // Every placement's own S is at least far - w (its start is within w / 2 of q).
-        let shortest = far - 2.0 * half_width;
-        if path_is_blocked(obstacle.own_sides(), region, q, u, far, shortest, sweep_px, pads)
+        let shortest = f.far - 2.0 * f.half_width;
+        path_is_blocked(&obstacle.own, f.region, f.q, f.u, f.far, shortest, sweep_px, pads)
             || path_is_blocked(
-                obstacle.neighbour_sides(),
-                region,
-                q,
-                u,
-                travel,
-                travel,
+                &obstacle.neighbours,
+                f.region,
+                f.q,
+                f.u,
+                f.travel,
+                f.travel,
                 sweep_px,
                 pads,
             )
-        {
-            return Reach::Blocked;
-        }
-        if !piecewise {
-            clear = false;
-            continue;
-        }
-        for k in 0..pieces {
-            let (own_from, own_to, own_pad) = piece(k, far);
-            let (open_from, open_to, open_pad) = piece(k, travel);
-            clear = clear
-                && path_is_clear(obstacle.own_sides(), region, own_from, own_to, sweep_px + own_pad)
-                && path_is_clear(
-                    obstacle.neighbour_sides(),
-                    region,
-                    open_from,
-                    open_to,
-                    sweep_px + open_pad,
-                );
-        }
-    }
-    if clear {
-        Reach::Clear
+    });
+    if blocked {
+        Reach::Blocked
     } else {
-        Reach::Unsure { pad_px: largest_pad }
+        Reach::Unsure {
+            pad_px: fingers
+                .iter()
+                .map(|f| f.half_width + f.far * chord)
+                .fold(0.0, f64::max),
+        }
     }
 }
 
 /// Whether every placement of the box is blocked, on the reference path q + s u, s in
-/// [0, length], with pad(s) = w / 2 + s theta (`pad` = [w / 2, theta]) and every placement's own
+/// [0, length], with pad(s) = w / 2 + s k (`pad` = [w / 2, k], k the chord of the widest turn of
+/// direction, module doc) and every placement's own
 /// path at least `shortest` long. Two proofs, per side outside `region`'s inner half-plane:
 ///
 /// - **Near**: the side comes within sweep - pad(s) of the reference point at s, tried at the
 ///   points of its closest approach the segment distance looks at (a crossing, or an endpoint and
 ///   its projection), each a true pair (s, distance).
-/// - **Across**: the side's endpoints e lie on opposite sides of the reference line, each farther
-///   from it than theta |e - q| + w / 2, and their positions along it are within [0, shortest]
-///   by that same slack: every placement's line (its start within w / 2 of q, its direction
-///   within theta of u) then separates them too, so its path crosses the side. This settles
-///   boxes whose pad is far wider than the swept disc, where a path crosses a long side.
+/// - **Across**: a chain of consecutive sides through one the reference path crosses has its
+///   two end vertices on opposite sides of the reference line, each farther from it than
+///   k |e - q| + w / 2, and the positions along it of all its vertices e are within
+///   [0, shortest] by that same slack: every placement's line (its start within w / 2 of q, its
+///   direction within the chord k of u) then separates the chain's ends too, so it crosses one of the
+///   chain's sides, at a position along its path between that side's ends', on the path. This
+///   settles boxes whose pad is far wider than the swept disc, where paths cross a long side or
+///   a spike (its two sides) on either side of its tip.
 ///
 /// A "blocked" is never wrong; a missed witness only makes a cell be split once more.
 #[allow(clippy::too_many_arguments)]
 fn path_is_blocked(
-    mut sides: impl Iterator<Item = (Point2, Point2)>,
+    sides: &Sides,
     region: &RegionLine,
     q: Point2,
     u: Vec2,
@@ -263,73 +423,107 @@ fn path_is_blocked(
     sweep_px: f64,
     pad: [f64; 2],
 ) -> bool {
-    let [half_width, theta] = pad;
-    let reach_at = |s: f64| sweep_px - half_width - s * theta - TOUCH_TOLERANCE_PX;
+    let [half_width, chord] = pad;
+    let reach_at = |s: f64| sweep_px - half_width - s * chord - TOUCH_TOLERANCE_PX;
     let near_can_block = reach_at(0.0) > 0.0;
     let end = q + u * length;
     let inner = |p: Point2| (p - region.start).dot(region.normal) >= -TOUCH_TOLERANCE_PX;
-    let along = |p: Point2| (p - q).dot(u).clamp(0.0, length);
-    let slack = |e: Point2| theta * e.distance(q) + half_width;
+    let slack = |e: Point2| chord * e.distance(q) + half_width;
     let within = |e: Point2| {
         let s = (e - q).dot(u);
         s - slack(e) >= 0.0 && s + slack(e) <= shortest
     };
-    // Either proof needs the side within reach_at(0) of the path, or crossing it: within the
-    // path's bounding box grown by that.
-    let grow = reach_at(0.0).max(0.0);
-    let (lo, hi) = (
-        Vec2::new(q.x.min(end.x) - grow, q.y.min(end.y) - grow),
-        Vec2::new(q.x.max(end.x) + grow, q.y.max(end.y) + grow),
-    );
-    sides.any(|(s0, s1)| {
-        let outside_box =
-            s0.x.max(s1.x) < lo.x || s0.x.min(s1.x) > hi.x || s0.y.max(s1.y) < lo.y || s0.y.min(s1.y) > hi.y;
-        if outside_box || (inner(s0) && inner(s1)) {
+    // Which side of every placement's line a vertex is on, if the slack settles it.
+    let side_of = |e: Point2| {
+        let c = u.cross(e - q);
+        (c.abs() > slack(e)).then_some(c > 0.0)
+    };
+    let misses = |(s0, s1): (Point2, Point2), (lo, hi): (Vec2, Vec2)| {
+        s0.x.max(s1.x) < lo.x || s0.x.min(s1.x) > hi.x || s0.y.max(s1.y) < lo.y || s0.y.min(s1.y) > hi.y
+    };
+    let bounds = |a: Point2, b: Point2, grow: f64| {
+        (
+            Vec2::new(a.x.min(b.x) - grow, a.y.min(b.y) - grow),
+            Vec2::new(a.x.max(b.x) + grow, a.y.max(b.y) + grow),
+        )
+    };
+    // Sides the reference path crosses: a crossing near enough the contact is a "near" witness
+    // at distance 0, and each starts the chains of "across".
+    let path_box = bounds(q, end, 0.0);
+    let crossed = sides.near_indices(q, end, 0.0).any(|k| {
+        let (s0, s1) = sides.sides[k];
+        if misses((s0, s1), path_box) || (inner(s0) && inner(s1)) {
             return false;
         }
-        let v = s1 - s0;
         let (c0, c1) = (u.cross(s0 - q), u.cross(s1 - q));
-        if c0 * c1 < 0.0 {
-            if c0.abs() > slack(s0) && c1.abs() > slack(s1) && within(s0) && within(s1) {
-                return true;
-            }
-            // The side's line crosses the path's line at s; on the path if s is in [0, length].
-            let s = (s0 + v * (c0 / (c0 - c1)) - q).dot(u);
-            if near_can_block && (0.0..=length).contains(&s) && reach_at(s) > 0.0 {
-                return true;
-            }
+        if c0 * c1 >= 0.0 {
+            return false;
         }
-        if !near_can_block {
+        let s = (s0 + (s1 - s0) * (c0 / (c0 - c1)) - q).dot(u);
+        if !(0.0..=length).contains(&s) {
+            return false;
+        }
+        if reach_at(s) > 0.0 {
+            return true;
+        }
+        let behind = || sides.walk(k, false, within, side_of);
+        let ahead = || sides.walk(k, true, within, side_of);
+        behind().is_some_and(|b| ahead().is_some_and(|a| a != b))
+    });
+    if crossed || !near_can_block {
+        return crossed;
+    }
+    // "Near" can only hold where reach_at(s) > 0: on the path's first stretch, up to `reach`.
+    let reach = if chord > 0.0 {
+        (reach_at(0.0) / chord).min(length)
+    } else {
+        length
+    };
+    let near_end = q + u * reach;
+    let near_box = bounds(q, near_end, reach_at(0.0));
+    let along = |p: Point2| (p - q).dot(u).clamp(0.0, reach);
+    sides.near(q, near_end, reach_at(0.0)).any(|(s0, s1)| {
+        if misses((s0, s1), near_box) || (inner(s0) && inner(s1)) {
             return false;
         }
         let witnesses = [
             (along(s0), s0.distance(q + u * along(s0))),
             (along(s1), s1.distance(q + u * along(s1))),
             (0.0, distance_to_segment(q, s0, s1)),
-            (length, distance_to_segment(end, s0, s1)),
+            (reach, distance_to_segment(near_end, s0, s1)),
         ];
         witnesses.iter().any(|&(s, d)| d < reach_at(s))
     })
 }
 
 /// No side outside `region`'s inner half-plane comes within `clearance` of the segment [q, far].
-fn path_is_clear(
-    mut sides: impl Iterator<Item = (Point2, Point2)>,
-    region: &RegionLine,
+fn path_is_clear(sides: &Sides, region: &RegionLine, q: Point2, far: Point2, clearance: f64) -> bool {
+    shortfalls(sides, region, q, far, clearance).all(|short| short <= 0.0)
+}
+
+/// How far each side that may matter comes inside `clearance` of the segment [q, far], px
+/// (positive: the side is too close; zero or less: it is not): every side outside `region`'s
+/// inner half-plane that is too close is among them.
+fn shortfalls<'s>(
+    sides: &'s Sides,
+    region: &'s RegionLine,
     q: Point2,
     far: Point2,
     clearance: f64,
-) -> bool {
+) -> impl Iterator<Item = f64> + 's {
     let needed = clearance - TOUCH_TOLERANCE_PX;
     let (lo, hi) = (
         Vec2::new(q.x.min(far.x) - needed, q.y.min(far.y) - needed),
         Vec2::new(q.x.max(far.x) + needed, q.y.max(far.y) + needed),
     );
-    let inner = |p: Point2| (p - region.start).dot(region.normal) >= -TOUCH_TOLERANCE_PX;
-    sides.all(|(s0, s1)| {
+    let inner = move |p: Point2| (p - region.start).dot(region.normal) >= -TOUCH_TOLERANCE_PX;
+    sides.near(q, far, needed.max(0.0)).map(move |(s0, s1)| {
         let outside_box =
             s0.x.max(s1.x) < lo.x || s0.x.min(s1.x) > hi.x || s0.y.max(s1.y) < lo.y || s0.y.min(s1.y) > hi.y;
-        outside_box || (inner(s0) && inner(s1)) || segment_distance(q, far, s0, s1) >= needed
+        if outside_box || (inner(s0) && inner(s1)) {
+            return 0.0;
+        }
+        needed - segment_distance(q, far, s0, s1)
     })
 }
 

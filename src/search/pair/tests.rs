@@ -520,6 +520,55 @@ fn every_valid_pair_of_random_polygons_holds_on_its_intervals_with_the_object_in
     );
 }
 
+/// A star of `n` sides about (300, 300), radii alternating `radii`, ccw as displayed.
+fn star(n: usize, radii: [f64; 2]) -> Vec<Point2> {
+    (0..n)
+        .map(|i| {
+            let a = -(i as f64) * std::f64::consts::TAU / n as f64;
+            p(300.0, 300.0) + Vec2::new(a.cos(), a.sin()) * radii[i % 2]
+        })
+        .collect()
+}
+
+#[test]
+fn a_stars_spikes_block_the_jaws_wherever_the_search_says_and_nowhere_else() {
+    // The benchmark's star (BENCHMARKS.md, "Parallel jaws"): each spike's faces and those of
+    // its neighbours pinch, but the open jaws come down through the notches beside them. Its
+    // verdicts lean on every blocked proof (near, across a side, across a spike's two sides).
+    let mut rng = Rng::new(0x7374_6172);
+    for (n, counts) in [(40, (100, 20)), (80, (160, 320))] {
+        let poly = star(n, [200.0, 140.0]);
+        let regions = regions_of(&poly, 6.0);
+        assert_eq!(regions.len(), n);
+        let com = poly.iter().fold(Point2::default(), |c, &v| c + v) / n as f64;
+        let rho = poly.iter().fold(0.0, |r: f64, v| r.max(v.distance(com)));
+        let s = settings(0.5, com, rho, 6.0);
+        let object = Obstacle::new(&poly);
+        let mut searcher = PairSearcher::new();
+        let (mut valid_pairs, mut collisions) = (0, 0);
+        for i in 0..n {
+            for j in i + 1..n {
+                match searcher.search(&regions[i], &regions[j], &object, &s) {
+                    PairOutcome::Valid(found) => {
+                        valid_pairs += 1;
+                        assert_intervals_hold(&mut rng, &regions[i], &regions[j], &object, &s, &found);
+                    }
+                    PairOutcome::Rejected(PairRejection::JawCollision) => {
+                        collisions += 1;
+                        assert_no_clear_placement_on_a_grid(&regions[i], &regions[j], &object, &s);
+                    }
+                    PairOutcome::Rejected(_) => {}
+                }
+            }
+        }
+        assert_eq!(
+            (valid_pairs, collisions),
+            counts,
+            "{n} sides: (valid, jaw_collision)"
+        );
+    }
+}
+
 #[test]
 fn existence_agrees_with_dense_sampling_of_both_regions() {
     // Sampling finds a pinch wherever the search's exact polygon is non-empty and wide, and none
