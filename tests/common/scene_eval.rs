@@ -8,7 +8,10 @@
 //! Precision = matched / returned (not counted on scenes named `_partial`, which label only some
 //! objects), recall = matched / labelled, mean IoU over the matches. A grasp is on an object when its three contacts all lie
 //! within `ON_OUTLINE_PX` of the outline (the label's pixels with a 4-neighbour of another label)
-//! of one and the same label.
+//! of one and the same label (`best`: the outline's accuracy too); a second share (`obj`) asks
+//! only whether the grasp's object is matched to a label, on the scenes that count precision
+//! (whether the best grasp went to a real object rather than a false one, however far a
+//! misregistered label lies from the visible border).
 //!
 //! The baseline is what twenty lines of OpenCV do: the background as a per-channel median filter
 //! over a window of a quarter of the image's short side (computed at quarter resolution, then
@@ -269,12 +272,16 @@ pub struct SceneScore {
     /// Scene-level best grasps, and those on one labelled object (0 and 0 for the baseline).
     pub best_grasps: usize,
     pub best_on_object: usize,
+    /// Best grasps on an object matched to a label, of those judged (none on a `_partial` scene,
+    /// whose unlabelled objects may be real).
+    pub best_judged: usize,
+    pub best_on_matched: usize,
     pub partial: bool,
 }
 
 impl SceneScore {
-    /// Scores returned masks and best-grasp contacts against the labels.
-    pub fn new(objects: &[Vec<u32>], best: &[Vec<[f64; 2]>], labels: &Labels, partial: bool) -> Self {
+    /// Scores returned masks and best grasps against the labels.
+    pub fn new(objects: &[Vec<u32>], best: &[BestGrasp], labels: &Labels, partial: bool) -> Self {
         let matches = match_objects(objects, labels);
         let outlines = if best.is_empty() {
             Vec::new()
@@ -287,7 +294,18 @@ impl SceneScore {
             matched: matches.len(),
             iou_sum: matches.iter().map(|m| m.iou).sum(),
             best_grasps: best.len(),
-            best_on_object: best.iter().filter(|c| grasp_on_one_object(c, &outlines)).count(),
+            best_on_object: best
+                .iter()
+                .filter(|g| grasp_on_one_object(&g.contacts, &outlines))
+                .count(),
+            best_judged: if partial { 0 } else { best.len() },
+            best_on_matched: if partial {
+                0
+            } else {
+                best.iter()
+                    .filter(|g| matches.iter().any(|m| m.object == g.object))
+                    .count()
+            },
             partial,
         }
     }
@@ -313,6 +331,10 @@ impl SceneScore {
     pub fn best_share(&self) -> Option<f64> {
         (self.best_grasps > 0).then(|| self.best_on_object as f64 / self.best_grasps as f64)
     }
+
+    pub fn matched_best_share(&self) -> Option<f64> {
+        (self.best_judged > 0).then(|| self.best_on_matched as f64 / self.best_judged as f64)
+    }
 }
 
 /// Scores summed over scenes (pooled counts, not a mean of ratios).
@@ -326,6 +348,8 @@ pub struct Totals {
     pub iou_sum: f64,
     pub best_grasps: usize,
     pub best_on_object: usize,
+    pub best_judged: usize,
+    pub best_on_matched: usize,
 }
 
 impl Totals {
@@ -339,6 +363,8 @@ impl Totals {
         self.iou_sum += s.iou_sum;
         self.best_grasps += s.best_grasps;
         self.best_on_object += s.best_on_object;
+        self.best_judged += s.best_judged;
+        self.best_on_matched += s.best_on_matched;
     }
 
     pub fn precision(&self) -> f64 {
@@ -370,6 +396,10 @@ impl Totals {
     pub fn best_share(&self) -> Option<f64> {
         (self.best_grasps > 0).then(|| self.best_on_object as f64 / self.best_grasps as f64)
     }
+
+    pub fn matched_best_share(&self) -> Option<f64> {
+        (self.best_judged > 0).then(|| self.best_on_matched as f64 / self.best_judged as f64)
+    }
 }
 
 /// `value` with two decimals, or `-` when there is none.
@@ -377,17 +407,19 @@ pub fn cell(value: Option<f64>) -> String {
     value.map_or_else(|| "-".to_string(), |v| format!("{v:.2}"))
 }
 
-/// One row of the side-by-side table: scene, then P, R, mean IoU, best-on-object for ours, then P,
-/// R, mean IoU for the baseline.
+/// One row of the side-by-side table: scene, then P, R, mean IoU, the best grasps' shares (`best`:
+/// every contact on one label's outline; `obj`: on an object matched to a label) for ours, then
+/// P, R, mean IoU for the baseline.
 pub fn table_row(name: &str, ours: &SceneScore, base: &SceneScore) -> String {
     format!(
-        "{name:<36} {:>3}/{:<3} {:>5} {:>5} {:>5} {:>5} | {:>3} {:>5} {:>5} {:>5}",
+        "{name:<36} {:>3}/{:<3} {:>5} {:>5} {:>5} {:>5} {:>5} | {:>3} {:>5} {:>5} {:>5}",
         ours.matched,
         ours.labelled,
         cell(ours.precision()),
         cell(Some(ours.recall())),
         cell(ours.mean_iou()),
         cell(ours.best_share()),
+        cell(ours.matched_best_share()),
         base.returned,
         cell(base.precision()),
         cell(Some(base.recall())),
@@ -397,20 +429,21 @@ pub fn table_row(name: &str, ours: &SceneScore, base: &SceneScore) -> String {
 
 pub fn table_header() -> String {
     format!(
-        "{:<36} {:>7} {:>5} {:>5} {:>5} {:>5} | {:>3} {:>5} {:>5} {:>5}",
-        "scene", "ours m/l", "P", "R", "IoU", "best", "n", "P", "R", "IoU"
+        "{:<36} {:>7} {:>5} {:>5} {:>5} {:>5} {:>5} | {:>3} {:>5} {:>5} {:>5}",
+        "scene", "ours m/l", "P", "R", "IoU", "best", "obj", "n", "P", "R", "IoU"
     )
 }
 
 pub fn totals_row(name: &str, ours: &Totals, base: &Totals) -> String {
     format!(
-        "{name:<36} {:>3}/{:<3} {:>5} {:>5} {:>5} {:>5} | {:>3} {:>5} {:>5} {:>5}   F1 ours {:.2} baseline {:.2}",
+        "{name:<36} {:>3}/{:<3} {:>5} {:>5} {:>5} {:>5} {:>5} | {:>3} {:>5} {:>5} {:>5}   F1 ours {:.2} baseline {:.2}",
         ours.matched,
         ours.labelled,
         cell(Some(ours.precision())),
         cell(Some(ours.recall())),
         cell(ours.mean_iou()),
         cell(ours.best_share()),
+        cell(ours.matched_best_share()),
         base.returned,
         cell(Some(base.precision())),
         cell(Some(base.recall())),
@@ -420,12 +453,18 @@ pub fn totals_row(name: &str, ours: &Totals, base: &Totals) -> String {
     )
 }
 
+/// A scene-level best grasp: its object's index in [`Ours::objects`], and its contacts.
+pub struct BestGrasp {
+    pub object: usize,
+    pub contacts: Vec<[f64; 2]>,
+}
+
 /// What the pipeline returned on a scene.
 pub struct Ours {
     /// Each returned object's polygon (`contour.vertices`), rasterised.
     pub objects: Vec<Vec<u32>>,
-    /// The contacts of the scene-level best grasps.
-    pub best: Vec<Vec<[f64; 2]>>,
+    /// The scene-level best grasps.
+    pub best: Vec<BestGrasp>,
     /// The scene step's time (the database's `timings_ms.mask`), ms.
     pub scene_ms: f64,
 }
@@ -465,7 +504,14 @@ pub fn ours_of(database: &graspd::database::GraspDatabase) -> Ours {
     let best = database
         .best
         .iter()
-        .map(|g| g.grasp.contacts.iter().map(|c| [c.point.x, c.point.y]).collect())
+        .map(|g| BestGrasp {
+            object: database
+                .objects
+                .iter()
+                .position(|o| o.id == g.object)
+                .expect("a best grasp's object is planned"),
+            contacts: g.grasp.contacts.iter().map(|c| [c.point.x, c.point.y]).collect(),
+        })
         .collect();
     Ours {
         objects,
