@@ -464,6 +464,34 @@ fn assert_no_clear_placement_on_a_grid(a: &RegionLine, b: &RegionLine, object: &
     }
 }
 
+/// Searches every pair of `regions`, checks each valid pair's intervals and each `jaw_collision`
+/// on the grid, and returns how many of each there were.
+fn check_every_pair(
+    rng: &mut Rng,
+    searcher: &mut PairSearcher,
+    regions: &[RegionLine],
+    object: &Obstacle,
+    s: &PairSettings,
+) -> (usize, usize) {
+    let (mut valid_pairs, mut collisions) = (0, 0);
+    for i in 0..regions.len() {
+        for j in i + 1..regions.len() {
+            match searcher.search(&regions[i], &regions[j], object, s) {
+                PairOutcome::Valid(found) => {
+                    valid_pairs += 1;
+                    assert_intervals_hold(rng, &regions[i], &regions[j], object, s, &found);
+                }
+                PairOutcome::Rejected(PairRejection::JawCollision) => {
+                    collisions += 1;
+                    assert_no_clear_placement_on_a_grid(&regions[i], &regions[j], object, s);
+                }
+                PairOutcome::Rejected(_) => {}
+            }
+        }
+    }
+    (valid_pairs, collisions)
+}
+
 #[test]
 fn every_valid_pair_of_random_polygons_holds_on_its_intervals_with_the_object_in_the_way() {
     let mut rng = Rng::new(0x6a61_7773);
@@ -497,21 +525,9 @@ fn every_valid_pair_of_random_polygons_holds_on_its_intervals_with_the_object_in
             Vec::new()
         };
         let object = Obstacle::new(&poly).with_neighbours([neighbour.as_slice()]);
-        for i in 0..regions.len() {
-            for j in i + 1..regions.len() {
-                match searcher.search(&regions[i], &regions[j], &object, &s) {
-                    PairOutcome::Valid(found) => {
-                        valid_pairs += 1;
-                        assert_intervals_hold(&mut rng, &regions[i], &regions[j], &object, &s, &found);
-                    }
-                    PairOutcome::Rejected(PairRejection::JawCollision) => {
-                        collisions += 1;
-                        assert_no_clear_placement_on_a_grid(&regions[i], &regions[j], &object, &s);
-                    }
-                    PairOutcome::Rejected(_) => {}
-                }
-            }
-        }
+        let (valid, collided) = check_every_pair(&mut rng, &mut searcher, &regions, &object, &s);
+        valid_pairs += valid;
+        collisions += collided;
     }
     eprintln!("{valid_pairs} valid pairs, {collisions} jaw collisions");
     assert!(
@@ -544,25 +560,8 @@ fn a_stars_spikes_block_the_jaws_wherever_the_search_says_and_nowhere_else() {
         let rho = poly.iter().fold(0.0, |r: f64, v| r.max(v.distance(com)));
         let s = settings(0.5, com, rho, 6.0);
         let object = Obstacle::new(&poly);
-        let mut searcher = PairSearcher::new();
-        let (mut valid_pairs, mut collisions) = (0, 0);
-        for i in 0..n {
-            for j in i + 1..n {
-                match searcher.search(&regions[i], &regions[j], &object, &s) {
-                    PairOutcome::Valid(found) => {
-                        valid_pairs += 1;
-                        assert_intervals_hold(&mut rng, &regions[i], &regions[j], &object, &s, &found);
-                    }
-                    PairOutcome::Rejected(PairRejection::JawCollision) => {
-                        collisions += 1;
-                        assert_no_clear_placement_on_a_grid(&regions[i], &regions[j], &object, &s);
-                    }
-                    PairOutcome::Rejected(_) => {}
-                }
-            }
-        }
         assert_eq!(
-            (valid_pairs, collisions),
+            check_every_pair(&mut rng, &mut PairSearcher::new(), &regions, &object, &s),
             counts,
             "{n} sides: (valid, jaw_collision)"
         );
