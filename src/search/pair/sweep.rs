@@ -396,8 +396,8 @@ pub(super) fn reach(
 
 /// Whether every placement of the box is blocked, on the reference path q + s u, s in
 /// [0, length], with pad(s) = w / 2 + s k (`pad` = [w / 2, k], k the chord of the widest turn of
-/// direction, module doc) and every placement's own
-/// path at least `shortest` long. Two proofs, per side outside `region`'s inner half-plane:
+/// direction, module doc) and every placement's own path at least `shortest` long. Three proofs,
+/// per side outside `region`'s inner half-plane:
 ///
 /// - **Near**: the side comes within sweep - pad(s) of the reference point at s, tried at the
 ///   points of its closest approach the segment distance looks at (a crossing, or an endpoint and
@@ -410,6 +410,13 @@ pub(super) fn reach(
 ///   chain's sides, at a position along its path between that side's ends', on the path. This
 ///   settles boxes whose pad is far wider than the swept disc, where paths cross a long side or
 ///   a spike (its two sides) on either side of its tip.
+/// - **Ahead**: a side the reference path crosses has its ends on opposite sides of the
+///   reference line by that slack, q lies farther than w / 2 in front of the side's line, u
+///   heads towards it by more than k (its component along the side's normal), and both ends are
+///   within shortest - w / 2 of q: every placement's line then crosses the side, from a start in
+///   front of its line and heading towards it, so ahead of the start, and no farther than the
+///   farther end, on the path. This settles the side beside a notch, whose end at the notch's
+///   bottom lies behind the paths' starts.
 ///
 /// A "blocked" is never wrong; a missed witness only makes a cell be split once more.
 #[allow(clippy::too_many_arguments)]
@@ -448,7 +455,7 @@ fn path_is_blocked(
         )
     };
     // Sides the reference path crosses: a crossing near enough the contact is a "near" witness
-    // at distance 0, and each starts the chains of "across".
+    // at distance 0, each may be "ahead", and each starts the chains of "across".
     let path_box = bounds(q, end, 0.0);
     let crossed = sides.near_indices(q, end, 0.0).any(|k| {
         let (s0, s1) = sides.sides[k];
@@ -465,6 +472,21 @@ fn path_is_blocked(
         }
         if reach_at(s) > 0.0 {
             return true;
+        }
+        // "Ahead": the side's ends split every placement's line, and every placement starts in
+        // front of the side's line and heads towards it, close enough to reach it.
+        if let (Some(a), Some(b)) = (side_of(s0), side_of(s1)) {
+            let v = s1 - s0;
+            let n = Vec2::new(-v.y, v.x) / v.norm();
+            let (front, towards) = (n.dot(q - s0), n.dot(u));
+            if a != b
+                && front.abs() > half_width
+                && towards.abs() > chord
+                && front * towards < 0.0
+                && s0.distance(q).max(s1.distance(q)) + half_width <= shortest
+            {
+                return true;
+            }
         }
         let behind = || sides.walk(k, false, within, side_of);
         let ahead = || sides.walk(k, true, within, side_of);
@@ -543,6 +565,29 @@ fn segment_distance(p0: Point2, p1: Point2, q0: Point2, q1: Point2) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_side_the_path_crosses_blocks_the_box_only_if_every_start_is_in_front_of_it() {
+        // The reference path goes up from q = (0, 0); one long side crosses it at s = 1 px, at 45
+        // degrees, its ends 60 px either side. A start 10 px to the left, (-10, 0), lies beyond
+        // the side's line and its path up never meets the side, so a box that wide is not
+        // blocked; one 0.3 px wide is (every start in front of the side, heading towards it).
+        let p = Point2::new;
+        let mut sides = Sides::default();
+        sides.add(&[p(-60.0, -59.0), p(60.0, 61.0)]);
+        let region = RegionLine {
+            start: p(-50.0, -1.0),
+            tangent: Vec2::new(1.0, 0.0),
+            length_px: 100.0,
+            normal: Vec2::new(0.0, -1.0),
+        };
+        let (q, u) = (p(0.0, 0.0), Vec2::new(0.0, 1.0));
+        // A swept radius of 0.2 px: no "near" proof holds, only the sides' crossing decides.
+        let blocked =
+            |half_width: f64| path_is_blocked(&sides, &region, q, u, 100.0, 100.0, 0.2, [half_width, 0.0]);
+        assert!(blocked(0.3));
+        assert!(!blocked(10.0));
+    }
 
     #[test]
     fn segment_distance_is_zero_for_crossing_segments_and_the_gap_otherwise() {
