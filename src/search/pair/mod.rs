@@ -59,8 +59,9 @@ use crate::lp::{DenseSolver, Lp, LpOutcome, LpStatus, solve_clarabel};
 use serde::Serialize;
 
 /// Bisection steps on the factor that shrinks a box towards its centre until its closing paths
-/// are clear (the padding shrinks with the box, so smaller boxes clear more). 12: the box is
-/// then within 1/4096 of the widest clear one of that shape.
+/// are clear (the padding shrinks with the box, so smaller boxes clear more), at most: 12, the box
+/// then within 1/4096 of the widest clear one of that shape; fewer once a step is worth
+/// [`REACH_RESOLUTION_PX`] or less on the box's wider side.
 pub const SHRINK_BISECTIONS: usize = 12;
 
 /// The finest pad, px, to which the search for a clear placement refines its cells
@@ -332,16 +333,22 @@ fn clear_box(
     if !clear(0.0) {
         return None;
     }
-    Some(scaled(largest_holding(clear)))
+    let half_px = range.iter().fold(0.0, |m: f64, [lo, hi]| m.max(0.5 * (hi - lo)));
+    Some(scaled(largest_holding(clear, half_px)))
 }
 
-/// The largest factor in [0, 1] for which `holds` (true at 0), to [`SHRINK_BISECTIONS`] halvings.
-fn largest_holding(holds: impl Fn(f64) -> bool) -> f64 {
+/// The largest factor in [0, 1] for which `holds` (true at 0), to [`SHRINK_BISECTIONS`] halvings
+/// or until the factor's bracket is worth at most [`REACH_RESOLUTION_PX`] on a box side of
+/// half-width `half_px` (the sweep's own resolution: a finer box size would not be meant).
+fn largest_holding(holds: impl Fn(f64) -> bool, half_px: f64) -> f64 {
     if holds(1.0) {
         return 1.0;
     }
     let (mut good, mut bad) = (0.0, 1.0);
     for _ in 0..SHRINK_BISECTIONS {
+        if (bad - good) * half_px <= REACH_RESOLUTION_PX {
+            break;
+        }
         let mid = 0.5 * (good + bad);
         if holds(mid) {
             good = mid;
@@ -505,7 +512,7 @@ fn clear_box_around(
         box_keeps(difference, range, cone, limits_px)
             && approach_is_clear(object, regions, difference, range, fr, reach_px)
     };
-    scaled(largest_holding(holds))
+    scaled(largest_holding(holds, half[0].max(half[1])))
 }
 
 /// The placement at the box's centre, if it pinches and the hull test agrees.

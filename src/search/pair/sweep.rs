@@ -404,12 +404,14 @@ pub(super) fn reach(
 ///   its projection), each a true pair (s, distance).
 /// - **Across**: a chain of consecutive sides through one the reference path crosses has its
 ///   two end vertices on opposite sides of the reference line, each farther from it than
-///   k |e - q| + w / 2, and the positions along it of all its vertices e are within
-///   [0, shortest] by that same slack: every placement's line (its start within w / 2 of q, its
-///   direction within the chord k of u) then separates the chain's ends too, so it crosses one of the
-///   chain's sides, at a position along its path between that side's ends', on the path. This
-///   settles boxes whose pad is far wider than the swept disc, where paths cross a long side or
-///   a spike (its two sides) on either side of its tip.
+///   k |e - q| + w / 2, and all its vertices e more than w / 2 ahead of q along u and within
+///   shortest - w / 2 of q (with k < sqrt 2): every placement's line (its start within w / 2 of
+///   q, its direction within the chord k of u) then separates the chain's ends too, so it
+///   crosses one of the chain's sides; the crossing lies beyond the line across the path w / 2
+///   ahead of q, which every start is behind and every direction heads across (u . u' > 0), so
+///   it is ahead of the start, and no farther from it than a vertex, on the path. This settles
+///   boxes whose pad is far wider than the swept disc, where paths cross a long side or a spike
+///   (its two sides) on either side of its tip.
 /// - **Ahead**: a side the reference path crosses has its ends on opposite sides of the
 ///   reference line by that slack, q lies farther than w / 2 in front of the side's line, u
 ///   heads towards it by more than k (its component along the side's normal), and both ends are
@@ -436,9 +438,12 @@ fn path_is_blocked(
     let end = q + u * length;
     let inner = |p: Point2| (p - region.start).dot(region.normal) >= -TOUCH_TOLERANCE_PX;
     let slack = |e: Point2| chord * e.distance(q) + half_width;
+    // A vertex beyond the line across the path w / 2 ahead of q (every start is behind it, and
+    // with k < sqrt 2 every direction heads across it), and near enough for every path to reach.
     let within = |e: Point2| {
-        let s = (e - q).dot(u);
-        s - slack(e) >= 0.0 && s + slack(e) <= shortest
+        chord < std::f64::consts::SQRT_2
+            && (e - q).dot(u) > half_width
+            && e.distance(q) + half_width <= shortest
     };
     // Which side of every placement's line a vertex is on, if the slack settles it.
     let side_of = |e: Point2| {
@@ -587,6 +592,36 @@ mod tests {
             |half_width: f64| path_is_blocked(&sides, &region, q, u, 100.0, 100.0, 0.2, [half_width, 0.0]);
         assert!(blocked(0.3));
         assert!(!blocked(10.0));
+    }
+
+    #[test]
+    fn a_chain_across_the_path_blocks_the_box_only_if_it_lies_ahead_of_every_start() {
+        // The reference path goes up from q = (0, 0) and crosses the side (-8, -5) -> (30, 20) at
+        // s = 0.26 px; the chain (-30, 20), (-8, -5), (30, 20) has its ends 30 px either side.
+        // With starts 10 px either way, the start (-9, 0) lies above the chain's lower vertex
+        // and its path up meets nothing: the chain's vertex behind the starts settles nothing.
+        // The rest of the polygon lies below, behind every start.
+        let p = Point2::new;
+        let mut sides = Sides::default();
+        sides.add(&[
+            p(-30.0, 20.0),
+            p(-8.0, -5.0),
+            p(30.0, 20.0),
+            p(30.0, -50.0),
+            p(-30.0, -50.0),
+        ]);
+        let region = RegionLine {
+            start: p(-50.0, -1.0),
+            tangent: Vec2::new(1.0, 0.0),
+            length_px: 100.0,
+            normal: Vec2::new(0.0, -1.0),
+        };
+        let (q, u) = (p(0.0, 0.0), Vec2::new(0.0, 1.0));
+        let blocked =
+            |half_width: f64| path_is_blocked(&sides, &region, q, u, 100.0, 100.0, 0.2, [half_width, 0.0]);
+        assert!(!blocked(10.0));
+        // Starts within 0.1 px all lie in front of the crossed side, 0.22 px from its line.
+        assert!(blocked(0.1));
     }
 
     #[test]
