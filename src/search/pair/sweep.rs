@@ -571,57 +571,51 @@ fn segment_distance(p0: Point2, p1: Point2, q0: Point2, q1: Point2) -> f64 {
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_side_the_path_crosses_blocks_the_box_only_if_every_start_is_in_front_of_it() {
-        // The reference path goes up from q = (0, 0); one long side crosses it at s = 1 px, at 45
-        // degrees, its ends 60 px either side. A start 10 px to the left, (-10, 0), lies beyond
-        // the side's line and its path up never meets the side, so a box that wide is not
-        // blocked; one 0.3 px wide is (every start in front of the side, heading towards it).
-        let p = Point2::new;
+    /// `path_is_blocked` on `polygon` for the path going up from q = (0, 0), 100 px long, with
+    /// starts `half_width` px either way along the region line just below q, no turn, and a
+    /// swept radius of 0.2 px (so that no "near" proof holds: only the crossings decide).
+    fn blocked_upwards(polygon: &[Point2], half_width: f64) -> bool {
         let mut sides = Sides::default();
-        sides.add(&[p(-60.0, -59.0), p(60.0, 61.0)]);
+        sides.add(polygon);
         let region = RegionLine {
-            start: p(-50.0, -1.0),
+            start: Point2::new(-50.0, -1.0),
             tangent: Vec2::new(1.0, 0.0),
             length_px: 100.0,
             normal: Vec2::new(0.0, -1.0),
         };
-        let (q, u) = (p(0.0, 0.0), Vec2::new(0.0, 1.0));
-        // A swept radius of 0.2 px: no "near" proof holds, only the sides' crossing decides.
-        let blocked =
-            |half_width: f64| path_is_blocked(&sides, &region, q, u, 100.0, 100.0, 0.2, [half_width, 0.0]);
-        assert!(blocked(0.3));
-        assert!(!blocked(10.0));
+        let (q, u) = (Point2::new(0.0, 0.0), Vec2::new(0.0, 1.0));
+        path_is_blocked(&sides, &region, q, u, 100.0, 100.0, 0.2, [half_width, 0.0])
+    }
+
+    #[test]
+    fn a_side_the_path_crosses_blocks_the_box_only_if_every_start_is_in_front_of_it() {
+        // One long side crosses the path at s = 1 px, at 45 degrees, its ends 60 px either side.
+        // A start 10 px to the left, (-10, 0), lies beyond the side's line and its path up never
+        // meets the side, so a box that wide is not blocked; one 0.3 px wide is (every start in
+        // front of the side, heading towards it).
+        let side = [Point2::new(-60.0, -59.0), Point2::new(60.0, 61.0)];
+        assert!(blocked_upwards(&side, 0.3));
+        assert!(!blocked_upwards(&side, 10.0));
     }
 
     #[test]
     fn a_chain_across_the_path_blocks_the_box_only_if_it_lies_ahead_of_every_start() {
-        // The reference path goes up from q = (0, 0) and crosses the side (-8, -5) -> (30, 20) at
-        // s = 0.26 px; the chain (-30, 20), (-8, -5), (30, 20) has its ends 30 px either side.
-        // With starts 10 px either way, the start (-9, 0) lies above the chain's lower vertex
-        // and its path up meets nothing: the chain's vertex behind the starts settles nothing.
-        // The rest of the polygon lies below, behind every start.
+        // The path crosses the side (-8, -5) -> (30, 20) at s = 0.26 px; the chain (-30, 20),
+        // (-8, -5), (30, 20) has its ends 30 px either side. With starts 10 px either way, the
+        // start (-9, 0) lies above the chain's lower vertex and its path up meets nothing: the
+        // chain's vertex behind the starts settles nothing. The rest of the polygon lies below,
+        // behind every start.
         let p = Point2::new;
-        let mut sides = Sides::default();
-        sides.add(&[
+        let polygon = [
             p(-30.0, 20.0),
             p(-8.0, -5.0),
             p(30.0, 20.0),
             p(30.0, -50.0),
             p(-30.0, -50.0),
-        ]);
-        let region = RegionLine {
-            start: p(-50.0, -1.0),
-            tangent: Vec2::new(1.0, 0.0),
-            length_px: 100.0,
-            normal: Vec2::new(0.0, -1.0),
-        };
-        let (q, u) = (p(0.0, 0.0), Vec2::new(0.0, 1.0));
-        let blocked =
-            |half_width: f64| path_is_blocked(&sides, &region, q, u, 100.0, 100.0, 0.2, [half_width, 0.0]);
-        assert!(!blocked(10.0));
+        ];
+        assert!(!blocked_upwards(&polygon, 10.0));
         // Starts within 0.1 px all lie in front of the crossed side, 0.22 px from its line.
-        assert!(blocked(0.1));
+        assert!(blocked_upwards(&polygon, 0.1));
     }
 
     #[test]
