@@ -1,7 +1,8 @@
 """Real graspd servers and a real headless Chromium for the console's tests.
 
 The servers are the release binary (``GRASPD_BIN``, else ``<repo>/target/release/graspd``) on a free
-loopback port, one without keys and one with keys, as clients/python/tests/conftest.py starts them.
+loopback port, one without keys and one with keys, started by the Python client tests' own
+``support.start_server``.
 The browser is the system's Chromium (``CHROMIUM``, default /usr/bin/chromium) driven by Playwright,
 never a browser Playwright downloads, with a fresh profile and no background networking. Every page
 routes every request through a guard: a request to anything but 127.0.0.1 is recorded and aborted,
@@ -11,11 +12,8 @@ and the test fails if one was seen.
 from __future__ import annotations
 
 import os
-import subprocess
 import sys
 import tempfile
-import time
-import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 from urllib.parse import urlsplit
@@ -24,9 +22,9 @@ import pytest
 from playwright.sync_api import BrowserContext, Page, Route, sync_playwright
 
 REPO = Path(__file__).resolve().parents[2]
-# The Python client's test support (standard library only): the server handle and a free port.
+# The Python client's test support: the server handle and the starter.
 sys.path.insert(0, str(REPO / "clients" / "python" / "tests"))
-from support import Server, free_port  # noqa: E402
+from support import Server, start_server  # noqa: E402
 KEY = "key-of-the-console-cell-0123"
 CHROMIUM_FLAGS = [
     "--headless",
@@ -38,38 +36,6 @@ CHROMIUM_FLAGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
-
-
-def start_server(settings: dict[str, str], log_dir: Path, name: str) -> Server:
-    given = os.environ.get("GRASPD_BIN")
-    binary = Path(given) if given else REPO / "target" / "release" / "graspd"
-    if not binary.is_file():
-        pytest.fail(f"no graspd binary at {binary}: run `cargo build --release`", pytrace=False)
-    env = {k: v for k, v in os.environ.items() if not k.startswith("GRASPD_")}
-    env.update({f"GRASPD_{k.upper()}": v for k, v in settings.items()})
-    env.setdefault("GRASPD_LOG_FILTER", "warn")
-    for attempt in range(3):
-        port = free_port()
-        log = log_dir / f"{name}-{attempt}.log"
-        with log.open("wb") as out:
-            process = subprocess.Popen(
-                [str(binary), "serve", "--bind", f"127.0.0.1:{port}"],
-                stdin=subprocess.DEVNULL,
-                stdout=out,
-                stderr=subprocess.STDOUT,
-                env=env,
-            )
-        server = Server(url=f"http://127.0.0.1:{port}", process=process, log_path=log)
-        deadline = time.monotonic() + 15
-        while time.monotonic() < deadline and process.poll() is None:
-            try:
-                with urllib.request.urlopen(f"{server.url}/healthz", timeout=1) as r:
-                    if r.status == 200:
-                        return server
-            except OSError:
-                time.sleep(0.05)
-        server.stop()
-    raise RuntimeError(f"graspd ({name}) did not start; its log ends with:\n{server.log_tail()}")
 
 
 @pytest.fixture(scope="session")
