@@ -151,7 +151,7 @@ pub fn object_mask(
             };
             format!("{source} has no object pixel in {place}")
         })?;
-        let min_area_px = params.min_area_in(window.width, window.height);
+        let min_area_px = params.min_area_in(window.width, window.height, false);
         if (component.filled_area_px as f64) < min_area_px {
             return Err(format!(
                 "the largest component has {} px (holes filled), below min_area_px = {min_area_px}",

@@ -55,7 +55,8 @@
 //! | holes within 3 / 4 / 8 px | 56, 0.67, 0.65 / 57, 0.66, 0.66 / 57, 0.62, 0.66 | 12/12 |
 //! | holes within 3 px and heights from the band (5 mm) up within 2-3 px | 55/86, P 0.61, R 0.64 | |
 //! | + softer creases (35 deg) where the colour changes by 100 | 61/86, P 0.70, R 0.71 | 12/12 |
-//! | + pieces below twice the smallest height dropped (today) | 61/86, P 0.72, R 0.71 | 12/12 |
+//! | + pieces below twice the smallest height dropped | 61/86, P 0.72, R 0.71 | 12/12 |
+//! | + the objects stage's smallest object at 0.2 % of the frame, not 0.1 % (today; just before, 54 of 77 returned were matched, now 54 of 68) | 61/86, P 0.79, R 0.71 | 12/12 |
 //!
 //! At 40 degrees the real scenes' creases that belong to one object (a drill's handle against
 //! its body, a mug's inside against its wall, glass with noisy depth) cut it apart.

@@ -152,7 +152,11 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
     let mut warnings = segmented.warnings;
     let candidates = match segmented.binary {
         Ok(mut binary) => {
-            let min_area_px = params.min_area_in(segmented.window.width, segmented.window.height);
+            let min_area_px = params.min_area_in(
+                segmented.window.width,
+                segmented.window.height,
+                input.depth.is_some(),
+            );
             let mut blobs = crate::mask::component::components_filled(&binary, min_area_px);
             let colour =
                 input.depth.is_some() || input.background.is_some() || route == Segmentation::Surface;
@@ -197,7 +201,11 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
     let mut found = objects::select(
         candidates,
         segmented.window,
-        objects::Source::Segmentation,
+        if input.depth.is_some() {
+            objects::Source::Depth
+        } else {
+            objects::Source::Segmentation
+        },
         params,
         warnings,
         width,

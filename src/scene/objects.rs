@@ -52,6 +52,8 @@ impl Found {
 pub enum Source {
     Client,
     Segmentation,
+    /// Segmentation of a depth frame (the RGB-D and stereo routes): its own smallest object.
+    Depth,
 }
 
 /// One candidate per distinct non-zero label in the window: its largest piece (holes filled),
@@ -94,7 +96,7 @@ pub(crate) fn label_blobs(
             .into_iter()
             .rev()
             .max_by_key(|b| b.filled_area_px)
-            .filter(|b| b.filled_area_px as f64 >= params.min_area_in(window.width, window.height))
+            .filter(|b| b.filled_area_px as f64 >= params.min_area_in(window.width, window.height, false))
         else {
             continue;
         };
@@ -131,7 +133,7 @@ pub(crate) fn select(
     height: u32,
 ) -> Found {
     let place = window.describe(width, height);
-    let drop_border = source == Source::Segmentation && params.border_objects == BorderObjects::Drop;
+    let drop_border = source != Source::Client && params.border_objects == BorderObjects::Drop;
     let total = candidates.len();
     let mut kept: Vec<(Blob, Option<u32>)> = candidates
         .into_iter()
@@ -152,7 +154,7 @@ pub(crate) fn select(
     if found == 0 {
         let from = match source {
             Source::Client => "the client mask has no object",
-            Source::Segmentation => "the segmentation found no object",
+            Source::Segmentation | Source::Depth => "the segmentation found no object",
         };
         let border = if border_dropped > 0 {
             format!(
@@ -166,7 +168,7 @@ pub(crate) fn select(
             "no_object_found",
             format!(
                 "{from} of at least min_area_px = {} px in {place}{border}",
-                params.min_area_in(window.width, window.height)
+                params.min_area_in(window.width, window.height, source == Source::Depth)
             ),
         ));
     }

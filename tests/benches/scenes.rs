@@ -31,7 +31,10 @@ fn run(title: &str, folders: &[SceneFolder], params: &PlanParams) {
             .unwrap_or_else(|e| panic!("{}: {e}", folder.name))
             .to_rgb8();
         let base = SceneScore::new(
-            &baseline_objects(&rgb, params.min_area_in(rgb.width(), rgb.height()) as usize),
+            &baseline_objects(
+                &rgb,
+                params.min_area_in(rgb.width(), rgb.height(), false) as usize,
+            ),
             &[],
             &labels,
             folder.partial,

@@ -575,7 +575,7 @@ pub fn score_rgbd_folder(
     let depth = image::open(folder.dir.join("depth.png"))
         .unwrap_or_else(|e| panic!("{}: {e}", folder.name))
         .to_luma16();
-    let min_area_px = params.min_area_in(depth.width(), depth.height()) as usize;
+    let min_area_px = params.min_area_in(depth.width(), depth.height(), false) as usize;
     let base = SceneScore::new(
         &depth_baseline_objects(&depth, &camera, min_area_px),
         &[],

@@ -329,3 +329,78 @@ fn assert_inside_both_cones(g: &graspd::grasps::Grasp, mu: f64) {
         jaws.closing_axis.dot(&approach).asin().to_degrees()
     );
 }
+
+/// The depth routes' smallest object by default is two thousandths of the frame (README,
+/// `min_area_px`): a peg covering between one and two thousandths of the picture is not an object
+/// on the RGB-D route unless `min_area_px` says so; the box beside it is found either way.
+#[test]
+fn on_the_rgbd_route_a_part_below_two_thousandths_of_the_frame_is_an_object_only_when_min_area_px_says_so() {
+    let part = |solid, colour| render::Part {
+        solid,
+        colour,
+        labelled: true,
+        base_m: 0.0,
+    };
+    let scene = render::Scene {
+        name: "box_and_peg",
+        tilt_deg: 35.0,
+        distance_m: 0.8,
+        seed: 9,
+        parts: vec![
+            part(
+                render::Solid::Box {
+                    x: -0.08,
+                    y: 0.0,
+                    half: [0.05, 0.04],
+                    height: 0.06,
+                    yaw: 0.3,
+                },
+                [0.8, 0.2, 0.15],
+            ),
+            part(
+                render::Solid::Cylinder {
+                    x: 0.12,
+                    y: 0.02,
+                    radius: 0.014,
+                    height: 0.035,
+                },
+                [0.2, 0.3, 0.8],
+            ),
+        ],
+    };
+    let frame = render::render(&scene);
+    let labels = Labels::from_gray(&frame.labels);
+    let frame_px = f64::from(render::WIDTH_PX * render::HEIGHT_PX);
+    let peg_px = labels.areas[2] as f64;
+    assert!(
+        peg_px > 0.0012 * frame_px && peg_px < 0.0018 * frame_px,
+        "the peg covers {peg_px} px of {frame_px}: the test needs it between 0.12 and 0.18 %"
+    );
+    let found = |min_area_px: Option<f64>| {
+        let params = PlanParams {
+            max_valid: Some(0),
+            best: 0,
+            min_area_px,
+            ..PlanParams::default()
+        };
+        let db = plan_rgbd_bytes(
+            scene.name,
+            &frame.color_png(),
+            &frame.depth_png(),
+            render_camera(),
+            &params,
+        );
+        let mut found: Vec<u16> = match_objects(&ours_of(&db).objects, &labels)
+            .iter()
+            .map(|m| m.label)
+            .collect();
+        found.sort_unstable();
+        (found, db.objects.len())
+    };
+    assert_eq!(found(None), (vec![1], 1), "by default only the box");
+    assert_eq!(
+        found(Some(0.001 * frame_px)),
+        (vec![1, 2], 2),
+        "with min_area_px at a thousandth, the peg too"
+    );
+}

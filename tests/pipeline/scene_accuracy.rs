@@ -37,7 +37,7 @@ fn evaluate(title: &str, folders: &[SceneFolder]) -> Vec<(String, SceneScore, Sc
             .unwrap_or_else(|e| panic!("{}: {e}", folder.name))
             .to_rgb8();
         // The baseline keeps components as large as the pipeline's smallest object.
-        let min_area_px = params.min_area_in(rgb.width(), rgb.height()) as usize;
+        let min_area_px = params.min_area_in(rgb.width(), rgb.height(), false) as usize;
         let base = SceneScore::new(&baseline_objects(&rgb, min_area_px), &[], &labels, folder.partial);
         table += &format!("{}\n", table_row(&folder.name, &ours, &base));
         ours_total.add(&ours);
@@ -166,7 +166,7 @@ const RGBD_FLOORS: &[(&str, f64, f64)] = &[
 
 /// The shared depth scenes' pooled (precision, recall) floors at today's figures (issue 15's
 /// target is 0.8 and 0.8; the printed table gives the figures).
-const SHARED_RGBD_FLOORS: (f64, f64) = (0.7, 0.7);
+const SHARED_RGBD_FLOORS: (f64, f64) = (0.75, 0.7);
 
 #[test]
 fn on_our_rendered_rgbd_scenes_the_parts_hold_their_floors() {

@@ -254,7 +254,8 @@ class PlanParams:
     polarity: str
     fit_tolerance_px: float
     merge_angle_deg: float
-    #: Smallest object, px^2; ``None``: the server's default, 0.1 % of the image (or roi), at least 64.
+    #: Smallest object, px^2; ``None``: the server's default, 0.1 % of the image (or roi; 0.2 % on
+    #: the RGB-D and stereo routes), at least 64.
     min_area_px: float | None
     #: ``all`` (every object found) or ``largest``.
     objects: str
