@@ -17,6 +17,7 @@ import os
 import subprocess
 import time
 import urllib.error
+from http.client import HTTPException
 
 import pytest
 
@@ -56,6 +57,11 @@ class Stack:
             return haproxy_states(self.stats)
         except (urllib.error.URLError, ConnectionError, OSError):
             return {}
+
+    def lb_log(self, chars: int = 3000) -> str:
+        """The tail of HAProxy's log (its request lines say how each request ended)."""
+        logs = subprocess.run([PODMAN, "logs", f"{PROJECT}_lb_1"], capture_output=True, text=True)
+        return (logs.stdout + logs.stderr)[-chars:]
 
     def wait_for(self, want: dict[str, str], seconds: float) -> dict[str, str]:
         deadline = time.monotonic() + seconds
@@ -137,16 +143,22 @@ def test_a_replica_stopped_with_sigterm_loses_no_request_and_comes_back(stack):
     stack.wait_for({n: "UP" for n in NAMES}, 30)
     victim = f"{PROJECT}_graspd_2"
     stop = subprocess.Popen([PODMAN, "stop", "-t", "35", victim], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    statuses: list[int] = []
-    deadline = time.monotonic() + 20
+    statuses: list[int | str] = []
+    started = time.monotonic()
+    deadline = started + 20
     while time.monotonic() < deadline:
-        statuses.append(analyze(stack.url))
+        try:
+            statuses.append(analyze(stack.url))
+        except (HTTPException, ConnectionError) as e:
+            # A request lost without an answer is this test's failure; the time since the stop
+            # and HAProxy's log lines below say where it was lost.
+            statuses.append(f"{type(e).__name__} {time.monotonic() - started:.2f} s after the stop")
         states = stack.states()
         if stop.poll() is not None and sum(1 for n in NAMES if states.get(n, "").startswith("UP")) == 2:
             break
     assert stop.wait(timeout=40) == 0, stop.stderr.read() if stop.stderr else ""
-    print(f"while {victim} stopped: {len(statuses)} requests, statuses {sorted(set(statuses))}, HAProxy {states}")
-    assert statuses and set(statuses) == {200}, statuses
+    print(f"while {victim} stopped: {len(statuses)} requests, statuses {sorted(set(map(str, statuses)))}, HAProxy {states}")
+    assert statuses and set(statuses) == {200}, f"{statuses}; HAProxy's log:\n{stack.lb_log()}"
     assert sum(1 for n in NAMES if states.get(n, "").startswith("UP")) == 2, states
     exited = json.loads(subprocess.run([PODMAN, "inspect", victim], capture_output=True, text=True).stdout)[0]
     assert exited["State"]["ExitCode"] == 0, exited["State"]
