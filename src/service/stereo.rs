@@ -57,11 +57,12 @@ pub const DISPARITY_FORMATS: &[&str] = &["png16", "color"];
 
 /// Plan grasps in 3-D from a rectified stereo pair.
 ///
-/// The object is segmented and planned in the left image as by `/v1/plan`; its disparity on the
-/// object's box gives the top-surface plane (RANSAC, then least squares), and every contact of the
-/// valid and best grasps gains `point_m` and `normal` in the rectified left camera's optical frame
-/// (metres; x right, y down, z forward), every grasp an `approach`, and the database a `stereo`
-/// part. `finger_radius_m` is converted to pixels at the object's depth.
+/// The disparity (of the whole frame, or of `roi` with `roi_margin_px` around it) becomes depth,
+/// and the objects are found by it as on `/v1/plan/rgbd`: what stands on the support plane,
+/// each planned in the left image and lifted on its own top surface. Every contact of the valid
+/// and best grasps gains `point_m` and `normal` in the rectified left camera's optical frame
+/// (metres; x right, y down, z forward), every grasp an `approach`, and the database a `scene`
+/// and a `stereo` part. `finger_radius_m` is converted to pixels at each object's depth.
 #[utoipa::path(
     post,
     path = "/v1/plan/stereo",
