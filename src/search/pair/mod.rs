@@ -51,7 +51,7 @@ pub use self::sweep::{OPEN_JAW_TRAVEL, Obstacle};
 use self::clip::{Difference, Placements};
 use self::cone::DirectionCone;
 use self::interval_lp::interval_lp;
-use self::sweep::{Reach, approach_is_clear, approach_shortfall_px, reach};
+use self::sweep::{Approach, Reach};
 use super::RegionLine;
 use crate::closure::{Contact, pair_min_friction, pair_pinches, wrench_hull_test};
 use crate::geometry::{Point2, Vec2};
@@ -234,27 +234,16 @@ impl PairSearcher {
                 OpeningExceeded
             });
         };
-        let clear = clear_box(object, [a, b], &difference, boxed, settings).or_else(|| {
-            let p = first_clear(
-                &mut self.cells,
-                object,
-                [a, b],
-                &difference,
-                &closing,
-                &cone,
-                limits,
-                settings,
-            )?;
-            Some(clear_box_around(
-                object,
-                [a, b],
-                &difference,
-                p,
-                boxed,
-                &cone,
-                limits,
-                settings,
-            ))
+        let approach = Approach {
+            obstacle: object,
+            regions: [a, b],
+            difference: &difference,
+            finger_radius_px: settings.finger_radius_px,
+            pad_reach_px: settings.pad_reach_px(),
+        };
+        let clear = clear_box(&approach, boxed).or_else(|| {
+            let p = first_clear(&mut self.cells, &approach, &closing, &cone, limits)?;
+            Some(clear_box_around(&approach, p, boxed, &cone, limits))
         });
         let Some(clear) = clear else {
             return PairOutcome::Rejected(JawCollision);
@@ -315,21 +304,14 @@ fn box_keeps(
 
 /// The largest box towards `range`'s centre whose closing paths are clear, or None when even its
 /// centre collides.
-fn clear_box(
-    object: &Obstacle,
-    regions: [&RegionLine; 2],
-    difference: &Difference,
-    range: [[f64; 2]; 2],
-    settings: &PairSettings,
-) -> Option<[[f64; 2]; 2]> {
+fn clear_box(approach: &Approach, range: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
     let scaled = |f: f64| {
         range.map(|[lo, hi]| {
             let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo) * f);
             [mid - half, mid + half]
         })
     };
-    let (fr, reach) = (settings.finger_radius_px, settings.pad_reach_px());
-    let clear = |f: f64| approach_is_clear(object, regions, difference, scaled(f), fr, reach);
+    let clear = |f: f64| approach.is_clear(scaled(f));
     if !clear(0.0) {
         return None;
     }
@@ -368,18 +350,14 @@ fn largest_holding(holds: impl Fn(f64) -> bool, half_px: f64) -> f64 {
 /// Complete to that resolution: a placement whose paths clear the object by twice the finest pad
 /// lies in cells never dropped, and the finest of them has a tried placement that clears. At most
 /// [`REACH_CELL_BUDGET`] cells are examined.
-#[allow(clippy::too_many_arguments)]
 fn first_clear(
     cells: &mut std::collections::BinaryHeap<Cell>,
-    object: &Obstacle,
-    regions: [&RegionLine; 2],
-    difference: &Difference,
+    approach: &Approach,
     closing: &Placements,
     cone: &DirectionCone,
     limits_px: [f64; 2],
-    settings: &PairSettings,
 ) -> Option<Vec2> {
-    let (fr, reach_px) = (settings.finger_radius_px, settings.pad_reach_px());
+    let difference = approach.difference;
     let v = closing.vertices();
     let lo = v.iter().fold(Vec2::new(f64::INFINITY, f64::INFINITY), |m, p| {
         Vec2::new(m.x.min(p.x), m.y.min(p.y))
@@ -412,13 +390,13 @@ fn first_clear(
             continue;
         }
         let cell = [[lo.x, hi.x], [lo.y, hi.y]];
-        let Reach::Unsure { pad_px } = reach(object, regions, difference, cell, fr, reach_px) else {
+        let Reach::Unsure { pad_px } = approach.reach(cell) else {
             continue;
         };
         let Some(p) = range.placement_between(difference, limits_px[0], limits_px[1]) else {
             continue;
         };
-        let shortfall_px = approach_shortfall_px(object, regions, difference, p, fr, reach_px);
+        let shortfall_px = approach.shortfall_px(p);
         if shortfall_px <= 0.0 {
             return Some(p);
         }
@@ -484,33 +462,27 @@ impl Ord for Cell {
 /// The largest box about the clear placement `p`, of the interval LP box's shape, that keeps the
 /// cone and the distance limits and whose closing paths are clear (bisection on its size, as in
 /// [`clear_box`]); at worst the placement alone.
-#[allow(clippy::too_many_arguments)]
 fn clear_box_around(
-    object: &Obstacle,
-    regions: [&RegionLine; 2],
-    difference: &Difference,
+    approach: &Approach,
     p: Vec2,
     shape: [[f64; 2]; 2],
     cone: &DirectionCone,
     limits_px: [f64; 2],
-    settings: &PairSettings,
 ) -> [[f64; 2]; 2] {
     let centre = [p.x, p.y];
     let half: [f64; 2] = std::array::from_fn(|i| {
         let wanted = 0.5 * (shape[i][1] - shape[i][0]);
         wanted
             .min(centre[i])
-            .min(regions[i].length_px - centre[i])
+            .min(approach.regions[i].length_px - centre[i])
             .max(0.0)
     });
     let scaled = |f: f64| -> [[f64; 2]; 2] {
         std::array::from_fn(|i| [centre[i] - half[i] * f, centre[i] + half[i] * f])
     };
-    let (fr, reach_px) = (settings.finger_radius_px, settings.pad_reach_px());
     let holds = |f: f64| {
         let range = scaled(f);
-        box_keeps(difference, range, cone, limits_px)
-            && approach_is_clear(object, regions, difference, range, fr, reach_px)
+        box_keeps(approach.difference, range, cone, limits_px) && approach.is_clear(range)
     };
     scaled(largest_holding(holds, half[0].max(half[1])))
 }

@@ -209,187 +209,155 @@ struct FingerPath<'r> {
     travel: f64,
 }
 
-/// Both fingers' reference paths of the box `range`, the chord k of the widest turn of direction
-/// and the swept radius (module doc); None when the centre's contacts coincide.
-fn box_paths<'r>(
-    obstacle: &Obstacle,
-    regions: [&'r RegionLine; 2],
-    difference: &Difference,
-    range: [[f64; 2]; 2],
-    finger_radius_px: f64,
-    pad_reach_px: f64,
-) -> Option<([FingerPath<'r>; 2], f64, f64)> {
-    let centre = Vec2::new(
-        0.5 * (range[0][0] + range[0][1]),
-        0.5 * (range[1][0] + range[1][1]),
-    );
-    let direction = difference.at(centre).normalized()?;
-    // The chord from the widest turn's cosine.
-    let mut least_cos = 1.0f64;
-    for beta_a in range[0] {
-        for beta_b in range[1] {
-            if let Some(d) = difference.at(Vec2::new(beta_a, beta_b)).normalized() {
-                least_cos = least_cos.min(direction.dot(d));
+/// One pair's closing check: the obstacle, the two regions and their difference, and the
+/// fingertip's radius and pad reach, px. Built once per pair; every box and placement the search
+/// tries is checked against it.
+pub(super) struct Approach<'a> {
+    pub obstacle: &'a Obstacle,
+    pub regions: [&'a RegionLine; 2],
+    pub difference: &'a Difference,
+    pub finger_radius_px: f64,
+    pub pad_reach_px: f64,
+}
+
+impl<'a> Approach<'a> {
+    /// Both fingers' reference paths of the box `range`, the chord k of the widest turn of
+    /// direction and the swept radius (module doc); None when the centre's contacts coincide.
+    fn box_paths(&self, range: [[f64; 2]; 2]) -> Option<([FingerPath<'a>; 2], f64, f64)> {
+        let centre = Vec2::new(
+            0.5 * (range[0][0] + range[0][1]),
+            0.5 * (range[1][0] + range[1][1]),
+        );
+        let direction = self.difference.at(centre).normalized()?;
+        // The chord from the widest turn's cosine.
+        let mut least_cos = 1.0f64;
+        for beta_a in range[0] {
+            for beta_b in range[1] {
+                if let Some(d) = self.difference.at(Vec2::new(beta_a, beta_b)).normalized() {
+                    least_cos = least_cos.min(direction.dot(d));
+                }
             }
         }
-    }
-    let chord = (2.0 * (1.0 - least_cos)).max(0.0).sqrt();
-    let fr = finger_radius_px.max(0.0);
-    // The swept disc about the tip's centre: the tip's, or the pad's reach across the line.
-    let sweep_px = pad_reach_px.max(fr);
-    // Finger a moves along +d, so it comes from -d; finger b the other way.
-    let finger = |i: usize, from: f64| {
-        let region = regions[i];
-        let half_width = 0.5 * (range[i][1] - range[i][0]);
-        let q = region.at(0.5 * (range[i][0] + range[i][1])) - region.normal * fr;
-        FingerPath {
-            region,
-            q,
-            u: direction * from,
-            half_width,
-            far: q.distance(obstacle.centre) + half_width + obstacle.radius_px + sweep_px + 1.0,
-            travel: OPEN_JAW_TRAVEL * sweep_px,
-        }
-    };
-    Some(([finger(0, -1.0), finger(1, 1.0)], chord, sweep_px))
-}
-
-/// Whether both fingertip discs reach every placement of the box `range` (px along `a` and `b`)
-/// without cutting into `obstacle` (module doc): each reference path clear by the swept radius
-/// plus the pad, on the whole path or else piece by piece with each piece's pad (the pad grows
-/// along the path, w / 2 + s k, so a side the path passes near the contact settles a box much
-/// larger than the pad at S would allow). The box's contact lines must lie in the pinch cone.
-pub(super) fn approach_is_clear(
-    obstacle: &Obstacle,
-    regions: [&RegionLine; 2],
-    difference: &Difference,
-    range: [[f64; 2]; 2],
-    finger_radius_px: f64,
-    pad_reach_px: f64,
-) -> bool {
-    let Some((fingers, chord, sweep_px)) = box_paths(
-        obstacle,
-        regions,
-        difference,
-        range,
-        finger_radius_px,
-        pad_reach_px,
-    ) else {
-        return false;
-    };
-    fingers.iter().all(|f| {
-        let pad = |s: f64| f.half_width + s * chord;
-        let at = |s: f64| f.q + f.u * s;
-        let clear = |from: f64, to: f64, own: f64, open: f64| {
-            path_is_clear(
-                &obstacle.own,
-                f.region,
-                at(from * own),
-                at(to * own),
-                sweep_px + pad(to * own),
-            ) && path_is_clear(
-                &obstacle.neighbours,
-                f.region,
-                at(from * open),
-                at(to * open),
-                sweep_px + pad(to * open),
-            )
+        let chord = (2.0 * (1.0 - least_cos)).max(0.0).sqrt();
+        let fr = self.finger_radius_px.max(0.0);
+        // The swept disc about the tip's centre: the tip's, or the pad's reach across the line.
+        let sweep_px = self.pad_reach_px.max(fr);
+        let obstacle = self.obstacle;
+        // Finger a moves along +d, so it comes from -d; finger b the other way.
+        let finger = |i: usize, from: f64| {
+            let region = self.regions[i];
+            let half_width = 0.5 * (range[i][1] - range[i][0]);
+            let q = region.at(0.5 * (range[i][0] + range[i][1])) - region.normal * fr;
+            FingerPath {
+                region,
+                q,
+                u: direction * from,
+                half_width,
+                far: q.distance(obstacle.centre) + half_width + obstacle.radius_px + sweep_px + 1.0,
+                travel: OPEN_JAW_TRAVEL * sweep_px,
+            }
         };
-        // With no turn (a single placement, or a box along one line) one piece is the whole.
-        clear(0.0, 1.0, f.far, f.travel)
-            || (chord > 0.0
-                && (0..PATH_PIECES.len()).all(|k| {
-                    let from = if k == 0 { 0.0 } else { PATH_PIECES[k - 1] };
-                    clear(from, PATH_PIECES[k], f.far, f.travel)
-                }))
-    })
-}
+        Some(([finger(0, -1.0), finger(1, 1.0)], chord, sweep_px))
+    }
 
-/// How far the closing paths of the single placement `p` (px along `a` and `b`) come inside the
-/// swept radius of the nearest side, px: zero when they are clear (`approach_is_clear` on the
-/// point), more the deeper they cut. The refinement tries the least blocked cells first.
-pub(super) fn approach_shortfall_px(
-    obstacle: &Obstacle,
-    regions: [&RegionLine; 2],
-    difference: &Difference,
-    p: Vec2,
-    finger_radius_px: f64,
-    pad_reach_px: f64,
-) -> f64 {
-    let point = [[p.x, p.x], [p.y, p.y]];
-    let Some((fingers, _, sweep_px)) = box_paths(
-        obstacle,
-        regions,
-        difference,
-        point,
-        finger_radius_px,
-        pad_reach_px,
-    ) else {
-        return f64::INFINITY;
-    };
-    fingers
-        .iter()
-        .map(|f| {
-            shortfalls(&obstacle.own, f.region, f.q, f.q + f.u * f.far, sweep_px)
-                .chain(shortfalls(
+    /// Whether both fingertip discs reach every placement of the box `range` (px along `a` and
+    /// `b`) without cutting into the obstacle (module doc): each reference path clear by the
+    /// swept radius plus the pad, on the whole path or else piece by piece with each piece's pad
+    /// (the pad grows along the path, w / 2 + s k, so a side the path passes near the contact
+    /// settles a box much larger than the pad at S would allow). The box's contact lines must lie
+    /// in the pinch cone.
+    pub(super) fn is_clear(&self, range: [[f64; 2]; 2]) -> bool {
+        let Some((fingers, chord, sweep_px)) = self.box_paths(range) else {
+            return false;
+        };
+        let obstacle = self.obstacle;
+        fingers.iter().all(|f| {
+            let pad = |s: f64| f.half_width + s * chord;
+            let at = |s: f64| f.q + f.u * s;
+            let clear = |from: f64, to: f64, own: f64, open: f64| {
+                path_is_clear(
+                    &obstacle.own,
+                    f.region,
+                    at(from * own),
+                    at(to * own),
+                    sweep_px + pad(to * own),
+                ) && path_is_clear(
+                    &obstacle.neighbours,
+                    f.region,
+                    at(from * open),
+                    at(to * open),
+                    sweep_px + pad(to * open),
+                )
+            };
+            // With no turn (a single placement, or a box along one line) one piece is the whole.
+            clear(0.0, 1.0, f.far, f.travel)
+                || (chord > 0.0
+                    && (0..PATH_PIECES.len()).all(|k| {
+                        let from = if k == 0 { 0.0 } else { PATH_PIECES[k - 1] };
+                        clear(from, PATH_PIECES[k], f.far, f.travel)
+                    }))
+        })
+    }
+
+    /// How far the closing paths of the single placement `p` (px along `a` and `b`) come inside
+    /// the swept radius of the nearest side, px: zero when they are clear (`is_clear` on the
+    /// point), more the deeper they cut. The refinement tries the least blocked cells first.
+    pub(super) fn shortfall_px(&self, p: Vec2) -> f64 {
+        let Some((fingers, _, sweep_px)) = self.box_paths([[p.x, p.x], [p.y, p.y]]) else {
+            return f64::INFINITY;
+        };
+        let obstacle = self.obstacle;
+        fingers
+            .iter()
+            .map(|f| {
+                shortfalls(&obstacle.own, f.region, f.q, f.q + f.u * f.far, sweep_px)
+                    .chain(shortfalls(
+                        &obstacle.neighbours,
+                        f.region,
+                        f.q,
+                        f.q + f.u * f.travel,
+                        sweep_px,
+                    ))
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// Whether `path_is_blocked` proves every placement of the box `range` blocked, for either
+    /// finger (module doc). Whether the box is clear is not asked: the refinement tries a
+    /// placement of every unproved cell exactly, which a clear cell's would pass.
+    pub(super) fn reach(&self, range: [[f64; 2]; 2]) -> Reach {
+        let Some((fingers, chord, sweep_px)) = self.box_paths(range) else {
+            return Reach::Unsure {
+                pad_px: f64::INFINITY,
+            };
+        };
+        let obstacle = self.obstacle;
+        let blocked = fingers.iter().any(|f| {
+            let pads = [f.half_width, chord];
+            // Every placement's own S is at least far - w (its start is within w / 2 of q).
+            let shortest = f.far - 2.0 * f.half_width;
+            path_is_blocked(&obstacle.own, f.region, f.q, f.u, f.far, shortest, sweep_px, pads)
+                || path_is_blocked(
                     &obstacle.neighbours,
                     f.region,
                     f.q,
-                    f.q + f.u * f.travel,
+                    f.u,
+                    f.travel,
+                    f.travel,
                     sweep_px,
-                ))
-                .fold(0.0, f64::max)
-        })
-        .fold(0.0, f64::max)
-}
-
-/// Whether `path_is_blocked` proves every placement of the box `range` blocked, for either
-/// finger (module doc). Whether the box is clear is not asked: the refinement tries a placement
-/// of every unproved cell exactly, which a clear cell's would pass.
-pub(super) fn reach(
-    obstacle: &Obstacle,
-    regions: [&RegionLine; 2],
-    difference: &Difference,
-    range: [[f64; 2]; 2],
-    finger_radius_px: f64,
-    pad_reach_px: f64,
-) -> Reach {
-    let Some((fingers, chord, sweep_px)) = box_paths(
-        obstacle,
-        regions,
-        difference,
-        range,
-        finger_radius_px,
-        pad_reach_px,
-    ) else {
-        return Reach::Unsure {
-            pad_px: f64::INFINITY,
-        };
-    };
-    let blocked = fingers.iter().any(|f| {
-        let pads = [f.half_width, chord];
-        // Every placement's own S is at least far - w (its start is within w / 2 of q).
-        let shortest = f.far - 2.0 * f.half_width;
-        path_is_blocked(&obstacle.own, f.region, f.q, f.u, f.far, shortest, sweep_px, pads)
-            || path_is_blocked(
-                &obstacle.neighbours,
-                f.region,
-                f.q,
-                f.u,
-                f.travel,
-                f.travel,
-                sweep_px,
-                pads,
-            )
-    });
-    if blocked {
-        Reach::Blocked
-    } else {
-        Reach::Unsure {
-            pad_px: fingers
-                .iter()
-                .map(|f| f.half_width + f.far * chord)
-                .fold(0.0, f64::max),
+                    pads,
+                )
+        });
+        if blocked {
+            Reach::Blocked
+        } else {
+            Reach::Unsure {
+                pad_px: fingers
+                    .iter()
+                    .map(|f| f.half_width + f.far * chord)
+                    .fold(0.0, f64::max),
+            }
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Known answers of issue 16 (a rectangle's long sides, a disc's antipodal sides, an equilateral
 //! triangle, a U-shape) and the soundness of every verdict against dense grids and the hull test.
 
-use super::sweep::approach_is_clear;
+use super::sweep::Approach;
 use super::*;
 use crate::closure::test_shapes::{Rng, random_polygon, regular_polygon};
 use crate::closure::{PairGrip, pair_closes, pair_grip};
@@ -86,14 +86,14 @@ fn assert_intervals_hold(
         );
         let point = [[beta_a, beta_a], [beta_b, beta_b]];
         assert!(
-            approach_is_clear(
-                object,
-                [a, b],
-                &difference,
-                point,
-                s.finger_radius_px,
-                s.pad_reach_px()
-            ),
+            Approach {
+                obstacle: object,
+                regions: [a, b],
+                difference: &difference,
+                finger_radius_px: s.finger_radius_px,
+                pad_reach_px: s.pad_reach_px(),
+            }
+            .is_clear(point),
             "collides at {beta_a} {beta_b}"
         );
     }
@@ -451,14 +451,14 @@ fn assert_no_clear_placement_on_a_grid(a: &RegionLine, b: &RegionLine, object: &
                 continue;
             }
             let point = [[beta[0], beta[0]], [beta[1], beta[1]]];
-            let clear = approach_is_clear(
-                object,
-                [a, b],
-                &difference,
-                point,
-                s.finger_radius_px,
-                s.pad_reach_px() + margin_px,
-            );
+            let clear = Approach {
+                obstacle: object,
+                regions: [a, b],
+                difference: &difference,
+                finger_radius_px: s.finger_radius_px,
+                pad_reach_px: s.pad_reach_px() + margin_px,
+            }
+            .is_clear(point);
             assert!(!clear, "jaw_collision, but {beta:?} is clear: {a:?} {b:?} {s:?}");
         }
     }
