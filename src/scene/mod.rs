@@ -150,12 +150,17 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
         }
     };
     let mut warnings = segmented.warnings;
+    let source = if input.depth.is_some() {
+        objects::Source::Depth
+    } else {
+        objects::Source::Segmentation
+    };
     let candidates = match segmented.binary {
         Ok(mut binary) => {
             let min_area_px = params.min_area_in(
                 segmented.window.width,
                 segmented.window.height,
-                input.depth.is_some(),
+                source == objects::Source::Depth,
             );
             let mut blobs = crate::mask::component::components_filled(&binary, min_area_px);
             let colour =
@@ -201,11 +206,7 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
     let mut found = objects::select(
         candidates,
         segmented.window,
-        if input.depth.is_some() {
-            objects::Source::Depth
-        } else {
-            objects::Source::Segmentation
-        },
+        source,
         params,
         warnings,
         width,
