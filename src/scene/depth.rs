@@ -39,6 +39,8 @@
 //!    plane does not reach under it: a far desk, a shelf, the floor beyond the table), or that
 //!    does not rise to twice `min_height_m` anywhere (the support's own warp or far edge), is
 //!    dropped.
+//! 9. Dropouts ([`super::dropout`]): a larger region without depth that the support carries and
+//!    that borders one piece (glass below its rim, a black marker) joins that piece.
 //!
 //! Measured on the 16 depth scenes of `../shared/data/scenes` (`cargo test --test pipeline
 //! scene_accuracy -- --nocapture`; matched / labelled, pooled P and R, `_partial` scenes recall
@@ -56,18 +58,20 @@
 //! | holes within 3 px and heights from the band (5 mm) up within 2-3 px | 55/86, P 0.61, R 0.64 | |
 //! | + softer creases (35 deg) where the colour changes by 100 | 61/86, P 0.70, R 0.71 | 12/12 |
 //! | + pieces below twice the smallest height dropped | 61/86, P 0.72, R 0.71 | 12/12 |
-//! | + the objects stage's smallest object at 0.2 % of the frame, not 0.1 % (today; just before, 54 of 77 returned were matched, now 54 of 68) | 61/86, P 0.79, R 0.71 | 12/12 |
+//! | + the objects stage's smallest object at 0.2 % of the frame, not 0.1 % (just before, 54 of 77 returned were matched, then 54 of 68) | 61/86, P 0.79, R 0.71 | 12/12 |
+//! | + enclosed dropouts joined (today: 56 of 69 returned matched) | 62/86, P 0.81, R 0.72 | 12/12 |
 //!
 //! At 40 degrees the real scenes' creases that belong to one object (a drill's handle against
 //! its body, a mug's inside against its wall, glass with noisy depth) cut it apart.
 //!
-//! Other pixels without depth (0: glass, black or shiny parts) are not object here; where they
-//! lie inside a part, the objects stage fills them as the part's holes.
+//! Other pixels without depth (0: glass, black or shiny parts) are not object here: the dropouts
+//! at the picture's edge, beyond the support, between two pieces or touching none. Where they lie
+//! inside a part, the objects stage fills them as the part's holes.
 //! Components, splits, the border rule and `min_area_px` are the objects stage's, as for the colour
 //! routes.
 
 use super::jump::jump_m;
-use super::{crease, morphology, support};
+use super::{crease, dropout, morphology, support};
 use crate::decode::DepthFrame;
 use crate::error::{InputError, Warning};
 use crate::geometry::camera::Pinhole;
@@ -432,6 +436,8 @@ pub fn depth_mask(
     crease::grow(&mut pieces, &no_depth, w, h, HOLE_REACH_PX);
     let mut pieces = crease::separate(&pieces, w, h);
     support::drop_unsupported(&mut pieces, count, z, w, h, camera, &plane, settings.min_height_m);
+    dropout::join_enclosed(&mut pieces, z, w, h, camera, &plane);
+    let pieces = crease::separate(&pieces, w, h);
     for (o, piece) in mask.as_bytes_mut().iter_mut().zip(pieces) {
         *o = u8::from(piece != 0);
     }

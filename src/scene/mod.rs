@@ -15,6 +15,7 @@ pub mod colour_split;
 pub mod crease;
 pub mod depth;
 pub mod depth_background;
+pub mod dropout;
 pub mod jump;
 pub mod morphology;
 pub mod noise;
@@ -168,8 +169,7 @@ pub fn find_objects(input: SceneInput<'_>, params: &PlanParams) -> Result<Found,
             let rgb = colour.then(|| segmented.window.crop(&input.picture.rgb));
             if let (Some(rgb), Some(_)) = (&rgb, input.depth) {
                 // Depth edges are blurred; the picture's are where the object's border is seen.
-                blobs = refine::refine_to_colour(blobs, &binary, rgb, min_area_px);
-                binary = refine::union(&blobs, binary.width(), binary.height());
+                (blobs, binary) = refine::refine_to_colour(blobs, &binary, rgb, min_area_px);
             }
             let blobs = match (params.split_touching, rgb) {
                 (SplitTouching::On, Some(rgb)) => {

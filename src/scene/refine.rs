@@ -125,33 +125,55 @@ impl Gaussian {
 }
 
 /// Every blob of `binary` (the window's object pixels) refined against `rgb` (the window's
-/// picture); blobs below `min_area_px` afterwards are dropped.
-pub fn refine_to_colour(blobs: Vec<Blob>, binary: &Mask, rgb: &RgbImage, min_area_px: f64) -> Vec<Blob> {
-    blobs
+/// picture), and the object pixels afterwards: each blob's component, not the holes its mask
+/// fills (what [`Blob::component_area_px`] counts). Blobs below `min_area_px` afterwards are
+/// dropped.
+pub fn refine_to_colour(
+    blobs: Vec<Blob>,
+    binary: &Mask,
+    rgb: &RgbImage,
+    min_area_px: f64,
+) -> (Vec<Blob>, Mask) {
+    let mut object = Mask::new(binary.width(), binary.height());
+    let blobs = blobs
         .into_iter()
-        .filter_map(|blob| refine_blob(&blob, binary, rgb, min_area_px).unwrap_or(Some(blob)))
-        .collect()
+        .filter_map(
+            |blob| match refine_blob(&blob, binary, rgb, min_area_px, &mut object) {
+                Ok(refined) => refined,
+                Err(()) => {
+                    mark_own(&blob, |x, y| binary.get(i64::from(x), i64::from(y)), &mut object);
+                    Some(blob)
+                }
+            },
+        )
+        .collect();
+    (blobs, object)
 }
 
-/// The object pixels of `blobs` in a `width` x `height` window.
-pub fn union(blobs: &[Blob], width: u32, height: u32) -> Mask {
-    let mut mask = Mask::new(width, height);
-    for b in blobs {
-        for y in 0..b.mask.height() {
-            for x in 0..b.mask.width() {
-                if b.mask.get(i64::from(x), i64::from(y)) {
-                    mask.set(b.origin.0 + x, b.origin.1 + y, true);
-                }
+/// Sets in `object` the pixels of `blob`'s mask that `own(x, y)` (window coordinates) says are
+/// its component's.
+fn mark_own(blob: &Blob, own: impl Fn(u32, u32) -> bool, object: &mut Mask) {
+    for y in 0..blob.mask.height() {
+        for x in 0..blob.mask.width() {
+            let (wx, wy) = (blob.origin.0 + x, blob.origin.1 + y);
+            if blob.mask.get(i64::from(x), i64::from(y)) && own(wx, wy) {
+                object.set(wx, wy, true);
             }
         }
     }
-    mask
 }
 
 /// `Err(())` when colour cannot tell (the blob stays as it is); `Ok(None)` when the refined object
 /// is too small.
 #[allow(clippy::result_unit_err)]
-fn refine_blob(blob: &Blob, binary: &Mask, rgb: &RgbImage, min_area_px: f64) -> Result<Option<Blob>, ()> {
+/// The refined blob's component pixels are set in `object_pixels`.
+fn refine_blob(
+    blob: &Blob,
+    binary: &Mask,
+    rgb: &RgbImage,
+    min_area_px: f64,
+    object_pixels: &mut Mask,
+) -> Result<Option<Blob>, ()> {
     let (ww, wh) = rgb.dimensions();
     let reach = (2.0 * BAND_PX).ceil() as u32 + 1;
     let (bw, bh) = (blob.mask.width(), blob.mask.height());
@@ -222,6 +244,11 @@ fn refine_blob(blob: &Blob, binary: &Mask, rgb: &RgbImage, min_area_px: f64) -> 
         || by == 0
         || bx + best.mask.width() >= ww
         || by + best.mask.height() >= wh;
+    mark_own(
+        &best,
+        |x, y| refined.get(i64::from(x - x0), i64::from(y - y0)),
+        object_pixels,
+    );
     Ok(Some(best))
 }
 
@@ -250,12 +277,30 @@ mod tests {
     fn a_depth_outline_short_of_the_colour_edge_moves_onto_it() {
         // The depth found the square 5 px short on its right and 3 px past its top.
         let binary = Mask::from_fn(120, 90, |x, y| (30..75).contains(&x) && (17..70).contains(&y));
-        let refined = refine_to_colour(vec![blob_of(&binary)], &binary, &picture(), 10.0);
+        let (refined, object) = refine_to_colour(vec![blob_of(&binary)], &binary, &picture(), 10.0);
         assert_eq!(refined.len(), 1);
         let b = &refined[0];
         assert_eq!(b.origin, (30, 20), "the box starts at the colour edge");
         assert_eq!((b.mask.width(), b.mask.height()), (50, 50));
         assert_eq!(b.filled_area_px, 2500);
+        assert_eq!(object.count(), b.component_area_px);
+    }
+
+    #[test]
+    fn a_pocket_of_the_table_s_colour_in_the_band_is_a_hole_of_the_blob_not_an_object_pixel() {
+        // A table-coloured patch just inside the square's left edge, within the band.
+        let mut rgb = picture();
+        for y in 40..50 {
+            for x in 33..38 {
+                rgb.put_pixel(x, y, Rgb([195, 185, 175]));
+            }
+        }
+        let binary = Mask::from_fn(120, 90, |x, y| (30..80).contains(&x) && (20..70).contains(&y));
+        let (refined, object) = refine_to_colour(vec![blob_of(&binary)], &binary, &rgb, 10.0);
+        let b = &refined[0];
+        assert_eq!((b.filled_area_px, b.component_area_px), (2500, 2450));
+        assert_eq!(object.count(), 2450, "the pocket is no object pixel");
+        assert!(!object.get(35, 45) && object.get(31, 45));
     }
 
     #[test]
@@ -265,8 +310,9 @@ mod tests {
             Rgb([120 + t, 120 + t, 120 + t])
         });
         let binary = Mask::from_fn(120, 90, |x, y| (30..75).contains(&x) && (17..70).contains(&y));
-        let refined = refine_to_colour(vec![blob_of(&binary)], &binary, &flat, 10.0);
+        let (refined, object) = refine_to_colour(vec![blob_of(&binary)], &binary, &flat, 10.0);
         assert_eq!(refined, vec![blob_of(&binary)]);
+        assert_eq!(object, binary);
     }
 
     #[test]
