@@ -3,6 +3,20 @@
 //! Reading outside the image as background is the implicit one-pixel padding that lets objects
 //! touching the border be traced like any other.
 
+/// The 4-neighbours of pixel `i` of a row-major `width` x `height` grid that lie inside it (left,
+/// right, up, down).
+pub fn neighbours_4(i: usize, width: usize, height: usize) -> impl Iterator<Item = usize> {
+    let (x, y) = (i % width, i / width);
+    [
+        (x > 0).then(|| i - 1),
+        (x + 1 < width).then(|| i + 1),
+        (y > 0).then(|| i - width),
+        (y + 1 < height).then(|| i + width),
+    ]
+    .into_iter()
+    .flatten()
+}
+
 /// Row-major binary image.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Mask {

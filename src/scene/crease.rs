@@ -36,6 +36,7 @@
 use super::jump::jump_m;
 use crate::geometry::camera::Pinhole;
 use crate::geometry::{Point3, Vec3};
+use crate::mask::bitmap::neighbours_4;
 use std::collections::VecDeque;
 
 /// The metric reach of a normal's tangents on each side, m.
@@ -223,14 +224,7 @@ pub fn grow(label: &mut [u32], domain: &[bool], width: usize, height: usize, ste
         if d >= steps {
             continue;
         }
-        let (x, y) = (i % width, i / width);
-        let neighbours = [
-            (x > 0).then(|| i - 1),
-            (x + 1 < width).then(|| i + 1),
-            (y > 0).then(|| i - width),
-            (y + 1 < height).then(|| i + width),
-        ];
-        for j in neighbours.into_iter().flatten() {
+        for j in neighbours_4(i, width, height) {
             if domain[j] && label[j] == 0 {
                 label[j] = label[i];
                 queue.push_back((j, d + 1));

@@ -78,6 +78,7 @@ use crate::geometry::camera::Pinhole;
 use crate::geometry::plane::{Plane, fit_plane};
 use crate::geometry::space::Point3;
 use crate::mask::Mask;
+use crate::mask::bitmap::neighbours_4;
 use crate::params::declare::declare_params;
 use serde::Serialize;
 
@@ -337,14 +338,7 @@ fn standing_points(
         } else if i != seed {
             continue;
         }
-        let (x, y) = (i % w, i / w);
-        let neighbours = [
-            (x > 0).then(|| i - 1),
-            (x + 1 < w).then(|| i + 1),
-            (y > 0).then(|| i - w),
-            (y + 1 < h).then(|| i + w),
-        ];
-        for n in neighbours.into_iter().flatten() {
+        for n in neighbours_4(i, w, h) {
             if !seen[n] {
                 seen[n] = true;
                 stack.push(n);
@@ -415,15 +409,7 @@ pub fn depth_mask(
             }
             let zi = z[i];
             let jump = jump_m(f64::from(zi)) as f32;
-            let edge = [
-                (x > 0).then(|| i - 1),
-                (x + 1 < w).then(|| i + 1),
-                (y > 0).then(|| i - w),
-                (y + 1 < h).then(|| i + w),
-            ]
-            .into_iter()
-            .flatten()
-            .any(|n| z[n] > 0.0 && (z[n] - zi).abs() > jump);
+            let edge = neighbours_4(i, w, h).any(|n| z[n] > 0.0 && (z[n] - zi).abs() > jump);
             cut[i] = edge || crease[i];
             out[i] = u8::from(!cut[i]);
         }

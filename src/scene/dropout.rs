@@ -29,6 +29,7 @@
 use super::support::SEE_THROUGH_M;
 use crate::geometry::camera::Pinhole;
 use crate::geometry::plane::Plane;
+use crate::mask::bitmap::neighbours_4;
 
 /// A dropout whose rim lies beyond the support (rule 2) for more than this share is not carried.
 pub const BEYOND_SHARE: f64 = 0.05;
@@ -64,13 +65,7 @@ pub fn join_enclosed(
             region.push(i);
             let (x, y) = (i % width, i / width);
             at_edge |= x == 0 || y == 0 || x + 1 == width || y + 1 == height;
-            let neighbours = [
-                (x > 0).then(|| i - 1),
-                (x + 1 < width).then(|| i + 1),
-                (y > 0).then(|| i - width),
-                (y + 1 < height).then(|| i + width),
-            ];
-            for j in neighbours.into_iter().flatten() {
+            for j in neighbours_4(i, width, height) {
                 if labels[j] != 0 {
                     match touched.iter_mut().find(|(l, _)| *l == labels[j]) {
                         Some((_, count)) => *count += 1,
