@@ -147,6 +147,7 @@ pub fn plan_rgbd_cancellable(
             camera: parts.camera,
             settings: parts.settings,
             background: empty.as_ref(),
+            dropouts: crate::scene::dropout::Dropouts::Sensor,
         }),
     };
     let lift = LiftSettings {
@@ -734,6 +735,7 @@ pub fn plan_stereo_gray(
             camera: calibration.pinhole(),
             settings: stereo.depth.settings()?,
             background: None,
+            dropouts: crate::scene::dropout::Dropouts::Unmatched,
         }),
     };
     let lift = LiftSettings {

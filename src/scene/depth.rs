@@ -39,8 +39,9 @@
 //!    plane does not reach under it: a far desk, a shelf, the floor beyond the table), or that
 //!    does not rise to twice `min_height_m` anywhere (the support's own warp or far edge), is
 //!    dropped.
-//! 9. Dropouts ([`super::dropout`]): a larger region without depth that the support carries and
-//!    that borders one piece (glass below its rim, a black marker) joins that piece.
+//! 9. Dropouts ([`super::dropout`]): on a depth sensor's frame, a larger region without depth that
+//!    the support carries and that borders one piece (glass below its rim, a black marker) joins
+//!    that piece.
 //!
 //! Measured on the 16 depth scenes of `../shared/data/scenes` (`cargo test --test pipeline
 //! scene_accuracy -- --nocapture`; matched / labelled, pooled P and R, `_partial` scenes recall
@@ -70,8 +71,9 @@
 //! Components, splits, the border rule and `min_area_px` are the objects stage's, as for the colour
 //! routes.
 
+use super::dropout::{self, Dropouts};
 use super::jump::jump_m;
-use super::{crease, dropout, morphology, support};
+use super::{crease, morphology, support};
 use crate::decode::DepthFrame;
 use crate::error::{InputError, Warning};
 use crate::geometry::camera::Pinhole;
@@ -355,6 +357,7 @@ pub fn depth_mask(
     settings: &DepthSettings,
     colour: Option<&image::RgbImage>,
     at: Option<[u32; 2]>,
+    dropouts: Dropouts,
 ) -> DepthOutcome {
     let (width, height) = (frame.width, frame.height);
     let (w, h) = (width as usize, height as usize);
@@ -422,7 +425,9 @@ pub fn depth_mask(
     crease::grow(&mut pieces, &no_depth, w, h, HOLE_REACH_PX);
     let mut pieces = crease::separate(&pieces, w, h);
     support::drop_unsupported(&mut pieces, count, z, w, h, camera, &plane, settings.min_height_m);
-    dropout::join_enclosed(&mut pieces, z, w, h, camera, &plane);
+    if dropouts == Dropouts::Sensor {
+        dropout::join_enclosed(&mut pieces, z, w, h, camera, &plane);
+    }
     let pieces = crease::separate(&pieces, w, h);
     for (o, piece) in mask.as_bytes_mut().iter_mut().zip(pieces) {
         *o = u8::from(piece != 0);
@@ -480,7 +485,14 @@ mod tests {
     #[test]
     fn the_table_is_the_plane_and_what_stands_on_it_is_object() {
         let (depth, n, c) = frame(&[(40, 100, 60, 120, 0.05), (150, 200, 130, 200, 0.2)]);
-        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None, None);
+        let outcome = depth_mask(
+            &depth,
+            &CAMERA,
+            &DepthSettings::default(),
+            None,
+            None,
+            Dropouts::Sensor,
+        );
         let plane = outcome.plane.expect("a plane");
         assert!(plane.normal.dot(&n) > 1.0 - 1e-9, "{:?}", plane.normal);
         assert!((plane.offset_m - c).abs() < 1e-6, "{} vs {c}", plane.offset_m);
@@ -508,22 +520,41 @@ mod tests {
     fn a_part_lower_than_the_smallest_height_is_table_and_an_empty_frame_warns() {
         let (depth, _, _) = frame(&[(40, 100, 60, 120, 0.008)]);
         assert_eq!(
-            depth_mask(&depth, &CAMERA, &DepthSettings::default(), None, None)
-                .mask
-                .count(),
+            depth_mask(
+                &depth,
+                &CAMERA,
+                &DepthSettings::default(),
+                None,
+                None,
+                Dropouts::Sensor
+            )
+            .mask
+            .count(),
             0
         );
         let low = DepthSettings {
             min_height_m: 0.004,
             ..DepthSettings::default()
         };
-        assert!(depth_mask(&depth, &CAMERA, &low, None, None).mask.count() > 3000);
+        assert!(
+            depth_mask(&depth, &CAMERA, &low, None, None, Dropouts::Sensor)
+                .mask
+                .count()
+                > 3000
+        );
         let empty = DepthFrame {
             width: 4,
             height: 3,
             z_m: vec![0.0; 12],
         };
-        let outcome = depth_mask(&empty, &CAMERA, &DepthSettings::default(), None, None);
+        let outcome = depth_mask(
+            &empty,
+            &CAMERA,
+            &DepthSettings::default(),
+            None,
+            None,
+            Dropouts::Sensor,
+        );
         assert_eq!(outcome.plane, None);
         assert_eq!(outcome.warnings[0].code, "no_depth");
     }
@@ -537,7 +568,14 @@ mod tests {
                 depth.z_m[v * 320 + u] = 0.0;
             }
         }
-        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None, None);
+        let outcome = depth_mask(
+            &depth,
+            &CAMERA,
+            &DepthSettings::default(),
+            None,
+            None,
+            Dropouts::Sensor,
+        );
         let column = |u: i64| (62..118).filter(|&v| outcome.mask.get(u, v)).count();
         // Columns 41 and 40 lie within HOLE_REACH_PX steps of the box's first column with depth
         // (42); the table's 39, three steps out, does not.
@@ -546,10 +584,49 @@ mod tests {
     }
 
     #[test]
+    fn a_sensor_s_dropout_below_a_box_s_top_is_the_box_s_and_a_matcher_s_is_not() {
+        // A 10 cm box whose lower half has no depth (glass seen by a depth sensor, or a band the
+        // stereo matcher found no match in), the table round it.
+        let (mut depth, _, _) = frame(&[(100, 160, 60, 120, 0.1)]);
+        for v in 90..120 {
+            for u in 100..160 {
+                depth.z_m[v * 320 + u] = 0.0;
+            }
+        }
+        let lower = |mask: &Mask| (92..118).filter(|&v| mask.get(130, v)).count();
+        let sensor = depth_mask(
+            &depth,
+            &CAMERA,
+            &DepthSettings::default(),
+            None,
+            None,
+            Dropouts::Sensor,
+        );
+        assert_eq!(lower(&sensor.mask), 26, "the dropout is the box's");
+        let matcher = depth_mask(
+            &depth,
+            &CAMERA,
+            &DepthSettings::default(),
+            None,
+            None,
+            Dropouts::Unmatched,
+        );
+        assert_eq!(lower(&matcher.mask), 0, "only the box's top");
+        assert!(matcher.mask.get(130, 75));
+    }
+
+    #[test]
     fn touching_boxes_at_different_depths_come_apart_at_the_jump() {
         // Two boxes sharing a side in the picture, 5 cm and 20 cm tall: the side is a depth jump.
         let (depth, _, _) = frame(&[(40, 100, 60, 120, 0.05), (100, 160, 60, 120, 0.2)]);
-        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None, None);
+        let outcome = depth_mask(
+            &depth,
+            &CAMERA,
+            &DepthSettings::default(),
+            None,
+            None,
+            Dropouts::Sensor,
+        );
         let column_99 = (62..118).filter(|&v| outcome.mask.get(99, v)).count();
         let column_100 = (62..118).filter(|&v| outcome.mask.get(100, v)).count();
         // The cut pixels go back to their boxes but one column, which parts them.
@@ -562,14 +639,21 @@ mod tests {
         // A platform 15 cm over the table with a 5 cm box standing on it (20 cm over the table).
         let (depth, n, c) = frame(&[(130, 190, 100, 150, 0.20), (60, 260, 40, 200, 0.15)]);
         let settings = DepthSettings::default();
-        let table = depth_mask(&depth, &CAMERA, &settings, None, None);
+        let table = depth_mask(&depth, &CAMERA, &settings, None, None, Dropouts::Sensor);
         let plane = table.plane.expect("a plane");
         assert!(
             (plane.offset_m - c).abs() < 1e-6,
             "the largest plane is the table"
         );
         assert!(table.mask.get(80, 60), "the platform is object over the table");
-        let on_platform = depth_mask(&depth, &CAMERA, &settings, None, Some([160, 125]));
+        let on_platform = depth_mask(
+            &depth,
+            &CAMERA,
+            &settings,
+            None,
+            Some([160, 125]),
+            Dropouts::Sensor,
+        );
         let plane = on_platform.plane.expect("a plane");
         assert!(plane.normal.dot(&n) > 1.0 - 1e-9, "{:?}", plane.normal);
         assert!(
@@ -588,11 +672,25 @@ mod tests {
             .count();
         assert_eq!(outside, 0);
         // On the table, and on a part standing on the table, the table stays the support.
-        let on_table = depth_mask(&depth, &CAMERA, &settings, None, Some([20, 220]));
+        let on_table = depth_mask(
+            &depth,
+            &CAMERA,
+            &settings,
+            None,
+            Some([20, 220]),
+            Dropouts::Sensor,
+        );
         assert!((on_table.plane.expect("a plane").offset_m - c).abs() < 1e-6);
         assert!(on_table.warnings.is_empty(), "{:?}", on_table.warnings);
         let (lone, _, _) = frame(&[(130, 190, 100, 150, 0.05)]);
-        let on_part = depth_mask(&lone, &CAMERA, &settings, None, Some([160, 125]));
+        let on_part = depth_mask(
+            &lone,
+            &CAMERA,
+            &settings,
+            None,
+            Some([160, 125]),
+            Dropouts::Sensor,
+        );
         assert!((on_part.plane.expect("a plane").offset_m - c).abs() < 1e-6);
     }
 
@@ -604,11 +702,25 @@ mod tests {
                 depth.z_m[v * 320 + u] = 0.0;
             }
         }
-        let outcome = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None, Some([160, 125]));
+        let outcome = depth_mask(
+            &depth,
+            &CAMERA,
+            &DepthSettings::default(),
+            None,
+            Some([160, 125]),
+            Dropouts::Sensor,
+        );
         assert!((outcome.plane.expect("a plane").offset_m - c).abs() < 1e-6);
         assert_eq!(outcome.warnings[0].code, "no_depth_at");
         // Within AT_REACH_PX of depth the point is found: the box's own depth.
-        let near = depth_mask(&depth, &CAMERA, &DepthSettings::default(), None, Some([160, 108]));
+        let near = depth_mask(
+            &depth,
+            &CAMERA,
+            &DepthSettings::default(),
+            None,
+            Some([160, 108]),
+            Dropouts::Sensor,
+        );
         assert!(near.warnings.is_empty(), "{:?}", near.warnings);
     }
 }

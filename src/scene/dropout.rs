@@ -13,6 +13,12 @@
 //!    object's, not the gap between two.
 //!
 //! A region that touches no piece stays out: with no depth anywhere it could not be lifted to 3-D.
+//!
+//! Only a depth sensor's dropouts are joined ([`Dropouts::Sensor`]). A stereo matcher's missing
+//! pixels ([`Dropouts::Unmatched`]) are mostly the band beside each object that one camera sees and
+//! the other does not, the background's: joined, they moved the rendered stereo scenes' contacts
+//! off the parts (the touching pair's median 2.2 mm, the tote's 90th percentile 11.5 mm, against
+//! 2 mm and 7.8 mm allowed).
 //! Small holes at an outline ([`super::depth::HOLE_REACH_PX`]) are taken before this, so what
 //! this adds are the regions too large for that reach.
 //!
@@ -30,6 +36,15 @@ use super::support::SEE_THROUGH_M;
 use crate::geometry::camera::Pinhole;
 use crate::geometry::plane::Plane;
 use crate::mask::bitmap::neighbours_4;
+
+/// What a depth frame's pixels without depth are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dropouts {
+    /// A depth sensor's: what it cannot see (glass, black, shiny) and its projector's shadow.
+    Sensor,
+    /// A stereo matcher's: no match found (occluded bands beside objects, textureless patches).
+    Unmatched,
+}
 
 /// A dropout whose rim lies beyond the support (rule 2) for more than this share is not carried.
 pub const BEYOND_SHARE: f64 = 0.05;

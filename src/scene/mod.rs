@@ -59,6 +59,9 @@ pub struct DepthInput<'a> {
     /// A depth frame of the empty scene from the same camera: only what stands in front of it is
     /// object ([`depth_background`]).
     pub background: Option<&'a DepthFrame>,
+    /// What the frame's pixels without depth are: only a sensor's are joined to the objects they
+    /// border ([`dropout`]).
+    pub dropouts: dropout::Dropouts,
 }
 
 /// The objects of `input`, numbered and selected by `params`.
@@ -257,6 +260,7 @@ fn depth_route(
         &input.settings,
         Some(rgb),
         params.at.map(<[u32; 2]>::from),
+        input.dropouts,
     );
     if let Some(empty) = input.background {
         depth_background::keep_in_front(
