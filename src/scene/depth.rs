@@ -451,6 +451,11 @@ mod tests {
         cy: 120.0,
     };
 
+    /// The depth mask of a sensor's frame without colour.
+    fn sensor_mask(depth: &DepthFrame, settings: &DepthSettings, at: Option<[u32; 2]>) -> DepthOutcome {
+        depth_mask(depth, &CAMERA, settings, None, at, Dropouts::Sensor)
+    }
+
     /// A 320 x 240 frame of a table tilted 30 degrees about the x axis, 1 m away at the centre,
     /// with boxes standing on it: (u0, v0, u1, v1, height m) in pixels of the table's picture
     /// (each box's top drawn at its height over the table along the table's normal).
@@ -485,14 +490,7 @@ mod tests {
     #[test]
     fn the_table_is_the_plane_and_what_stands_on_it_is_object() {
         let (depth, n, c) = frame(&[(40, 100, 60, 120, 0.05), (150, 200, 130, 200, 0.2)]);
-        let outcome = depth_mask(
-            &depth,
-            &CAMERA,
-            &DepthSettings::default(),
-            None,
-            None,
-            Dropouts::Sensor,
-        );
+        let outcome = sensor_mask(&depth, &DepthSettings::default(), None);
         let plane = outcome.plane.expect("a plane");
         assert!(plane.normal.dot(&n) > 1.0 - 1e-9, "{:?}", plane.normal);
         assert!((plane.offset_m - c).abs() < 1e-6, "{} vs {c}", plane.offset_m);
@@ -520,41 +518,20 @@ mod tests {
     fn a_part_lower_than_the_smallest_height_is_table_and_an_empty_frame_warns() {
         let (depth, _, _) = frame(&[(40, 100, 60, 120, 0.008)]);
         assert_eq!(
-            depth_mask(
-                &depth,
-                &CAMERA,
-                &DepthSettings::default(),
-                None,
-                None,
-                Dropouts::Sensor
-            )
-            .mask
-            .count(),
+            sensor_mask(&depth, &DepthSettings::default(), None).mask.count(),
             0
         );
         let low = DepthSettings {
             min_height_m: 0.004,
             ..DepthSettings::default()
         };
-        assert!(
-            depth_mask(&depth, &CAMERA, &low, None, None, Dropouts::Sensor)
-                .mask
-                .count()
-                > 3000
-        );
+        assert!(sensor_mask(&depth, &low, None).mask.count() > 3000);
         let empty = DepthFrame {
             width: 4,
             height: 3,
             z_m: vec![0.0; 12],
         };
-        let outcome = depth_mask(
-            &empty,
-            &CAMERA,
-            &DepthSettings::default(),
-            None,
-            None,
-            Dropouts::Sensor,
-        );
+        let outcome = sensor_mask(&empty, &DepthSettings::default(), None);
         assert_eq!(outcome.plane, None);
         assert_eq!(outcome.warnings[0].code, "no_depth");
     }
@@ -568,14 +545,7 @@ mod tests {
                 depth.z_m[v * 320 + u] = 0.0;
             }
         }
-        let outcome = depth_mask(
-            &depth,
-            &CAMERA,
-            &DepthSettings::default(),
-            None,
-            None,
-            Dropouts::Sensor,
-        );
+        let outcome = sensor_mask(&depth, &DepthSettings::default(), None);
         let column = |u: i64| (62..118).filter(|&v| outcome.mask.get(u, v)).count();
         // Columns 41 and 40 lie within HOLE_REACH_PX steps of the box's first column with depth
         // (42); the table's 39, three steps out, does not.
@@ -594,14 +564,7 @@ mod tests {
             }
         }
         let lower = |mask: &Mask| (92..118).filter(|&v| mask.get(130, v)).count();
-        let sensor = depth_mask(
-            &depth,
-            &CAMERA,
-            &DepthSettings::default(),
-            None,
-            None,
-            Dropouts::Sensor,
-        );
+        let sensor = sensor_mask(&depth, &DepthSettings::default(), None);
         assert_eq!(lower(&sensor.mask), 26, "the dropout is the box's");
         let matcher = depth_mask(
             &depth,
@@ -619,14 +582,7 @@ mod tests {
     fn touching_boxes_at_different_depths_come_apart_at_the_jump() {
         // Two boxes sharing a side in the picture, 5 cm and 20 cm tall: the side is a depth jump.
         let (depth, _, _) = frame(&[(40, 100, 60, 120, 0.05), (100, 160, 60, 120, 0.2)]);
-        let outcome = depth_mask(
-            &depth,
-            &CAMERA,
-            &DepthSettings::default(),
-            None,
-            None,
-            Dropouts::Sensor,
-        );
+        let outcome = sensor_mask(&depth, &DepthSettings::default(), None);
         let column_99 = (62..118).filter(|&v| outcome.mask.get(99, v)).count();
         let column_100 = (62..118).filter(|&v| outcome.mask.get(100, v)).count();
         // The cut pixels go back to their boxes but one column, which parts them.
@@ -639,21 +595,14 @@ mod tests {
         // A platform 15 cm over the table with a 5 cm box standing on it (20 cm over the table).
         let (depth, n, c) = frame(&[(130, 190, 100, 150, 0.20), (60, 260, 40, 200, 0.15)]);
         let settings = DepthSettings::default();
-        let table = depth_mask(&depth, &CAMERA, &settings, None, None, Dropouts::Sensor);
+        let table = sensor_mask(&depth, &settings, None);
         let plane = table.plane.expect("a plane");
         assert!(
             (plane.offset_m - c).abs() < 1e-6,
             "the largest plane is the table"
         );
         assert!(table.mask.get(80, 60), "the platform is object over the table");
-        let on_platform = depth_mask(
-            &depth,
-            &CAMERA,
-            &settings,
-            None,
-            Some([160, 125]),
-            Dropouts::Sensor,
-        );
+        let on_platform = sensor_mask(&depth, &settings, Some([160, 125]));
         let plane = on_platform.plane.expect("a plane");
         assert!(plane.normal.dot(&n) > 1.0 - 1e-9, "{:?}", plane.normal);
         assert!(
@@ -672,25 +621,11 @@ mod tests {
             .count();
         assert_eq!(outside, 0);
         // On the table, and on a part standing on the table, the table stays the support.
-        let on_table = depth_mask(
-            &depth,
-            &CAMERA,
-            &settings,
-            None,
-            Some([20, 220]),
-            Dropouts::Sensor,
-        );
+        let on_table = sensor_mask(&depth, &settings, Some([20, 220]));
         assert!((on_table.plane.expect("a plane").offset_m - c).abs() < 1e-6);
         assert!(on_table.warnings.is_empty(), "{:?}", on_table.warnings);
         let (lone, _, _) = frame(&[(130, 190, 100, 150, 0.05)]);
-        let on_part = depth_mask(
-            &lone,
-            &CAMERA,
-            &settings,
-            None,
-            Some([160, 125]),
-            Dropouts::Sensor,
-        );
+        let on_part = sensor_mask(&lone, &settings, Some([160, 125]));
         assert!((on_part.plane.expect("a plane").offset_m - c).abs() < 1e-6);
     }
 
@@ -702,25 +637,11 @@ mod tests {
                 depth.z_m[v * 320 + u] = 0.0;
             }
         }
-        let outcome = depth_mask(
-            &depth,
-            &CAMERA,
-            &DepthSettings::default(),
-            None,
-            Some([160, 125]),
-            Dropouts::Sensor,
-        );
+        let outcome = sensor_mask(&depth, &DepthSettings::default(), Some([160, 125]));
         assert!((outcome.plane.expect("a plane").offset_m - c).abs() < 1e-6);
         assert_eq!(outcome.warnings[0].code, "no_depth_at");
         // Within AT_REACH_PX of depth the point is found: the box's own depth.
-        let near = depth_mask(
-            &depth,
-            &CAMERA,
-            &DepthSettings::default(),
-            None,
-            Some([160, 108]),
-            Dropouts::Sensor,
-        );
+        let near = sensor_mask(&depth, &DepthSettings::default(), Some([160, 108]));
         assert!(near.warnings.is_empty(), "{:?}", near.warnings);
     }
 }
