@@ -427,8 +427,9 @@ pub fn depth_mask(
     support::drop_unsupported(&mut pieces, count, z, w, h, camera, &plane, settings.min_height_m);
     if dropouts == Dropouts::Sensor {
         dropout::join_enclosed(&mut pieces, z, w, h, camera, &plane);
+        // A joined dropout may reach a second piece it borders.
+        pieces = crease::separate(&pieces, w, h);
     }
-    let pieces = crease::separate(&pieces, w, h);
     for (o, piece) in mask.as_bytes_mut().iter_mut().zip(pieces) {
         *o = u8::from(piece != 0);
     }

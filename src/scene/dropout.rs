@@ -13,14 +13,14 @@
 //!    object's, not the gap between two.
 //!
 //! A region that touches no piece stays out: with no depth anywhere it could not be lifted to 3-D.
+//! Small holes at an outline ([`super::depth::HOLE_REACH_PX`]) are taken before this, so what
+//! this adds are the regions too large for that reach.
 //!
 //! Only a depth sensor's dropouts are joined ([`Dropouts::Sensor`]). A stereo matcher's missing
 //! pixels ([`Dropouts::Unmatched`]) are mostly the band beside each object that one camera sees and
 //! the other does not, the background's: joined, they moved the rendered stereo scenes' contacts
 //! off the parts (the touching pair's median 2.2 mm, the tote's 90th percentile 11.5 mm, against
 //! 2 mm and 7.8 mm allowed).
-//! Small holes at an outline ([`super::depth::HOLE_REACH_PX`]) are taken before this, so what
-//! this adds are the regions too large for that reach.
 //!
 //! On the 16 shared depth scenes (`cargo test --test pipeline scene_accuracy -- --nocapture`):
 //! matched 61 -> 62 of 86, pooled P 0.79 -> 0.81, mean IoU 0.77 -> 0.78. YCB 0002's black marker

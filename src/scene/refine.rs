@@ -164,9 +164,8 @@ fn mark_own(blob: &Blob, own: impl Fn(u32, u32) -> bool, object: &mut Mask) {
 }
 
 /// `Err(())` when colour cannot tell (the blob stays as it is); `Ok(None)` when the refined object
-/// is too small.
+/// is too small. The refined blob's component pixels are set in `object_pixels`.
 #[allow(clippy::result_unit_err)]
-/// The refined blob's component pixels are set in `object_pixels`.
 fn refine_blob(
     blob: &Blob,
     binary: &Mask,
