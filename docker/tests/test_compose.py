@@ -59,9 +59,12 @@ class Stack:
             return {}
 
     def lb_log(self, chars: int = 3000) -> str:
-        """The tail of HAProxy's log (its request lines say how each request ended)."""
+        """HAProxy's request lines that did not end in 200 (their status and termination state say
+        where each was lost), then the log's tail."""
         logs = subprocess.run([PODMAN, "logs", f"{PROJECT}_lb_1"], capture_output=True, text=True)
-        return (logs.stdout + logs.stderr)[-chars:]
+        text = logs.stdout + logs.stderr
+        failed = [line for line in text.splitlines() if " graspd_in " in line and " 200 " not in line]
+        return "not 200:\n" + "\n".join(failed) + "\ntail:\n" + text[-chars:]
 
     def wait_for(self, want: dict[str, str], seconds: float) -> dict[str, str]:
         deadline = time.monotonic() + seconds
