@@ -33,6 +33,10 @@ services:
     command: ["serve", "--config", "/etc/graspd/graspd.toml"]
     environment:
       GRASPD_API_KEYS: ${GRASPD_API_KEYS:?set GRASPD_API_KEYS="cell-a:KEY,cell-b:KEY" in the shell or docker/.env (see docker/.env.example)}
+      # On SIGTERM a replica keeps serving with /readyz failing for 5 s before it stops accepting:
+      # HAProxy's checks (every 2 s, two failures) take it out first, so no request reaches it as it
+      # closes (Kubernetes' preStop sleep does the same in docker/k8s).
+      GRASPD_SHUTDOWN_DELAY_MS: "5000"
     volumes:
       - ./graspd.toml:/etc/graspd/graspd.toml:ro
     # Reached only through the load balancer: no published port.
@@ -44,8 +48,9 @@ services:
       timeout: 3s
       start_period: 5s
       retries: 3
-    # Longer than shutdown_grace_ms (30 s), so in-flight plans finish before a stop turns into a kill.
-    stop_grace_period: 35s
+    # Longer than shutdown_delay_ms (5 s) plus shutdown_grace_ms (30 s), so in-flight plans finish
+    # before a stop turns into a kill.
+    stop_grace_period: 40s
     read_only: true
     cap_drop:
       - ALL

@@ -145,7 +145,8 @@ def test_requests_through_the_load_balancer_need_the_key_and_spread_over_all_rep
 def test_a_replica_stopped_with_sigterm_loses_no_request_and_comes_back(stack):
     stack.wait_for({n: "UP" for n in NAMES}, 30)
     victim = f"{PROJECT}_graspd_2"
-    stop = subprocess.Popen([PODMAN, "stop", "-t", "35", victim], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    # compose.yaml's stop_grace_period: the replica serves 5 s more (shutdown_delay_ms), then drains.
+    stop = subprocess.Popen([PODMAN, "stop", "-t", "40", victim], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     statuses: list[int | str] = []
     started = time.monotonic()
     deadline = started + 20

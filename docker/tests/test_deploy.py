@@ -502,9 +502,12 @@ def test_compose_graspd_takes_its_settings_from_graspd_toml_and_its_keys_from_th
     assert env_names <= {f"GRASPD_{k.upper()}" for k in server_setting_keys()}, env_names
 
 
-def test_compose_stop_grace_exceeds_the_server_shutdown_grace():
-    grace = duration_seconds(compose()["services"]["graspd"]["stop_grace_period"])
-    assert grace > settings()["shutdown_grace_ms"] / 1000, grace
+def test_compose_stop_grace_exceeds_the_server_shutdown_delay_and_grace():
+    graspd = compose()["services"]["graspd"]
+    grace = duration_seconds(graspd["stop_grace_period"])
+    delay_ms = int(graspd["environment"].get("GRASPD_SHUTDOWN_DELAY_MS", settings().get("shutdown_delay_ms", 0)))
+    assert delay_ms > 0, "a replica stops accepting only after HAProxy has taken it out"
+    assert grace > (delay_ms + settings()["shutdown_grace_ms"]) / 1000, (grace, delay_ms)
 
 
 # ---------------------------------------------------------------------------------------------

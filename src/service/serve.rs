@@ -1,5 +1,11 @@
 //! Serving: bind and serve the application, stop on a signal or a call, and drain in-flight
 //! requests for at most `shutdown_grace_ms` (readiness fails from the first moment of the drain).
+//!
+//! With `shutdown_delay_ms`, the server first goes on serving for that long with readiness
+//! failing, and only then stops accepting. Behind a load balancer a request can reach a replica
+//! the moment it closes: hyper closes a connection whose request it has not read yet as idle,
+//! and the unread bytes turn the close into a reset that the balancer cannot tell from a lost
+//! answer. After the delay its health checks have taken the replica out, so nothing arrives.
 
 use super::metrics;
 use super::router::app;
@@ -51,6 +57,7 @@ pub async fn serve_until(
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
     let grace = Duration::from_millis(settings.shutdown_grace_ms);
+    let delay = Duration::from_millis(settings.shutdown_delay_ms);
     let state = Arc::new(AppState::new(settings));
     let upkeep = state
         .metrics()
@@ -63,6 +70,13 @@ pub async fn serve_until(
         async move {
             shutdown.await;
             state.draining.store(true, Ordering::Release);
+            if !delay.is_zero() {
+                tracing::info!(
+                    delay_ms = delay.as_millis() as u64,
+                    "shutting down: readiness fails, still serving until the delay ends"
+                );
+                tokio::time::sleep(delay).await;
+            }
             tracing::info!(
                 running = state.admission.running(),
                 queued = state.admission.queued(),

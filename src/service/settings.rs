@@ -54,6 +54,10 @@ pub struct Settings {
     pub queue_timeout_ms: u64,
     /// The `Retry-After` a shed request is given, s. Default 1.
     pub retry_after_s: u64,
+    /// How long shutdown keeps serving, readiness failing, before it stops accepting, ms: a load
+    /// balancer's health checks take the replica out meanwhile, so that no request reaches it as
+    /// it closes its listener and idle connections. Default 0.
+    pub shutdown_delay_ms: u64,
     /// How long shutdown waits for in-flight requests, ms. Default 30,000.
     pub shutdown_grace_ms: u64,
     /// `text` or `json`. Default `text`.
@@ -80,6 +84,7 @@ impl Default for Settings {
             max_queued_plans: 32,
             queue_timeout_ms: 5_000,
             retry_after_s: 1,
+            shutdown_delay_ms: 0,
             shutdown_grace_ms: 30_000,
             log_format: LogFormat::Text,
             log_filter: "info".to_string(),
@@ -101,6 +106,7 @@ pub const KEYS: &[&str] = &[
     "max_queued_plans",
     "queue_timeout_ms",
     "retry_after_s",
+    "shutdown_delay_ms",
     "shutdown_grace_ms",
     "log_format",
     "log_filter",

@@ -197,6 +197,47 @@ async fn shutdown_while_plans_are_in_flight_completes_them() {
     );
 }
 
+#[tokio::test]
+async fn with_a_shutdown_delay_readiness_fails_first_and_new_connections_are_still_served() {
+    let t = start(Settings {
+        shutdown_delay_ms: 2_000,
+        ..settings()
+    })
+    .await;
+    let (addr, base) = (t.server.addr, t.url(""));
+    let stopping = tokio::spawn(t.server.shutdown());
+    // A client with a fresh connection per request, as a load balancer's health checks and
+    // requests arrive.
+    let fresh = reqwest::Client::builder()
+        .pool_max_idle_per_host(0)
+        .timeout(Duration::from_secs(10))
+        .build()
+        .expect("client");
+    let started = Instant::now();
+    let mut ready = 200;
+    while ready == 200 && started.elapsed() < Duration::from_secs(10) {
+        ready = fresh
+            .get(format!("{base}/readyz"))
+            .send()
+            .await
+            .expect("readyz answers")
+            .status()
+            .as_u16();
+    }
+    assert_eq!(ready, 503, "readiness fails once shutdown begins");
+    let health = fresh
+        .get(format!("{base}/healthz"))
+        .send()
+        .await
+        .expect("a new connection is still accepted during the delay");
+    assert_eq!(health.status(), 200);
+    stopping.await.expect("join").expect("the server stops cleanly");
+    assert!(
+        std::net::TcpStream::connect(addr).is_err(),
+        "still accepting after shutdown"
+    );
+}
+
 #[test]
 fn sigterm_to_the_binary_drains_in_flight_plans_and_exits_zero() {
     let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_graspd"));
