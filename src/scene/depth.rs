@@ -36,8 +36,9 @@
 //!    beside an object's edge and the dropout on its dark or shiny rims are the object's (larger
 //!    holes inside a part the objects stage fills as the part's holes).
 //! 8. Support ([`super::support`]): a piece whose feet on the plane the camera sees through (the
-//!    plane does not reach under it: a far desk, a shelf, the floor beyond the table), or that
-//!    does not rise to twice `min_height_m` anywhere (the support's own warp or far edge), is
+//!    plane does not reach under it: a far desk, a shelf, the floor beyond the table) or finds on
+//!    a second surface at the plane's height across a gap (a robot's stand behind the table), or
+//!    that does not rise to twice `min_height_m` anywhere (the support's own warp or far edge), is
 //!    dropped.
 //! 9. Dropouts ([`super::dropout`]): on a depth sensor's frame, a larger region without depth that
 //!    the support carries and that borders one piece (glass below its rim, a black marker) joins

@@ -7,9 +7,18 @@
 //! something farther (z_q > z_F + [`SEE_THROUGH_M`]): the camera looks past the place where the
 //! support would carry the point, so the plane does not reach there and the point stands on
 //! something else (a desk, shelf or floor beyond the table's edge, a wall's clutter, a far room).
-//! Feet outside the picture or on pixels without depth say nothing. A piece whose feet are seen
-//! through for more than [`UNSUPPORTED_SHARE`] of those that say something is not on the support
-//! and is dropped.
+//! Feet outside the picture or on pixels without depth say nothing. A foot on a patch of the plane
+//! (4-connected pixels within `min_height_m` of it) other than the largest counts as seen through
+//! too, when that patch lies open beyond the support: something that is neither a piece nor the
+//! largest patch joins it to the largest patch or to the picture's edge. That is a second surface
+//! at about the table's height across a gap (M2T2's robot on its stand behind the table, whose
+//! base meets the plane while the stand around it is 3.5 cm lower, too little for the camera to
+//! see past its feet); a patch that pieces enclose (a bowl's floor, the table between boxes) is
+//! the support seen between objects. A piece whose feet are seen through for more than
+//! [`UNSUPPORTED_SHARE`] of those that say something is not on the support and is dropped. On the
+//! shared depth scenes the second-surface rule drops M2T2's robot bases (every scene-level best
+//! grasp of M2T2 02 and two of M2T2 03's were on them): pooled P 0.81 -> 0.85 with the same 62 of
+//! 86 matched.
 //!
 //! Every object standing on the table passes: the feet of its front faces are the table at its
 //! base, those of its top hide under the object itself.
@@ -57,6 +66,7 @@ pub fn drop_unsupported(
     let mut area = vec![0u64; count as usize + 1];
     let mut tall = vec![0u64; count as usize + 1];
     let top_m = TOP_FACTOR * min_height_m;
+    let elsewhere = elsewhere_on_plane(labels, z_m, width, height, camera, plane, min_height_m);
     for (i, &l) in labels.iter().enumerate() {
         // Pixels without depth (a piece's joined holes) say nothing of where it stands.
         if l == 0 || z_m[i] <= 0.0 {
@@ -70,10 +80,17 @@ pub fn drop_unsupported(
         let h = plane.height_m(&x);
         area[l as usize] += 1;
         tall[l as usize] += u64::from(h >= top_m);
-        match foot_seen_through(&x, plane, z_m, width, height, camera) {
-            Some(true) => seen_through[l as usize] += 1,
-            Some(false) => carried[l as usize] += 1,
-            None => {}
+        let Some((q, foot_z_m)) = foot_pixel(&x, plane, width, height, camera) else {
+            continue;
+        };
+        let z_q = f64::from(z_m[q]);
+        if z_q <= 0.0 {
+            continue;
+        }
+        if z_q > foot_z_m + SEE_THROUGH_M || elsewhere[q] {
+            seen_through[l as usize] += 1;
+        } else {
+            carried[l as usize] += 1;
         }
     }
     let keep: Vec<bool> = (0..=count as usize)
@@ -102,13 +119,135 @@ pub fn foot_seen_through(
     height: usize,
     camera: &Pinhole,
 ) -> Option<bool> {
+    let (q, foot_z_m) = foot_pixel(x, plane, width, height, camera)?;
+    let z_q = f64::from(z_m[q]);
+    (z_q > 0.0).then_some(z_q > foot_z_m + SEE_THROUGH_M)
+}
+
+/// The pixel (row-major index) that shows the foot of `x` on `plane`, with the foot's depth, m;
+/// `None` when the foot is behind the camera or outside the picture.
+fn foot_pixel(
+    x: &Point3,
+    plane: &Plane,
+    width: usize,
+    height: usize,
+    camera: &Pinhole,
+) -> Option<(usize, f64)> {
     let foot = Point3::from(x.coords - plane.normal * plane.height_m(x));
     let (u, v) = camera.project(&foot)?;
     if u < 0.0 || v < 0.0 || u >= width as f64 || v >= height as f64 {
         return None;
     }
-    let z_q = f64::from(z_m[v as usize * width + u as usize]);
-    (z_q > 0.0).then_some(z_q > foot.z + SEE_THROUGH_M)
+    Some((v as usize * width + u as usize, foot.z))
+}
+
+/// Per pixel: it shows the plane (has depth within `min_height_m` of it) but on another patch
+/// than the largest, one the largest reaches without crossing a piece (module doc). A patch that
+/// pieces enclose (a bowl's floor, the table between three boxes) is the support seen between
+/// objects, not a surface beyond it.
+fn elsewhere_on_plane(
+    labels: &[u32],
+    z_m: &[f32],
+    width: usize,
+    height: usize,
+    camera: &Pinhole,
+    plane: &Plane,
+    min_height_m: f64,
+) -> Vec<bool> {
+    // h = z (n . r) - c on the pixel's ray r = ((u - cx) / fx, (v - cy) / fy, 1): per column and
+    // per row parts, not a point per pixel.
+    let n = plane.normal;
+    let column: Vec<f64> = (0..width)
+        .map(|x| n.x * (x as f64 + 0.5 - camera.cx) / camera.fx)
+        .collect();
+    let mut on_plane = vec![false; z_m.len()];
+    for y in 0..height {
+        let row = n.y * (y as f64 + 0.5 - camera.cy) / camera.fy + n.z;
+        for (x, along) in column.iter().enumerate() {
+            let i = y * width + x;
+            let z = f64::from(z_m[i]);
+            on_plane[i] = z > 0.0 && (z * (along + row) - plane.offset_m).abs() <= min_height_m;
+        }
+    }
+    let (patch, sizes) = regions(&on_plane, width, height);
+    let Some(largest) = (1..sizes.len()).max_by_key(|&p| sizes[p]) else {
+        return on_plane;
+    };
+    let main: Vec<bool> = patch.iter().map(|&p| p as usize == largest).collect();
+    // What is neither a piece nor the largest patch and connects, through more of the same, to
+    // the largest patch or the picture's edge lies open beyond the support.
+    let gap: Vec<bool> = (0..z_m.len()).map(|i| labels[i] == 0 && !main[i]).collect();
+    let mut open = vec![false; z_m.len()];
+    let mut stack = Vec::new();
+    for y in 0..height {
+        for x in 0..width {
+            let i = y * width + x;
+            let at_edge = x == 0 || y == 0 || x + 1 == width || y + 1 == height;
+            if gap[i] && (at_edge || main[i - 1] || main[i + 1] || main[i - width] || main[i + width]) {
+                open[i] = true;
+                stack.push((x, y));
+            }
+        }
+    }
+    flood(&mut stack, width, height, |n| {
+        let enter = gap[n] && !open[n];
+        open[n] |= enter;
+        enter
+    });
+    (0..z_m.len())
+        .map(|i| on_plane[i] && !main[i] && open[i])
+        .collect()
+}
+
+/// The 4-connected regions of `on`: each pixel's region (0 = not on, regions from 1) and each
+/// region's size in pixels (index 0 unused).
+fn regions(on: &[bool], width: usize, height: usize) -> (Vec<u32>, Vec<usize>) {
+    let mut region = vec![0u32; on.len()];
+    let mut sizes = vec![0usize];
+    let mut stack = Vec::new();
+    for y in 0..height {
+        for x in 0..width {
+            let seed = y * width + x;
+            if !on[seed] || region[seed] != 0 {
+                continue;
+            }
+            let id = sizes.len() as u32;
+            region[seed] = id;
+            stack.push((x, y));
+            let mut size = 1;
+            flood(&mut stack, width, height, |n| {
+                let enter = on[n] && region[n] == 0;
+                if enter {
+                    region[n] = id;
+                    size += 1;
+                }
+                enter
+            });
+            sizes.push(size);
+        }
+    }
+    (region, sizes)
+}
+
+/// Depth-first flood from the pixels (x, y) on `stack`: every 4-neighbour for which `enter`
+/// (given its row-major index, which marks it) says yes is visited in turn. Coordinates ride on
+/// the stack so that no pixel's index is divided back into them.
+fn flood(stack: &mut Vec<(usize, usize)>, width: usize, height: usize, mut enter: impl FnMut(usize) -> bool) {
+    while let Some((x, y)) = stack.pop() {
+        let i = y * width + x;
+        if x > 0 && enter(i - 1) {
+            stack.push((x - 1, y));
+        }
+        if x + 1 < width && enter(i + 1) {
+            stack.push((x + 1, y));
+        }
+        if y > 0 && enter(i - width) {
+            stack.push((x, y - 1));
+        }
+        if y + 1 < height && enter(i + width) {
+            stack.push((x, y + 1));
+        }
+    }
 }
 
 #[cfg(test)]
@@ -163,5 +302,65 @@ mod tests {
             !flat.contains(&1),
             "a piece lower than twice the smallest height goes"
         );
+    }
+
+    /// Camera 20 cm above a table (Y = 0.2) that ends 1.5 m away, then the floor 50 cm lower, then
+    /// a second table at the first one's height from 1.8 to 2.6 m, a wall at 3 m. Box 1 (4 cm of
+    /// front face at 2 m) stands on the second table; piece 2, a ring on the first table (a bowl's
+    /// wall), encloses a patch of it. Returns depths, pieces, the frame's size and the plane.
+    fn two_tables() -> (Vec<f32>, Vec<u32>, usize, usize, Plane) {
+        let (w, h) = (320usize, 240usize);
+        let plane = Plane {
+            normal: Vec3::new(0.0, -1.0, 0.0),
+            offset_m: -0.2,
+            rms_m: 0.0,
+            inliers: 1000,
+        };
+        let mut z_m = vec![3f32; w * h];
+        let mut labels = vec![0u32; w * h];
+        for v in 0..h {
+            for u in 0..w {
+                let i = v * w + u;
+                let b = (v as f64 + 0.5 - CAMERA.cy) / CAMERA.fy;
+                let table_z = if b > 0.0 { 0.2 / b } else { f64::INFINITY };
+                if table_z <= 1.5 || (1.8..=2.6).contains(&table_z) {
+                    z_m[i] = table_z as f32;
+                } else if table_z < 1.8 {
+                    z_m[i] = (0.7 / b) as f32;
+                }
+                if (150..170).contains(&u) && (160..170).contains(&v) {
+                    z_m[i] = 2.0;
+                    labels[i] = 1;
+                }
+                let ring = (u as i64 - 100).abs().max((v as i64 - 215).abs());
+                if (6..10).contains(&ring) {
+                    z_m[i] = table_z as f32 - 0.3;
+                    labels[i] = 2;
+                }
+            }
+        }
+        (z_m, labels, w, h, plane)
+    }
+
+    #[test]
+    fn a_patch_of_the_plane_across_a_gap_is_elsewhere_and_one_inside_a_piece_is_not() {
+        let (z_m, labels, w, h, plane) = two_tables();
+        let elsewhere = elsewhere_on_plane(&labels, &z_m, w, h, &CAMERA, &plane, 0.01);
+        let at = |u: usize, v: usize| elsewhere[v * w + u];
+        assert!(at(250, 165), "the second table is elsewhere");
+        assert!(!at(250, 220), "the first table is the support");
+        assert!(
+            !at(100, 215),
+            "the table inside the ring is the support seen between"
+        );
+        assert!(!at(250, 180), "the floor is not on the plane");
+    }
+
+    #[test]
+    fn a_box_on_a_second_table_at_the_same_height_is_not_carried() {
+        let (z_m, mut labels, w, h, plane) = two_tables();
+        drop_unsupported(&mut labels, 2, &z_m, w, h, &CAMERA, &plane, 0.01);
+        assert!(!labels.contains(&1), "the box on the second table goes");
+        assert!(labels.contains(&2), "the ring on the first table stays");
     }
 }

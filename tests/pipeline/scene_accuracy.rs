@@ -166,7 +166,7 @@ const RGBD_FLOORS: &[(&str, f64, f64)] = &[
 
 /// The shared depth scenes' pooled (precision, recall) floors at today's figures (issue 15's
 /// target is 0.8 and 0.8; the printed table gives the figures).
-const SHARED_RGBD_FLOORS: (f64, f64) = (0.78, 0.7);
+const SHARED_RGBD_FLOORS: (f64, f64) = (0.82, 0.7);
 
 #[test]
 fn on_our_rendered_rgbd_scenes_the_parts_hold_their_floors() {
