@@ -9,12 +9,12 @@
 //! something else (a desk, shelf or floor beyond the table's edge, a wall's clutter, a far room).
 //! Feet outside the picture or on pixels without depth say nothing. A foot on a patch of the plane
 //! (4-connected pixels within `min_height_m` of it) other than the largest counts as seen through
-//! too, when that patch lies open beyond the support: something that is neither a piece nor the
-//! largest patch joins it to the largest patch or to the picture's edge. That is a second surface
+//! too, when that patch lies open beyond the support: pixels lower than the plane (by more than
+//! `min_height_m`) join it to the largest patch or to the picture's edge. That is a second surface
 //! at about the table's height across a gap (M2T2's robot on its stand behind the table, whose
 //! base meets the plane while the stand around it is 3.5 cm lower, too little for the camera to
-//! see past its feet); a patch that pieces enclose (a bowl's floor, the table between boxes) is
-//! the support seen between objects. A piece whose feet are seen through for more than
+//! see past its feet); a patch that pieces or other things above the plane enclose (a bowl's
+//! floor, the table between boxes or inside a cable's coil) is the support seen between objects. A piece whose feet are seen through for more than
 //! [`UNSUPPORTED_SHARE`] of those that say something is not on the support and is dropped. On the
 //! shared depth scenes the second-surface rule drops M2T2's robot bases (every scene-level best
 //! grasp of M2T2 02 and two of M2T2 03's were on them): pooled P 0.81 -> 0.85 with the same 62 of
@@ -142,9 +142,9 @@ fn foot_pixel(
 }
 
 /// Per pixel: it shows the plane (has depth within `min_height_m` of it) but on another patch
-/// than the largest, one the largest reaches without crossing a piece (module doc). A patch that
-/// pieces enclose (a bowl's floor, the table between three boxes) is the support seen between
-/// objects, not a surface beyond it.
+/// than the largest, one that the largest reaches across pixels below the plane (module doc). A
+/// patch that pieces or anything above the plane enclose (a bowl's floor, the table between
+/// three boxes) is the support seen between objects, not a surface beyond it.
 fn elsewhere_on_plane(
     labels: &[u32],
     z_m: &[f32],
@@ -161,12 +161,15 @@ fn elsewhere_on_plane(
         .map(|x| n.x * (x as f64 + 0.5 - camera.cx) / camera.fx)
         .collect();
     let mut on_plane = vec![false; z_m.len()];
+    let mut below = vec![false; z_m.len()];
     for y in 0..height {
         let row = n.y * (y as f64 + 0.5 - camera.cy) / camera.fy + n.z;
         for (x, along) in column.iter().enumerate() {
             let i = y * width + x;
             let z = f64::from(z_m[i]);
-            on_plane[i] = z > 0.0 && (z * (along + row) - plane.offset_m).abs() <= min_height_m;
+            let height_m = z * (along + row) - plane.offset_m;
+            on_plane[i] = z > 0.0 && height_m.abs() <= min_height_m;
+            below[i] = z > 0.0 && height_m < -min_height_m;
         }
     }
     let (patch, sizes) = regions(&on_plane, width, height);
@@ -174,9 +177,13 @@ fn elsewhere_on_plane(
         return on_plane;
     };
     let main: Vec<bool> = patch.iter().map(|&p| p as usize == largest).collect();
-    // What is neither a piece nor the largest patch and connects, through more of the same, to
-    // the largest patch or the picture's edge lies open beyond the support.
-    let gap: Vec<bool> = (0..z_m.len()).map(|i| labels[i] == 0 && !main[i]).collect();
+    // The gaps a camera sees down into: the plane's other patches and what lies below it. Those
+    // that meet the largest patch or the picture's edge, and the patches they reach, lie open
+    // beyond the support; a patch reached only across what stands above the plane (a cable's
+    // turns round the table inside a coil, though not all of them made a piece) is enclosed.
+    let gap: Vec<bool> = (0..z_m.len())
+        .map(|i| labels[i] == 0 && !main[i] && (on_plane[i] || below[i]))
+        .collect();
     let mut open = vec![false; z_m.len()];
     let mut stack = Vec::new();
     for y in 0..height {
@@ -307,7 +314,8 @@ mod tests {
     /// Camera 20 cm above a table (Y = 0.2) that ends 1.5 m away, then the floor 50 cm lower, then
     /// a second table at the first one's height from 1.8 to 2.6 m, a wall at 3 m. Box 1 (4 cm of
     /// front face at 2 m) stands on the second table; piece 2, a ring on the first table (a bowl's
-    /// wall), encloses a patch of it. Returns depths, pieces, the frame's size and the plane.
+    /// wall, one stretch of it not part of the piece), encloses a patch of it. Returns depths,
+    /// pieces, the frame's size and the plane.
     fn two_tables() -> (Vec<f32>, Vec<u32>, usize, usize, Plane) {
         let (w, h) = (320usize, 240usize);
         let plane = Plane {
@@ -335,7 +343,8 @@ mod tests {
                 let ring = (u as i64 - 100).abs().max((v as i64 - 215).abs());
                 if (6..10).contains(&ring) {
                     z_m[i] = table_z as f32 - 0.3;
-                    labels[i] = 2;
+                    // A stretch of the wall stands above the plane without being a piece.
+                    labels[i] = if u > 105 && (213..218).contains(&v) { 0 } else { 2 };
                 }
             }
         }
