@@ -66,7 +66,7 @@ pub fn drop_unsupported(
     let mut area = vec![0u64; count as usize + 1];
     let mut tall = vec![0u64; count as usize + 1];
     let top_m = TOP_FACTOR * min_height_m;
-    let elsewhere = elsewhere_on_plane(labels, z_m, width, height, camera, plane, min_height_m);
+    let elsewhere = elsewhere_on_plane(labels, z_m, width, camera, plane, min_height_m);
     for (i, &l) in labels.iter().enumerate() {
         // Pixels without depth (a piece's joined holes) say nothing of where it stands.
         if l == 0 || z_m[i] <= 0.0 {
@@ -149,11 +149,11 @@ fn elsewhere_on_plane(
     labels: &[u32],
     z_m: &[f32],
     width: usize,
-    height: usize,
     camera: &Pinhole,
     plane: &Plane,
     min_height_m: f64,
 ) -> Vec<bool> {
+    let height = z_m.len() / width;
     // h = z (n . r) - c on the pixel's ray r = ((u - cx) / fx, (v - cy) / fy, 1): per column and
     // per row parts, not a point per pixel.
     let n = plane.normal;
@@ -269,36 +269,54 @@ mod tests {
         cy: 120.0,
     };
 
+    /// The table 20 cm below the camera (y down: Y = 0.2), its normal towards the camera.
+    fn table() -> Plane {
+        Plane {
+            normal: Vec3::new(0.0, -1.0, 0.0),
+            offset_m: -0.2,
+            rms_m: 0.0,
+            inliers: 1000,
+        }
+    }
+
+    /// The depth of that table's plane in pixel row `v` (infinite at and above the horizon), m.
+    fn table_depth_m(v: usize) -> f64 {
+        let b = (v as f64 + 0.5 - CAMERA.cy) / CAMERA.fy;
+        if b > 0.0 { 0.2 / b } else { f64::INFINITY }
+    }
+
+    /// A `width` x `height` frame's depths (m) and pieces, pixel by pixel from `at(u, v, the
+    /// table's depth in row v)`.
+    fn paint(
+        width: usize,
+        height: usize,
+        at: impl Fn(usize, usize, f64) -> (f64, u32),
+    ) -> (Vec<f32>, Vec<u32>) {
+        (0..width * height)
+            .map(|i| {
+                let (u, v) = (i % width, i / width);
+                let (z, piece) = at(u, v, table_depth_m(v));
+                (z as f32, piece)
+            })
+            .unzip()
+    }
+
     #[test]
     fn a_box_on_the_table_is_carried_and_a_piece_beyond_its_end_is_not() {
         // Camera 20 cm above a table (y down: the table is Y = 0.2) that ends 1.5 m away, a wall
         // at 3 m behind; a box's front face at 1 m (10 cm tall), and a piece at 2 m floating
         // beside it, 5 to 20 cm above the table's plane, beyond the table's end.
         let (w, h) = (320usize, 240usize);
-        let plane = Plane {
-            normal: Vec3::new(0.0, -1.0, 0.0),
-            offset_m: -0.2,
-            rms_m: 0.0,
-            inliers: 1000,
-        };
-        let mut z_m = vec![0f32; w * h];
-        let mut labels = vec![0u32; w * h];
-        for v in 0..h {
-            for u in 0..w {
-                let i = v * w + u;
-                let b = (v as f64 + 0.5 - CAMERA.cy) / CAMERA.fy;
-                let table_z = if b > 0.0 { 0.2 / b } else { f64::INFINITY };
-                z_m[i] = if table_z <= 1.5 { table_z as f32 } else { 3.0 };
-                if (110..210).contains(&u) && (170..220).contains(&v) {
-                    z_m[i] = 1.0;
-                    labels[i] = 1;
-                }
-                if (235..285).contains(&u) && (120..157).contains(&v) {
-                    z_m[i] = 2.0;
-                    labels[i] = 2;
-                }
+        let plane = table();
+        let (z_m, mut labels) = paint(w, h, |u, v, table_z| {
+            if (110..210).contains(&u) && (170..220).contains(&v) {
+                (1.0, 1)
+            } else if (235..285).contains(&u) && (120..157).contains(&v) {
+                (2.0, 2)
+            } else {
+                (if table_z <= 1.5 { table_z } else { 3.0 }, 0)
             }
-        }
+        });
         let mut flat = labels.clone();
         drop_unsupported(&mut labels, 2, &z_m, w, h, &CAMERA, &plane, 0.01);
         assert!(labels.contains(&1), "the box stays");
@@ -318,43 +336,30 @@ mod tests {
     /// pieces, the frame's size and the plane.
     fn two_tables() -> (Vec<f32>, Vec<u32>, usize, usize, Plane) {
         let (w, h) = (320usize, 240usize);
-        let plane = Plane {
-            normal: Vec3::new(0.0, -1.0, 0.0),
-            offset_m: -0.2,
-            rms_m: 0.0,
-            inliers: 1000,
-        };
-        let mut z_m = vec![3f32; w * h];
-        let mut labels = vec![0u32; w * h];
-        for v in 0..h {
-            for u in 0..w {
-                let i = v * w + u;
-                let b = (v as f64 + 0.5 - CAMERA.cy) / CAMERA.fy;
-                let table_z = if b > 0.0 { 0.2 / b } else { f64::INFINITY };
-                if table_z <= 1.5 || (1.8..=2.6).contains(&table_z) {
-                    z_m[i] = table_z as f32;
-                } else if table_z < 1.8 {
-                    z_m[i] = (0.7 / b) as f32;
-                }
-                if (150..170).contains(&u) && (160..170).contains(&v) {
-                    z_m[i] = 2.0;
-                    labels[i] = 1;
-                }
-                let ring = (u as i64 - 100).abs().max((v as i64 - 215).abs());
-                if (6..10).contains(&ring) {
-                    z_m[i] = table_z as f32 - 0.3;
-                    // A stretch of the wall stands above the plane without being a piece.
-                    labels[i] = if u > 105 && (213..218).contains(&v) { 0 } else { 2 };
-                }
+        let (z_m, labels) = paint(w, h, |u, v, table_z| {
+            let ring = (u as i64 - 100).abs().max((v as i64 - 215).abs());
+            if (150..170).contains(&u) && (160..170).contains(&v) {
+                (2.0, 1)
+            } else if (6..10).contains(&ring) {
+                // A stretch of the wall stands above the plane without being a piece.
+                let piece = if u > 105 && (213..218).contains(&v) { 0 } else { 2 };
+                (table_z - 0.3, piece)
+            } else if table_z <= 1.5 || (1.8..=2.6).contains(&table_z) {
+                (table_z, 0)
+            } else if table_z < 1.8 {
+                // The floor, 0.5 m below: 0.7 m below the camera on the same ray.
+                (table_z * 0.7 / 0.2, 0)
+            } else {
+                (3.0, 0)
             }
-        }
-        (z_m, labels, w, h, plane)
+        });
+        (z_m, labels, w, h, table())
     }
 
     #[test]
     fn a_patch_of_the_plane_across_a_gap_is_elsewhere_and_one_inside_a_piece_is_not() {
-        let (z_m, labels, w, h, plane) = two_tables();
-        let elsewhere = elsewhere_on_plane(&labels, &z_m, w, h, &CAMERA, &plane, 0.01);
+        let (z_m, labels, w, _, plane) = two_tables();
+        let elsewhere = elsewhere_on_plane(&labels, &z_m, w, &CAMERA, &plane, 0.01);
         let at = |u: usize, v: usize| elsewhere[v * w + u];
         assert!(at(250, 165), "the second table is elsewhere");
         assert!(!at(250, 220), "the first table is the support");
