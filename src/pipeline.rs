@@ -19,7 +19,7 @@ use crate::jaw_grasps::{PairCheck, plan_pairs_until};
 use crate::lift::{DepthTolerance, DepthView, ObjectGeometry, ObjectOutline, Plane, SceneGeometry};
 use crate::params::PlanParams;
 use crate::polygon::{Polygon, approximate};
-use crate::regions::{RegionSet, grasping_regions};
+use crate::regions::{RegionSet, exclude_picture_edge, grasping_regions, segments_on_frame};
 use crate::scene::{FoundObject, SceneInput, find_objects};
 use crate::search::pair::Obstacle;
 use crate::search::{Prunes, Solver};
@@ -191,6 +191,8 @@ pub struct VisionObject {
     pub finger_radius_px: f64,
     /// The jaw stroke it is planned with, px (`max_opening_px`, or `max_opening_m` at its depth).
     pub max_opening_px: Option<f64>,
+    /// The polygon's segments along the picture's (or roi's) edge, which carry no region.
+    pub picture_edge_segments: Vec<usize>,
     /// This object's contour, polygon and regions stages, ms.
     pub timings: Timings,
     pub warnings: Vec<Warning>,
@@ -231,7 +233,12 @@ pub fn vision(input: SceneInput<'_>, params: &PlanParams) -> Result<Vision, Inpu
 
 /// Contour, polygon and grasping regions of one object.
 fn object_vision(found: FoundObject, params: &PlanParams) -> Option<VisionObject> {
-    let FoundObject { id, blob, label } = found;
+    let FoundObject {
+        id,
+        blob,
+        label,
+        cut_by,
+    } = found;
     let mut timings = Timings::default();
     let mut warnings = Vec::new();
     let stage = Instant::now();
@@ -263,7 +270,18 @@ fn object_vision(found: FoundObject, params: &PlanParams) -> Option<VisionObject
     }
 
     let stage = Instant::now();
-    let regions = object_regions(id, &polygon, params.finger_radius_px, &mut warnings);
+    let picture_edge_segments = cut_by.map_or_else(Vec::new, |w| {
+        let frame = [w.x0, w.y0, w.x0 + w.width, w.y0 + w.height].map(f64::from);
+        // Fitted ends of a run of contour points on the edge stay within the fit's tolerance of it.
+        segments_on_frame(&polygon, frame, params.fit_tolerance_px.max(1.0))
+    });
+    let regions = object_regions(
+        id,
+        &polygon,
+        params.finger_radius_px,
+        &picture_edge_segments,
+        &mut warnings,
+    );
     timings.regions = elapsed_ms(stage);
     let torque_scale_px = polygon
         .vertices
@@ -280,6 +298,7 @@ fn object_vision(found: FoundObject, params: &PlanParams) -> Option<VisionObject
         torque_scale_px,
         finger_radius_px: params.finger_radius_px,
         max_opening_px: params.max_opening_px,
+        picture_edge_segments,
         timings,
         warnings,
     })
@@ -290,10 +309,12 @@ fn object_regions(
     id: usize,
     polygon: &Polygon,
     finger_radius_px: f64,
+    picture_edge_segments: &[usize],
     warnings: &mut Vec<Warning>,
 ) -> RegionSet {
     warnings.retain(|w| w.code != "no_grasping_regions");
-    let regions = grasping_regions(polygon, finger_radius_px);
+    let mut regions = grasping_regions(polygon, finger_radius_px);
+    exclude_picture_edge(&mut regions, picture_edge_segments);
     if regions.regions.is_empty() && polygon.segments.len() >= 3 {
         warnings.push(
             Warning::new(
@@ -434,7 +455,13 @@ pub fn measure_vision(seen: &mut Vision, view: &DepthView<'_>, lift: &LiftSettin
             if geometry.finger_radius_px != o.finger_radius_px {
                 let stage = Instant::now();
                 o.finger_radius_px = geometry.finger_radius_px;
-                o.regions = object_regions(o.id, &o.polygon, o.finger_radius_px, &mut o.warnings);
+                o.regions = object_regions(
+                    o.id,
+                    &o.polygon,
+                    o.finger_radius_px,
+                    &o.picture_edge_segments,
+                    &mut o.warnings,
+                );
                 o.timings.regions += elapsed_ms(stage);
             }
             geometry

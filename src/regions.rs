@@ -101,6 +101,9 @@ pub enum ExclusionReason {
     TooShort,
     /// Long enough, but no point of it can be touched by the fingertip disc.
     Unreachable,
+    /// It lies along the picture's (or roi's) edge, where the object leaves the picture: no surface
+    /// of the object is there to touch.
+    PictureEdge,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
@@ -194,6 +197,43 @@ pub fn grasping_regions(polygon: &Polygon, finger_radius_px: f64) -> RegionSet {
         }
     }
     set
+}
+
+/// The segments of `polygon` that lie along a side of `frame` = [x0, y0, x1, y1] (pixel corners,
+/// px, the picture's or roi's edge): both ends within `tolerance_px` of the same side. An object
+/// that the frame cuts is outlined along the cut; those segments are the frame's, not the object's.
+pub fn segments_on_frame(polygon: &Polygon, frame: [f64; 4], tolerance_px: f64) -> Vec<usize> {
+    let [x0, y0, x1, y1] = frame;
+    let near = |a: f64, b: f64| (a - b).abs() <= tolerance_px;
+    polygon
+        .segments
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| {
+            let (p, q) = (s.start, s.end);
+            (near(p.x, x0) && near(q.x, x0))
+                || (near(p.x, x1) && near(q.x, x1))
+                || (near(p.y, y0) && near(q.y, y0))
+                || (near(p.y, y1) && near(q.y, y1))
+        })
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// `set` with the regions on `segments` taken out and those segments excluded as
+/// [`ExclusionReason::PictureEdge`] (whatever else excluded them), excluded segments in order.
+pub fn exclude_picture_edge(set: &mut RegionSet, segments: &[usize]) {
+    if segments.is_empty() {
+        return;
+    }
+    set.regions.retain(|r| !segments.contains(&r.segment));
+    set.excluded.retain(|e| !segments.contains(&e.segment));
+    set.excluded
+        .extend(segments.iter().map(|&segment| ExcludedSegment {
+            segment,
+            reason: ExclusionReason::PictureEdge,
+        }));
+    set.excluded.sort_by_key(|e| e.segment);
 }
 
 /// The line of fingertip centres q(s) = origin + s t in front of one segment, and the contact range
@@ -641,6 +681,40 @@ mod tests {
             assert!(region.end.distance(seg.end - t * 10.0) < 1e-9);
             assert_eq!(region.inward_normal, seg.inward_normal);
         }
+    }
+
+    #[test]
+    fn segments_along_the_frame_carry_no_region_and_say_so() {
+        // The slotted block seen in a 200 x 150 picture that cuts it along x = 0 (segment 0),
+        // x = 200 (segment 2) and y = 0 (segments 3 and 7, either side of the slot); one fitted
+        // end 0.5 px off the edge.
+        let mut block = slotted_block(40.0);
+        block.segments[3].end.y = 0.5;
+        let frame = [0.0, 0.0, 200.0, 150.0];
+        assert_eq!(
+            segments_on_frame(&block, frame, 0.4),
+            vec![0, 2, 7],
+            "segment 3 ends 0.5 px off"
+        );
+        let on_edge = segments_on_frame(&block, frame, 1.0);
+        assert_eq!(
+            on_edge,
+            vec![0, 2, 3, 7],
+            "x = 0, x = 200 and both stretches of y = 0"
+        );
+        let mut set = grasping_regions(&block, 10.0);
+        let slot_floor = exclusion_of(&set, 5);
+        exclude_picture_edge(&mut set, &on_edge);
+        for s in &on_edge {
+            assert!(regions_on(&set, *s).is_empty());
+            assert_eq!(exclusion_of(&set, *s), Some(ExclusionReason::PictureEdge));
+        }
+        // The bottom and the slot's walls and floor are as before.
+        assert_eq!(regions_on(&set, 1).len(), 1);
+        assert_eq!(exclusion_of(&set, 5), slot_floor);
+        assert!(set.excluded.windows(2).all(|w| w[0].segment < w[1].segment));
+        // Inside a larger picture nothing lies on its edge.
+        assert!(segments_on_frame(&block, [-5.0, -5.0, 300.0, 300.0], 1.0).is_empty());
     }
 
     #[test]

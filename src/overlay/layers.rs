@@ -120,6 +120,15 @@ pub const LAYERS: &[Layer] = &[
         count: Some(|db: &GraspDatabase| total(db, |o| excluded_count(o, ExclusionReason::Unreachable))),
     },
     Layer {
+        label: "picture edge",
+        colour: GREY,
+        swatch: Swatch::Stroke {
+            weight: EXCLUDED_WEIGHT,
+        },
+        draw: draw_picture_edge,
+        count: Some(|db: &GraspDatabase| total(db, |o| excluded_count(o, ExclusionReason::PictureEdge))),
+    },
+    Layer {
         label: "convex",
         colour: WHITE,
         swatch: Swatch::Dot,
@@ -360,6 +369,11 @@ fn draw_too_short(canvas: &mut Canvas, view: &ObjectView<'_>, colour: Rgb<u8>) -
 fn draw_unreachable(canvas: &mut Canvas, view: &ObjectView<'_>, colour: Rgb<u8>) -> usize {
     let db = view.object;
     draw_excluded(canvas, db, colour, ExclusionReason::Unreachable)
+}
+
+fn draw_picture_edge(canvas: &mut Canvas, view: &ObjectView<'_>, colour: Rgb<u8>) -> usize {
+    let db = view.object;
+    draw_excluded(canvas, db, colour, ExclusionReason::PictureEdge)
 }
 
 fn draw_regions(canvas: &mut Canvas, view: &ObjectView<'_>, colour: Rgb<u8>) -> usize {

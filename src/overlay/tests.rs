@@ -407,31 +407,30 @@ fn legend_row(picture: &RgbImage, label: &str, count: Option<usize>, colour: Rgb
 fn the_legend_lists_the_layers_that_drew_with_their_counts() {
     let db = notched_block_database();
     let picture = render(&notched_block_image(), &db);
+    // Each layer, and the count its legend row shows (None: the layer draws nothing here, so it
+    // has no row: the block lies inside the picture and this plan has no grasps).
     let expected = [
-        ("contour", None),
-        ("objects", Some(1)),
-        ("regions", Some(5)),
-        ("too short", Some(1)),
-        ("unreachable", Some(2)),
-        ("convex", Some(6)),
-        ("reflex", Some(2)),
-        ("centroid", None),
-        ("segments", Some(8)),
+        ("contour", Some(None)),
+        ("objects", Some(Some(1))),
+        ("regions", Some(Some(5))),
+        ("too short", Some(Some(1))),
+        ("unreachable", Some(Some(2))),
+        ("picture edge", None),
+        ("convex", Some(Some(6))),
+        ("reflex", Some(Some(2))),
+        ("centroid", Some(None)),
+        ("segments", Some(Some(8))),
+        ("cones", None),
+        ("focus", None),
+        ("jaws", None),
+        ("own best", None),
+        ("best grasps", None),
     ];
-    // The grasp layers follow the vision layers; this plan has no grasps, so they stay out.
-    let grasp_labels = ["cones", "focus", "jaws", "own best", "best grasps"];
-    assert_eq!(LAYERS.len(), expected.len() + grasp_labels.len());
-    for (layer, label) in LAYERS[expected.len()..].iter().zip(grasp_labels) {
+    assert_eq!(LAYERS.len(), expected.len());
+    for (layer, (label, row)) in LAYERS.iter().zip(expected) {
         assert_eq!(layer.label, label);
-        assert_eq!(legend_row(&picture, label, None, palette::WHITE), None, "{label}");
-    }
-    for (layer, (label, count)) in LAYERS.iter().zip(expected) {
-        assert_eq!(layer.label, label);
-        assert_eq!(
-            legend_row(&picture, label, count, palette::WHITE),
-            Some(true),
-            "{label}"
-        );
+        let shown = legend_row(&picture, label, row.flatten(), palette::WHITE);
+        assert_eq!(shown, row.map(|_| true), "{label}");
     }
     let tally_colour = Rgb([200, 200, 200]);
     assert_eq!(

@@ -175,7 +175,7 @@ declare_params! {
         at: Option<Pixel> = None, parsed, none = "no pixel";
         /// most objects planned; beyond it the largest are kept, with a warning
         max_objects: usize = 32, integer(1 <= n <= 100000);
-        /// segmented objects touching the image's (or roi's) edge: background (`drop`) or objects (`keep`)
+        /// segmented objects touching the image's (or roi's) edge: background (`drop`) or objects (`keep`, their segments along the edge carry no grasping region: `picture_edge`)
         border_objects: BorderObjects = BorderObjects::Drop, choice;
         /// segmented components made of touching parts: cut into parts of different colours (colour pictures) and at the necks between compact parts (coins, nuts, balls) (`on`), or kept as one object (`off`); a client's labels are never cut
         split_touching: SplitTouching = SplitTouching::On, choice;

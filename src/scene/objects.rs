@@ -18,6 +18,9 @@ pub struct FoundObject {
     pub blob: Blob,
     /// The client's label value, when the object came from a label image.
     pub label: Option<u32>,
+    /// The window (image coordinates) whose edge the object touches: the picture or roi cuts it
+    /// there (`border_objects=keep`, a client's mask or labels).
+    pub cut_by: Option<Window>,
 }
 
 /// The objects a request plans, and what the scene held besides.
@@ -147,7 +150,13 @@ pub(crate) fn select(
         .enumerate()
         .map(|(id, (mut blob, label))| {
             blob.origin = (blob.origin.0 + window.x0, blob.origin.1 + window.y0);
-            FoundObject { id, blob, label }
+            let cut_by = blob.touches_border.then_some(window);
+            FoundObject {
+                id,
+                blob,
+                label,
+                cut_by,
+            }
         })
         .collect();
     let found = objects.len();
@@ -204,7 +213,8 @@ pub(crate) fn select(
                     "object_touches_border",
                     format!(
                         "object {} reaches the edge of {place}; its contour there follows that edge, \
-                         not the object's outline",
+                         not the object's outline, and its segments along the edge carry no grasping \
+                         region (picture_edge)",
                         o.id
                     ),
                 )

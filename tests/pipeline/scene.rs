@@ -8,6 +8,7 @@ use graspd::database::GraspDatabase;
 use graspd::decode::DecodeLimits;
 use graspd::params::PlanParams;
 use graspd::pipeline::plan_bytes;
+use graspd::regions::ExclusionReason;
 use image::{DynamicImage, GrayImage, ImageBuffer, ImageFormat, Luma, Rgb, RgbImage};
 
 /// Axis-aligned rectangles `[x0, y0, x1, y1)` of the test scene, drawn white on black; their
@@ -102,6 +103,37 @@ fn border_objects_keep_plans_the_cut_object_with_a_warning_naming_it() {
         .find(|w| w.code == "object_touches_border")
         .expect("a border warning");
     assert_eq!(warning.object, Some(2));
+    // The cut runs along x = 0: that segment is the picture's, and no region or contact is on it.
+    let cut = &db.objects[2];
+    let on_edge: Vec<usize> = cut
+        .segments
+        .iter()
+        .filter(|s| s.item.start.x.abs() < 1e-9 && s.item.end.x.abs() < 1e-9)
+        .map(|s| s.id)
+        .collect();
+    assert_eq!(on_edge.len(), 1, "{:?}", cut.segments);
+    assert!(
+        cut.excluded_segments
+            .iter()
+            .any(|e| e.segment == on_edge[0] && e.reason == ExclusionReason::PictureEdge),
+        "{:?}",
+        cut.excluded_segments
+    );
+    assert!(cut.regions.iter().all(|r| r.item.segment != on_edge[0]));
+    assert!(!cut.regions.is_empty(), "its three real sides carry regions");
+    let contacts = cut.grasps.valid.iter().flat_map(|g| g.contacts.iter());
+    assert!(contacts.clone().count() > 0, "the cut object is still grasped");
+    for c in contacts {
+        assert!(c.point.x >= 1.0, "a contact on the picture's edge: {c:?}");
+    }
+    // The objects inside the picture keep a region on every segment long enough for a finger.
+    for o in db.objects.iter().filter(|o| o.id != 2) {
+        assert!(
+            o.excluded_segments
+                .iter()
+                .all(|e| e.reason != ExclusionReason::PictureEdge)
+        );
+    }
 }
 
 #[test]

@@ -423,7 +423,7 @@ class Region:
 @dataclass(frozen=True, kw_only=True)
 class ExcludedSegment:
     segment: int
-    #: ``too_short`` or ``unreachable``.
+    #: ``too_short``, ``unreachable`` or ``picture_edge``.
     reason: str
     extra: Mapping[str, Any] = _extra_field()
 
