@@ -453,6 +453,13 @@ mod tests {
         cy: 120.0,
     };
 
+    /// `depth` (a [`frame`], 320 px wide) without data in columns `us` of rows `vs`.
+    fn clear_depth(depth: &mut DepthFrame, us: std::ops::Range<usize>, vs: std::ops::Range<usize>) {
+        for v in vs {
+            depth.z_m[v * 320 + us.start..v * 320 + us.end].fill(0.0);
+        }
+    }
+
     /// The depth mask of a sensor's frame without colour.
     fn sensor_mask(depth: &DepthFrame, settings: &DepthSettings, at: Option<[u32; 2]>) -> DepthOutcome {
         depth_mask(depth, &CAMERA, settings, None, at, Dropouts::Sensor)
@@ -542,11 +549,7 @@ mod tests {
     fn pixels_without_depth_at_a_box_edge_are_the_box_s() {
         let (mut depth, _, _) = frame(&[(40, 100, 60, 120, 0.05)]);
         // The box's two left columns and the table's column beside them lose their depth.
-        for v in 0..240 {
-            for u in 39..42 {
-                depth.z_m[v * 320 + u] = 0.0;
-            }
-        }
+        clear_depth(&mut depth, 39..42, 0..240);
         let outcome = sensor_mask(&depth, &DepthSettings::default(), None);
         let column = |u: i64| (62..118).filter(|&v| outcome.mask.get(u, v)).count();
         // Columns 41 and 40 lie within HOLE_REACH_PX steps of the box's first column with depth
@@ -560,11 +563,7 @@ mod tests {
         // A 10 cm box whose lower half has no depth (glass seen by a depth sensor, or a band the
         // stereo matcher found no match in), the table round it.
         let (mut depth, _, _) = frame(&[(100, 160, 60, 120, 0.1)]);
-        for v in 90..120 {
-            for u in 100..160 {
-                depth.z_m[v * 320 + u] = 0.0;
-            }
-        }
+        clear_depth(&mut depth, 100..160, 90..120);
         let lower = |mask: &Mask| (92..118).filter(|&v| mask.get(130, v)).count();
         let sensor = sensor_mask(&depth, &DepthSettings::default(), None);
         assert_eq!(lower(&sensor.mask), 26, "the dropout is the box's");
@@ -634,11 +633,7 @@ mod tests {
     #[test]
     fn at_on_a_hole_in_the_depth_keeps_the_largest_plane_and_warns() {
         let (mut depth, _, c) = frame(&[(130, 190, 100, 150, 0.05)]);
-        for v in 110..140 {
-            for u in 140..180 {
-                depth.z_m[v * 320 + u] = 0.0;
-            }
-        }
+        clear_depth(&mut depth, 140..180, 110..140);
         let outcome = sensor_mask(&depth, &DepthSettings::default(), Some([160, 125]));
         assert!((outcome.plane.expect("a plane").offset_m - c).abs() < 1e-6);
         assert_eq!(outcome.warnings[0].code, "no_depth_at");

@@ -14,11 +14,11 @@
 //! at about the table's height across a gap (M2T2's robot on its stand behind the table, whose
 //! base meets the plane while the stand around it is 3.5 cm lower, too little for the camera to
 //! see past its feet); a patch that pieces or other things above the plane enclose (a bowl's
-//! floor, the table between boxes or inside a cable's coil) is the support seen between objects. A piece whose feet are seen through for more than
-//! [`UNSUPPORTED_SHARE`] of those that say something is not on the support and is dropped. On the
-//! shared depth scenes the second-surface rule drops M2T2's robot bases (every scene-level best
-//! grasp of M2T2 02 and two of M2T2 03's were on them): pooled P 0.81 -> 0.85 with the same 62 of
-//! 86 matched.
+//! floor, the table between boxes or inside a cable's coil) is the support seen between objects.
+//! A piece whose feet are seen through for more than [`UNSUPPORTED_SHARE`] of those that say
+//! something is not on the support and is dropped. On the shared depth scenes the second-surface
+//! rule drops M2T2's robot bases (every scene-level best grasp of M2T2 02 and two of M2T2 03's
+//! were on them): pooled P 0.81 -> 0.85 with the same 62 of 86 matched.
 //!
 //! Every object standing on the table passes: the feet of its front faces are the table at its
 //! base, those of its top hide under the object itself.
@@ -33,6 +33,7 @@
 use crate::geometry::camera::Pinhole;
 use crate::geometry::plane::Plane;
 use crate::geometry::space::Point3;
+use crate::mask::component::{Connectivity, flood_fill};
 
 /// How much farther than a foot the camera must see at the foot's pixel for the foot to be seen
 /// through, m.
@@ -172,89 +173,73 @@ fn elsewhere_on_plane(
             below[i] = z > 0.0 && height_m < -min_height_m;
         }
     }
-    let (patch, sizes) = regions(&on_plane, width, height);
-    let Some(largest) = (1..sizes.len()).max_by_key(|&p| sizes[p]) else {
+    // The largest patch: each patch filled in turn (ON -> SEEN), the winner's runs kept.
+    const ON: u8 = 1;
+    const SEEN: u8 = 2;
+    let mut buf: Vec<u8> = on_plane.iter().map(|&p| if p { ON } else { 0 }).collect();
+    let mut stack = Vec::new();
+    let (mut largest, mut largest_px) = (Vec::new(), 0u64);
+    let mut runs = Vec::new();
+    for seed in 0..z_m.len() {
+        if buf[seed] != ON {
+            continue;
+        }
+        runs.clear();
+        let filled = flood_fill(
+            &mut buf,
+            width,
+            height,
+            (seed % width, seed / width),
+            ON,
+            SEEN,
+            Connectivity::Four,
+            &mut stack,
+            |y, x0, x1| runs.push((y, x0, x1)),
+        );
+        if filled > largest_px {
+            largest_px = filled;
+            std::mem::swap(&mut largest, &mut runs);
+        }
+    }
+    if largest_px == 0 {
         return on_plane;
-    };
-    let main: Vec<bool> = patch.iter().map(|&p| p as usize == largest).collect();
+    }
+    let mut main = vec![false; z_m.len()];
+    for &(y, x0, x1) in &largest {
+        main[y * width + x0..=y * width + x1].fill(true);
+    }
     // The gaps a camera sees down into: the plane's other patches and what lies below it. Those
     // that meet the largest patch or the picture's edge, and the patches they reach, lie open
     // beyond the support; a patch reached only across what stands above the plane (a cable's
     // turns round the table inside a coil, though not all of them made a piece) is enclosed.
-    let gap: Vec<bool> = (0..z_m.len())
-        .map(|i| labels[i] == 0 && !main[i] && (on_plane[i] || below[i]))
+    const GAP: u8 = 1;
+    const OPEN: u8 = 2;
+    let mut gap: Vec<u8> = (0..z_m.len())
+        .map(|i| u8::from(labels[i] == 0 && !main[i] && (on_plane[i] || below[i])) * GAP)
         .collect();
-    let mut open = vec![false; z_m.len()];
-    let mut stack = Vec::new();
     for y in 0..height {
         for x in 0..width {
             let i = y * width + x;
             let at_edge = x == 0 || y == 0 || x + 1 == width || y + 1 == height;
-            if gap[i] && (at_edge || main[i - 1] || main[i + 1] || main[i - width] || main[i + width]) {
-                open[i] = true;
-                stack.push((x, y));
+            if gap[i] == GAP && (at_edge || main[i - 1] || main[i + 1] || main[i - width] || main[i + width])
+            {
+                flood_fill(
+                    &mut gap,
+                    width,
+                    height,
+                    (x, y),
+                    GAP,
+                    OPEN,
+                    Connectivity::Four,
+                    &mut stack,
+                    |_, _, _| {},
+                );
             }
         }
     }
-    flood(&mut stack, width, height, |n| {
-        let enter = gap[n] && !open[n];
-        open[n] |= enter;
-        enter
-    });
     (0..z_m.len())
-        .map(|i| on_plane[i] && !main[i] && open[i])
+        .map(|i| on_plane[i] && !main[i] && gap[i] == OPEN)
         .collect()
-}
-
-/// The 4-connected regions of `on`: each pixel's region (0 = not on, regions from 1) and each
-/// region's size in pixels (index 0 unused).
-fn regions(on: &[bool], width: usize, height: usize) -> (Vec<u32>, Vec<usize>) {
-    let mut region = vec![0u32; on.len()];
-    let mut sizes = vec![0usize];
-    let mut stack = Vec::new();
-    for y in 0..height {
-        for x in 0..width {
-            let seed = y * width + x;
-            if !on[seed] || region[seed] != 0 {
-                continue;
-            }
-            let id = sizes.len() as u32;
-            region[seed] = id;
-            stack.push((x, y));
-            let mut size = 1;
-            flood(&mut stack, width, height, |n| {
-                let enter = on[n] && region[n] == 0;
-                if enter {
-                    region[n] = id;
-                    size += 1;
-                }
-                enter
-            });
-            sizes.push(size);
-        }
-    }
-    (region, sizes)
-}
-
-/// Depth-first flood from the pixels (x, y) on `stack`: every 4-neighbour for which `enter`
-/// (given its row-major index, which marks it) says yes is visited in turn. Coordinates ride on
-/// the stack so that no pixel's index is divided back into them.
-fn flood(stack: &mut Vec<(usize, usize)>, width: usize, height: usize, mut enter: impl FnMut(usize) -> bool) {
-    while let Some((x, y)) = stack.pop() {
-        let i = y * width + x;
-        if x > 0 && enter(i - 1) {
-            stack.push((x - 1, y));
-        }
-        if x + 1 < width && enter(i + 1) {
-            stack.push((x + 1, y));
-        }
-        if y > 0 && enter(i - width) {
-            stack.push((x, y - 1));
-        }
-        if y + 1 < height && enter(i + width) {
-            stack.push((x, y + 1));
-        }
-    }
 }
 
 #[cfg(test)]
