@@ -89,17 +89,19 @@ run_schemathesis() {
     "$schemathesis_bin" run "http://$addr/openapi.json" \
     --checks all --exclude-checks positive_data_acceptance \
     --max-examples "$MAX_EXAMPLES" "${seed_option[@]}" \
-    --workers 2 --request-timeout 60 --max-failures 20 --generation-database none \
+    --workers 1 --request-timeout 60 --max-failures 20 --generation-database none \
     --suppress-health-check too_slow,filter_too_much \
     --report junit --report-dir report) 2>&1 | tee "$work/schemathesis.out"
   return "${PIPESTATUS[0]}"
 }
 status=0
 run_schemathesis || status=$?
-# Hypothesis, inside schemathesis, now and then fails to describe one of its own filter lambdas
-# ("AST constructor recursion depth mismatch", a Runtime Error of the tool with no request sent
-# and no check failed; seen once in 2026-12 with hypothesis 6.177). Only that error, and only
-# once, is run again; any failed check or other error stands.
+# Hypothesis, inside schemathesis, describes its filter lambdas with ast.parse, and CPython 3.11's
+# AST constructor keeps its recursion depth per interpreter, not per thread (python/cpython
+# gh-106905): two workers parsing at once fail with "AST constructor recursion depth mismatch", a
+# Runtime Error of the tool with no request sent and no check failed (CI at 6ba5ef1 once, at
+# 93c5871 twice running). Hence one worker (8 s here against 7 with two). Should that error still
+# come, it alone, and only once, is run again; any failed check or other error stands.
 if [ "$status" -ne 0 ] && grep -q "AST constructor recursion depth mismatch" "$work/schemathesis.out" \
   && ! grep -q "= FAILURES =" "$work/schemathesis.out"; then
   echo "schemathesis hit hypothesis's lambda-description error (a tool error, no check failed): running it once more"
